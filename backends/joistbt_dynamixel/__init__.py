@@ -1,0 +1,1 @@
+"""Dynamixel AX-18A hardware backend for joistbt (entry point ``dynamixel``)."""

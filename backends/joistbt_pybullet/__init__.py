@@ -1,0 +1,1 @@
+"""PyBullet simulator backend for joistbt (entry point ``pybullet``)."""

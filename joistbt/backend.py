@@ -1,0 +1,155 @@
+"""The Backend protocol every backend implements, and how backends are found by name.
+
+A backend is the robot as the tree sees it: a clock, 18 joint targets and
+states, the latest depth frame, odometry, and faults (DESIGN.md section 6).
+The PyBullet simulator and the Dynamixel robot are interchangeable behind it,
+as hardware interfaces are in ros2_control. Backends are found through the
+``joistbt.backends`` entry-point group, so a third party adds one without
+touching joistbt.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from importlib.metadata import entry_points
+from types import TracebackType
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from joistbt.errors import JoistbtError, did_you_mean
+from joistbt.perception.camera import DepthFrame
+from joistbt.pose import Pose2D, StampedPose
+
+ENTRY_POINT_GROUP = "joistbt.backends"
+
+
+@dataclass(frozen=True)
+class JointTargets:
+    """Goal positions (rad) for all 18 joints in ``RobotModel.joint_names`` order.
+
+    ``velocities`` are the speeds (rad/s, > 0) to move at, as the servos'
+    Moving Speed; None lets the backend use its default speed.
+    """
+
+    positions: np.ndarray
+    velocities: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class JointState:
+    """Measured joint positions (rad), velocities (rad/s) and efforts (N m) at ``stamp``."""
+
+    stamp: float
+    positions: np.ndarray
+    velocities: np.ndarray
+    efforts: np.ndarray
+
+
+@dataclass(frozen=True)
+class Fault:
+    """A servo or sensor fault; ``str()`` is what a person reads, e.g.
+    ``servo 7 (left_front_coxa): overload``."""
+
+    stamp: float
+    kind: str  # overload, overheating, input_voltage, timeout, perception, ...
+    servo_id: int | None = None
+    joint: str | None = None
+    detail: str = ""
+
+    def __str__(self) -> str:
+        who = f"servo {self.servo_id} ({self.joint})" if self.servo_id is not None else "robot"
+        return f"{who}: {self.kind}" + (f" ({self.detail})" if self.detail else "")
+
+
+@dataclass(frozen=True)
+class JoistTruth:
+    """Ground truth for one joist, as the result file reports it (DESIGN.md section 5)."""
+
+    index: int
+    crossed: bool
+    touched_by_body: bool
+    shin_contacts: int
+
+
+@dataclass(frozen=True)
+class GroundTruth:
+    """What only a simulator knows: the true body pose and what touched what."""
+
+    stamp: float
+    pose: Pose2D
+    roll: float
+    pitch: float
+    body_height: float
+    fell: bool
+    joists: list[JoistTruth] = field(default_factory=list)
+
+
+class BackendFault(JoistbtError):
+    """Raised when a backend cannot go on safely; carries the faults that stopped it."""
+
+    exit_code = 1
+
+    def __init__(self, faults: list[Fault]) -> None:
+        self.faults = faults
+        super().__init__("; ".join(str(f) for f in faults))
+
+
+@runtime_checkable
+class Backend(Protocol):
+    """The robot, simulated or real. Times are on the backend's clock, in seconds."""
+
+    name: str
+
+    def open(self) -> None:
+        """Connect and bring the robot to a safe standing state (torque on, stand pose)."""
+
+    def close(self) -> None:
+        """Stop all motion and release the robot; safe to call twice."""
+
+    def __enter__(self) -> Backend: ...
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None: ...
+
+    def now(self) -> float:
+        """The backend clock (simulated time in a simulator, monotonic time on hardware)."""
+
+    def advance(self, dt: float) -> None:
+        """Let ``dt`` seconds pass: step the physics, or wait on hardware; I/O happens here."""
+
+    def command(self, targets: JointTargets) -> None:
+        """Set goal positions for all 18 joints; they are sent on the next ``advance``."""
+
+    def joint_state(self) -> JointState:
+        """The latest measured joint state."""
+
+    def depth_frame(self) -> DepthFrame | None:
+        """The latest depth frame, or None before the first; check its stamp for freshness."""
+
+    def odometry(self) -> StampedPose | None:
+        """The latest odometry sample of ``base_footprint``, or None before the first."""
+
+    def faults(self) -> list[Fault]:
+        """Faults raised since the backend opened; a non-empty list means stop."""
+
+    def hold(self) -> None:
+        """Stop all motion now: every joint holds its present position."""
+
+    def ground_truth(self) -> GroundTruth | None:
+        """The simulator's ground truth; None on a real robot."""
+
+
+def backend_names() -> list[str]:
+    """The names of every installed backend."""
+    return sorted({ep.name for ep in entry_points(group=ENTRY_POINT_GROUP)})
+
+
+def create_backend(name: str, **options: Any) -> Backend:
+    """Build the backend registered as ``name``; an unknown name says what is available."""
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        if ep.name == name:
+            return ep.load()(**options)
+    names = backend_names()
+    raise JoistbtError(f"unknown backend '{name}'{did_you_mean(name, names)} "
+                       f"(installed: {', '.join(names) or 'none'})")

@@ -1,0 +1,1 @@
+"""joistbt.behaviours."""

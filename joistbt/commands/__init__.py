@@ -1,0 +1,1 @@
+"""One module per ``joistbt`` subcommand; each exposes ``register(subparsers)``."""

@@ -1,0 +1,251 @@
+"""The hexapod's geometry and servo facts, loaded from a robot YAML file.
+
+Joint convention (one for IK, the URDF and the servo map):
+
+- Leg frame: origin at the coxa joint, +X along the leg's mount yaw (outward), +Z up.
+  Coxa joints lie in the body's horizontal mid-plane (``base_link``).
+- coxa ``q0``: rotation about +Z; 0 points the leg along its mount yaw.
+- femur ``q1``: 0 is a horizontal femur; positive raises the knee (axis -Y of the coxa link).
+- tibia ``q2``: 0 is a tibia at right angles to the femur (straight down when the femur
+  is horizontal); positive swings the foot outward (axis -Y of the femur link).
+
+In the leg's vertical plane the foot is at
+``r = coxa + femur*cos(q1) + tibia*sin(q1+q2)``, ``z = femur*sin(q1) - tibia*cos(q1+q2)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from joistbt.errors import JoistbtError, Mark, Problem, SourceError, did_you_mean
+from joistbt.yamlsource import YMap, YNode, kind_name, load
+
+LEG_NAMES: tuple[str, ...] = (
+    "left_front", "left_middle", "left_back", "right_front", "right_middle", "right_back",
+)
+JOINT_KINDS: tuple[str, ...] = ("coxa", "femur", "tibia")
+JOINT_NAMES: tuple[str, ...] = tuple(f"{leg}_{j}" for leg in LEG_NAMES for j in JOINT_KINDS)
+DEFAULT_ROBOT = "phantomx_ax18"
+
+
+@dataclass(frozen=True)
+class LegMount:
+    """Where a leg's coxa joint sits on the body (m from the body centre, yaw in rad)."""
+
+    name: str
+    x: float
+    y: float
+    yaw: float
+
+
+@dataclass(frozen=True)
+class ServoSpec:
+    """Facts of the servo model every joint uses (ROBOTIS AX-18A by default)."""
+
+    model: str
+    model_number: int
+    counts: int
+    range_deg: float
+    center: int
+    no_load_speed_rpm: float
+    stall_torque_nm: float
+    continuous_torque_nm: float
+    speed_unit_rpm: float
+    mass_kg: float
+
+    @property
+    def rad_per_count(self) -> float:
+        return math.radians(self.range_deg) / (self.counts - 1)
+
+    @property
+    def max_speed(self) -> float:
+        """No-load speed in rad/s."""
+        return self.no_load_speed_rpm * 2.0 * math.pi / 60.0
+
+    def speed_to_units(self, speed: float) -> int:
+        """Moving Speed register value for ``speed`` rad/s: 1..1023, never 0 ("no limit")."""
+        rpm = abs(speed) * 60.0 / (2.0 * math.pi)
+        return int(min(1023, max(1, round(rpm / self.speed_unit_rpm))))
+
+
+@dataclass(frozen=True)
+class ServoChannel:
+    """How one joint is wired: its Dynamixel ID, sign and the servo angle at joint zero."""
+
+    joint: str
+    id: int
+    direction: int
+    offset: float
+
+    def to_counts(self, q: float, spec: ServoSpec) -> int:
+        """Goal Position register value for joint angle ``q`` (rad)."""
+        counts = spec.center + self.direction * (q + self.offset) / spec.rad_per_count
+        return round(counts)
+
+    def from_counts(self, counts: int, spec: ServoSpec) -> float:
+        """Joint angle (rad) for a Present Position register value."""
+        return self.direction * (counts - spec.center) * spec.rad_per_count - self.offset
+
+
+@dataclass(frozen=True)
+class RobotModel:
+    """A hexapod: segment lengths (m), leg mounts, joint limits (rad) and servo wiring."""
+
+    name: str
+    coxa: float
+    femur: float
+    tibia: float
+    max_body_height: float
+    legs: tuple[LegMount, ...]
+    limits: dict[str, tuple[float, float]]
+    servo: ServoSpec
+    servos: dict[str, ServoChannel]
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """The 18 joints in the order of every joint vector."""
+        return JOINT_NAMES
+
+    def leg(self, name: str) -> LegMount:
+        for leg in self.legs:
+            if leg.name == name:
+                return leg
+        raise KeyError(name)
+
+    def channel_by_id(self, servo_id: int) -> ServoChannel:
+        for channel in self.servos.values():
+            if channel.id == servo_id:
+                return channel
+        raise KeyError(servo_id)
+
+
+def _robot_path(name_or_path: str | Path) -> Path:
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml"):
+        return p
+    return Path(str(resources.files("joistbt") / "robots" / f"{name_or_path}.yaml"))
+
+
+def builtin_robots() -> list[str]:
+    folder = resources.files("joistbt") / "robots"
+    return sorted(p.name.removesuffix(".yaml") for p in folder.iterdir()
+                  if p.name.endswith(".yaml"))
+
+
+class _Reader:
+    """Collects located problems while reading a robot file."""
+
+    def __init__(self) -> None:
+        self.problems: list[Problem] = []
+
+    def fail(self, mark: Mark, message: str) -> None:
+        self.problems.append(Problem(mark, message))
+
+    def mapping(self, node: YNode | None, where: str, keys: tuple[str, ...],
+                parent: Mark) -> YMap | None:
+        if node is None:
+            self.fail(parent, f"{where}: expected a mapping, found nothing")
+            return None
+        if not isinstance(node, YMap):
+            self.fail(node.mark, f"{where}: expected a mapping, found {kind_name(node)}")
+            return None
+        for key in node:
+            if key not in keys:
+                self.fail(node.keys[key], f"{where}: unknown key '{key}'"
+                          f"{did_you_mean(key, keys)} (expected one of: {', '.join(keys)})")
+        for key in keys:
+            if key not in node:
+                self.fail(node.mark, f"{where}: missing key '{key}'")
+        return node
+
+    def number(self, node: YMap, key: str, where: str, positive: bool = False) -> float:
+        value = node.get(key)
+        if value is None:
+            return math.nan
+        v = value.plain()
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            self.fail(value.mark, f"{where}.{key}: expected a number, found {kind_name(value)}")
+            return math.nan
+        if positive and v <= 0:
+            self.fail(value.mark, f"{where}.{key}: expected a positive number, found {v}")
+        return float(v)
+
+
+def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
+    """Load a robot file (a built-in name such as ``phantomx_ax18``, or a path)."""
+    path = _robot_path(name_or_path)
+    if not path.exists():
+        raise JoistbtError(f"no robot file '{name_or_path}'"
+                           f"{did_you_mean(str(name_or_path), builtin_robots())} "
+                           f"(built-in: {', '.join(builtin_robots())})")
+    root = load(path)
+    r = _Reader()
+    top = r.mapping(root, "robot", ("name", "segments", "max_body_height", "legs",
+                                    "limits_deg", "servo", "servos"), root.mark)
+    if top is None:
+        raise SourceError(r.problems)
+    seg = r.mapping(top.get("segments"), "segments", JOINT_KINDS, top.mark)
+    lengths = {k: r.number(seg, k, "segments", positive=True) for k in JOINT_KINDS} if seg else {}
+    legs_node = r.mapping(top.get("legs"), "legs", LEG_NAMES, top.mark)
+    legs: list[LegMount] = []
+    if legs_node is not None:
+        for leg in LEG_NAMES:
+            m = r.mapping(legs_node.get(leg), f"legs.{leg}", ("x", "y", "yaw_deg"), legs_node.mark)
+            if m is not None:
+                legs.append(LegMount(leg, r.number(m, "x", leg), r.number(m, "y", leg),
+                                     math.radians(r.number(m, "yaw_deg", leg))))
+    lim_node = r.mapping(top.get("limits_deg"), "limits_deg", JOINT_KINDS, top.mark)
+    limits: dict[str, tuple[float, float]] = {}
+    if lim_node is not None:
+        for k in JOINT_KINDS:
+            pair = lim_node.get(k)
+            v = pair.plain() if pair is not None else None
+            if (not isinstance(v, list) or len(v) != 2
+                    or not all(isinstance(a, (int, float)) for a in v) or v[0] >= v[1]):
+                mark = pair.mark if pair is not None else lim_node.mark
+                r.fail(mark, f"limits_deg.{k}: expected [low, high] in degrees with low < high")
+                continue
+            limits[k] = (math.radians(v[0]), math.radians(v[1]))
+    servo_keys = tuple(ServoSpec.__dataclass_fields__)
+    s = r.mapping(top.get("servo"), "servo", servo_keys, top.mark)
+    spec = None
+    if s is not None:
+        raw = s.plain()
+        try:
+            spec = ServoSpec(model=str(raw["model"]), model_number=int(raw["model_number"]),
+                             counts=int(raw["counts"]), range_deg=float(raw["range_deg"]),
+                             center=int(raw["center"]),
+                             **{k: float(raw[k]) for k in servo_keys[5:]})
+        except (KeyError, TypeError, ValueError):
+            r.fail(s.mark, "servo: expected the servo facts as numbers (see phantomx_ax18.yaml)")
+    servos_node = r.mapping(top.get("servos"), "servos", JOINT_NAMES, top.mark)
+    servos: dict[str, ServoChannel] = {}
+    seen_ids: dict[int, str] = {}
+    if servos_node is not None:
+        for joint in JOINT_NAMES:
+            m = r.mapping(servos_node.get(joint), f"servos.{joint}",
+                          ("id", "direction", "offset_deg"), servos_node.mark)
+            if m is None:
+                continue
+            sid, direction = m.plain().get("id"), m.plain().get("direction")
+            if not isinstance(sid, int) or not 0 <= sid <= 253:
+                r.fail(m.mark, f"servos.{joint}.id: expected an ID 0..253, found {sid!r}")
+                continue
+            if sid in seen_ids:
+                r.fail(m.mark, f"servos.{joint}.id: ID {sid} is already used by {seen_ids[sid]}")
+            seen_ids[sid] = joint
+            if direction not in (1, -1):
+                r.fail(m.mark, f"servos.{joint}.direction: expected 1 or -1, found {direction!r}")
+                continue
+            servos[joint] = ServoChannel(joint, sid, direction,
+                                         math.radians(r.number(m, "offset_deg", joint)))
+    if r.problems or spec is None:
+        raise SourceError(r.problems)
+    return RobotModel(
+        name=str(top.plain()["name"]), coxa=lengths["coxa"], femur=lengths["femur"],
+        tibia=lengths["tibia"], max_body_height=r.number(top, "max_body_height", "robot", True),
+        legs=tuple(legs), limits=limits, servo=spec, servos=servos,
+    )

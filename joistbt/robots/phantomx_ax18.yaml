@@ -1,0 +1,52 @@
+# The report's robot: a Trossen/Interbotix PhantomX (WidowX-class) hexapod on 18 AX-18A servos.
+# Lengths in metres, angles in degrees (fields ending in _deg), masses in kg.
+# Sources: Interbotix PhantomX MK-III dimensions (coxa 52, femur 82, tibia 142 mm);
+# ROBOTIS AX-18A e-manual (servo facts); Interbotix hexapod ID map (servo wiring).
+name: phantomx-ax18
+segments: {coxa: 0.052, femur: 0.082, tibia: 0.142}
+max_body_height: 0.150
+# Coxa joints on the body, from the body centre: x ahead, y left, yaw of the leg's outward axis.
+legs:
+  left_front:   {x:  0.120, y:  0.060, yaw_deg:   45}
+  left_middle:  {x:  0.000, y:  0.100, yaw_deg:   90}
+  left_back:    {x: -0.120, y:  0.060, yaw_deg:  135}
+  right_front:  {x:  0.120, y: -0.060, yaw_deg:  -45}
+  right_middle: {x:  0.000, y: -0.100, yaw_deg:  -90}
+  right_back:   {x: -0.120, y: -0.060, yaw_deg: -135}
+# Joint limits of the kinematic model (deg), at the joint, after direction and offset.
+limits_deg:
+  coxa:  [-75, 75]
+  femur: [-100, 100]
+  tibia: [-150, 150]
+servo:
+  model: AX-18A
+  model_number: 18
+  counts: 1024          # 0..1023 over range_deg
+  range_deg: 300
+  center: 512
+  no_load_speed_rpm: 97
+  stall_torque_nm: 1.8
+  continuous_torque_nm: 0.36
+  speed_unit_rpm: 0.111 # Moving Speed unit; 0 means "no limit", never "stop"
+  mass_kg: 0.0545
+# Servo wiring: which Dynamixel ID drives which joint, the sign of the joint
+# against the servo's counts, and the servo angle (deg) at the joint's zero.
+servos:
+  right_front_coxa:   {id: 1,  direction: 1, offset_deg: 0}
+  left_front_coxa:    {id: 2,  direction: 1, offset_deg: 0}
+  right_front_femur:  {id: 3,  direction: 1, offset_deg: 0}
+  left_front_femur:   {id: 4,  direction: -1, offset_deg: 0}
+  right_front_tibia:  {id: 5,  direction: 1, offset_deg: 0}
+  left_front_tibia:   {id: 6,  direction: -1, offset_deg: 0}
+  right_back_coxa:    {id: 7,  direction: 1, offset_deg: 0}
+  left_back_coxa:     {id: 8,  direction: 1, offset_deg: 0}
+  right_back_femur:   {id: 9,  direction: 1, offset_deg: 0}
+  left_back_femur:    {id: 10, direction: -1, offset_deg: 0}
+  right_back_tibia:   {id: 11, direction: 1, offset_deg: 0}
+  left_back_tibia:    {id: 12, direction: -1, offset_deg: 0}
+  right_middle_coxa:  {id: 13, direction: 1, offset_deg: 0}
+  left_middle_coxa:   {id: 14, direction: 1, offset_deg: 0}
+  right_middle_femur: {id: 15, direction: 1, offset_deg: 0}
+  left_middle_femur:  {id: 16, direction: -1, offset_deg: 0}
+  right_middle_tibia: {id: 17, direction: 1, offset_deg: 0}
+  left_middle_tibia:  {id: 18, direction: -1, offset_deg: 0}
