@@ -22,6 +22,7 @@ from joistbt.errors import Mark, Problem, SourceError
 
 MAX_FILE_BYTES = 1 << 20
 MAX_NODES = 20_000
+_PLAIN_TAGS = ("tag:yaml.org,2002:map", "tag:yaml.org,2002:seq")
 
 
 @dataclass
@@ -121,6 +122,10 @@ class _Builder:
                 "or a file that should be split with includes)",
             )])
         mark = _mark(self.name, node.start_mark)
+        if not isinstance(node, yaml.ScalarNode) and node.tag not in _PLAIN_TAGS:
+            self.problems.append(Problem(mark, f"expected a plain value, found the tag "
+                                         f"'{node.tag}'; tags are not allowed"))
+            return YScalar(mark, None)
         if isinstance(node, yaml.MappingNode):
             out = YMap(mark)
             self.loader.flatten_mapping(node)
