@@ -1,0 +1,17 @@
+# The report's Experiment 4, Test 2 (Table 2.5): joist 1.5 m ahead, 0 deg, 10 cm high.
+# "1.5 m away" is read as base_footprint to the joist's near face along the robot's heading,
+# so x is that distance plus half the width measured along the heading.
+name: paper-test-2
+description: "Table 2.5 Test 2: 10 cm joist at 1.5 m, 0 deg; climbable (< 0.14 m)"
+robot: {x: 0.0, y: 0.0, yaw_deg: 0.0}
+joists:
+  - {x: 1.5200, y: 0.0, yaw_deg: 0, height: 0.10, width: 0.04, length: 0.83}
+goal: {x: 2.22}
+# The L515 as mounted in the report: 0.25 m ahead of and 0.20 m above base_link, pitch 75 deg.
+camera: {forward: 0.25, above_body: 0.20, pitch_deg: 75, resolution: [320, 240], rate_hz: 5}
+# L515 precision (about 2.5 mm at 1 m), a few dropouts, some floor reflections in front of
+# the joist (the report's Figure 2.7).
+noise: {depth_std_at_1m: 0.0025, dropout: 0.005, reflections: 0.2, bias: 0.0}
+# Depth-to-cloud (0.2 s) and line detection (0.15 s) delays; set 1.85 for the report's grid map.
+latency_s: 0.35
+odometry: {rate_hz: 5, scale_error: 0.02, yaw_drift_deg_per_m: 1.0}
