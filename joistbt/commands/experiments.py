@@ -1,0 +1,88 @@
+"""``joistbt experiments [NAME...]``: regenerate the report's chapter-2 tables and figures."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+from joistbt.errors import JoistbtError
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from joistbt.experiments import EXPERIMENTS
+
+    parser = sub.add_parser(
+        "experiments", help="regenerate the report's chapter-2 experiments in simulation",
+        description="Run the experiments (all of the default set when none is named) and "
+                    "write DIR/experiments.md with its figures under DIR/img/experiments/.")
+    parser.add_argument("names", nargs="*", metavar="NAME",
+                        help=f"experiments to run: {', '.join(EXPERIMENTS)}")
+    parser.add_argument("--out", type=Path, default=Path("docs"), metavar="DIR",
+                        help="where the page and its figures go (default: docs)")
+    parser.add_argument("--workers", type=int, default=_cores(), metavar="N",
+                        help="worker processes for the sweeps (default: the usable cores)")
+    parser.add_argument("--quick", action="store_true",
+                        help="small sizes, the CI set (a few minutes)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of every random draw")
+    parser.add_argument("--ray-address", metavar="ADDR", default=None,
+                        help="run the robustness sweep on a Ray cluster (needs 'ray' installed)")
+    parser.add_argument("--list", action="store_true", help="list the experiments and exit")
+    parser.add_argument("--no-progress", action="store_true", help="no progress output")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from joistbt.experiments import EXPERIMENTS, Context, default_names, load, run_experiments
+    from joistbt.experiments.parallel import ray_available
+    from joistbt.experiments.report import write_page
+
+    if args.list:
+        defaults = set(default_names())
+        for name in EXPERIMENTS:
+            module = load(name)
+            why = module.unavailable()
+            flag = "default" if name in defaults else "on request"
+            print(f"{name:14s} {module.TITLE} [{flag}]" + (f" - unavailable: {why}" if why else ""))
+        return 0
+    if args.workers < 1:
+        raise JoistbtError(f"--workers must be at least 1, got {args.workers}")
+    if args.ray_address and not ray_available():
+        raise JoistbtError(f"--ray-address {args.ray_address} needs the optional 'ray' package, "
+                           "which is not installed (pip install 'ray[default]'); without it, "
+                           "use --workers N to run on this machine")
+    names = list(dict.fromkeys(args.names)) or default_names()
+    ctx = Context(out_dir=args.out, quick=args.quick, workers=args.workers,
+                  ray_address=args.ray_address, seed=args.seed, progress=not args.no_progress)
+    start = time.monotonic()
+    sections = run_experiments(names, ctx)
+    page = write_page(sections, ctx, _command_line(args), time.monotonic() - start)
+    bad = [s for s in sections if s.skipped]
+    for s in sections:
+        state = f"not run: {s.skipped}" if s.skipped else f"{s.seconds:.1f} s"
+        print(f"{s.name}: {state}")
+    print(f"wrote {page}")
+    return 1 if bad else 0
+
+
+def _command_line(args: argparse.Namespace) -> list[str]:
+    """The arguments as given (names, then the options that were set), for the page header."""
+    out = list(args.names)
+    if args.out != Path("docs"):
+        out += ["--out", str(args.out)]
+    out += ["--workers", str(args.workers)]
+    if args.quick:
+        out.append("--quick")
+    if args.seed:
+        out += ["--seed", str(args.seed)]
+    if args.ray_address:
+        out += ["--ray-address", args.ray_address]
+    return out
