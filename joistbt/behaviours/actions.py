@@ -1,0 +1,424 @@
+"""The moves as long-running actions: each plans a locomotion Motion and lets the runner play it.
+
+Every move is a ``MoveAction``: ``plan`` builds a Motion from the present estimate
+(or says SUCCESS/FAILURE at once), the runner plays it across ticks, ``watch`` may
+abort it, and a halt (a higher-priority branch, the tree stopped, Ctrl-C) asks the
+runner to bring the robot to a safe stand on the feet that are down. A move that
+starts while the runner still finishes an earlier halt waits for it first.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from py_trees.common import Status
+
+from joistbt.behaviours import keys
+from joistbt.behaviours.base import Param, StatefulAction
+from joistbt.behaviours.pipeline import distance_along_x
+from joistbt.mission.registry import register
+
+
+class PlanRefused(Exception):
+    """A move cannot be planned from what the robot knows; the message says why."""
+
+
+class MoveAction(StatefulAction):
+    """A StatefulAction that plays one or more planned motions on the context's runner."""
+
+    READS = (keys.JOIST, keys.AGE, keys.PAIRED, keys.POSE)
+
+    def plan(self) -> Any:
+        """A Motion to play, or a Status to return at once; raise PlanRefused to fail."""
+        raise NotImplementedError
+
+    def watch(self) -> Status | None:
+        """Checked every tick while the motion plays; a Status stops the move with it."""
+        return None
+
+    def finished(self) -> Status:
+        """Called when the runner is done with the motion; may plan another (RUNNING)."""
+        return Status.SUCCESS
+
+    # -- the state machine ------------------------------------------------------------------
+    def on_start(self) -> Status:
+        self._waiting = bool(self.context.runner.busy)
+        if self._waiting:
+            self.feedback_message = "waiting for the previous move to stop"
+            return Status.RUNNING
+        return self._begin()
+
+    def on_running(self) -> Status:
+        if self._waiting:
+            if self.context.runner.busy:
+                return Status.RUNNING
+            self._waiting = False
+            return self._begin()
+        verdict = self.watch()
+        if verdict is not None:
+            if verdict != Status.RUNNING:
+                self.context.runner.halt()
+            return verdict
+        if self.context.runner.busy:
+            return Status.RUNNING
+        return self.finished()
+
+    def on_halted(self) -> None:
+        self.context.runner.halt()
+        self.feedback_message = "halted"
+
+    def _begin(self) -> Status:
+        return self.submit(self.plan)
+
+    def submit(self, planner: Any) -> Status:
+        """Run ``planner()`` and hand its Motion to the runner; planning errors are FAILURE."""
+        try:
+            motion = planner()
+        except PlanRefused as exc:
+            self.feedback_message = str(exc)
+            return Status.FAILURE
+        except Exception as exc:  # a planner's refusal (ClimbRefused, KinematicsError)
+            if type(exc).__name__ not in self.context.moves.refusals:
+                raise
+            self.feedback_message = f"{type(exc).__name__}: {exc}"
+            return Status.FAILURE
+        if isinstance(motion, Status):
+            return motion
+        self.context.runner.submit(motion)
+        self.motion_name = motion.name
+        return Status.RUNNING
+
+    def estimate(self) -> Any:
+        est = self.read(keys.JOIST)
+        if est is None:
+            raise PlanRefused("no joist estimate to plan from")
+        return est
+
+
+@register
+class UpdatePerception(StatefulAction):
+    """Polls the backend for a new frame and odometry and writes the perception keys; SUCCESS."""
+
+    WRITES = (*keys.PERCEPTION_KEYS, keys.PAIRED_AGE)
+
+    def on_start(self) -> Status:
+        state = self.context.perception.update()
+        self.write(keys.JOIST, state.joist)
+        self.write(keys.STAMP, state.stamp)
+        self.write(keys.AGE, state.age_s)
+        self.write(keys.PAIRED, state.paired)
+        self.write(keys.PAIRED_AGE, state.paired_age_s)
+        self.write(keys.POSE, state.pose)
+        est = state.joist
+        self.feedback_message = ("no joist" if est is None else
+                                 f"joist {est.distance:.2f} m {est.yaw_deg:.1f} deg "
+                                 f"h {est.height:.3f} m") + f", age {state.age_s:.2f} s"
+        return Status.SUCCESS
+
+    def on_running(self) -> Status:  # never reached: on_start always finishes
+        return Status.SUCCESS
+
+    def on_halted(self) -> None:
+        pass
+
+
+@register
+class WalkStraight(MoveAction):
+    """Tripod walk ahead (the report's move_straight); FAILURE if perception goes stale."""
+
+    PARAMS = (
+        Param("distance_m", float, 0.0, "how far to walk (m); 0 walks until halted",
+              minimum=0.0, maximum=20.0),
+        Param("stride_m", float, 0.10, "body travel per gait cycle (m)", minimum=0.01,
+              maximum=0.12),
+        Param("perception_timeout_s", float, 4.0,
+              "stop when no frame paired with odometry is newer than this (s)", minimum=0.0),
+    )
+    READS = (*MoveAction.READS, keys.PAIRED_AGE)
+    CHUNK_M = 1.0  # an endless walk is played one metre at a time
+
+    def plan(self) -> Any:
+        stale = self._stale()
+        if stale:
+            self.feedback_message = stale
+            return Status.FAILURE
+        self._left = self.params["distance_m"] or math.inf
+        return self._next_leg()
+
+    def _next_leg(self) -> Any:
+        leg = min(self._left, self.CHUNK_M)
+        self._left -= leg
+        self.feedback_message = f"walking {leg:.2f} m"
+        return self.context.moves.walk(leg, self.params["stride_m"])
+
+    def _stale(self) -> str | None:
+        age = self.read(keys.PAIRED_AGE, math.inf)
+        if age > self.params["perception_timeout_s"]:
+            return (f"perception stale: no frame paired with odometry for {age:.1f} s "
+                    f"(limit {self.params['perception_timeout_s']} s)")
+        return None
+
+    def watch(self) -> Status | None:
+        stale = self._stale()
+        if stale:
+            self.feedback_message = stale
+            return Status.FAILURE
+        return None
+
+    def finished(self) -> Status:
+        if self._left > 1e-6:
+            return self.submit(self._next_leg)
+        return Status.SUCCESS
+
+
+@register
+class ApproachJoist(MoveAction):
+    """Walk up to the joist on the compensated estimate until the front feet are stop_distance_m
+    from its near face."""
+
+    PARAMS = (Param("stop_distance_m", float, 0.05, "gap left between front feet and joist (m)",
+                    minimum=0.0, maximum=0.5),
+              Param("stride_m", float, 0.05, "body travel per gait cycle (m)", minimum=0.01,
+                    maximum=0.12))
+
+    def plan(self) -> Any:
+        est = self.estimate()
+        gap = distance_along_x(est) - self.context.moves.front_reach()
+        d = gap - self.params["stop_distance_m"]
+        self.feedback_message = f"front feet {gap:.3f} m from the joist; walking {d:.3f} m"
+        if abs(d) < 0.01:
+            return Status.SUCCESS
+        return self.context.moves.walk(d, self.params["stride_m"])
+
+
+@register
+class AlignYaw(MoveAction):
+    """Turn in place until the joist lies perpendicular to the heading (within tolerance_deg)."""
+
+    PARAMS = (Param("tolerance_deg", float, 3.0, "accepted |yaw| (deg)", minimum=0.0,
+                    maximum=90.0),)
+
+    def plan(self) -> Any:
+        est = self.estimate()
+        if abs(est.yaw_deg) <= self.params["tolerance_deg"]:
+            self.feedback_message = f"aligned (yaw {est.yaw_deg:.1f} deg)"
+            return Status.SUCCESS
+        self.feedback_message = f"turning {est.yaw_deg:.1f} deg"
+        return self.context.moves.turn(math.radians(est.yaw_deg))
+
+
+class ClimbStage(MoveAction):
+    """One stage of the three-stage climb, planned from the joist as seen from the present pose.
+
+    The front stage takes the blackboard's estimate and remembers it with the odometry
+    pose; later stages re-plan from that memory moved to the present pose (the camera
+    no longer sees a joist under the body), as the report plans again between stages.
+    """
+
+    STAGE = ""
+    PARAMS = (Param("assumed_width_m", float, 0.06,
+                    "joist width to plan with when perception gave none (m)", minimum=0.01,
+                    maximum=0.3),)
+
+    def plan(self) -> Any:
+        moves = self.context.moves
+        target = moves.climb_target(self.read(keys.JOIST), self.read(keys.POSE),
+                                    fresh=self.STAGE == "front")
+        if target is None:
+            raise PlanRefused("no joist estimate to plan the climb from")
+        width = target.width if target.width else self.params["assumed_width_m"]
+        self.feedback_message = (f"climb {self.STAGE}: joist {distance_along_x(target):.3f} m "
+                                 f"ahead, {target.height:.3f} m high, {width:.3f} m wide")
+        return moves.climb(self.STAGE, distance_along_x(target), target.height, width)
+
+    def finished(self) -> Status:
+        if self.STAGE == "back":
+            self.context.moves.forget_climb_target()
+            self.context.perception.forget()
+        return Status.SUCCESS
+
+
+@register
+class ClimbFront(ClimbStage):
+    """Front legs up and over the joist, body reset (Figure 2.12, first stage)."""
+
+    STAGE = "front"
+
+
+@register
+class ClimbMiddle(ClimbStage):
+    """Middle legs over the joist, lean forward and reset (Figure 2.12, second stage)."""
+
+    STAGE = "middle"
+
+
+@register
+class ClimbBack(ClimbStage):
+    """A tripod cycle, lean forward, back legs over, body and legs reset (Figure 2.12, last)."""
+
+    STAGE = "back"
+
+
+def _blocked_span(est: Any) -> tuple[float, float]:
+    """The lateral extent (y_min, y_max) of the joist's near edge in base_footprint."""
+    (_, y0), (_, y1) = est.p0, est.p1
+    return (min(y0, y1), max(y0, y1))
+
+
+def choose_side(est: Any, half_width: float, direction: str) -> int:
+    """+1 for left, -1 for right: the given direction, or (auto) the shorter way past the end."""
+    if direction == "left":
+        return 1
+    if direction == "right":
+        return -1
+    if est is None:
+        return 1
+    lo, hi = _blocked_span(est)
+    return 1 if hi <= -lo + 1e-9 else -1
+
+
+def lateral_to_clear(est: Any, half_width: float, side: int) -> float:
+    """How far (m) to step to ``side`` until the corridor of half_width is past the joist's end."""
+    lo, hi = _blocked_span(est)
+    need = hi + half_width if side > 0 else half_width - lo
+    return max(0.0, need)
+
+
+@register
+class Sidestep(MoveAction):
+    """Step sideways by distance_m (the report moved left past a joist too high to climb)."""
+
+    PARAMS = (Param("distance_m", float, 0.5, "lateral distance (m)", minimum=0.0, maximum=3.0),
+              Param("direction", str, "auto", "auto picks the shorter way past the joist's end",
+                    choices=("auto", "left", "right")))
+
+    def plan(self) -> Any:
+        side = choose_side(self.read(keys.JOIST), self.context.moves.half_width(),
+                           self.params["direction"])
+        d = side * self.params["distance_m"]
+        self.feedback_message = f"sidestep {'left' if side > 0 else 'right'} {abs(d):.2f} m"
+        return self.context.moves.sidestep(d)
+
+
+@register
+class SidestepUntilClear(MoveAction):
+    """Step sideways until fresh perception shows the joist's end margin_m past the robot's side.
+
+    After each step it waits for a frame captured after the step ended, then either
+    succeeds (no joist in the corridor ahead) or steps again; FAILURE when perception
+    stays stale or the total passes max_distance_m.
+    """
+
+    PARAMS = (Param("margin_m", float, 0.15, "clearance between feet and the joist's end (m)",
+                    minimum=0.0, maximum=1.0),
+              Param("direction", str, "auto", "auto picks the shorter way past the joist's end",
+                    choices=("auto", "left", "right")),
+              Param("max_distance_m", float, 2.5, "give up after this much sidestepping (m)",
+                    minimum=0.0),
+              Param("perception_timeout_s", float, 6.0,
+                    "longest wait for a fresh frame after a step (s)", minimum=0.0))
+    READS = (*MoveAction.READS, keys.STAMP)
+
+    def _corridor(self) -> float:
+        return self.context.moves.half_width() + self.params["margin_m"]
+
+    def plan(self) -> Any:
+        est = self.estimate()
+        self._side = choose_side(est, self._corridor(), self.params["direction"])
+        self._total = 0.0
+        self._wait_since: float | None = None
+        return self._step(est)
+
+    def _step(self, est: Any) -> Any:
+        d = lateral_to_clear(est, self._corridor(), self._side) + 0.02
+        d = min(d, self.params["max_distance_m"] - self._total)
+        if d <= 0.01:
+            raise PlanRefused(f"joist not clear after {self._total:.2f} m of sidestepping")
+        self._total += d
+        self.feedback_message = (f"sidestep {'left' if self._side > 0 else 'right'} {d:.2f} m "
+                                 f"(total {self._total:.2f} m)")
+        return self.context.moves.sidestep(self._side * d)
+
+    def finished(self) -> Status:
+        now = self.context.now()
+        if self._wait_since is None:
+            self._wait_since = now
+        stamp = self.read(keys.STAMP)
+        if stamp is None or stamp < self._wait_since:
+            if now - self._wait_since > self.params["perception_timeout_s"]:
+                self.feedback_message = "no fresh frame after the sidestep"
+                return Status.FAILURE
+            self.feedback_message = "waiting for a frame taken after the step"
+            return Status.RUNNING
+        self._wait_since = None
+        est = self.read(keys.JOIST)
+        if est is None or lateral_to_clear(est, self._corridor(), self._side) <= 0.0 \
+                or not _in_corridor(est, self._corridor()):
+            self.feedback_message = f"clear after {self._total:.2f} m"
+            return Status.SUCCESS
+        return self.submit(lambda: self._step(est))
+
+
+def _in_corridor(est: Any, half_width: float) -> bool:
+    """Whether the joist's near edge crosses the strip |y| <= half_width ahead of the robot."""
+    (x0, y0), (x1, y1) = est.p0, est.p1
+    if abs(y1 - y0) < 1e-9:
+        return abs(y0) <= half_width and max(x0, x1) > 0.0
+    lo = max(0.0, min((-half_width - y0) / (y1 - y0), (half_width - y0) / (y1 - y0)))
+    hi = min(1.0, max((-half_width - y0) / (y1 - y0), (half_width - y0) / (y1 - y0)))
+    if lo > hi:
+        return False
+    return max(x0 + lo * (x1 - x0), x0 + hi * (x1 - x0)) > 0.0
+
+
+@register
+class Stand(MoveAction):
+    """Stand up to the nominal stance from wherever the legs are."""
+
+    def plan(self) -> Any:
+        return self.context.moves.stand()
+
+
+@register
+class Sit(MoveAction):
+    """Lower the body to the sitting height on the present footprint."""
+
+    def plan(self) -> Any:
+        return self.context.moves.sit()
+
+
+@register
+class Stop(StatefulAction):
+    """Stop whatever moves: the runner ends it safely; SUCCESS once the robot stands still."""
+
+    def on_start(self) -> Status:
+        self.context.runner.halt()
+        return self.on_running()
+
+    def on_running(self) -> Status:
+        return Status.RUNNING if self.context.runner.busy else Status.SUCCESS
+
+    def on_halted(self) -> None:
+        self.context.runner.halt()
+
+
+@register
+class SetOutcome(StatefulAction):
+    """Write what the robot did to /mission/outcome (climbed, sidestepped, ...); SUCCESS."""
+
+    PARAMS = (Param("outcome", str, doc="what the robot did, e.g. climbed or sidestepped"),)
+    WRITES = (keys.OUTCOME,)
+
+    def on_start(self) -> Status:
+        self.write(keys.OUTCOME, self.params["outcome"])
+        if self.context is not None and hasattr(self.context, "outcomes"):
+            self.context.outcomes.append(self.params["outcome"])
+        self.feedback_message = self.params["outcome"]
+        return Status.SUCCESS
+
+    def on_running(self) -> Status:
+        return Status.SUCCESS
+
+    def on_halted(self) -> None:
+        pass

@@ -1,0 +1,52 @@
+"""The mission context: what every leaf reaches through ``tree.setup(context=...)``.
+
+It holds the backend (clock, robot I/O), the robot model, the motion runner that plays
+locomotion trajectories, the perception pipeline, the camera mount, the goal line and an
+optional recorder. Leaves stay thin: they read the blackboard, ask the context for a
+motion and hand it to the runner.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from joistbt.behaviours.pipeline import PerceptionPipeline
+from joistbt.perception.camera import CameraMount
+from joistbt.pose import Pose2D, StampedPose
+
+
+@dataclass
+class MissionContext:
+    """Everything a leaf needs besides the blackboard.
+
+    ``moves`` builds locomotion ``Motion`` objects (walk, turn, sidestep, stand, sit,
+    climb stages) from the present joint state; ``runner`` plays them on the backend.
+    ``start_pose`` is the robot's start pose in ``world`` (from the world file), used
+    with the first odometry sample to express odometry in the world frame.
+    """
+
+    backend: Any
+    robot: Any
+    runner: Any
+    perception: PerceptionPipeline
+    moves: Any
+    mount: CameraMount = field(default_factory=CameraMount)
+    goal_x: float | None = None
+    start_pose: Pose2D = field(default_factory=Pose2D)
+    recorder: Any = None
+    outcomes: list[str] = field(default_factory=list)
+    _odom_origin: Pose2D | None = None
+
+    def now(self) -> float:
+        """The backend's clock (s)."""
+        return float(self.backend.now())
+
+    def world_pose(self, sample: StampedPose | None) -> Pose2D | None:
+        """An odometry sample expressed in ``world``: odometry is anchored at the start pose."""
+        if sample is None:
+            return None
+        if self._odom_origin is None:
+            # world <- odom: the first sample is where the world file put the robot.
+            self._odom_origin = self.start_pose.compose(sample.pose.inverse())
+        return self._odom_origin.compose(sample.pose)

@@ -1,0 +1,185 @@
+"""The mission's perception pipeline: backend frames and odometry in, a compensated estimate out.
+
+Each control period ``update`` polls the backend. Without a new depth frame it only
+re-expresses the last estimate in the present pose (cheap); with one it pairs the
+frame's capture stamp with the nearest odometry sample (refused beyond 0.2 s, as the
+report's synchroniser does), runs the joist detector on it and keeps the estimate
+with the pose it was seen from. The estimate handed to the tree is always moved by
+the odometry travelled since capture (the report's J - O). Knows nothing of py_trees.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from joistbt.perception.camera import CameraMount, DepthFrame
+from joistbt.pose import StampedPose
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One new estimate as it came out of a frame: when it was available and where it was seen."""
+
+    t: float  # backend time when the estimate became available
+    stamp: float  # capture stamp of its frame
+    estimate: Any  # JoistEstimate in base_footprint at capture
+    pose: StampedPose  # odometry paired with the frame
+    compensated: Any  # the same estimate moved to the pose at ``t``
+
+
+@dataclass(frozen=True)
+class PerceptionState:
+    """What one update leaves on the blackboard (see joistbt.behaviours.keys)."""
+
+    joist: Any  # JoistEstimate | None, compensated to the present pose
+    stamp: float | None  # capture stamp of the latest processed frame
+    age_s: float  # now - stamp (inf before the first frame)
+    paired: bool  # the latest frame had odometry within max_pair_gap_s
+    paired_age_s: float  # now - capture stamp of the latest paired frame (inf before one)
+    pose: StampedPose | None  # latest odometry
+    new_frame: bool  # this update processed a frame
+
+
+@dataclass
+class PipelineStats:
+    """Counters for the run record: what the pipeline saw and refused."""
+
+    frames: int = 0
+    unpaired: int = 0
+    detections: int = 0
+    detect_time_s: float = 0.0
+    detections_log: list[Detection] = field(default_factory=list)
+
+
+def camera_distance(estimate: Any, mount: CameraMount) -> float:
+    """Perpendicular distance (m) from the camera's ground point to the estimate's near edge line.
+
+    The report's approach rule (0.55 m) is measured from the camera, not from the body centre.
+    """
+    (x0, y0), (x1, y1) = estimate.p0, estimate.p1
+    dx, dy = x1 - x0, y1 - y0
+    length = math.hypot(dx, dy)
+    if length < 1e-6:
+        return float(estimate.distance) - mount.x
+    return abs((mount.x - x0) * dy - (mount.y - y0) * dx) / length
+
+
+def distance_along_x(estimate: Any) -> float:
+    """Distance (m) from base_footprint along +X to the near edge line (what a climb plans with).
+
+    For a joist nearly parallel to the heading (|yaw| > 75 deg) the line meets the X axis far
+    away or never, so the perpendicular distance is returned instead.
+    """
+    (x0, y0), (x1, y1) = estimate.p0, estimate.p1
+    dx, dy = x1 - x0, y1 - y0
+    length = math.hypot(dx, dy)
+    if length < 1e-6 or abs(dy) < 0.26 * length:
+        return float(estimate.distance)
+    return float(x0 - y0 * dx / dy)
+
+
+class PerceptionPipeline:
+    """Turns the backend's frames and odometry into a latency-compensated joist estimate.
+
+    ``hold_s``: a frame in which nothing is detected keeps the previous detection (moved
+    by odometry) if that detection was captured at most ``hold_s`` earlier; the report's
+    detector also misses the joist in single frames (its Appendix A, frames 3-7).
+    """
+
+    def __init__(self, backend: Any, detector: Any, mount: CameraMount | None = None,
+                 max_pair_gap_s: float = 0.2, hold_s: float = 3.0,
+                 odometry_history_s: float = 30.0,
+                 on_frame: Callable[[DepthFrame, Any, Any], None] | None = None) -> None:
+        self.backend = backend
+        self.detector = detector
+        self.mount = mount or CameraMount()
+        self.max_pair_gap_s = max_pair_gap_s
+        self.hold_s = hold_s
+        self.odometry_history_s = odometry_history_s
+        self.on_frame = on_frame
+        self.stats = PipelineStats()
+        self._odometry: deque[StampedPose] = deque()
+        self._last_frame_stamp: float | None = None
+        self._last_paired_stamp: float | None = None
+        self._paired = False
+        self._held: Detection | None = None
+        self._state: PerceptionState | None = None
+
+    # -- odometry ---------------------------------------------------------------------------
+    def _poll_odometry(self) -> StampedPose | None:
+        sample = self.backend.odometry()
+        if sample is None:
+            return self._odometry[-1] if self._odometry else None
+        if not self._odometry or sample.stamp > self._odometry[-1].stamp:
+            self._odometry.append(sample)
+            horizon = sample.stamp - self.odometry_history_s
+            while len(self._odometry) > 2 and self._odometry[0].stamp < horizon:
+                self._odometry.popleft()
+        return self._odometry[-1]
+
+    def _pair(self, stamp: float) -> StampedPose | None:
+        from joistbt.perception import pair_with_odometry
+
+        return pair_with_odometry(stamp, list(self._odometry), max_gap=self.max_pair_gap_s)
+
+    # -- update -----------------------------------------------------------------------------
+    def update(self) -> PerceptionState:
+        """One control period's perception: cheap unless the backend has a new frame."""
+        import time
+
+        from joistbt.perception import compensate
+
+        now = self.backend.now()
+        pose_now = self._poll_odometry()
+        frame = self.backend.depth_frame()
+        new_frame = frame is not None and (self._last_frame_stamp is None
+                                           or frame.stamp > self._last_frame_stamp)
+        if new_frame:
+            assert frame is not None
+            self._last_frame_stamp = frame.stamp
+            self.stats.frames += 1
+            pose_then = self._pair(frame.stamp)
+            self._paired = pose_then is not None
+            estimate = None
+            if pose_then is None:
+                self.stats.unpaired += 1
+            else:
+                self._last_paired_stamp = frame.stamp
+                t0 = time.perf_counter()
+                estimate = self.detector.detect_frame(frame)
+                self.stats.detect_time_s += time.perf_counter() - t0
+                if estimate is not None:
+                    self.stats.detections += 1
+                    comp = compensate(estimate, pose_then.pose, pose_now.pose) \
+                        if pose_now is not None else estimate
+                    self._held = Detection(now, frame.stamp, estimate, pose_then, comp)
+                    self.stats.detections_log.append(self._held)
+                elif self._held is not None and frame.stamp - self._held.stamp > self.hold_s:
+                    self._held = None
+            if self.on_frame is not None:
+                self.on_frame(frame, estimate, pose_then)
+        joist = None
+        if self._held is not None and pose_now is not None:
+            joist = compensate(self._held.estimate, self._held.pose.pose, pose_now.pose)
+        stamp = self._last_frame_stamp
+        paired_stamp = self._last_paired_stamp
+        self._state = PerceptionState(
+            joist=joist, stamp=stamp,
+            age_s=now - stamp if stamp is not None else math.inf,
+            paired=self._paired,
+            paired_age_s=now - paired_stamp if paired_stamp is not None else math.inf,
+            pose=pose_now, new_frame=new_frame)
+        return self._state
+
+    @property
+    def state(self) -> PerceptionState | None:
+        """The latest update's result (None before the first update)."""
+        return self._state
+
+    def forget(self) -> None:
+        """Drop the held estimate (after a joist is crossed it must not steer the next stage)."""
+        self._held = None
