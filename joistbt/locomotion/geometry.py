@@ -91,6 +91,40 @@ class ServoChannel:
 
 
 @dataclass(frozen=True)
+class BodySpec:
+    """The torso as a box (m) and the masses (kg) that statics and stability use.
+
+    ``mass`` is the torso with battery, electronics, camera and the six coxa
+    servos; each leg adds ``coxa_link_mass`` (femur servo and bracket),
+    ``femur_link_mass`` (tibia servo and bracket) and ``tibia_link_mass``.
+    """
+
+    length: float = 0.26
+    width: float = 0.14
+    thickness: float = 0.04
+    mass: float = 1.20
+    coxa_link_mass: float = 0.065
+    femur_link_mass: float = 0.065
+    tibia_link_mass: float = 0.04
+
+    @property
+    def total_mass(self) -> float:
+        return self.mass + 6 * (self.coxa_link_mass + self.femur_link_mass + self.tibia_link_mass)
+
+
+@dataclass(frozen=True)
+class StanceSpec:
+    """The nominal standing pose: body height above the floor (m), horizontal distance from
+    each coxa joint to its foot along the mount yaw (m), and the sitting body height and foot
+    distance (m): wider, so the femurs rise instead of folding over the coxa."""
+
+    height: float = 0.15
+    foot_radius: float = 0.13
+    sit_height: float = 0.035
+    sit_radius: float = 0.19
+
+
+@dataclass(frozen=True)
 class RobotModel:
     """A hexapod: segment lengths (m), leg mounts, joint limits (rad) and servo wiring."""
 
@@ -103,6 +137,8 @@ class RobotModel:
     limits: dict[str, tuple[float, float]]
     servo: ServoSpec
     servos: dict[str, ServoChannel]
+    body: BodySpec = BodySpec()
+    stance: StanceSpec = StanceSpec()
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -145,7 +181,7 @@ class _Reader:
         self.problems.append(Problem(mark, message))
 
     def mapping(self, node: YNode | None, where: str, keys: tuple[str, ...],
-                parent: Mark) -> YMap | None:
+                parent: Mark, optional: tuple[str, ...] = ()) -> YMap | None:
         if node is None:
             self.fail(parent, f"{where}: expected a mapping, found nothing")
             return None
@@ -157,7 +193,7 @@ class _Reader:
                 self.fail(node.keys[key], f"{where}: unknown key '{key}'"
                           f"{did_you_mean(key, keys)} (expected one of: {', '.join(keys)})")
         for key in keys:
-            if key not in node:
+            if key not in node and key not in optional:
                 self.fail(node.mark, f"{where}: missing key '{key}'")
         return node
 
@@ -183,10 +219,14 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
                            f"(built-in: {', '.join(builtin_robots())})")
     root = load(path)
     r = _Reader()
+    optional = ("body", "stance")
     top = r.mapping(root, "robot", ("name", "segments", "max_body_height", "legs",
-                                    "limits_deg", "servo", "servos"), root.mark)
+                                    "limits_deg", "servo", "servos", *optional), root.mark,
+                    optional=optional)
     if top is None:
         raise SourceError(r.problems)
+    body = _optional_spec(r, top, "body", BodySpec)
+    stance = _optional_spec(r, top, "stance", StanceSpec)
     seg = r.mapping(top.get("segments"), "segments", JOINT_KINDS, top.mark)
     lengths = {k: r.number(seg, k, "segments", positive=True) for k in JOINT_KINDS} if seg else {}
     legs_node = r.mapping(top.get("legs"), "legs", LEG_NAMES, top.mark)
@@ -247,5 +287,20 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
     return RobotModel(
         name=str(top.plain()["name"]), coxa=lengths["coxa"], femur=lengths["femur"],
         tibia=lengths["tibia"], max_body_height=r.number(top, "max_body_height", "robot", True),
-        legs=tuple(legs), limits=limits, servo=spec, servos=servos,
+        legs=tuple(legs), limits=limits, servo=spec, servos=servos, body=body, stance=stance,
     )
+
+
+def _optional_spec(r: _Reader, top: YMap, key: str, cls: type) -> object:
+    """Read an optional section of positive numbers into dataclass ``cls`` (defaults if absent)."""
+    node = top.get(key)
+    if node is None:
+        return cls()
+    fields = tuple(cls.__dataclass_fields__)
+    yaml_keys = tuple(f.replace("mass", "mass_kg") if f.endswith("mass") else f for f in fields)
+    m = r.mapping(node, key, yaml_keys, top.mark, optional=yaml_keys)
+    if m is None:
+        return cls()
+    given = {f: r.number(m, k, key, positive=True) for f, k in zip(fields, yaml_keys, strict=True)
+             if k in m}
+    return cls(**{f: v for f, v in given.items() if not math.isnan(v)})

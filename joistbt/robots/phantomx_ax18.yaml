@@ -50,3 +50,12 @@ servos:
   left_middle_femur:  {id: 16, direction: -1, offset_deg: 0}
   right_middle_tibia: {id: 17, direction: 1, offset_deg: 0}
   left_middle_tibia:  {id: 18, direction: -1, offset_deg: 0}
+# Torso box (m) and masses (kg): about 2.2 kg in all, as the report's robot with battery and L515.
+# mass_kg is the torso with battery, electronics, camera and the six coxa servos; each leg adds
+# its femur servo + bracket (coxa link), tibia servo + bracket (femur link) and the tibia.
+body: {length: 0.26, width: 0.14, thickness: 0.04, mass_kg: 1.20,
+       coxa_link_mass_kg: 0.065, femur_link_mass_kg: 0.065, tibia_link_mass_kg: 0.04}
+# Nominal stand: base_link 0.15 m above the floor puts the camera (0.20 m above base_link) at the
+# report's 0.35 m; each foot 0.13 m out from its coxa joint along the mount yaw. Sitting: the
+# body 0.035 m up (its bottom 0.015 m off the floor), feet 0.19 m out (femurs raised ~55 deg).
+stance: {height: 0.15, foot_radius: 0.13, sit_height: 0.035, sit_radius: 0.19}
