@@ -1,1 +1,17 @@
-"""joistbt.locomotion."""
+"""Locomotion: the hexapod's kinematics and every move as a time-parameterised joint trajectory.
+
+Nothing here knows py_trees, PyBullet or Dynamixel: a move turns "walk 0.3 m" or "climb
+the front legs over this joist" into a Motion, and MotionRunner plays it on a Backend.
+"""
+
+from joistbt.locomotion.geometry import RobotModel, load_robot
+from joistbt.locomotion.ik import BodyPose, KinematicsError, body_fk, body_ik, leg_fk, leg_ik
+from joistbt.locomotion.motion import Motion, concat
+from joistbt.locomotion.params import GaitParams, PoseParams
+from joistbt.locomotion.stance import sit_down, sit_pose, stand_pose, stand_up
+
+__all__ = [
+    "BodyPose", "GaitParams", "KinematicsError", "Motion", "PoseParams", "RobotModel",
+    "body_fk", "body_ik", "concat", "leg_fk", "leg_ik", "load_robot", "sit_down", "sit_pose",
+    "stand_pose", "stand_up",
+]

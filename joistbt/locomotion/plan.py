@@ -1,0 +1,157 @@
+"""Planner: builds a Motion phase by phase from body targets and foot paths in the plan frame.
+
+Every generator (stand, gait, body moves, climb) is a sequence of phases: the body
+moves smoothly from one pose to the next while standing feet stay put and lifted
+feet follow polylines. Each sample is solved by whole-body IK; a failure names the
+motion, the time, the leg and the joint.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from joistbt.locomotion.geometry import RobotModel
+from joistbt.locomotion.ik import KinematicsError, feet_in_body, joints_for_feet_in_body
+from joistbt.locomotion.motion import SAMPLE_DT, Motion
+
+
+def min_jerk(s: np.ndarray) -> np.ndarray:
+    """Smooth 0..1 profile with zero velocity and acceleration at both ends."""
+    s = np.clip(s, 0.0, 1.0)
+    return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+def rotations(rpy: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N, 3, 3) = Rz(yaw) Ry(pitch) Rx(roll) for rows (roll, pitch, yaw)."""
+    r, p, y = rpy[:, 0], rpy[:, 1], rpy[:, 2]
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    m = np.empty((len(rpy), 3, 3))
+    m[:, 0, 0], m[:, 0, 1], m[:, 0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+    m[:, 1, 0], m[:, 1, 1], m[:, 1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+    m[:, 2, 0], m[:, 2, 1], m[:, 2, 2] = -sp, cp * sr, cp * cr
+    return m
+
+
+def feet_to_link(body: np.ndarray, feet: np.ndarray) -> np.ndarray:
+    """Plan-frame feet (N, 6, 3) seen from base_link at body poses (N, 6)."""
+    rot = rotations(body[:, 3:6])
+    return np.einsum("nji,nlj->nli", rot, feet - body[:, None, :3])
+
+
+def feet_from_link(body: np.ndarray, feet_link: np.ndarray) -> np.ndarray:
+    """Inverse of feet_to_link."""
+    rot = rotations(body[:, 3:6])
+    return np.einsum("nij,nlj->nli", rot, feet_link) + body[:, None, :3]
+
+
+def polyline(points: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Points at arc-length fractions ``s`` (M,) along the polyline ``points`` (K, 3)."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    total = float(seg.sum())
+    if total < 1e-12:
+        return np.repeat(points[:1], len(s), axis=0)
+    cum = np.concatenate([[0.0], np.cumsum(seg)]) / total
+    return np.stack([np.interp(s, cum, points[:, k]) for k in range(3)], axis=1)
+
+
+class Planner:
+    """Accumulates samples of body (6,), feet (6, 3) and contacts in the plan frame."""
+
+    def __init__(self, robot: RobotModel, name: str, body: np.ndarray, feet: np.ndarray,
+                 start_joints: np.ndarray | None = None) -> None:
+        self.robot = robot
+        self.name = name
+        self.body = np.asarray(body, dtype=float).copy()
+        self.feet = np.asarray(feet, dtype=float).copy()
+        self._t: list[np.ndarray] = [np.zeros(1)]
+        self._b: list[np.ndarray] = [self.body[None].copy()]
+        self._f: list[np.ndarray] = [self.feet[None].copy()]
+        self._c: list[np.ndarray] = [np.ones((1, 6), dtype=bool)]
+        self._s: list[np.ndarray] = [np.full((1, 6), -1)]
+        self._q: list[np.ndarray | None] = [None if start_joints is None
+                                            else np.asarray(start_joints, float)[None]]
+        self._n = 1
+        self.time = 0.0
+
+    def move(self, duration: float, body: Sequence[float] | np.ndarray | None = None,
+             swings: Mapping[int, Sequence[Sequence[float]]] | None = None,
+             body_profile: str = "smooth") -> None:
+        """One phase of ``duration`` s: the body goes to ``body`` (6,) (None = stays), each leg
+        in ``swings`` lifts and follows the polyline from its foot through the given points,
+        landing on the last; the other feet stay where they are."""
+        n = max(1, math.ceil(duration / SAMPLE_DT - 1e-9))
+        tau = np.arange(1, n + 1) / n
+        target = self.body if body is None else np.asarray(body, dtype=float)
+        s_body = min_jerk(tau) if body_profile == "smooth" else tau
+        b = self.body + s_body[:, None] * (target - self.body)
+        f = np.repeat(self.feet[None], n, axis=0)
+        c = np.ones((n, 6), dtype=bool)
+        st = np.full((n, 6), -1)
+        for leg, pts in (swings or {}).items():
+            path = np.vstack([self.feet[leg][None], np.asarray(pts, dtype=float)])
+            f[:, leg] = polyline(path, min_jerk(tau))
+            c[:-1, leg] = False
+            st[:-1, leg] = self._n - 1
+        self._append(tau * duration, b, f, c, st, None)
+
+    def joint_move(self, duration: float, start: np.ndarray, target: np.ndarray) -> None:
+        """Joint-space phase from ``start`` to ``target`` (used when the start pose is not a
+        known stance); the body is held in place and the feet are recorded by FK."""
+        n = max(1, math.ceil(duration / SAMPLE_DT - 1e-9))
+        tau = np.arange(1, n + 1) / n
+        q = start + min_jerk(tau)[:, None] * (np.asarray(target) - start)
+        b = np.repeat(self.body[None], n, axis=0)
+        f = feet_from_link(b, feet_in_body(self.robot, q))
+        self._append(tau * duration, b, f, np.ones((n, 6), dtype=bool), np.full((n, 6), -1), q)
+
+    def hold(self, duration: float) -> None:
+        self.move(duration)
+
+    def _append(self, t: np.ndarray, b: np.ndarray, f: np.ndarray, c: np.ndarray,
+                st: np.ndarray, q: np.ndarray | None) -> None:
+        self._t.append(self.time + t)
+        self._b.append(b)
+        self._f.append(f)
+        self._c.append(c)
+        self._s.append(st)
+        self._q.append(q)
+        self.time += float(t[-1])
+        self._n += len(t)
+        self.body = b[-1].copy()
+        self.feet = f[-1].copy()
+
+    def build(self) -> Motion:
+        """Solve IK on every sample and return the Motion; KinematicsError names when and where."""
+        times = np.concatenate(self._t)
+        body = np.concatenate(self._b)
+        feet = np.concatenate(self._f)
+        parts = []
+        offset = 0
+        for q, bk in zip(self._q, self._b, strict=True):
+            n = len(bk)
+            if q is None:
+                sl = slice(offset, offset + n)
+                link = feet_to_link(body[sl], feet[sl])
+                try:
+                    q = joints_for_feet_in_body(self.robot, link)
+                except KinematicsError as exc:
+                    bad = _first_bad(self.robot, link)
+                    raise KinematicsError(
+                        exc.leg, exc.joint, f"{exc.args[0].split(': ', 1)[1]} "
+                        f"(in '{self.name}' at t={times[offset + bad]:.2f} s)") from None
+            parts.append(q)
+            offset += n
+        return Motion(self.name, times, np.concatenate(parts), body, feet,
+                      np.concatenate(self._c), np.concatenate(self._s), self.robot)
+
+
+def _first_bad(robot: RobotModel, link: np.ndarray) -> int:
+    for i in range(len(link)):
+        try:
+            joints_for_feet_in_body(robot, link[i])
+        except KinematicsError:
+            return i
+    return 0
