@@ -11,6 +11,7 @@ the odometry travelled since capture (the report's J - O). Knows nothing of py_t
 from __future__ import annotations
 
 import math
+import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -52,6 +53,7 @@ class PipelineStats:
     unpaired: int = 0
     detections: int = 0
     detect_time_s: float = 0.0
+    update_time_s: float = 0.0
     detections_log: list[Detection] = field(default_factory=list)
 
 
@@ -129,8 +131,13 @@ class PerceptionPipeline:
     # -- update -----------------------------------------------------------------------------
     def update(self) -> PerceptionState:
         """One control period's perception: cheap unless the backend has a new frame."""
-        import time
+        t0 = time.perf_counter()
+        try:
+            return self._update()
+        finally:
+            self.stats.update_time_s += time.perf_counter() - t0
 
+    def _update(self) -> PerceptionState:
         from joistbt.perception import compensate
 
         now = self.backend.now()

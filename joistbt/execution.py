@@ -1,0 +1,160 @@
+"""The tick loop: one control period is perception update and tree tick, runner step, advance.
+
+Safety lives here, outside any leaf: a backend fault (servo overload, overheating)
+halts the tree and holds every joint; the simulated-time limit stops a mission
+that never ends; Ctrl-C stops the tree, holds the robot and ends the run INVALID
+with the reason. Knows py_trees only through the tree's root.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import py_trees
+from py_trees.common import Status
+
+from joistbt.behaviours import keys
+from joistbt.behaviours.base import StatefulAction
+
+
+@dataclass
+class RunReport:
+    """How a mission run ended and what it cost."""
+
+    status: Status
+    outcome: str
+    reason: str
+    sim_time_s: float
+    wall_time_s: float
+    ticks: int
+    tick_wall_s: float  # wall time inside tree ticks (perception update included)
+    perception_wall_s: float  # of that, the perception pipeline's share
+    faults: list[str] = field(default_factory=list)
+
+    @property
+    def tick_overhead_s(self) -> float:
+        """Mean wall time of one tree tick without the perception work (the tree's own cost)."""
+        return (self.tick_wall_s - self.perception_wall_s) / self.ticks if self.ticks else 0.0
+
+
+def running_leaf(root: py_trees.behaviour.Behaviour) -> py_trees.behaviour.Behaviour | None:
+    """The deepest RUNNING leaf other than the every-tick perception update."""
+    found = None
+    for node in root.iterate():
+        if (node.status == Status.RUNNING and not node.children
+                and type(node).__name__ != "UpdatePerception"):
+            found = node
+    return found
+
+
+class MissionExecutor:
+    """Ticks a mission tree against a backend until it finishes, faults, times out or is stopped.
+
+    ``on_tick(executor)`` is called after every tick (recording, live status).
+    """
+
+    def __init__(self, root: py_trees.behaviour.Behaviour, context: Any, rate_hz: float = 25.0,
+                 time_limit_s: float = 600.0, settle_s: float = 1.0,
+                 on_tick: Callable[[MissionExecutor], None] | None = None) -> None:
+        if rate_hz <= 0:
+            raise ValueError(f"control rate must be positive, found {rate_hz}")
+        self.root = root
+        self.context = context
+        self.dt = 1.0 / rate_hz
+        self.time_limit_s = time_limit_s
+        self.settle_s = settle_s
+        self.on_tick = on_tick
+        self.ticks = 0
+        self.tick_wall_s = 0.0
+        self._setup_done = False
+        self.blackboard = py_trees.blackboard.Client(name="executor")
+        self.blackboard.register_key(key=keys.OUTCOME.key, access=py_trees.common.Access.READ)
+
+    def setup(self) -> None:
+        """Hand the context to every leaf (``tree.setup(context=...)``)."""
+        if not self._setup_done:
+            for node in self.root.iterate():
+                node.setup(context=self.context)
+            self._setup_done = True
+
+    def outcome(self, default: str) -> str:
+        if self.blackboard.exists(keys.OUTCOME.key):
+            value = self.blackboard.get(keys.OUTCOME.key)
+            if value:
+                return str(value)
+        return default
+
+    def run(self) -> RunReport:
+        """Tick until the root finishes; always leaves the robot standing still."""
+        self.setup()
+        backend, runner = self.context.backend, self.context.runner
+        t_start, wall_start = backend.now(), time.perf_counter()
+        status, reason, faults = Status.INVALID, "", []
+        try:
+            while True:
+                faults = [str(f) for f in backend.faults()]
+                if faults:
+                    self._halt()
+                    status, reason = Status.FAILURE, "backend fault: " + "; ".join(faults)
+                    break
+                w0 = time.perf_counter()
+                self.root.tick_once()
+                self.tick_wall_s += time.perf_counter() - w0
+                self.ticks += 1
+                if self.on_tick is not None:
+                    self.on_tick(self)
+                if self.root.status in (Status.SUCCESS, Status.FAILURE):
+                    status = self.root.status
+                    reason = "" if status == Status.SUCCESS else self._why_failed()
+                    break
+                if backend.now() - t_start > self.time_limit_s:
+                    self._halt()
+                    status, reason = Status.FAILURE, f"time limit {self.time_limit_s:.0f} s reached"
+                    break
+                runner.step()
+                backend.advance(self.dt)
+            self._settle()
+        except KeyboardInterrupt:
+            self.root.stop(Status.INVALID)
+            backend.hold()
+            status, reason = Status.INVALID, "interrupted (Ctrl-C): robot stopped and held"
+        default = "stopped" if status != Status.SUCCESS else "done"
+        stats = getattr(self.context.perception, "stats", None)
+        return RunReport(status=status, outcome=self.outcome(default), reason=reason,
+                         sim_time_s=backend.now() - t_start,
+                         wall_time_s=time.perf_counter() - wall_start, ticks=self.ticks,
+                         tick_wall_s=self.tick_wall_s,
+                         perception_wall_s=getattr(stats, "update_time_s", 0.0),
+                         faults=faults)
+
+    def _halt(self) -> None:
+        """Stop the tree (running moves halt) and hold every joint where it is."""
+        self.root.stop(Status.INVALID)
+        self.context.runner.halt()
+        self.context.backend.hold()
+
+    def _settle(self) -> None:
+        """Let a safe ending the runner still plays finish, then let the physics come to rest."""
+        backend, runner = self.context.backend, self.context.runner
+        if backend.faults():
+            backend.hold()
+            return
+        deadline = backend.now() + 10.0
+        while runner.busy and backend.now() < deadline:
+            runner.step()
+            backend.advance(self.dt)
+        end = backend.now() + self.settle_s
+        while backend.now() < end:
+            runner.step()
+            backend.advance(self.dt)
+
+    def _why_failed(self) -> str:
+        """The feedback of the leaf that failed last, e.g. 'perception stale: ...'."""
+        failed = [n for n in self.root.iterate()
+                  if n.status == Status.FAILURE and not n.children and n.feedback_message]
+        moves = [n for n in failed if isinstance(n, StatefulAction)]
+        pick = moves or failed
+        return f"{pick[-1].name}: {pick[-1].feedback_message}" if pick else "tree failed"

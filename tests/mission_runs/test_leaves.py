@@ -1,0 +1,425 @@
+"""Leaves and the tick loop against hand-made estimates and a scripted runner (no physics)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import py_trees
+import pytest
+from py_trees.common import Status
+
+from joistbt.backend import Fault
+from joistbt.behaviours import keys
+from joistbt.behaviours.actions import (
+    AlignYaw,
+    ApproachJoist,
+    SetOutcome,
+    Sidestep,
+    SidestepUntilClear,
+    Stop,
+    WalkStraight,
+)
+from joistbt.behaviours.conditions import (
+    GoalReached,
+    JoistClimbable,
+    JoistDetected,
+    JoistWithin,
+    PerceptionFresh,
+    YawAligned,
+)
+from joistbt.behaviours.context import MissionContext
+from joistbt.behaviours.pipeline import camera_distance, distance_along_x
+from joistbt.execution import MissionExecutor
+from joistbt.perception.camera import CameraMount
+from joistbt.pose import Pose2D, StampedPose
+
+
+@dataclass
+class Est:
+    """A joist estimate as perception hands it over (the contract's fields)."""
+
+    distance: float
+    yaw_deg: float = 0.0
+    height: float = 0.10
+    width: float | None = 0.04
+    stamp: float = 0.0
+    p0: tuple[float, float] = (0.0, 0.0)
+    p1: tuple[float, float] = (0.0, 0.0)
+
+    @property
+    def yaw(self) -> float:
+        return math.radians(self.yaw_deg)
+
+    @classmethod
+    def line(cls, distance: float, yaw_deg: float = 0.0, half_length: float = 0.4,
+             centre_y: float = 0.0, **kw) -> Est:
+        """Near edge at perpendicular distance ``distance``, rotated by yaw, centred at y."""
+        yaw = math.radians(yaw_deg)
+        n = (math.cos(yaw), math.sin(yaw))  # edge normal
+        t = (-math.sin(yaw), math.cos(yaw))  # along the edge
+        c = (distance * n[0] + centre_y * t[0], distance * n[1] + centre_y * t[1])
+        p0 = (c[0] - half_length * t[0], c[1] - half_length * t[1])
+        p1 = (c[0] + half_length * t[0], c[1] + half_length * t[1])
+        return cls(distance, yaw_deg, p0=p0, p1=p1, **kw)
+
+
+@dataclass
+class FakeMotion:
+    name: str
+    duration: float
+    args: tuple = ()
+
+
+@dataclass
+class FakeRunner:
+    """Plays a motion for ``duration / dt`` steps; records what it was asked to do."""
+
+    dt: float = 0.1
+    submitted: list[FakeMotion] = field(default_factory=list)
+    halts: int = 0
+    left: float = 0.0
+
+    @property
+    def busy(self) -> bool:
+        return self.left > 1e-9
+
+    def submit(self, motion: FakeMotion) -> None:
+        self.submitted.append(motion)
+        self.left = motion.duration
+
+    def halt(self) -> None:
+        if self.busy:
+            self.halts += 1
+            self.left = min(self.left, 0.2)
+
+    def step(self) -> None:
+        self.left = max(0.0, self.left - self.dt)
+
+
+class FakeMoves:
+    refusals = ("ClimbRefused", "KinematicsError")
+
+    def walk(self, d, stride):
+        return FakeMotion("walk", abs(d) / 0.1, (d, stride))
+
+    def turn(self, a):
+        return FakeMotion("turn", 1.0, (a,))
+
+    def sidestep(self, d):
+        return FakeMotion("sidestep", 1.0, (d,))
+
+    def front_reach(self):
+        return 0.212
+
+    def half_width(self):
+        return 0.23
+
+
+@dataclass
+class FakeBackend:
+    t: float = 0.0
+    fault_at: float | None = None
+    held: int = 0
+
+    def now(self):
+        return self.t
+
+    def advance(self, dt):
+        self.t += dt
+
+    def faults(self):
+        if self.fault_at is not None and self.t >= self.fault_at:
+            return [Fault(self.t, "overload", 7, "right_back_coxa")]
+        return []
+
+    def hold(self):
+        self.held += 1
+
+
+@dataclass
+class FakePerception:
+    """Writes nothing itself: the tests set the blackboard."""
+
+    stats: object = None
+
+
+def context(runner=None, backend=None) -> MissionContext:
+    return MissionContext(backend=backend or FakeBackend(), robot=None,
+                          runner=runner or FakeRunner(), perception=FakePerception(),
+                          moves=FakeMoves(), goal_x=1.5)
+
+
+@pytest.fixture(autouse=True)
+def clean_blackboard():
+    py_trees.blackboard.Blackboard.enable_activity_stream(maximum_size=10)
+    py_trees.blackboard.Blackboard.clear()
+    yield
+    py_trees.blackboard.Blackboard.clear()
+
+
+def put(**values) -> None:
+    board = py_trees.blackboard.Client(name="test")
+    for name, value in values.items():
+        key = {"joist": keys.JOIST, "age": keys.AGE, "paired": keys.PAIRED,
+               "paired_age": keys.PAIRED_AGE, "pose": keys.POSE, "stamp": keys.STAMP}[name]
+        board.register_key(key=key.key, access=py_trees.common.Access.WRITE)
+        board.set(key.key, value, overwrite=True)
+
+
+def tick(leaf, ctx=None) -> Status:
+    leaf.setup(context=ctx or context())
+    leaf.tick_once()
+    return leaf.status
+
+
+def test_camera_distance_is_measured_from_the_camera_not_the_body():
+    mount = CameraMount()
+    assert camera_distance(Est.line(0.80), mount) == pytest.approx(0.55)
+    # A joist yawed 45 deg through the point 0.8 m ahead: the camera (0.25 m ahead) is
+    # (0.8 - 0.25) * cos 45 from the line.
+    est = Est.line(0.80 * math.cos(math.radians(45)), 45)
+    assert camera_distance(est, mount) == pytest.approx(0.55 * math.cos(math.radians(45)))
+    assert distance_along_x(est) == pytest.approx(0.80)
+
+
+@pytest.mark.parametrize(("distance", "expected"), [(0.79, Status.SUCCESS),
+                                                    (0.80, Status.SUCCESS),
+                                                    (0.81, Status.FAILURE)])
+def test_joist_within_uses_the_reports_055_m_from_the_camera(distance, expected):
+    put(joist=Est.line(distance))
+    assert tick(JoistWithin(distance_m=0.55)) == expected
+
+
+def test_conditions_fail_without_an_estimate_and_say_so():
+    put(joist=None)
+    for leaf in (JoistDetected(), JoistWithin(), JoistClimbable(), YawAligned()):
+        assert tick(leaf) == Status.FAILURE
+        assert leaf.feedback_message == "no joist"
+
+
+@pytest.mark.parametrize(("height", "expected"), [(0.10, Status.SUCCESS),
+                                                  (0.139, Status.SUCCESS),
+                                                  (0.14, Status.FAILURE),
+                                                  (0.18, Status.FAILURE)])
+def test_joist_climbable_is_strictly_under_014_m(height, expected):
+    put(joist=Est.line(0.8, height=height))
+    assert tick(JoistClimbable()) == expected
+
+
+@pytest.mark.parametrize(("yaw", "expected"), [(2.9, Status.SUCCESS), (-3.0, Status.SUCCESS),
+                                               (-3.1, Status.FAILURE), (45.0, Status.FAILURE)])
+def test_yaw_aligned_tolerance(yaw, expected):
+    put(joist=Est.line(0.8, yaw))
+    assert tick(YawAligned(tolerance_deg=3.0)) == expected
+
+
+def test_perception_fresh_needs_pairing_and_age():
+    put(age=1.9, paired=True)
+    assert tick(PerceptionFresh(max_age_s=2.0)) == Status.SUCCESS
+    put(age=2.1, paired=True)
+    assert tick(PerceptionFresh(max_age_s=2.0)) == Status.FAILURE
+    put(age=0.1, paired=False)
+    leaf = PerceptionFresh()
+    assert tick(leaf) == Status.FAILURE
+    assert "not paired" in leaf.feedback_message
+
+
+def test_goal_reached_in_world_frame_from_odometry_anchored_at_the_start():
+    ctx = context()
+    ctx.start_pose = Pose2D(0.5, 0.0, 0.0)
+    put(pose=StampedPose(0.0, Pose2D(0.0, 0.0, 0.0)))
+    assert tick(GoalReached(), ctx) == Status.FAILURE  # world x 0.5 < 1.5
+    put(pose=StampedPose(1.0, Pose2D(1.01, 0.0, 0.0)))
+    assert tick(GoalReached(), ctx) == Status.SUCCESS  # world x 1.51
+    put(pose=StampedPose(1.0, Pose2D(0.9, 0.0, 0.0)))
+    assert tick(GoalReached(x_m=1.0), ctx) == Status.SUCCESS
+
+
+def test_walk_until_within_is_halted_by_the_condition_and_stops_the_robot():
+    runner = FakeRunner()
+    ctx = context(runner)
+    within, walk = JoistWithin(), WalkStraight()
+    root = py_trees.composites.Selector("walk until near", memory=False, children=[within, walk])
+    for node in root.iterate():
+        node.setup(context=ctx)
+    put(joist=Est.line(1.2), paired_age=0.5)
+    for _ in range(5):
+        root.tick_once()
+        runner.step()
+    assert walk.status == Status.RUNNING
+    assert runner.submitted[0].name == "walk" and runner.submitted[0].args == (1.0, 0.10)
+    put(joist=Est.line(0.78))
+    root.tick_once()
+    assert root.status == Status.SUCCESS
+    assert walk.status == Status.INVALID
+    assert runner.halts >= 1
+
+
+def test_walk_stops_when_perception_goes_stale():
+    runner = FakeRunner()
+    walk = WalkStraight(perception_timeout_s=4.0)
+    walk.setup(context=context(runner))
+    put(paired_age=1.0)
+    walk.tick_once()
+    assert walk.status == Status.RUNNING
+    put(paired_age=4.5)
+    walk.tick_once()
+    assert walk.status == Status.FAILURE
+    assert runner.halts >= 1
+    assert "perception stale" in walk.feedback_message
+
+
+def test_walk_refuses_to_start_blind():
+    runner = FakeRunner()
+    walk = WalkStraight()
+    walk.setup(context=context(runner))
+    put(paired_age=math.inf)
+    walk.tick_once()
+    assert walk.status == Status.FAILURE and runner.submitted == []
+
+
+def test_walk_of_a_given_distance_in_chunks_then_success():
+    runner = FakeRunner(dt=0.5)
+    walk = WalkStraight(distance_m=1.5)
+    walk.setup(context=context(runner))
+    put(paired_age=0.2)
+    for _ in range(60):
+        walk.tick_once()
+        if walk.status != Status.RUNNING:
+            break
+        runner.step()
+    assert walk.status == Status.SUCCESS
+    assert [m.args[0] for m in runner.submitted] == [1.0, 0.5]
+
+
+def test_approach_walks_until_front_feet_are_stop_distance_from_the_joist():
+    runner = FakeRunner()
+    put(joist=Est.line(0.80))
+    assert tick(ApproachJoist(stop_distance_m=0.05), context(runner)) == Status.RUNNING
+    assert runner.submitted[0].args[0] == pytest.approx(0.80 - 0.212 - 0.05)
+
+
+def test_align_yaw_turns_by_the_signed_yaw():
+    runner = FakeRunner()
+    put(joist=Est.line(0.5, -41.5))
+    assert tick(AlignYaw(), context(runner)) == Status.RUNNING
+    assert runner.submitted[0].args[0] == pytest.approx(math.radians(-41.5))
+    runner2 = FakeRunner()
+    put(joist=Est.line(0.5, 2.0))
+    assert tick(AlignYaw(), context(runner2)) == Status.SUCCESS and runner2.submitted == []
+
+
+def test_sidestep_auto_takes_the_shorter_way_past_the_end():
+    runner = FakeRunner()
+    put(joist=Est.line(0.8, centre_y=0.2))  # joist extends more to the left: go right
+    assert tick(Sidestep(distance_m=0.5), context(runner)) == Status.RUNNING
+    assert runner.submitted[0].args[0] == pytest.approx(-0.5)
+    runner = FakeRunner()
+    put(joist=Est.line(0.8))  # centred: the report went left
+    tick(Sidestep(distance_m=0.5), context(runner))
+    assert runner.submitted[0].args[0] == pytest.approx(0.5)
+
+
+def test_sidestep_until_clear_waits_for_a_fresh_frame_and_steps_again():
+    runner, backend = FakeRunner(dt=0.5), FakeBackend()
+    ctx = context(runner, backend)
+    leaf = SidestepUntilClear(margin_m=0.15)
+    leaf.setup(context=ctx)
+    put(joist=Est.line(0.8, half_length=0.415), stamp=0.0)
+    leaf.tick_once()
+    first = runner.submitted[0].args[0]
+    assert first == pytest.approx(0.415 + 0.23 + 0.15 + 0.02)
+    # the move ends; frames captured before the end do not count
+    for _ in range(3):
+        runner.step()
+        backend.advance(0.5)
+        leaf.tick_once()
+    assert leaf.status == Status.RUNNING and "waiting" in leaf.feedback_message
+    # a fresh frame shows the joist still 0.1 m into the corridor (it was longer than seen)
+    put(joist=Est.line(0.8, half_length=0.1, centre_y=-0.38 + 0.1 - 0.1), stamp=backend.t + 0.1)
+    backend.advance(0.2)
+    leaf.tick_once()
+    assert len(runner.submitted) == 2
+    assert runner.submitted[1].args[0] == pytest.approx(-0.28 + 0.38 + 0.02, abs=1e-6)
+    for _ in range(3):
+        runner.step()
+        backend.advance(0.5)
+        leaf.tick_once()
+    put(joist=None, stamp=backend.t + 0.1)
+    backend.advance(0.2)
+    leaf.tick_once()
+    assert leaf.status == Status.SUCCESS
+
+
+def test_set_outcome_writes_the_key():
+    ctx = context()
+    assert tick(SetOutcome(outcome="climbed"), ctx) == Status.SUCCESS
+    assert py_trees.blackboard.Blackboard.get(keys.OUTCOME.key) == "climbed"
+    assert ctx.outcomes == ["climbed"]
+
+
+def test_stop_halts_and_waits_for_the_robot_to_stand_still():
+    runner = FakeRunner()
+    runner.submit(FakeMotion("walk", 5.0))
+    stop = Stop()
+    stop.setup(context=context(runner))
+    stop.tick_once()
+    assert runner.halts == 1 and stop.status == Status.RUNNING
+    runner.step()
+    runner.step()
+    stop.tick_once()
+    assert stop.status == Status.SUCCESS
+
+
+def _walk_tree():
+    return py_trees.composites.Sequence("mission", memory=True, children=[
+        WalkStraight(distance_m=5.0), SetOutcome(outcome="walked")])
+
+
+def test_executor_runs_to_success_and_reads_the_outcome():
+    runner, backend = FakeRunner(dt=0.04), FakeBackend()
+    put(paired_age=0.1)
+    report = MissionExecutor(_walk_tree(), context(runner, backend), rate_hz=25,
+                             settle_s=0.0).run()
+    assert report.status == Status.SUCCESS and report.outcome == "walked"
+    assert report.sim_time_s == pytest.approx(50.0, abs=0.2)
+
+
+def test_servo_fault_halts_the_tree_and_holds_the_robot():
+    runner, backend = FakeRunner(dt=0.04), FakeBackend(fault_at=2.0)
+    put(paired_age=0.1)
+    root = _walk_tree()
+    report = MissionExecutor(root, context(runner, backend), rate_hz=25).run()
+    assert report.status == Status.FAILURE and report.outcome == "stopped"
+    assert report.reason == "backend fault: servo 7 (right_back_coxa): overload"
+    assert backend.held >= 1 and runner.halts >= 1
+    assert all(n.status == Status.INVALID for n in root.iterate())
+    assert report.sim_time_s == pytest.approx(2.0, abs=0.05)
+
+
+def test_ctrl_c_stops_the_robot_and_ends_invalid():
+    runner, backend = FakeRunner(dt=0.04), FakeBackend()
+    put(paired_age=0.1)
+    calls = {"n": 0}
+
+    def interrupt(executor):
+        calls["n"] += 1
+        if calls["n"] == 30:
+            raise KeyboardInterrupt
+
+    report = MissionExecutor(_walk_tree(), context(runner, backend), rate_hz=25,
+                             on_tick=interrupt).run()
+    assert report.status == Status.INVALID
+    assert report.reason.startswith("interrupted (Ctrl-C)")
+    assert runner.halts == 1 and backend.held == 1
+
+
+def test_time_limit_stops_a_mission_that_never_ends():
+    runner, backend = FakeRunner(dt=0.04), FakeBackend()
+    put(paired_age=0.1)
+    root = WalkStraight()  # endless
+    report = MissionExecutor(root, context(runner, backend), rate_hz=25, time_limit_s=3.0,
+                             settle_s=0.0).run()
+    assert report.status == Status.FAILURE and report.reason == "time limit 3 s reached"
+    assert runner.halts >= 1
