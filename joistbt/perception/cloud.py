@@ -1,0 +1,51 @@
+"""Stage 1: a depth image to points in ``base_footprint`` (vectorised, no per-pixel Python).
+
+Each pixel's ray (optical z = 1, so depth scales it directly) is cached per
+intrinsics; invalid depth (0, NaN, inf, outside the sensor's range) is dropped.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from joistbt.perception.camera import (
+    L515_MAX_RANGE_M,
+    L515_MIN_RANGE_M,
+    CameraIntrinsics,
+    DepthFrame,
+)
+
+
+@lru_cache(maxsize=8)
+def _rays(intr: CameraIntrinsics) -> np.ndarray:
+    """(H*W, 3) float32 optical-frame rays with z = 1, row-major like the depth image."""
+    u = (np.arange(intr.width, dtype=np.float64) - intr.cx) / intr.fx
+    v = (np.arange(intr.height, dtype=np.float64) - intr.cy) / intr.fy
+    rays = np.empty((intr.height, intr.width, 3), dtype=np.float32)
+    rays[..., 0] = u[None, :]
+    rays[..., 1] = v[:, None]
+    rays[..., 2] = 1.0
+    rays.flags.writeable = False
+    return rays.reshape(-1, 3)
+
+
+def depth_to_points(frame: DepthFrame, min_range: float = L515_MIN_RANGE_M,
+                    max_range: float = L515_MAX_RANGE_M) -> np.ndarray:
+    """(N, 3) float32 points in ``base_footprint`` from ``frame`` (uses ``frame.camera_pose``)."""
+    intr = frame.intrinsics
+    depth = np.asarray(frame.depth)
+    if depth.shape != (intr.height, intr.width):
+        raise ValueError(f"depth image of shape {depth.shape} does not match the intrinsics "
+                         f"({intr.height}, {intr.width})")
+    pose = np.asarray(frame.camera_pose, dtype=np.float64)
+    if pose.shape != (4, 4):
+        raise ValueError(f"camera_pose must be a 4x4 matrix, found shape {pose.shape}")
+    d = depth.reshape(-1).astype(np.float32, copy=False)
+    with np.errstate(invalid="ignore"):
+        keep = np.flatnonzero((d >= min_range) & (d <= max_range))  # NaN compares False
+    rot = pose[:3, :3].T.astype(np.float32)
+    pts = (_rays(intr)[keep] * d[keep, None]) @ rot
+    pts += pose[:3, 3].astype(np.float32)
+    return pts

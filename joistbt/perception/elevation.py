@@ -1,0 +1,213 @@
+"""Stage 2: the elevation grid (a top-down height image) and the fused, rolling ``ElevationMap``.
+
+A grid's row 0 is the far edge and column 0 the left (+Y) edge, so the array
+reads as a picture with the camera at the bottom middle, as in the report.
+A cell's height is the *mean* of its points: depth noise averages out (a
+per-cell max is biased up by about two sigmas, i.e. 5-10 mm here), and it
+is one ``bincount``. Cells with no points are NaN; points below the floor by
+more than ``floor_tolerance`` are the report's reflections (Figure 2.7), not
+surfaces, and are dropped so they cannot become edges.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from joistbt.pose import Pose2D
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """Where a grid lies in ``base_footprint``: near edge ``x_near`` (the camera's ground
+    projection), ``forward`` x ``lateral`` (m) centred on y = 0, cells of ``resolution`` (m),
+    heights kept in [-``floor_tolerance``, ``max_height``] (m)."""
+
+    x_near: float = 0.25
+    forward: float = 1.0
+    lateral: float = 1.2
+    max_height: float = 0.4
+    resolution: float = 0.01
+    floor_tolerance: float = 0.02
+
+    @property
+    def rows(self) -> int:
+        return max(1, round(self.forward / self.resolution))
+
+    @property
+    def cols(self) -> int:
+        return max(1, round(self.lateral / self.resolution))
+
+    @property
+    def x_far(self) -> float:
+        return self.x_near + self.rows * self.resolution
+
+    @property
+    def y_left(self) -> float:
+        return self.cols * self.resolution / 2.0
+
+    def cell_to_xy(self, row: np.ndarray, col: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``base_footprint`` (x, y) of (fractional) cell coordinates; integers are centres."""
+        r = np.asarray(row, dtype=float)
+        c = np.asarray(col, dtype=float)
+        return self.x_far - (r + 0.5) * self.resolution, self.y_left - (c + 0.5) * self.resolution
+
+    def xy_to_cell(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Fractional (row, col) of ``base_footprint`` points; the inverse of ``cell_to_xy``."""
+        return ((self.x_far - np.asarray(x, dtype=float)) / self.resolution - 0.5,
+                (self.y_left - np.asarray(y, dtype=float)) / self.resolution - 0.5)
+
+    def camera_cell(self) -> tuple[float, float]:
+        """Fractional (row, col) of the camera's ground projection (bottom middle)."""
+        r, c = self.xy_to_cell(np.array(self.x_near), np.array(0.0))
+        return float(r), float(c)
+
+
+@dataclass(frozen=True)
+class ElevationGrid:
+    """Heights (m, float32, NaN = unknown) on the cells of ``spec``, ``(rows, cols)``."""
+
+    spec: GridSpec
+    heights: np.ndarray
+
+
+def grid_from_points(points: np.ndarray, spec: GridSpec) -> ElevationGrid:
+    """Mean height per cell of the points inside the crop of ``spec``; NaN where none fell.
+
+    ``points`` is (N, 3) in ``base_footprint``; NaN or inf rows are ignored.
+    """
+    pts = np.asarray(points)
+    rows, cols = spec.rows, spec.cols
+    inv = 1.0 / spec.resolution
+    z_lo = -spec.floor_tolerance
+    z_span = spec.max_height - z_lo
+    # One affine map to (row + 1, col + 1, z-bin + 1); truncation then equals floor for the
+    # cells in range, and anything outside (or NaN, which casts to INT_MIN) fails one unsigned
+    # comparison per axis.
+    a = np.array([[-inv, 0.0, 0.0], [0.0, -inv, 0.0], [0.0, 0.0, 1.0 / z_span]], dtype=pts.dtype)
+    b = np.array([spec.x_far * inv + 1.0, spec.y_left * inv + 1.0, 1.0 - z_lo / z_span],
+                 dtype=pts.dtype)
+    q = pts @ a.T
+    q += b
+    with np.errstate(invalid="ignore"):
+        qi = q.astype(np.int32)
+    qi -= 1
+    qu = qi.view(np.uint32)
+    keep = (qu[:, 0] < rows) & (qu[:, 1] < cols) & (qu[:, 2] < 1)
+    sel = np.flatnonzero(keep)
+    cell = qi[sel, 0] * cols + qi[sel, 1]
+    z = pts[sel, 2]
+    total = np.bincount(cell, weights=z, minlength=rows * cols)
+    count = np.bincount(cell, minlength=rows * cols)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        heights = (total / count).astype(np.float32)
+    return ElevationGrid(spec, heights.reshape(rows, cols))
+
+
+class ElevationMap:
+    """Successive frames fused in the world frame with their odometry poses, cropped on demand.
+
+    What SSL-SLAM's global map gave the report: cells seen from afar stay known
+    when the robot is close and the camera no longer sees them. Memory is
+    fixed: a ``size`` x ``size`` m ring buffer that re-centres on the robot as
+    it moves, clearing cells that scroll out, so it never grows with mission
+    length. Each cell keeps a running mean whose weight is capped at
+    ``max_weight`` points, so newer observations can overwrite older ones.
+    """
+
+    def __init__(self, size: float = 4.0, resolution: float = 0.01,
+                 floor_tolerance: float = 0.02, max_height: float = 0.4,
+                 max_weight: float = 200.0) -> None:
+        if size <= 0 or resolution <= 0:
+            raise ValueError(f"ElevationMap needs size > 0 and resolution > 0, found "
+                             f"size={size}, resolution={resolution}")
+        self.resolution = resolution
+        self.n = max(2, round(size / resolution))
+        self.floor_tolerance = floor_tolerance
+        self.max_height = max_height
+        self.max_weight = max_weight
+        self._sum = np.zeros(self.n * self.n, dtype=np.float64)
+        self._count = np.zeros(self.n * self.n, dtype=np.float64)
+        self._origin: tuple[int, int] | None = None  # global index of the window's lower corner
+
+    @property
+    def nbytes(self) -> int:
+        """Memory held by the map's layers (constant for its lifetime)."""
+        return self._sum.nbytes + self._count.nbytes
+
+    def _recentre(self, pose: Pose2D) -> None:
+        half = self.n // 2
+        new = (math.floor(pose.x / self.resolution) - half,
+               math.floor(pose.y / self.resolution) - half)
+        if self._origin is None:
+            self._origin = new
+            return
+        s = self._sum.reshape(self.n, self.n)
+        c = self._count.reshape(self.n, self.n)
+        for axis in (0, 1):
+            old_o, new_o = self._origin[axis], new[axis]
+            if old_o == new_o:
+                continue
+            if abs(new_o - old_o) >= self.n:
+                s[...] = 0.0
+                c[...] = 0.0
+                break
+            lo, hi = (old_o, new_o) if new_o > old_o else (new_o + self.n, old_o + self.n)
+            # the global indices leaving share their slots with those entering
+            gone = np.arange(lo, hi) % self.n
+            if axis == 0:
+                s[gone, :] = 0.0
+                c[gone, :] = 0.0
+            else:
+                s[:, gone] = 0.0
+                c[:, gone] = 0.0
+        self._origin = new
+
+    def _slots(self, xw: np.ndarray, yw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Flat ring-buffer slot of world points and whether each lies inside the window."""
+        assert self._origin is not None
+        with np.errstate(invalid="ignore"):
+            gi = np.floor(xw / self.resolution)
+            gj = np.floor(yw / self.resolution)
+            di = gi - self._origin[0]
+            dj = gj - self._origin[1]
+            inside = (di >= 0) & (di < self.n) & (dj >= 0) & (dj < self.n)
+        gi = np.where(inside, gi, 0).astype(np.int64) % self.n
+        gj = np.where(inside, gj, 0).astype(np.int64) % self.n
+        return gi * self.n + gj, inside
+
+    def integrate(self, points: np.ndarray, pose: Pose2D) -> None:
+        """Add one cloud (N, 3, ``base_footprint`` at capture) taken at world ``pose``."""
+        pts = np.asarray(points, dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[1] != 3:
+            raise ValueError(f"points must be an (N, 3) array, found shape {pts.shape}")
+        self._recentre(pose)
+        z = pts[:, 2]
+        with np.errstate(invalid="ignore"):
+            ok = (z >= -self.floor_tolerance) & (z <= self.max_height)
+        xy = pose.apply(pts[ok, :2])
+        slot, inside = self._slots(xy[:, 0], xy[:, 1])
+        slot, z = slot[inside], z[ok][inside]
+        size = self.n * self.n
+        self._sum += np.bincount(slot, weights=z, minlength=size)
+        self._count += np.bincount(slot, minlength=size)
+        over = self._count > self.max_weight
+        if over.any():
+            self._sum[over] *= self.max_weight / self._count[over]
+            self._count[over] = self.max_weight
+
+    def crop(self, pose: Pose2D, spec: GridSpec) -> ElevationGrid:
+        """The map seen from ``base_footprint`` at world ``pose``, on the cells of ``spec``."""
+        rows, cols = spec.rows, spec.cols
+        if self._origin is None:
+            return ElevationGrid(spec, np.full((rows, cols), np.nan, dtype=np.float32))
+        r, c = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
+        x, y = spec.cell_to_xy(r.ravel(), c.ravel())
+        xy = pose.apply(np.column_stack([x, y]))
+        slot, inside = self._slots(xy[:, 0], xy[:, 1])
+        cnt = np.where(inside, self._count[slot], 0.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            h = np.where(cnt > 0, self._sum[slot] / cnt, np.nan)
+        return ElevationGrid(spec, h.astype(np.float32).reshape(rows, cols))

@@ -1,0 +1,141 @@
+"""Stage 3: filling the grid's unknown (NaN) cells, two ways, measured against each other.
+
+``fill_telea`` is the report's: OpenCV's fast-marching inpainting (Telea 2004).
+It diffuses the joist's top into the occlusion shadow behind it, which is why
+the report's Table 2.3 reads a 4 cm joist as 8-13 cm wide. ``fill_occlusion``
+knows where the camera is: it walks each unknown run along the ray from the
+camera's ground projection and fills it with the *lower* of the two known
+cells that bound it (a min-fill, as ANYbotics' perceptive-locomotion filters
+do), so a shadow behind a raised edge takes the floor behind it and the back
+edge stays where it is. Neither ever assumes that unknown means floor.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+from joistbt.perception.elevation import ElevationGrid, GridSpec
+
+FILL_METHODS = ("occlusion", "telea")
+
+
+def fill_telea(grid: ElevationGrid, radius_cells: float = 3.0) -> np.ndarray:
+    """Telea inpainting of the NaN cells; heights in, heights out (m, float32)."""
+    return _telea(grid.heights, radius_cells)
+
+
+def _telea(heights: np.ndarray, radius_cells: float) -> np.ndarray:
+    h = np.asarray(heights, dtype=np.float32)
+    unknown = np.isnan(h)
+    if not unknown.any():
+        return h.copy()
+    if unknown.all():
+        return np.zeros_like(h)
+    # Millimetres, because OpenCV's float Telea has had a rounding term in pixel-value units
+    # (metres would round every fill to whole metres); a one-cell replicated border, because
+    # the image's own border cells are filled wrongly.
+    mm = np.where(unknown, 0.0, h * 1000.0).astype(np.float32)
+    mm = cv2.copyMakeBorder(mm, 1, 1, 1, 1, cv2.BORDER_REPLICATE)
+    mask = cv2.copyMakeBorder(unknown.astype(np.uint8), 1, 1, 1, 1, cv2.BORDER_REPLICATE)
+    out = cv2.inpaint(mm, mask, float(radius_cells), cv2.INPAINT_TELEA)
+    return (out[1:-1, 1:-1] / 1000.0).astype(np.float32)
+
+
+@lru_cache(maxsize=8)
+def _ray_steps(spec: GridSpec) -> tuple[np.ndarray, np.ndarray, int]:
+    """For each cell, the next cell outward and inward along its ray from the camera.
+
+    Returned as flat indices with ``rows * cols`` as the "off the grid" sentinel,
+    plus the number of pointer-doubling rounds that cover the longest ray.
+    """
+    rows, cols = spec.rows, spec.cols
+    rc, cc = spec.camera_cell()
+    r, c = np.meshgrid(np.arange(rows, dtype=float), np.arange(cols, dtype=float), indexing="ij")
+    dr, dc = r - rc, c - cc
+    norm = np.hypot(dr, dc)
+    norm[norm == 0] = 1.0
+    ur, uc = dr / norm, dc / norm
+    sentinel = rows * cols
+
+    def step(sign: float) -> np.ndarray:
+        nr = np.rint(r + sign * ur).astype(np.int64)
+        nc = np.rint(c + sign * uc).astype(np.int64)
+        ok = (nr >= 0) & (nr < rows) & (nc >= 0) & (nc < cols)
+        nxt = np.where(ok, nr * cols + nc, sentinel).ravel()
+        return np.append(nxt, sentinel)
+
+    rounds = max(1, math.ceil(math.log2(rows + cols + 2)))
+    out_, in_ = step(1.0), step(-1.0)
+    out_.flags.writeable = False
+    in_.flags.writeable = False
+    return out_, in_, rounds
+
+
+@lru_cache(maxsize=8)
+def _column_steps(spec: GridSpec) -> np.ndarray:
+    """For each cell, the cell one row farther from the camera (sentinel past the far edge)."""
+    rows, cols = spec.rows, spec.cols
+    idx = np.arange(rows * cols).reshape(rows, cols)
+    nxt = np.where(idx >= cols, idx - cols, rows * cols).ravel()
+    out = np.append(nxt, rows * cols)
+    out.flags.writeable = False
+    return out
+
+
+def _first_known(known_idx: np.ndarray, nxt: np.ndarray, rounds: int) -> np.ndarray:
+    """Per cell, the first known cell met following ``nxt`` (itself if known); -1 if none.
+
+    Pointer doubling: after round k, ``f`` looks 2**k steps ahead, so the whole
+    grid is done in log2(ray length) vectorised gathers.
+    """
+    f = known_idx
+    p = nxt
+    for _ in range(rounds):
+        f = np.where(f >= 0, f, f[p])
+        p = p[p]
+    return f
+
+
+def fill_occlusion(grid: ElevationGrid) -> np.ndarray:
+    """Occlusion-aware min-fill along camera rays (m, float32); Telea for cells no ray bounds."""
+    h = np.asarray(grid.heights, dtype=np.float32)
+    unknown = np.isnan(h)
+    if not unknown.any():
+        return h.copy()
+    if unknown.all():
+        return np.zeros_like(h)
+    outward, inward, rounds = _ray_steps(grid.spec)
+    flat = h.ravel()
+    n = flat.size
+    known_idx = np.append(np.where(unknown.ravel(), -1, np.arange(n)), -1)
+    far = _first_known(known_idx, outward, rounds)[:n]
+    near = _first_known(known_idx, inward, rounds)[:n]
+    vals = np.append(flat, np.nan)
+    far_v = vals[far]  # index -1 reads the NaN sentinel
+    near_v = vals[near]
+    with np.errstate(invalid="ignore"):
+        filled = np.fmin(far_v, near_v)  # NaN only where neither side is known
+    out = np.where(unknown.ravel(), filled, flat)
+    left = np.isnan(out)
+    if left.any():
+        # Cells whose ray leaves the grid before meeting a known cell (outside the field of
+        # view, beside the camera): take the first known cell straight ahead of them.
+        ahead = _first_known(known_idx, _column_steps(grid.spec), rounds)[:n]
+        out[left] = vals[ahead[left]]
+    out = out.reshape(h.shape).astype(np.float32)
+    if np.isnan(out).any():  # whole columns unknown: nothing but diffusion is left
+        out = _telea(out, 3.0)
+    return out
+
+
+def fill_nan(grid: ElevationGrid, method: str = "occlusion") -> np.ndarray:
+    """The grid's heights with every NaN filled by ``method`` (one of ``FILL_METHODS``)."""
+    if method == "occlusion":
+        return fill_occlusion(grid)
+    if method == "telea":
+        return fill_telea(grid)
+    raise ValueError(f"unknown fill method {method!r}; expected one of {', '.join(FILL_METHODS)}")

@@ -1,0 +1,297 @@
+"""Stage 5: the closest joist from the grid's lines, and moving an estimate by odometry.
+
+``JoistDetector`` runs the whole pipeline (points -> grid -> fill -> lines ->
+estimate); ``analyse`` keeps every intermediate for figures and tests, and
+``detect`` returns only the ``JoistEstimate``. ``compensate`` is the report's
+J - O latency fix done as a rigid 2-D transform, so turning is handled too.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from joistbt.perception.camera import DepthFrame
+from joistbt.perception.cloud import depth_to_points
+from joistbt.perception.elevation import ElevationGrid, ElevationMap, GridSpec, grid_from_points
+from joistbt.perception.fill import FILL_METHODS, fill_nan
+from joistbt.perception.lines import (
+    EdgeDrawingLines,
+    EdgeDrawingSettings,
+    cross_profiles,
+    height_image,
+    merge_duplicates,
+)
+from joistbt.pose import Pose2D
+
+
+def wrap_half_turn(a: float) -> float:
+    """An undirected line's angle in (-pi/2, pi/2]."""
+    w = math.remainder(a, math.pi)
+    return math.pi / 2.0 if w <= -math.pi / 2.0 else w
+
+
+@dataclass(frozen=True)
+class JoistEstimate:
+    """The closest joist's near edge in ``base_footprint`` at ``stamp`` (s).
+
+    ``distance`` (m) is the perpendicular distance from the origin to the near
+    edge's line; ``yaw`` (rad) the joist's yaw, 0 when its long axis is
+    perpendicular to the heading, CCW positive, in (-pi/2, pi/2];
+    ``height`` (m) its top above the floor; ``width`` (m) from the front and
+    back edges, or None when the back edge was not seen; ``p0``, ``p1`` the
+    near edge's end points (x, y), ``p0`` the left one (larger y).
+    """
+
+    distance: float
+    yaw: float
+    height: float
+    width: float | None
+    p0: tuple[float, float]
+    p1: tuple[float, float]
+    stamp: float = 0.0
+
+    @property
+    def yaw_deg(self) -> float:
+        return math.degrees(self.yaw)
+
+    @classmethod
+    def from_edge(cls, p0: np.ndarray, p1: np.ndarray, height: float, width: float | None,
+                  stamp: float = 0.0) -> JoistEstimate:
+        """An estimate whose distance and yaw follow from the near edge's end points."""
+        a, b = np.asarray(p0, dtype=float), np.asarray(p1, dtype=float)
+        if (b[1], b[0]) > (a[1], a[0]):
+            a, b = b, a
+        d = b - a
+        length = float(np.hypot(*d))
+        if length == 0.0:
+            raise ValueError("a joist edge needs two distinct end points")
+        distance = abs(float(a[0] * d[1] - a[1] * d[0])) / length
+        yaw = wrap_half_turn(math.atan2(-d[0], d[1]))
+        return cls(distance, yaw, float(height), None if width is None else float(width),
+                   (float(a[0]), float(a[1])), (float(b[0]), float(b[1])), float(stamp))
+
+
+def compensate(est: JoistEstimate, pose_at_capture: Pose2D, pose_now: Pose2D) -> JoistEstimate:
+    """``est`` moved into ``base_footprint`` at ``pose_now`` (both poses in one odometry frame)."""
+    now_in_capture = pose_now.relative_to(pose_at_capture)
+    to_now = now_in_capture.inverse()
+    p = to_now.apply(np.array([est.p0, est.p1]))
+    return JoistEstimate.from_edge(p[0], p[1], est.height, est.width, est.stamp)
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """The detector's settings; the defaults are the report's (DESIGN.md section 4).
+
+    The crop starts at the camera's ground projection ``camera_x`` and spans
+    ``forward`` x ``lateral`` x ``max_height`` (m) on cells of ``resolution``;
+    a line is a joist edge when the stripe of ``stripe_cells`` on its higher
+    side averages at least ``min_line_height`` and rises ``min_step`` above
+    the other side, and at least ``min_seen`` of the stripe was observed.
+    ``fill`` is ``"occlusion"`` (default, measured better in docs/perception.md)
+    or ``"telea"`` (the report's).
+    """
+
+    forward: float = 1.0
+    lateral: float = 1.2
+    max_height: float = 0.4
+    camera_x: float = 0.25
+    resolution: float = 0.01
+    min_line_height: float = 0.05
+    min_step: float = 0.03
+    stripe_cells: int = 2
+    fill: str = "occlusion"
+    floor_tolerance: float = 0.02
+    merge_angle_deg: float = 5.0
+    merge_offset_cells: float = 2.0
+    width_parallel_deg: float = 6.0
+    max_width: float = 0.15
+    min_seen: float = 0.3
+    edge_drawing: EdgeDrawingSettings = field(default_factory=EdgeDrawingSettings)
+
+    def __post_init__(self) -> None:
+        for name in ("forward", "lateral", "max_height", "resolution", "max_width"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"DetectorConfig.{name} must be > 0, found {getattr(self, name)}")
+        if self.fill not in FILL_METHODS:
+            raise ValueError(f"DetectorConfig.fill must be one of {', '.join(FILL_METHODS)}, "
+                             f"found {self.fill!r}")
+
+    def grid_spec(self) -> GridSpec:
+        return GridSpec(self.camera_x, self.forward, self.lateral, self.max_height,
+                        self.resolution, self.floor_tolerance)
+
+
+@dataclass(frozen=True)
+class EdgeLine:
+    """One merged line in ``base_footprint``: its two sides' heights and what the filter said.
+
+    ``front`` is true when its higher side is away from the robot (a near
+    edge); ``kept`` when it passed the height filter; ``top`` the height just
+    behind it on the higher side.
+    """
+
+    p0: tuple[float, float]
+    p1: tuple[float, float]
+    low: float
+    high: float
+    top: float
+    front: bool
+    kept: bool
+    offset: float  # perpendicular distance from the origin (m)
+    normal: tuple[float, float]  # unit normal pointing away from the origin
+
+    def segment_distance(self) -> float:
+        """Distance from the origin to the nearest point of the segment (m)."""
+        a, b = np.array(self.p0), np.array(self.p1)
+        d = b - a
+        t = float(np.clip(-(a @ d) / max(d @ d, 1e-12), 0.0, 1.0))
+        return float(np.hypot(*(a + t * d)))
+
+
+@dataclass(frozen=True)
+class DetectionResult:
+    """Every intermediate of one run: raw grid, filled heights, 8-bit image, lines, estimate."""
+
+    grid: ElevationGrid
+    filled: np.ndarray
+    image: np.ndarray
+    segments_px: np.ndarray  # merged ED segments (col0, row0, col1, row1)
+    lines: tuple[EdgeLine, ...]
+    estimate: JoistEstimate | None
+    guard_tripped: bool
+
+
+class JoistDetector:
+    """The report's three-stage joist detector, from points, a depth frame or a fused map."""
+
+    def __init__(self, config: DetectorConfig | None = None) -> None:
+        self.config = config or DetectorConfig()
+        self.spec = self.config.grid_spec()
+        self.edges = EdgeDrawingLines(self.config.edge_drawing)
+
+    # --- entry points -------------------------------------------------------------------
+    def detect(self, points: np.ndarray, stamp: float = 0.0) -> JoistEstimate | None:
+        """The closest joist in ``points`` ((N, 3) in ``base_footprint``, NaN rows allowed)."""
+        return self.analyse(points, stamp).estimate
+
+    def detect_frame(self, frame: DepthFrame) -> JoistEstimate | None:
+        """The closest joist in one depth frame; the estimate carries ``frame.stamp``."""
+        return self.detect(depth_to_points(frame), frame.stamp)
+
+    def detect_grid(self, grid: ElevationGrid, stamp: float = 0.0) -> JoistEstimate | None:
+        """The closest joist on an elevation grid (e.g. an ``ElevationMap`` crop)."""
+        return self.analyse_grid(grid, stamp).estimate
+
+    def detect_map(self, elevation_map: ElevationMap, pose: Pose2D,
+                   stamp: float = 0.0) -> JoistEstimate | None:
+        """The closest joist in the fused map, seen from ``base_footprint`` at world ``pose``."""
+        return self.detect_grid(elevation_map.crop(pose, self.spec), stamp)
+
+    # --- the pipeline -------------------------------------------------------------------
+    def analyse(self, points: np.ndarray, stamp: float = 0.0) -> DetectionResult:
+        """Run every stage on ``points`` and keep the intermediates."""
+        pts = _as_points(points)
+        return self.analyse_grid(grid_from_points(pts, self.spec), stamp)
+
+    def analyse_grid(self, grid: ElevationGrid, stamp: float = 0.0) -> DetectionResult:
+        cfg = self.config
+        filled = fill_nan(grid, cfg.fill)
+        image = height_image(filled, cfg.max_height)
+        trips = self.edges.guard_trips
+        raw = self.edges.detect(image)
+        segs = merge_duplicates(raw, cfg.merge_angle_deg, cfg.merge_offset_cells)
+        lines = tuple(self._measure(filled, segs, ~np.isnan(grid.heights)))
+        estimate = self._closest(lines, stamp)
+        return DetectionResult(grid, filled, image, segs, lines, estimate,
+                               self.edges.guard_trips > trips)
+
+    def _measure(self, filled: np.ndarray, segs: np.ndarray, seen: np.ndarray) -> list[EdgeLine]:
+        cfg, spec = self.config, self.spec
+        out = []
+        profiles = cross_profiles(filled, segs, cfg.stripe_cells, seen)
+        for s, prof in zip(segs, profiles, strict=True):
+            n_px = np.array(prof.normal)
+            a = s[:2] + prof.shift * n_px
+            b = s[2:] + prof.shift * n_px
+            ax, ay = spec.cell_to_xy(a[1], a[0])
+            bx, by = spec.cell_to_xy(b[1], b[0])
+            p0, p1 = np.array([float(ax), float(ay)]), np.array([float(bx), float(by)])
+            d = p1 - p0
+            length = float(np.hypot(*d))
+            if length == 0.0:
+                continue
+            u = np.array([-d[1], d[0]]) / length
+            off = float(u @ p0)
+            if off < 0:
+                u, off = -u, -off
+            plus_away = float(np.array([-n_px[1], -n_px[0]]) @ u) > 0  # (col, row) -> (x, y)
+            plus_high = prof.plus >= prof.minus
+            high, low = (prof.plus, prof.minus) if plus_high else (prof.minus, prof.plus)
+            top = prof.plus_near if plus_high else prof.minus_near
+            high_seen, low_seen = ((prof.plus_seen, prof.minus_seen) if plus_high
+                                   else (prof.minus_seen, prof.plus_seen))
+            front = plus_away == plus_high
+            # An edge needs its top observed, and a near edge its floor side too: lines
+            # along the field of view's border, between seen and never-seen cells, are not.
+            seen_ok = high_seen >= cfg.min_seen and (not front or low_seen >= cfg.min_seen)
+            kept = seen_ok and high >= cfg.min_line_height and high - low >= cfg.min_step
+            out.append(EdgeLine((float(p0[0]), float(p0[1])), (float(p1[0]), float(p1[1])),
+                                low, high, top, front, kept, off,
+                                (float(u[0]), float(u[1]))))
+        return out
+
+    def _closest(self, lines: tuple[EdgeLine, ...], stamp: float) -> JoistEstimate | None:
+        fronts = [ln for ln in lines if ln.kept and ln.front]
+        if not fronts:
+            return None
+        near = min(fronts, key=EdgeLine.segment_distance)
+        return JoistEstimate.from_edge(np.array(near.p0), np.array(near.p1), near.top,
+                                       self._width(near, lines), stamp)
+
+    def _width(self, near: EdgeLine, lines: tuple[EdgeLine, ...]) -> float | None:
+        """Distance to the back edge behind ``near``: parallel, facing it, overlapping."""
+        cfg = self.config
+        a, b = np.array(near.p0), np.array(near.p1)
+        d = (b - a) / np.hypot(*(b - a))
+        n = np.array(near.normal)
+        cos_max = math.cos(math.radians(cfg.width_parallel_deg))
+        best = None
+        for ln in lines:
+            if not ln.kept or ln.front:
+                continue
+            c, e = np.array(ln.p0), np.array(ln.p1)
+            de = (e - c) / max(np.hypot(*(e - c)), 1e-12)
+            if abs(d @ de) < cos_max:
+                continue
+            w = float(np.mean([(c - a) @ n, (e - a) @ n]))
+            if not cfg.resolution < w <= cfg.max_width:
+                continue
+            t = sorted([(c - a) @ d, (e - a) @ d])
+            if t[1] < 0 or t[0] > float(np.hypot(*(b - a))):
+                continue
+            if best is None or w < best:
+                best = w
+        return best
+
+
+def _as_points(points: np.ndarray) -> np.ndarray:
+    """``points`` as a float (N, 3) array, or ValueError naming the expected shape."""
+    try:
+        pts = np.asarray(points)
+        if pts.dtype.kind not in "f":
+            pts = pts.astype(np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"points must be an (N, 3) array of numbers, found {type(points)!r}") \
+            from exc
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise ValueError(f"points must be an (N, 3) array (x, y, z in base_footprint), "
+                         f"found shape {pts.shape}")
+    return pts
+
+
+__all__ = ["DetectionResult", "DetectorConfig", "EdgeLine", "JoistDetector", "JoistEstimate",
+           "compensate"]

@@ -1,0 +1,257 @@
+"""Stage 4: Edge Drawing lines on the filled grid, guarded, merged, measured across.
+
+The grid becomes an 8-bit image scaled by the crop's fixed height (not the
+frame's min/max, which one outlier would stretch), Edge Drawing finds line
+segments (``cv2.ximgproc.createEdgeDrawing``), near-duplicates (ED often
+returns two lines for one step) are merged, and each line is measured across
+its length: the height profile over a stripe along the line (not the report's
+bounding box, which pulls floor cells into the mean of a slanted line), from
+which the edge is placed to a fraction of a cell and the heights of its two
+sides are read.
+
+``detectLines`` can overflow a scratch buffer of ``8 * (width + height)``
+points when one edge segment is longer than that (opencv_contrib #3429) and
+kill the process; ``EdgeDrawingLines`` checks the segments first and fits
+such images itself.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+_OFFSETS = np.arange(-4.0, 4.01, 0.5)  # cells across the line where the profile is sampled
+
+
+@dataclass(frozen=True)
+class EdgeDrawingSettings:
+    """Edge Drawing parameters (OpenCV's names), tuned for 1 cm height images."""
+
+    gradient_threshold: int = 20
+    anchor_threshold: int = 0
+    sigma: float = 1.0
+    min_path_length: int = 10
+    min_line_length: int = 10  # cells
+    line_fit_error: float = 1.0  # cells
+
+
+class EdgeDrawingLines:
+    """Edge Drawing line detection that never lets ``detectLines`` overflow its buffer.
+
+    ``detect`` returns (K, 4) segments ``(col0, row0, col1, row1)`` in pixels.
+    When an edge segment is at least ``8 * (width + height)`` points long the
+    guard trips (``guard_trips`` counts it) and the lines are fitted here from
+    the segments instead (split where they bend, least squares per piece).
+    """
+
+    def __init__(self, settings: EdgeDrawingSettings | None = None) -> None:
+        self.settings = settings or EdgeDrawingSettings()
+        self._ed = cv2.ximgproc.createEdgeDrawing()
+        p = cv2.ximgproc.EdgeDrawing.Params()
+        s = self.settings
+        p.GradientThresholdValue = s.gradient_threshold
+        p.AnchorThresholdValue = s.anchor_threshold
+        p.Sigma = s.sigma
+        p.MinPathLength = s.min_path_length
+        p.MinLineLength = s.min_line_length
+        p.LineFitErrorThreshold = s.line_fit_error
+        self._ed.setParams(p)
+        self.guard_trips = 0
+
+    @staticmethod
+    def buffer_points(image: np.ndarray) -> int:
+        """Points ``detectLines`` has room for: ``8 * (width + height)`` (opencv_contrib #3429)."""
+        return 8 * (image.shape[0] + image.shape[1])
+
+    def detect(self, image: np.ndarray) -> np.ndarray:
+        img = np.ascontiguousarray(image, dtype=np.uint8)
+        if img.ndim != 2 or min(img.shape) < 3:
+            return np.zeros((0, 4))
+        self._ed.detectEdges(img)
+        segments = self._ed.getSegments()
+        limit = self.buffer_points(img)
+        if any(len(seg) >= limit for seg in segments):
+            self.guard_trips += 1
+            return fit_segments(segments, self.settings)
+        lines = self._ed.detectLines()
+        return np.zeros((0, 4)) if lines is None else lines.reshape(-1, 4).astype(float)
+
+
+def fit_segments(segments: list[np.ndarray], settings: EdgeDrawingSettings) -> np.ndarray:
+    """Line segments fitted to edge chains: split where a chain bends, least squares per piece."""
+    out = []
+    for seg in segments:
+        chain = np.asarray(seg, dtype=np.int32).reshape(-1, 2)
+        if len(chain) < settings.min_line_length:
+            continue
+        poly = cv2.approxPolyDP(chain.reshape(-1, 1, 2), settings.line_fit_error, False)
+        knots = [int(np.flatnonzero((chain == k).all(axis=1))[0]) for k in poly.reshape(-1, 2)]
+        knots = sorted(set([*knots, len(chain) - 1]))
+        for a, b in itertools.pairwise(knots):
+            piece = chain[a:b + 1].astype(np.float32)
+            if len(piece) < settings.min_line_length:
+                continue
+            vx, vy, x0, y0 = cv2.fitLine(piece, cv2.DIST_L2, 0, 0.01, 0.01).ravel()
+            t = (piece[:, 0] - x0) * vx + (piece[:, 1] - y0) * vy
+            out.append([x0 + vx * t.min(), y0 + vy * t.min(), x0 + vx * t.max(), y0 + vy * t.max()])
+    return np.array(out, dtype=float).reshape(-1, 4)
+
+
+def height_image(heights: np.ndarray, max_height: float) -> np.ndarray:
+    """8-bit image of heights (m) scaled by the crop's fixed ``max_height``; below floor is 0."""
+    scale = 255.0 / max_height
+    img = np.nan_to_num(heights, nan=0.0) * scale
+    return np.clip(img, 0.0, 255.0).astype(np.uint8)
+
+
+def merge_duplicates(segs: np.ndarray, max_angle_deg: float = 5.0, max_offset: float = 2.0,
+                     max_gap: float = 3.0) -> np.ndarray:
+    """Merge segments (K, 4) that are one edge: nearly parallel, close, overlapping or near.
+
+    Units are pixels; the longest segment of a group sets the direction, the
+    group's extent is the union of their projections, its offset the
+    length-weighted mean.
+    """
+    if len(segs) < 2:
+        return np.asarray(segs, dtype=float).reshape(-1, 4)
+    segs = np.asarray(segs, dtype=float)
+    lengths = np.hypot(segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1])
+    order = np.argsort(-lengths, kind="stable")
+    groups: list[list[int]] = []
+    cos_max = math.cos(math.radians(max_angle_deg))
+    for i in order:
+        placed = False
+        for g in groups:
+            a = segs[g[0]]
+            d = (a[2:] - a[:2]) / max(lengths[g[0]], 1e-9)
+            n = np.array([-d[1], d[0]])
+            b = segs[i]
+            db = (b[2:] - b[:2]) / max(lengths[i], 1e-9)
+            if abs(d @ db) < cos_max:
+                continue
+            if max(abs((b[:2] - a[:2]) @ n), abs((b[2:] - a[:2]) @ n)) > max_offset:
+                continue
+            ta = sorted([0.0, lengths[g[0]]])
+            tb = sorted([(b[:2] - a[:2]) @ d, (b[2:] - a[:2]) @ d])
+            if tb[0] > ta[1] + max_gap or tb[1] < ta[0] - max_gap:
+                continue
+            g.append(int(i))
+            placed = True
+            break
+        if not placed:
+            groups.append([int(i)])
+    out = []
+    for g in groups:
+        a = segs[g[0]]
+        d = (a[2:] - a[:2]) / max(lengths[g[0]], 1e-9)
+        n = np.array([-d[1], d[0]])
+        ts, offs, ws = [], [], []
+        for i in g:
+            b = segs[i]
+            ts += [(b[:2] - a[:2]) @ d, (b[2:] - a[:2]) @ d]
+            offs.append(((b[:2] + b[2:]) / 2 - a[:2]) @ n)
+            ws.append(lengths[i])
+        off = float(np.average(offs, weights=ws))
+        p0 = a[:2] + d * min(ts) + n * off
+        p1 = a[:2] + d * max(ts) + n * off
+        out.append([p0[0], p0[1], p1[0], p1[1]])
+    return np.array(out, dtype=float)
+
+
+@dataclass(frozen=True)
+class CrossProfile:
+    """What the grid says across one line (pixels, heights in m).
+
+    ``shift`` moves the line along its normal (``normal``, pixels (col, row))
+    onto the half-height crossing; ``minus``/``plus`` are the mean heights of
+    the stripe of 2 cells on each side of the shifted line; ``plus_near`` the
+    median, along the line, of the highest cell 0.5-3 cells on the plus side
+    (the top just behind an edge, clear of the cell the face falls in),
+    ``minus_near`` the same on the minus side; ``*_seen`` the fraction of
+    that side's stripe that was observed rather than filled.
+    """
+
+    shift: float
+    normal: tuple[float, float]
+    minus: float
+    plus: float
+    minus_near: float
+    plus_near: float
+    minus_seen: float = 1.0
+    plus_seen: float = 1.0
+
+
+def cross_profiles(heights: np.ndarray, segs: np.ndarray, stripe: int = 2,
+                   seen: np.ndarray | None = None) -> list[CrossProfile]:
+    """Sample the filled ``heights`` (and the ``seen`` mask) across each segment (K, 4 pixels)."""
+    segs = np.asarray(segs, dtype=float).reshape(-1, 4)
+    if len(segs) == 0:
+        return []
+    h = np.ascontiguousarray(heights, dtype=np.float32)
+    xs, ys, spans = [], [], []
+    normals = []
+    for s in segs:
+        p0, p1 = s[:2], s[2:]
+        length = float(np.hypot(*(p1 - p0)))
+        d = (p1 - p0) / max(length, 1e-9)
+        n = np.array([-d[1], d[0]])
+        normals.append(n)
+        m = max(1, int(length) - 2)
+        t = np.linspace(1.0, max(length - 1.0, 1.0), m)
+        base = p0[None, :] + t[:, None] * d[None, :]  # (m, 2)
+        pts = base[:, None, :] + _OFFSETS[None, :, None] * n[None, None, :]  # (m, O, 2)
+        xs.append(pts[..., 0].ravel())
+        ys.append(pts[..., 1].ravel())
+        spans.append(m)
+    mx = np.concatenate(xs).astype(np.float32)[None, :]
+    my = np.concatenate(ys).astype(np.float32)[None, :]
+    vals = cv2.remap(h, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).ravel()
+    if seen is None:
+        seen_vals = np.ones_like(vals)
+    else:
+        seen_vals = cv2.remap(np.asarray(seen, dtype=np.float32), mx, my, cv2.INTER_NEAREST,
+                              borderMode=cv2.BORDER_CONSTANT, borderValue=0.0).ravel()
+    out = []
+    k = 0
+    no = len(_OFFSETS)
+    for m, n in zip(spans, normals, strict=True):
+        v = vals[k:k + m * no].reshape(m, no)
+        sv = seen_vals[k:k + m * no].reshape(m, no).mean(axis=0)
+        k += m * no
+        prof = v.mean(axis=0)
+        lo_side = float(np.interp(-2.0, _OFFSETS, prof))
+        hi_side = float(np.interp(2.0, _OFFSETS, prof))
+        shift = _crossing(prof, (lo_side + hi_side) / 2.0)
+        at = shift + np.arange(1, stripe + 1, dtype=float)
+        plus = float(np.mean(np.interp(at, _OFFSETS, prof)))
+        minus = float(np.mean(np.interp(shift - at + 0.0, _OFFSETS, prof)))
+        near = (shift + 0.5 <= _OFFSETS) & (shift + 3.0 >= _OFFSETS)
+        plus_near = float(np.median(v[:, near].max(axis=1))) if near.any() else plus
+        near = (shift - 0.5 >= _OFFSETS) & (shift - 3.0 <= _OFFSETS)
+        minus_near = float(np.median(v[:, near].max(axis=1))) if near.any() else minus
+        side = (np.abs(_OFFSETS - shift) >= 1.0) & (np.abs(_OFFSETS - shift) <= stripe + 0.5)
+        plus_seen = float(sv[side & (shift < _OFFSETS)].mean())
+        minus_seen = float(sv[side & (shift > _OFFSETS)].mean())
+        out.append(CrossProfile(shift, (float(n[0]), float(n[1])), minus, plus,
+                                minus_near, plus_near, minus_seen, plus_seen))
+    return out
+
+
+def _crossing(prof: np.ndarray, level: float) -> float:
+    """The offset nearest 0 where the profile crosses ``level`` (linear interpolation), else 0."""
+    above = prof >= level
+    flips = np.flatnonzero(above[1:] != above[:-1])
+    if flips.size == 0:
+        return 0.0
+    best = None
+    for i in flips:
+        a, b = prof[i], prof[i + 1]
+        f = 0.0 if b == a else (level - a) / (b - a)
+        o = _OFFSETS[i] + f * (_OFFSETS[i + 1] - _OFFSETS[i])
+        if best is None or abs(o) < abs(best):
+            best = float(o)
+    return float(np.clip(best, -2.0, 2.0))
