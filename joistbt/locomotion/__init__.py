@@ -4,14 +4,18 @@ Nothing here knows py_trees, PyBullet or Dynamixel: a move turns "walk 0.3 m" or
 the front legs over this joist" into a Motion, and MotionRunner plays it on a Backend.
 """
 
+from joistbt.locomotion.body import body_move
+from joistbt.locomotion.gait import sidestep, turn, walk
 from joistbt.locomotion.geometry import RobotModel, load_robot
 from joistbt.locomotion.ik import BodyPose, KinematicsError, body_fk, body_ik, leg_fk, leg_ik
 from joistbt.locomotion.motion import Motion, concat
+from joistbt.locomotion.odometry import DeadReckoner
 from joistbt.locomotion.params import GaitParams, PoseParams
+from joistbt.locomotion.runner import MotionRunner
 from joistbt.locomotion.stance import sit_down, sit_pose, stand_pose, stand_up
 
 __all__ = [
-    "BodyPose", "GaitParams", "KinematicsError", "Motion", "PoseParams", "RobotModel",
-    "body_fk", "body_ik", "concat", "leg_fk", "leg_ik", "load_robot", "sit_down", "sit_pose",
-    "stand_pose", "stand_up",
+    "BodyPose", "DeadReckoner", "GaitParams", "KinematicsError", "Motion", "MotionRunner",
+    "PoseParams", "RobotModel", "body_fk", "body_ik", "body_move", "concat", "leg_fk", "leg_ik",
+    "load_robot", "sidestep", "sit_down", "sit_pose", "stand_pose", "stand_up", "turn", "walk",
 ]

@@ -86,7 +86,7 @@ class Motion:
         b = self.body_at(t) - self.body[0]
         yaw0 = self.body[0, 5]
         c, s = math.cos(yaw0), math.sin(yaw0)
-        return Pose2D(c * b[0] + s * b[1], -s * b[0] + c * b[1], b[5])
+        return Pose2D(float(c * b[0] + s * b[1]), float(-s * b[0] + c * b[1]), float(b[5]))
 
     def lifted_at(self, t: float) -> list[str]:
         """Names of the legs in the air at ``t``."""

@@ -57,6 +57,14 @@ def polyline(points: np.ndarray, s: np.ndarray) -> np.ndarray:
     return np.stack([np.interp(s, cum, points[:, k]) for k in range(3)], axis=1)
 
 
+_PROFILES = {
+    "smooth": min_jerk,  # rest to rest
+    "linear": lambda s: s,  # constant speed
+    "accel": lambda s: s * s,  # rest to the constant speed of a linear phase twice as long
+    "decel": lambda s: 1.0 - (1.0 - s) ** 2,  # that speed down to rest
+}
+
+
 class Planner:
     """Accumulates samples of body (6,), feet (6, 3) and contacts in the plan frame."""
 
@@ -81,11 +89,14 @@ class Planner:
              body_profile: str = "smooth") -> None:
         """One phase of ``duration`` s: the body goes to ``body`` (6,) (None = stays), each leg
         in ``swings`` lifts and follows the polyline from its foot through the given points,
-        landing on the last; the other feet stay where they are."""
+        landing on the last; the other feet stay where they are. ``body_profile`` is one of
+        smooth, linear, accel, decel (see _PROFILES)."""
+        if body_profile not in _PROFILES:
+            raise ValueError(f"body_profile: expected one of {', '.join(_PROFILES)}")
         n = max(1, math.ceil(duration / SAMPLE_DT - 1e-9))
         tau = np.arange(1, n + 1) / n
         target = self.body if body is None else np.asarray(body, dtype=float)
-        s_body = min_jerk(tau) if body_profile == "smooth" else tau
+        s_body = _PROFILES[body_profile](tau)
         b = self.body + s_body[:, None] * (target - self.body)
         f = np.repeat(self.feet[None], n, axis=0)
         c = np.ones((n, 6), dtype=bool)

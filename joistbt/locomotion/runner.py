@@ -1,0 +1,108 @@
+"""MotionRunner: plays Motions on a Backend, one control period per ``step()``.
+
+The caller owns time (it calls ``backend.advance``); the runner only reads
+``backend.now()`` and sends ``JointTargets``. Velocities are the trajectory's speed
+over the next control period, floored so a servo never gets 0 ("no limit" on an AX).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from joistbt.backend import Backend, JointTargets
+from joistbt.locomotion.geometry import RobotModel
+from joistbt.locomotion.motion import Motion
+from joistbt.locomotion.odometry import DeadReckoner
+from joistbt.pose import Pose2D, StampedPose
+
+MIN_VELOCITY = 0.2  # rad/s: the slowest Moving Speed sent (a joint holding still)
+
+
+class MotionRunner:
+    """Plays one Motion at a time: ``submit``, then ``step`` every control period."""
+
+    def __init__(self, backend: Backend, robot: RobotModel, rate_hz: float = 50.0,
+                 origin: Pose2D | None = None, min_velocity: float = MIN_VELOCITY) -> None:
+        if rate_hz <= 0:
+            raise ValueError(f"rate_hz: expected a positive rate, found {rate_hz}")
+        self.backend = backend
+        self.robot = robot
+        self.rate_hz = rate_hz
+        self.min_velocity = min_velocity
+        self.current: Motion | None = None
+        self.last_joints: np.ndarray | None = None
+        self.last_velocities: np.ndarray | None = None
+        self.finished: Motion | None = None
+        self._t0 = 0.0
+        self._last_t = 0.0
+        self._reckoner = DeadReckoner(origin or Pose2D())
+
+    @property
+    def busy(self) -> bool:
+        return self.current is not None
+
+    @property
+    def progress(self) -> float:
+        """Fraction 0..1 of the current motion commanded so far (1.0 when idle after a motion)."""
+        if self.current is None:
+            return 1.0 if self.finished is not None else 0.0
+        return min(1.0, self._last_t / self.current.duration) if self.current.duration else 1.0
+
+    @property
+    def elapsed(self) -> float:
+        """Time into the current motion at the last step (s)."""
+        return self._last_t
+
+    def submit(self, motion: Motion) -> None:
+        """Start ``motion`` now (backend.now()); a running motion is replaced where it stands."""
+        self.current = motion
+        self.finished = None
+        self._t0 = self.backend.now()
+        self._last_t = 0.0
+        self._reckoner.begin(motion)
+
+    def step(self) -> None:
+        """Send the targets for the current time; finishes the motion once its end is sent."""
+        m = self.current
+        if m is None:
+            return
+        t = min(max(self.backend.now() - self._t0, 0.0), m.duration)
+        q = m.joints(t)
+        ahead = m.joints(t + 1.0 / self.rate_hz)
+        v = np.abs(ahead - q) * self.rate_hz
+        v = np.clip(v, self.min_velocity, self.robot.servo.max_speed)
+        self.backend.command(JointTargets(positions=q, velocities=v))
+        self.last_joints = q
+        self.last_velocities = v
+        self._last_t = t
+        self._reckoner.played(t)
+        if t >= m.duration:
+            self._reckoner.finish()
+            self.finished = m
+            self.current = None
+
+    def halt(self) -> None:
+        """Replace the current motion by its safe ending from the last commanded time."""
+        m = self.current
+        if m is None:
+            return
+        ending = m.halt(self._last_t)
+        self._reckoner.played(self._last_t)
+        self._reckoner.finish()
+        self.current = ending
+        self.finished = None
+        self._t0 = self.backend.now()
+        self._last_t = 0.0
+        self._reckoner.begin(ending)
+
+    def odometry(self) -> StampedPose:
+        """Dead-reckoned pose of base_footprint from what has been commanded, stamped now."""
+        return self._reckoner.stamp(self.backend.now())
+
+    @property
+    def odometry_history(self) -> list[StampedPose]:
+        """Every pose returned by ``odometry()`` so far (a stream of stamped poses)."""
+        return self._reckoner.history
+
+    def reset_odometry(self, pose: Pose2D | None = None) -> None:
+        self._reckoner.reset(pose)

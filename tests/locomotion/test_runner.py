@@ -1,0 +1,110 @@
+"""MotionRunner on a recording backend: targets follow the motion, speeds never 0, halts safe,
+odometry reckons the commanded displacement."""
+
+import math
+
+import numpy as np
+import pytest
+
+from joistbt.locomotion import MotionRunner, stand_pose, turn, walk
+from joistbt.pose import Pose2D
+
+from .fakes import RecordingBackend
+
+
+def _play(runner, backend, dt=0.02, until=None):
+    while runner.busy and (until is None or backend.t < until - 1e-9):
+        runner.step()
+        backend.t += dt
+
+
+def test_runner_plays_a_walk_and_reckons_it(robot):
+    backend = RecordingBackend()
+    backend.t = 5.0
+    runner = MotionRunner(backend, robot, rate_hz=50.0)
+    m = walk(robot, 0.3)
+    runner.submit(m)
+    assert runner.busy and runner.progress == 0.0
+    _play(runner, backend)
+    assert not runner.busy and runner.progress == 1.0
+    stamps = [t for t, _ in backend.commands]
+    assert stamps[0] == 5.0
+    first = backend.commands[0][1]
+    assert np.array_equal(first.positions, stand_pose(robot))
+    assert np.allclose(backend.commands[-1][1].positions, m.end)
+    for t, cmd in backend.commands:
+        assert np.allclose(cmd.positions, m.joints(t - 5.0))
+        assert cmd.velocities is not None and np.all(cmd.velocities > 0)
+        assert np.all(cmd.velocities <= robot.servo.max_speed)
+    odo = runner.odometry()
+    assert odo.stamp == backend.t
+    assert odo.pose.x == pytest.approx(0.3) and abs(odo.pose.y) < 1e-9
+    assert backend.advanced == 0
+
+
+def test_velocity_is_the_speed_over_the_next_period(robot):
+    backend = RecordingBackend()
+    runner = MotionRunner(backend, robot, rate_hz=50.0)
+    m = walk(robot, 0.2)
+    runner.submit(m)
+    backend.t = 1.1
+    runner.step()
+    expect = np.abs(m.joints(1.12) - m.joints(1.1)) * 50.0
+    got = runner.last_velocities
+    moving = expect > runner.min_velocity
+    assert moving.any()
+    assert np.allclose(got[moving], expect[moving])
+    assert np.all(got[~moving] == runner.min_velocity)
+
+
+def test_odometry_composes_walk_then_turn_then_walk(robot):
+    backend = RecordingBackend()
+    runner = MotionRunner(backend, robot, origin=Pose2D(1.0, 2.0, 0.0))
+    a = walk(robot, 0.2)
+    b = turn(robot, math.pi / 2, start=a.end)
+    c = walk(robot, 0.1, start=b.end)
+    for m in (a, b, c):
+        runner.submit(m)
+        _play(runner, backend)
+    pose = runner.odometry().pose
+    assert pose.x == pytest.approx(1.2, abs=1e-9)
+    assert pose.y == pytest.approx(2.1, abs=1e-9)
+    assert pose.yaw == pytest.approx(math.pi / 2, abs=1e-9)
+    assert len(runner.odometry_history) == 1
+
+
+def test_halt_midway_sets_lifted_feet_down_and_stops(robot):
+    backend = RecordingBackend()
+    runner = MotionRunner(backend, robot)
+    m = walk(robot, 0.4)
+    runner.submit(m)
+    _play(runner, backend, until=1.27)  # mid-swing of a tripod
+    t_stop = runner.elapsed
+    assert m.lifted_at(t_stop), "the test must stop with legs in the air"
+    runner.halt()
+    ending = runner.current
+    assert ending is not None and ending.name.endswith("/halt")
+    assert np.allclose(ending.joints(0.0), m.joints(t_stop))
+    assert ending.contact[-1].all() and not ending.lifted_at(ending.duration)
+    _play(runner, backend)
+    assert not runner.busy
+    # the body did not move during the halt: odometry stays at the walk's displacement at t_stop
+    assert runner.odometry().pose.x == pytest.approx(m.displacement(t_stop).x, abs=1e-9)
+    # every lifted foot went back exactly to where it left the floor
+    final = ending.feet[-1]
+    assert np.allclose(final[:, 2], 0.0, atol=1e-9)
+
+
+def test_halt_when_idle_or_standing_is_harmless(robot):
+    backend = RecordingBackend()
+    runner = MotionRunner(backend, robot)
+    runner.halt()
+    assert not runner.busy and runner.progress == 0.0
+    m = walk(robot, 0.1)
+    h = m.halt(0.0)
+    assert np.allclose(h.end, m.start)
+
+
+def test_rate_must_be_positive(robot):
+    with pytest.raises(ValueError, match="rate_hz"):
+        MotionRunner(RecordingBackend(), robot, rate_hz=0.0)
