@@ -23,6 +23,8 @@ __all__ = ["EXPERIMENTS", "Context", "Figure", "Section", "Table", "default_name
 # Page order: the report's order (Tables 2.2-2.6), then what it only claimed, then beyond it.
 EXPERIMENTS: dict[str, str] = {
     "camera-view": "camera_view",
+    "shadow": "shadow",
+    "line-accuracy": "line_accuracy",
 }
 
 
