@@ -171,14 +171,23 @@ class _Loader:
     def merge(self) -> tuple[dict[str, ParameterDecl], dict[str, SubtreeDef]]:
         decls: dict[str, ParameterDecl] = {}
         subtrees: dict[str, SubtreeDef] = {}
-        for path in self.order:
+        owner: dict[str, Path] = {}
+        for path in self.order:  # includes come before the files that include them
             spec = self.files[path]
             for name, decl in spec.parameters.items():
-                if name in decls:
+                first = decls.get(name)
+                if first is None:
+                    decls[name], owner[name] = decl, path
+                elif owner[name] not in self.reachable(path):
                     self.problems.append(Problem(decl.mark, f"parameter '{name}' is already "
-                                                 f"declared at {decls[name].mark}"))
-                else:
-                    decls[name] = decl
+                                                 f"declared at {first.mark}"))
+                elif first.type != decl.type:
+                    self.problems.append(Problem(decl.mark, f"parameter '{name}' re-declares "
+                                                 f"the included {first.type} parameter at "
+                                                 f"{first.mark} as a {decl.type}; keep the "
+                                                 "type to change only its default"))
+                else:  # a file may change the default of a parameter it includes
+                    decls[name], owner[name] = decl, path
             for name, sub in spec.subtrees.items():
                 if name in subtrees:
                     self.problems.append(Problem(sub.mark, f"subtree '{name}' is already "
@@ -186,6 +195,17 @@ class _Loader:
                 else:
                     subtrees[name] = sub
         return decls, subtrees
+
+    def reachable(self, path: Path) -> set[Path]:
+        """The files ``path`` includes, directly or through other includes."""
+        seen: set[Path] = set()
+        todo = [inc for inc, _ in self.files[path].includes]
+        while todo:
+            p = todo.pop()
+            if p not in seen and p in self.files:
+                seen.add(p)
+                todo.extend(inc for inc, _ in self.files[p].includes)
+        return seen
 
     def apply_overrides(self, decls: dict[str, ParameterDecl], overrides: Mapping[str, Any],
                         top_mark: Mark) -> dict[str, Any]:

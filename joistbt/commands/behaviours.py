@@ -1,0 +1,24 @@
+"""``joistbt behaviours [--markdown]``: every registered behaviour, parameters and keys."""
+
+from __future__ import annotations
+
+import argparse
+
+from joistbt.commands._missionargs import write_output
+from joistbt.mission.listing import behaviours_markdown, behaviours_text
+from joistbt.mission.registry import default_registry
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("behaviours", help="list registered behaviours and parameters")
+    parser.add_argument("--markdown", action="store_true",
+                        help="Markdown, as docs/behaviours.md")
+    parser.add_argument("-o", "--output", metavar="OUT", help="write to OUT instead of stdout")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    registry = default_registry()
+    text = behaviours_markdown(registry) if args.markdown else behaviours_text(registry)
+    write_output(text, args.output)
+    return 0

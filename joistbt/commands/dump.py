@@ -1,0 +1,34 @@
+"""``joistbt dump FILE --format ...``: the mission tree as text, a picture, BT.CPP XML or YAML."""
+
+from __future__ import annotations
+
+import argparse
+
+from joistbt.commands._missionargs import add_set_argument, overrides, write_output
+from joistbt.errors import JoistbtError
+from joistbt.mission import load_mission
+from joistbt.mission.dump import BINARY, FORMATS, dump
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("dump", help="show a mission tree (text, dot, svg, png, "
+                            "BT.CPP XML, normalised YAML)")
+    parser.add_argument("file", metavar="FILE")
+    parser.add_argument("--format", "-f", choices=FORMATS, default="unicode")
+    parser.add_argument("-o", "--output", metavar="OUT", help="write to OUT instead of stdout")
+    parser.add_argument("--blackboard", action="store_true",
+                        help="dot/svg/png: draw the blackboard keys each leaf uses")
+    add_set_argument(parser)
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    mission = load_mission(args.file, overrides(args))
+    data = dump(mission, args.format, blackboard=args.blackboard)
+    if args.format in BINARY and not args.output:
+        import sys
+
+        if sys.stdout.isatty():
+            raise JoistbtError(f"--format {args.format} is binary: give -o OUT")
+    write_output(data, args.output)
+    return 0

@@ -1,0 +1,37 @@
+"""``joistbt validate FILE...``: each problem as ``file:line:col: message``; 0 only if all valid."""
+
+from __future__ import annotations
+
+import argparse
+
+from joistbt.commands._missionargs import add_set_argument, overrides
+from joistbt.errors import SourceError
+from joistbt.mission import check_file
+from joistbt.mission.registry import default_registry
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("validate", help="check mission files; all problems, located")
+    parser.add_argument("files", nargs="+", metavar="FILE")
+    add_set_argument(parser)
+    parser.add_argument("-q", "--quiet", action="store_true", help="print problems only")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    registry = default_registry()
+    given = overrides(args)
+    bad = 0
+    for path in args.files:
+        try:
+            mission = check_file(path, given, registry)
+        except SourceError as exc:
+            bad += 1
+            for problem in exc.problems:
+                print(problem)
+            continue
+        if not args.quiet:
+            what = (f"mission '{mission.name}'" if mission.tree is not None
+                    else f"library of {len(mission.subtrees)} subtrees")
+            print(f"{path}: ok ({what})")
+    return 1 if bad else 0

@@ -1,0 +1,61 @@
+# Subtrees for crossing one joist, shared by missions (include: [lib/climb.yaml]).
+# The stages follow the report's Figure 2.12: stop and plan, front legs over, middle
+# legs over, back legs over; each stage re-plans from a fresh perception estimate.
+name: climb
+description: Climbing over a joist, stage by stage, and getting past one too high to climb.
+
+parameters:
+  max_climb_height:
+    type: number
+    default: 0.14
+    minimum: 0.0
+    maximum: 0.4
+    doc: joists lower than this are climbed, higher ones sidestepped (m)
+  yaw_tolerance_deg:
+    type: number
+    default: 3.0
+    minimum: 0.0
+    maximum: 45.0
+    doc: how square to the joist the robot turns before climbing (deg)
+  fresh_wait_s:
+    type: number
+    default: 6.0
+    minimum: 0.5
+    doc: longest wait for a fresh grid map between climbing stages (s)
+
+subtrees:
+  # Wait (RUNNING) until a grid map paired with odometry is fresh; fail after fresh_wait_s.
+  wait_for_fresh_map:
+    timeout:
+      name: FreshMapOrGiveUp
+      duration_s: $fresh_wait_s
+      child:
+        failure_is_running:
+          child:
+            PerceptionFresh: {max_age_s: 4.0}
+
+  climb_over:
+    sequence:
+      name: ClimbOver
+      memory: true
+      children:
+        - JoistClimbable: {max_height_m: $max_climb_height}
+        - AlignYaw: {tolerance_deg: $yaw_tolerance_deg}
+        - subtree: wait_for_fresh_map
+        - ApproachJoist: {stop_distance_m: 0.05}
+        - ClimbFront
+        - subtree: wait_for_fresh_map
+        - ClimbMiddle
+        - ClimbBack
+        - SetOutcome: {outcome: climbed}
+
+  sidestep_past:
+    sequence:
+      name: SidestepPast
+      memory: true
+      children:
+        - inverter:
+            child:
+              JoistClimbable: {max_height_m: $max_climb_height}
+        - SidestepUntilClear: {margin_m: 0.15, direction: auto}
+        - SetOutcome: {outcome: sidestepped}
