@@ -4,10 +4,12 @@
 It diffuses the joist's top into the occlusion shadow behind it, which is why
 the report's Table 2.3 reads a 4 cm joist as 8-13 cm wide. ``fill_occlusion``
 knows where the camera is: it walks each unknown run along the ray from the
-camera's ground projection and fills it with the *lower* of the two known
-cells that bound it (a min-fill, as ANYbotics' perceptive-locomotion filters
-do), so a shadow behind a raised edge takes the floor behind it and the back
-edge stays where it is. Neither ever assumes that unknown means floor.
+camera's ground projection and fills it from the *lower* side (a min-fill, as
+ANYbotics' perceptive-locomotion filters do): the lower of the first known
+cell beyond the run and the lowest cell seen on the way from the camera. A
+shadow behind a raised edge so takes the floor, not the joist's top, and the
+back edge stays where it is, even when the shadow runs off the grid. Neither
+ever assumes that unknown means floor.
 """
 
 from __future__ import annotations
@@ -100,6 +102,16 @@ def _first_known(known_idx: np.ndarray, nxt: np.ndarray, rounds: int) -> np.ndar
     return f
 
 
+def _path_min(values: np.ndarray, nxt: np.ndarray, rounds: int) -> np.ndarray:
+    """Per cell, the minimum of ``values`` over the cell and every cell ``nxt`` leads to."""
+    m = values
+    p = nxt
+    for _ in range(rounds):
+        m = np.minimum(m, m[p])
+        p = p[p]
+    return m
+
+
 def fill_occlusion(grid: ElevationGrid) -> np.ndarray:
     """Occlusion-aware min-fill along camera rays (m, float32); Telea for cells no ray bounds."""
     h = np.asarray(grid.heights, dtype=np.float32)
@@ -113,12 +125,14 @@ def fill_occlusion(grid: ElevationGrid) -> np.ndarray:
     n = flat.size
     known_idx = np.append(np.where(unknown.ravel(), -1, np.arange(n)), -1)
     far = _first_known(known_idx, outward, rounds)[:n]
-    near = _first_known(known_idx, inward, rounds)[:n]
     vals = np.append(flat, np.nan)
     far_v = vals[far]  # index -1 reads the NaN sentinel
-    near_v = vals[near]
+    # The lower side of whatever raised edge casts the shadow: the lowest cell seen on the
+    # way from the camera (the floor in front of a joist), not the joist's top.
+    lower = _path_min(np.where(np.isnan(vals), np.inf, vals), inward, rounds)[:n]
+    lower = np.where(np.isinf(lower), np.nan, lower)
     with np.errstate(invalid="ignore"):
-        filled = np.fmin(far_v, near_v)  # NaN only where neither side is known
+        filled = np.fmin(far_v, lower)  # NaN only where neither side is known
     out = np.where(unknown.ravel(), filled, flat)
     left = np.isnan(out)
     if left.any():
