@@ -66,7 +66,8 @@ class CameraSettings:
 
     ``forward``/``above_body``: offset of the camera from ``base_link`` (the
     report's fixed 0.25 m ahead, 0.20 m above; at a 0.15 m body height the camera
-    is the design's 0.35 m above the floor).
+    is the design's 0.35 m above the floor). ``drop_rate`` loses that fraction of
+    frames on the way (a seeded draw per capture), as a stalled pipeline would.
     """
 
     forward: float = 0.25
@@ -78,6 +79,7 @@ class CameraSettings:
     hfov_deg: float = L515_HFOV_DEG
     vfov_deg: float = L515_VFOV_DEG
     enabled: bool = True
+    drop_rate: float = 0.0  # fraction of captured frames never delivered (seeded)
 
 
 @dataclass(frozen=True)
@@ -263,7 +265,7 @@ def _read_clutter(r: _Reader, node: YNode, where: str) -> Clutter | None:
 
 def _read_camera(r: _Reader, node: YNode) -> CameraSettings:
     keys = ("forward", "above_body", "pitch_deg", "resolution", "rate_hz", "hfov_deg",
-            "vfov_deg", "enabled")
+            "vfov_deg", "enabled", "drop_rate")
     m = r.mapping(node, "camera", keys)
     d = CameraSettings()
     if m is None:
@@ -287,7 +289,8 @@ def _read_camera(r: _Reader, node: YNode) -> CameraSettings:
         rate_hz=r.number(m, "rate_hz", "camera", d.rate_hz, low=0.0, high=60.0, open_low=True),
         hfov_deg=r.number(m, "hfov_deg", "camera", d.hfov_deg, low=10.0, high=150.0),
         vfov_deg=r.number(m, "vfov_deg", "camera", d.vfov_deg, low=10.0, high=150.0),
-        enabled=r.boolean(m, "enabled", "camera", d.enabled))
+        enabled=r.boolean(m, "enabled", "camera", d.enabled),
+        drop_rate=r.number(m, "drop_rate", "camera", d.drop_rate, low=0.0, high=1.0))
 
 
 def _read_noise(r: _Reader, node: YNode) -> NoiseSettings:

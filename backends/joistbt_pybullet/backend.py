@@ -1,0 +1,339 @@
+"""PyBulletBackend: the Backend protocol over an honest rigid-body simulation of the hexapod.
+
+The robot moves only because its 18 position-controlled, torque-limited joints
+push its feet against the floor and the joists: the body is a free base, never
+reset, held or filtered out of collisions after spawning. One PyBullet client per
+instance (``BulletClient``), so several backends can live in one process.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import tempfile
+import time
+from collections import deque
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+import pybullet as p
+from pybullet_utils import bullet_client
+
+from joistbt.backend import Fault, GroundTruth, JointState, JointTargets
+from joistbt.errors import JoistbtError
+from joistbt.locomotion.geometry import JOINT_NAMES, LEG_NAMES, RobotModel, load_robot
+from joistbt.perception.camera import DepthFrame
+from joistbt.pose import Pose2D, StampedPose
+from joistbt.servo import OverloadRule, ServoModel
+from joistbt.world import World, load_world
+from joistbt_pybullet.camera import SimulatedL515
+from joistbt_pybullet.noise import DepthNoise
+from joistbt_pybullet.odometry import SimOdometry
+from joistbt_pybullet.servo import SimServos
+from joistbt_pybullet.truth import RobotLinks, TruthTracker, true_footprint
+from joistbt_pybullet.urdf import FOOT_RADIUS, robot_urdf
+from joistbt_pybullet.world_builder import BuiltWorld, build_world
+
+PHYSICS_HZ = 240
+SOLVER_ITERATIONS = 50
+TRUTH_EVERY = 4  # physics steps between ground-truth contact samples (60 Hz)
+SHIN_FRICTION = 0.5  # tibia and femur plates are smooth aluminium and plastic
+
+
+def _fallback_stand(robot: RobotModel) -> np.ndarray:
+    """Stand pose from the robot file's stance (body height, foot distance) by leg-plane IK."""
+    stance = getattr(robot, "stance", None)
+    h = stance.height if stance is not None else 0.12
+    radius = stance.foot_radius if stance is not None else 0.13
+    u, z = radius - robot.coxa, -h
+    f, t = robot.femur, robot.tibia
+    c = (u * u + z * z - f * f - t * t) / (2 * f * t)
+    theta2 = -math.acos(max(-1.0, min(1.0, c)))
+    q1 = math.atan2(z, u) - math.atan2(t * math.sin(theta2), f + t * math.cos(theta2))
+    return np.array([0.0, q1, theta2 + math.pi / 2] * 6)
+
+
+def default_stand(robot: RobotModel) -> np.ndarray:
+    """The locomotion package's stand pose when it has one, else the same stance by IK."""
+    try:
+        from joistbt.locomotion.stance import stand_pose
+    except ImportError:
+        return _fallback_stand(robot)
+    return np.asarray(stand_pose(robot), dtype=float)
+
+
+class PyBulletBackend:
+    """The simulated hexapod in a world. Keywords are what ``joistbt run`` passes."""
+
+    name = "pybullet"
+
+    def __init__(self, world: World | str | Path = "paper-test-1",
+                 robot: RobotModel | str | Path = "phantomx_ax18", gui: bool = False,
+                 seed: int = 0, physics_hz: int = PHYSICS_HZ,
+                 solver_iterations: int = SOLVER_ITERATIONS, camera: bool | None = None,
+                 settle_s: float = 0.5, stand: np.ndarray | None = None,
+                 overload: OverloadRule | None = None, realtime: bool | None = None,
+                 **_ignored: Any) -> None:
+        self.world = load_world(world)
+        self.robot = robot if isinstance(robot, RobotModel) else load_robot(robot)
+        self.gui = gui
+        self.seed = seed
+        self.physics_hz = physics_hz
+        self.dt = 1.0 / physics_hz
+        self.solver_iterations = solver_iterations
+        self.camera_on = self.world.camera.enabled if camera is None else camera
+        self.settle_s = settle_s
+        self.stand = default_stand(self.robot) if stand is None else np.asarray(stand, float)
+        self.overload_rule = overload or OverloadRule()
+        self.realtime = gui if realtime is None else realtime
+        self.model = ServoModel(self.robot)
+        self.client: Any = None
+        self.body = -1
+        self.timing = {"physics": 0.0, "rendering": 0.0}
+        self._t = 0.0
+        self._steps = 0
+        self._pending_dt = 0.0
+        self._faults: list[Fault] = []
+        self._frames: deque[tuple[float, DepthFrame]] = deque()
+        self._frame: DepthFrame | None = None
+        self._next_capture = 0.0
+        self._state: JointState | None = None
+        self._velocities = np.zeros(18)
+        self._efforts = np.zeros(18)
+        self._true_positions = np.zeros(18)
+        self._wall_start = 0.0
+
+    # -- lifecycle -----------------------------------------------------------------------
+
+    def open(self) -> None:
+        """Build the world, spawn the robot standing on its feet, and let it settle."""
+        if self.client is not None:
+            return
+        self.client = bullet_client.BulletClient(connection_mode=p.GUI if self.gui else p.DIRECT)
+        c = self.client
+        c.resetSimulation()
+        c.setGravity(0, 0, -9.81)
+        c.setPhysicsEngineParameter(fixedTimeStep=self.dt,
+                                    numSolverIterations=self.solver_iterations,
+                                    deterministicOverlappingPairs=1)
+        if self.gui:
+            c.configureDebugVisualizer(p.COV_ENABLE_GUI, 0)
+        self.built: BuiltWorld = build_world(c, self.world)
+        self._spawn()
+        rng_seed = np.random.SeedSequence(self.seed).spawn(3)
+        self._drop_rng = np.random.default_rng(rng_seed[2])
+        start = self.world.robot
+        self.odometry_source = SimOdometry(self.world.odometry, Pose2D(start.x, start.y, start.yaw),
+                                           int(rng_seed[0].generate_state(1)[0]))
+        noise = DepthNoise(self.world.noise, int(rng_seed[1].generate_state(1)[0]))
+        self.camera = SimulatedL515(c, self.world.camera, noise, self.world.joists,
+                                    self.built.floor)
+        self.truth = TruthTracker(c, self.body, self._links, self.built.floor, self.world.joists,
+                                  self.built.joists, (start.x, start.y))
+        self._read_state()
+        self._wall_start = time.perf_counter()
+        self.advance(self.settle_s)
+
+    def _spawn(self) -> None:
+        c = self.client
+        start = self.world.robot
+        cam = self.world.camera
+        with tempfile.TemporaryDirectory(prefix="joistbt-urdf-") as tmp:
+            path = Path(tmp) / f"{self.robot.name}.urdf"
+            path.write_text(robot_urdf(self.robot, cam.forward, cam.above_body))
+            height = self._stand_height()
+            self.body = c.loadURDF(str(path), [start.x, start.y, height + 0.002],
+                                   p.getQuaternionFromEuler([0, 0, start.yaw]),
+                                   flags=p.URDF_USE_INERTIA_FROM_FILE)
+        info = [c.getJointInfo(self.body, i) for i in range(c.getNumJoints(self.body))]
+        index = {row[1].decode(): i for i, row in enumerate(info)}
+        self.joints = [index[n] for n in JOINT_NAMES]
+        link = {row[12].decode(): i for i, row in enumerate(info)}
+        self.link_index = link
+        feet = tuple(link[f"{leg}_foot_link"] for leg in LEG_NAMES)
+        shins = tuple(link[f"{leg}_{k}_link"] for leg in LEG_NAMES for k in ("femur", "tibia"))
+        body = (-1, link["camera_link"], *(link[f"{leg}_coxa_link"] for leg in LEG_NAMES))
+        self._links = RobotLinks(body=body, shins=shins, feet=feet)
+        for i in feet:
+            c.changeDynamics(self.body, i, lateralFriction=self.world.friction.foot)
+        for i in shins:
+            c.changeDynamics(self.body, i, lateralFriction=SHIN_FRICTION)
+        for i, q in zip(self.joints, self.stand, strict=True):
+            c.resetJointState(self.body, i, float(q))
+            # the URDF's default velocity motors are replaced by the servo model's
+            c.setJointMotorControl2(self.body, i, p.VELOCITY_CONTROL, force=0)
+        self.servos = SimServos(c, self.body, self.joints, self.model, self.stand,
+                                self.overload_rule)
+
+    def _stand_height(self) -> float:
+        """Height of base_link when the stand pose's feet touch the floor."""
+        q = self.stand.reshape(6, 3)
+        z = self.robot.femur * np.sin(q[:, 1]) - self.robot.tibia * np.cos(q[:, 1] + q[:, 2])
+        return float(-z.min()) + FOOT_RADIUS * 0.0
+
+    def close(self) -> None:
+        """Disconnect the physics client; safe to call twice."""
+        if self.client is not None:
+            with contextlib.suppress(p.error):
+                self.client.disconnect()
+            self.client = None
+
+    def __enter__(self) -> PyBulletBackend:
+        self.open()
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+    # -- the Backend protocol ------------------------------------------------------------
+
+    def now(self) -> float:
+        return self._t
+
+    def advance(self, dt: float) -> None:
+        """Step the physics through ``dt`` seconds (240 Hz), sampling sensors on the way."""
+        self._require_open()
+        if dt < 0 or not math.isfinite(dt):
+            raise JoistbtError(f"advance: expected a time step >= 0 s, found {dt}")
+        self._pending_dt += dt
+        n = int(self._pending_dt * self.physics_hz + 1e-6)
+        self._pending_dt -= n * self.dt
+        for _ in range(n):
+            self._step()
+        if self.realtime:
+            lag = self._t - (time.perf_counter() - self._wall_start)
+            if lag > 0:
+                time.sleep(lag)
+
+    def _step(self) -> None:
+        c = self.client
+        t0 = time.perf_counter()
+        self.servos.step(self.dt, self._velocities)
+        c.stepSimulation()
+        self._steps += 1
+        self._t = self._steps * self.dt
+        self._read_state()
+        self.timing["physics"] += time.perf_counter() - t0
+        if self._steps % TRUTH_EVERY == 0:
+            tripped = self.servos.watch(self._t, self._efforts)
+            if tripped:
+                self._overload(tripped)
+            self.truth.update(self._t)
+        if self.odometry_source.due(self._t):
+            pos, orn = c.getBasePositionAndOrientation(self.body)
+            yaw = c.getEulerFromQuaternion(orn)[2]
+            self.odometry_source.update(self._t, true_footprint(np.asarray(pos), yaw))
+        if self.camera_on and self._t + 1e-9 >= self._next_capture:
+            self._next_capture += 1.0 / self.world.camera.rate_hz
+            t1 = time.perf_counter()
+            pos, orn = c.getBasePositionAndOrientation(self.body)
+            frame = self.camera.capture(self._t, self._world_from_body(pos, orn),
+                                        self._world_from_footprint(pos, orn))
+            self.timing["rendering"] += time.perf_counter() - t1
+            if self._drop_rng.random() >= self.world.camera.drop_rate:
+                self._frames.append((self._t + self.world.latency_s, frame))
+        while self._frames and self._frames[0][0] <= self._t + 1e-9:
+            self._frame = self._frames.popleft()[1]
+
+    def _read_state(self) -> None:
+        pos, vel, _, eff = zip(*self.client.getJointStates(self.body, self.joints), strict=True)
+        self._true_positions = np.array(pos)
+        self._velocities = np.array(vel)
+        self._efforts = np.array(eff)
+        self._state = None
+
+    def _overload(self, tripped: list[int]) -> None:
+        rule = self.overload_rule
+        for i in tripped:
+            joint = JOINT_NAMES[i]
+            torque = float(self._efforts[i])
+            self._faults.append(Fault(
+                stamp=self._t, kind="overload", servo_id=int(self.model.ids[i]), joint=joint,
+                detail=f"{abs(torque):.2f} N m >= {rule.fraction:.0%} of stall for "
+                       f"{rule.hold_s} s; torque off"))
+        self.servos.hold(self._true_positions)
+
+    @staticmethod
+    def _world_from_body(pos: Any, orn: Any) -> np.ndarray:
+        t = np.eye(4)
+        t[:3, :3] = np.asarray(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        t[:3, 3] = pos
+        return t
+
+    @staticmethod
+    def _world_from_footprint(pos: Any, orn: Any) -> np.ndarray:
+        yaw = p.getEulerFromQuaternion(orn)[2]
+        t = np.eye(4)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        t[:2, :2] = [[cy, -sy], [sy, cy]]
+        t[:2, 3] = pos[:2]
+        return t
+
+    def command(self, targets: JointTargets) -> None:
+        """Goal positions (and speeds) for the 18 joints; ignored once a fault has stopped us."""
+        self._require_open()
+        q = np.asarray(targets.positions, dtype=float)
+        if q.shape != (18,):
+            raise JoistbtError(f"command: expected 18 joint positions, found shape {q.shape}")
+        bad = self.model.check_limits(q)
+        if bad:
+            i = bad[0]
+            raise JoistbtError(f"command: {JOINT_NAMES[i]} goal {math.degrees(q[i]):.1f} deg is "
+                               f"outside its limits [{math.degrees(self.model.lower[i]):.0f}, "
+                               f"{math.degrees(self.model.upper[i]):.0f}] deg")
+        v = None
+        if targets.velocities is not None:
+            v = np.asarray(targets.velocities, dtype=float)
+            if v.shape != (18,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
+                raise JoistbtError("command: expected 18 joint speeds > 0 rad/s")
+        if self._faults:
+            return
+        self.servos.set_goal(q, v)
+
+    def joint_state(self) -> JointState:
+        """Positions as the servos report them (whole encoder counts), velocities, torques."""
+        self._require_open()
+        if self._state is None:
+            self._state = JointState(stamp=self._t,
+                                     positions=self.model.quantise(self._true_positions),
+                                     velocities=self._velocities.copy(),
+                                     efforts=self._efforts.copy())
+        return self._state
+
+    def depth_frame(self) -> DepthFrame | None:
+        return self._frame
+
+    def odometry(self) -> StampedPose | None:
+        return self.odometry_source.latest if self.client is not None else None
+
+    def faults(self) -> list[Fault]:
+        return list(self._faults)
+
+    def hold(self) -> None:
+        self._require_open()
+        self.servos.hold(self._true_positions)
+
+    def ground_truth(self) -> GroundTruth | None:
+        if self.client is None:
+            return None
+        return self.truth.truth(self._t)
+
+    # -- simulator extras ----------------------------------------------------------------
+
+    def true_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Body position (3,) and quaternion (4,) in world, for recorders and tests."""
+        pos, orn = self.client.getBasePositionAndOrientation(self.body)
+        return np.asarray(pos), np.asarray(orn)
+
+    def feet_positions(self) -> np.ndarray:
+        """World positions (6, 3) of the foot spheres' centres."""
+        states = self.client.getLinkStates(self.body, list(self._links.feet))
+        return np.array([s[0] for s in states])
+
+    def _require_open(self) -> None:
+        if self.client is None:
+            raise JoistbtError("the pybullet backend is not open (use it as a context manager "
+                               "or call open())")

@@ -1,0 +1,124 @@
+"""The simulated RealSense L515: a depth image rendered from the true camera pose.
+
+Joists, clutter and the robot are rendered with PyBullet's tiny renderer through a
+projection built from ``CameraIntrinsics`` (so the image obeys the pinhole model the
+perception code uses, non-square pixels included). The floor is the plane z = 0, and
+its depth is the exact ray-plane intersection: rasterising a floor that fills the
+image costs the tiny renderer ~20 ms a frame for no information, so the floor's
+visual is hidden while rendering and the nearer of the two depths is kept.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as p
+
+from joistbt.perception.camera import (
+    L515_MAX_RANGE_M,
+    L515_MIN_RANGE_M,
+    CameraIntrinsics,
+    CameraMount,
+    DepthFrame,
+)
+from joistbt.world import CameraSettings, Joist
+from joistbt_pybullet.noise import DepthNoise, reflection_ranges
+
+NEAR = 0.02  # m: clip planes of the render (the L515 itself sees 0.25-9 m)
+FAR = 12.0
+GL_FROM_OPTICAL = np.diag([1.0, -1.0, -1.0, 1.0])  # OpenGL camera axes from OpenCV's
+
+
+def projection_matrix(k: CameraIntrinsics, near: float = NEAR, far: float = FAR) -> np.ndarray:
+    """OpenGL projection reproducing pinhole ``k`` (pixel centres at integer coordinates)."""
+    m = np.zeros((4, 4))
+    m[0, 0] = 2.0 * k.fx / k.width
+    m[1, 1] = 2.0 * k.fy / k.height
+    m[0, 2] = 1.0 - (2.0 * k.cx + 1.0) / k.width
+    m[1, 2] = (2.0 * k.cy + 1.0) / k.height - 1.0
+    m[2, 2] = -(far + near) / (far - near)
+    m[2, 3] = -2.0 * far * near / (far - near)
+    m[3, 2] = -1.0
+    return m
+
+
+def mount_in_body(settings: CameraSettings) -> np.ndarray:
+    """4x4 pose of the optical frame in ``base_link``."""
+    t = np.eye(4)
+    t[:3, :3] = CameraMount(pitch=settings.pitch).rotation()
+    t[:3, 3] = (settings.forward, 0.0, settings.above_body)
+    return t
+
+
+class SimulatedL515:
+    """Renders depth frames for one backend's client."""
+
+    def __init__(self, client: object, settings: CameraSettings, noise: DepthNoise,
+                 joists: tuple[Joist, ...], floor: int) -> None:
+        self.client = client
+        self.settings = settings
+        self.noise = noise
+        self.joists = joists
+        self.floor = floor
+        self.intrinsics = CameraIntrinsics.from_fov(settings.width, settings.height,
+                                                    settings.hfov_deg, settings.vfov_deg)
+        k = self.intrinsics
+        self.mount = mount_in_body(settings)
+        self._projection = projection_matrix(k).flatten(order="F").tolist()
+        u, v = np.meshgrid(np.arange(k.width), np.arange(k.height))
+        self.rays = np.stack([(u - k.cx) / k.fx, (v - k.cy) / k.fy, np.ones_like(u, float)], -1)
+        self.ray_cos = 1.0 / np.linalg.norm(self.rays, axis=-1)  # axial depth / range
+        self.unit_rays = (self.rays * self.ray_cos[..., None]).reshape(-1, 3)
+
+    def render(self, world_from_optical: np.ndarray) -> np.ndarray:
+        """Clean axial depth (m, inf where nothing within FAR) seen from ``world_from_optical``."""
+        k = self.intrinsics
+        view = (GL_FROM_OPTICAL @ np.linalg.inv(world_from_optical)).flatten(order="F").tolist()
+        c = self.client
+        c.changeVisualShape(self.floor, -1, rgbaColor=[0.8, 0.75, 0.65, 0.0])  # type: ignore[attr-defined]
+        try:
+            img = c.getCameraImage(  # type: ignore[attr-defined]
+                k.width, k.height, view, self._projection, renderer=p.ER_TINY_RENDERER,
+                flags=p.ER_NO_SEGMENTATION_MASK, shadow=0)
+        finally:
+            c.changeVisualShape(self.floor, -1, rgbaColor=[0.8, 0.75, 0.65, 1.0])  # type: ignore[attr-defined]
+        zbuf = np.asarray(img[3], dtype=np.float64).reshape(k.height, k.width)
+        depth = FAR * NEAR / (FAR - (FAR - NEAR) * zbuf)
+        depth[zbuf >= 1.0 - 1e-7] = np.inf
+        self._floor = self.floor_depth(world_from_optical)
+        return np.minimum(depth, self._floor)
+
+    def floor_depth(self, world_from_optical: np.ndarray) -> np.ndarray:
+        """Axial depth of the plane z = 0 for every pixel (inf where the ray misses it)."""
+        rot, origin = world_from_optical[:3, :3], world_from_optical[:3, 3]
+        dz = self.rays @ rot[2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = np.where(dz < -1e-9, -origin[2] / dz, np.inf)
+        return s
+
+    def capture(self, stamp: float, world_from_body: np.ndarray,
+                world_from_footprint: np.ndarray) -> DepthFrame:
+        """One noisy depth frame at ``stamp``, posed in ``base_footprint`` at capture."""
+        world_from_optical = world_from_body @ self.mount
+        clean = self.render(world_from_optical)
+        extra = None
+        if self.noise.settings.reflections > 0 and self.joists:
+            extra = self._reflections(world_from_optical, clean)
+        rng = clean / self.ray_cos
+        valid = np.isfinite(clean) & (rng >= L515_MIN_RANGE_M) & (rng <= L515_MAX_RANGE_M)
+        depth = self.noise.apply(np.where(valid, clean, 0.0), extra, self.ray_cos)
+        pose = np.linalg.inv(world_from_footprint) @ world_from_optical
+        return DepthFrame(stamp=stamp, depth=depth, intrinsics=self.intrinsics, camera_pose=pose)
+
+    def _reflections(self, world_from_optical: np.ndarray, clean: np.ndarray) -> np.ndarray:
+        """Extra range of each floor pixel's mirror bounce into a joist (NaN: none)."""
+        floor = self._floor
+        on_floor = np.isfinite(floor) & (clean >= floor - 1e-6)
+        extra = np.full(clean.shape, np.nan)
+        idx = np.flatnonzero(on_floor)
+        if idx.size == 0:
+            return extra
+        rot, origin = world_from_optical[:3, :3], world_from_optical[:3, 3]
+        dirs = self.unit_rays[idx] @ rot.T
+        ranges = floor.reshape(-1)[idx] / self.ray_cos.reshape(-1)[idx]
+        extra.reshape(-1)[idx] = reflection_ranges(origin, dirs, ranges, self.joists)
+        return extra

@@ -1,0 +1,103 @@
+"""The L515's depth errors, applied to a clean simulated depth image.
+
+Range noise grows with distance (Gaussian, ``depth_std_at_1m`` x range; the L515
+gives about 2.5 mm at 1 m), a constant range bias, random dropouts (0 = no data,
+as the RealSense SDK reports them), and specular reflections: floor pixels whose
+mirrored ray hits a joist return the longer path, so their points appear below
+the floor as the joist's mirror image (the report's Figure 2.7).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from joistbt.world import Joist, NoiseSettings
+
+DEPTH_UNIT = 0.00025  # m: the L515's depth unit (0.25 mm)
+
+
+def reflection_ranges(origin: np.ndarray, dirs: np.ndarray, floor_t: np.ndarray,
+                      joists: tuple[Joist, ...]) -> np.ndarray:
+    """Extra path length (m) of each ray's specular bounce off the floor into a joist,
+    NaN where the bounce misses every joist. ``dirs`` (N, 3) unit rays in world,
+    ``floor_t`` (N,) range to the floor along each ray."""
+    n = len(dirs)
+    best = np.full(n, np.nan)
+    if n == 0:
+        return best
+    hit = origin[None, :] + dirs * floor_t[:, None]
+    mirrored = dirs * np.array([1.0, 1.0, -1.0])
+    horizontal = np.hypot(dirs[:, 0], dirs[:, 1])
+    for j in joists:
+        (ax, ay), (lx, ly) = j.axes()
+        rel = hit - np.array([j.x, j.y, 0.0])
+        circle = j.length / 2 + j.width / 2 + j.height * 4.0
+        close = np.flatnonzero(rel[:, 0] ** 2 + rel[:, 1] ** 2 <= circle * circle)
+        if close.size == 0:
+            continue
+        rel, hz, dz = rel[close], horizontal[close], dirs[close, 2]
+        # the joist frame: u across (width), v along (length), z up
+        pu, pv = rel[:, 0] * ax + rel[:, 1] * ay, rel[:, 0] * lx + rel[:, 1] * ly
+        # a bounce reaches at most height * horizontal / vertical before rising past the top
+        gap = np.hypot(np.maximum(np.abs(pu) - j.width / 2, 0.0),
+                       np.maximum(np.abs(pv) - j.length / 2, 0.0))
+        with np.errstate(divide="ignore"):
+            reach = j.height * hz / np.abs(dz)
+        near = close[gap <= reach]
+        sub = gap <= reach
+        pu, pv = pu[sub], pv[sub]
+        if near.size == 0:
+            continue
+        m = mirrored[near]
+        du, dv = m[:, 0] * ax + m[:, 1] * ay, m[:, 0] * lx + m[:, 1] * ly
+        k = near.size
+        t_lo = np.zeros(k)
+        t_hi = np.full(k, np.inf)
+        for pos, d, half in ((pu, du, j.width / 2), (pv, dv, j.length / 2)):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t1, t2 = (-half - pos) / d, (half - pos) / d
+            inside = np.abs(pos) <= half
+            parallel = np.abs(d) < 1e-12
+            lo = np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2))
+            hi = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2))
+            t_lo, t_hi = np.maximum(t_lo, lo), np.minimum(t_hi, hi)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_top = np.where(m[:, 2] > 0, j.height / m[:, 2], np.inf)
+        t_hi = np.minimum(t_hi, t_top)
+        ok = (t_lo <= t_hi) & (t_lo > 1e-6) & np.isfinite(t_lo)
+        old = best[near]
+        best[near] = np.where(ok & ~(old <= t_lo), t_lo, old)
+    return best
+
+
+class DepthNoise:
+    """Applies the world's NoiseSettings with its own seeded generator."""
+
+    def __init__(self, settings: NoiseSettings, seed: int = 0) -> None:
+        self.settings = settings
+        self.rng = np.random.default_rng(seed)
+
+    def apply(self, depth: np.ndarray, reflected_extra: np.ndarray | None = None,
+              ray_cos: np.ndarray | None = None) -> np.ndarray:
+        """Noisy copy of ``depth`` (m along the optical axis, 0 = invalid).
+
+        ``reflected_extra`` (same shape, NaN = none) is the extra range of each pixel's
+        floor bounce; ``ray_cos`` the cosine between each pixel's ray and the optical axis,
+        turning range into axial depth.
+        """
+        s = self.settings
+        out = depth.astype(np.float64)
+        valid = out > 0
+        if reflected_extra is not None and s.reflections > 0 and ray_cos is not None:
+            candidates = np.flatnonzero(np.isfinite(reflected_extra) & valid)
+            glossy = candidates[self.rng.random(candidates.size) < s.reflections]
+            flat = out.reshape(-1)
+            flat[glossy] += reflected_extra.reshape(-1)[glossy] * ray_cos.reshape(-1)[glossy]
+        if s.depth_std_at_1m > 0:
+            out += self.rng.standard_normal(out.shape, dtype=np.float32) * (s.depth_std_at_1m * out)
+        out += s.bias
+        out = np.round(out / DEPTH_UNIT) * DEPTH_UNIT
+        if s.dropout > 0:
+            n = int(self.rng.binomial(out.size, s.dropout))
+            valid.reshape(-1)[self.rng.choice(out.size, size=n, replace=False)] = False
+        return np.where(valid, out, 0.0).astype(np.float32)

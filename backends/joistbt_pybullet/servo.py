@@ -1,0 +1,70 @@
+"""The 18 simulated AX-18A servos: the shared servo model applied to PyBullet's joint motors.
+
+Each physics step the goal (quantised to encoder counts) is approached by a
+setpoint moving at the commanded Moving Speed, as the servo's own profile does,
+and the joint motor may push at most the torque the servo has at its present
+speed (1.8 N m stall). An overload trips as on the real servo: its torque is
+switched off (the AX-18A's default Alarm Shutdown includes overload).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as p
+
+from joistbt.servo import OverloadMonitor, OverloadRule, ServoModel
+
+# Motor gains of PyBullet's position constraint: velocity target = kp * error / dt-ish
+# + kd * (v_goal - v), capped by the force limit. Chosen stiff enough to hold a stand
+# within a servo count, soft enough to stay stable at 240 Hz.
+POSITION_GAIN = 0.5
+VELOCITY_GAIN = 1.0
+
+
+class SimServos:
+    """Setpoint profiles, torque limits and overload trips for one robot body."""
+
+    def __init__(self, client: object, body: int, joints: list[int], model: ServoModel,
+                 initial: np.ndarray, rule: OverloadRule | None = None) -> None:
+        self.client = client
+        self.body = body
+        self.joints = joints
+        self.model = model
+        self.goal = model.quantise(initial)
+        self.setpoint = np.asarray(initial, dtype=float).copy()
+        self.speed = model.speed_limit(None)
+        self.monitor = OverloadMonitor(model, rule)
+        self.torque_on = np.ones(len(joints), dtype=bool)
+        n = len(joints)
+        self._kp = [POSITION_GAIN] * n
+        self._kd = [VELOCITY_GAIN] * n
+
+    def set_goal(self, positions: np.ndarray, speeds: np.ndarray | None) -> None:
+        """New goal positions (rad) and Moving Speeds (rad/s; None = full speed)."""
+        self.goal = self.model.quantise(positions)
+        self.speed = self.model.speed_limit(speeds)
+
+    def hold(self, present: np.ndarray) -> None:
+        """Stop every joint where it is now."""
+        self.goal = self.model.quantise(present)
+        self.setpoint = np.asarray(present, dtype=float).copy()
+
+    def step(self, dt: float, velocity: np.ndarray) -> None:
+        """Advance the setpoints by one physics step and hand them to the joint motors."""
+        error = self.goal - self.setpoint
+        move = np.clip(error, -self.speed * dt, self.speed * dt)
+        self.setpoint = self.setpoint + move
+        moving = np.abs(error) > np.abs(move) + 1e-12
+        target_velocity = np.where(moving, np.sign(error) * self.speed, 0.0)
+        forces = np.where(self.torque_on, self.model.torque_limit(velocity), 0.0)
+        self.client.setJointMotorControlArray(  # type: ignore[attr-defined]
+            self.body, self.joints, p.POSITION_CONTROL, targetPositions=self.setpoint.tolist(),
+            targetVelocities=target_velocity.tolist(), forces=forces.tolist(),
+            positionGains=self._kp, velocityGains=self._kd)
+
+    def watch(self, stamp: float, torques: np.ndarray) -> list[int]:
+        """Feed measured torques; joints that just overloaded lose torque and are returned."""
+        tripped = self.monitor.update(stamp, torques)
+        for i in tripped:
+            self.torque_on[i] = False
+        return tripped

@@ -1,0 +1,100 @@
+"""The AX-18A as a model both backends share: goal quantisation, speed and torque limits, overload.
+
+The simulator uses it to make its joints behave like the servos (it cannot
+push harder than the stall torque, move faster than the Moving Speed, or stand
+between two encoder counts); the hardware side uses the same arithmetic to
+know what the servo will do with a register value, and the overload rule to
+name what the real servo reports (its Alarm bit 5, "overload": the load could
+not be held with the maximum torque).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from joistbt.locomotion.geometry import RobotModel
+
+
+@dataclass(frozen=True)
+class OverloadRule:
+    """An overload is ``|torque| >= fraction * stall`` for at least ``hold_s`` seconds."""
+
+    fraction: float = 0.9
+    hold_s: float = 0.5
+
+
+class ServoModel:
+    """Arithmetic of the 18 servos of ``robot``, vectorised in ``joint_names`` order."""
+
+    def __init__(self, robot: RobotModel) -> None:
+        self.robot = robot
+        self.spec = robot.servo
+        names = robot.joint_names
+        channels = [robot.servos[n] for n in names]
+        self.ids = np.array([c.id for c in channels], dtype=int)
+        self.direction = np.array([c.direction for c in channels], dtype=float)
+        self.offset = np.array([c.offset for c in channels], dtype=float)
+        self.rad_per_count = self.spec.rad_per_count
+        self.stall_torque = self.spec.stall_torque_nm
+        self.max_speed = self.spec.max_speed  # rad/s at no load (97 rpm)
+        self.speed_unit = self.spec.speed_unit_rpm * 2.0 * math.pi / 60.0  # rad/s per unit
+        kinds = [n.rsplit("_", 1)[1] for n in names]
+        self.lower = np.array([robot.limits[k][0] for k in kinds])
+        self.upper = np.array([robot.limits[k][1] for k in kinds])
+
+    def to_counts(self, q: np.ndarray) -> np.ndarray:
+        """Goal Position register values for joint angles ``q`` (rad), clamped to 0..counts-1."""
+        counts = self.spec.center + self.direction * (q + self.offset) / self.rad_per_count
+        return np.clip(np.rint(counts), 0, self.spec.counts - 1).astype(int)
+
+    def from_counts(self, counts: np.ndarray) -> np.ndarray:
+        """Joint angles (rad) for register values."""
+        return (self.direction * (np.asarray(counts, dtype=float) - self.spec.center)
+                * self.rad_per_count - self.offset)
+
+    def quantise(self, q: np.ndarray) -> np.ndarray:
+        """The angle the servo can actually take or report: the nearest of its 0.29 deg counts."""
+        return self.from_counts(self.to_counts(np.asarray(q, dtype=float)))
+
+    def speed_limit(self, speeds: np.ndarray | None) -> np.ndarray:
+        """Joint speed limits (rad/s) for commanded speeds: whole Moving Speed units, at most
+        the no-load speed; None means the register's 0, "as fast as it can" (no-load speed)."""
+        if speeds is None:
+            return np.full(len(self.ids), self.max_speed)
+        units = np.clip(np.rint(np.abs(np.asarray(speeds, dtype=float)) / self.speed_unit), 1, 1023)
+        return np.minimum(units * self.speed_unit, self.max_speed)
+
+    def torque_limit(self, velocity: np.ndarray) -> np.ndarray:
+        """Torque available (N m) at joint speed ``velocity``: the DC motor's line from the
+        stall torque at rest to zero at the no-load speed (kept above 5 % so it never lets go)."""
+        share = 1.0 - np.abs(np.asarray(velocity, dtype=float)) / self.max_speed
+        return self.stall_torque * np.clip(share, 0.05, 1.0)
+
+    def check_limits(self, q: np.ndarray) -> list[int]:
+        """Indices of joints whose angle lies outside the robot file's limits."""
+        q = np.asarray(q, dtype=float)
+        return [int(i) for i in np.flatnonzero((q < self.lower - 1e-9) | (q > self.upper + 1e-9)
+                                               | ~np.isfinite(q))]
+
+
+class OverloadMonitor:
+    """Watches joint torques over time and reports the joints that became overloaded."""
+
+    def __init__(self, model: ServoModel, rule: OverloadRule | None = None) -> None:
+        self.model = model
+        self.rule = rule or OverloadRule()
+        self._since = np.full(len(model.ids), math.nan)
+        self.tripped = np.zeros(len(model.ids), dtype=bool)
+
+    def update(self, stamp: float, torques: np.ndarray) -> list[int]:
+        """Feed torques (N m) measured at ``stamp``; returns joints newly overloaded."""
+        over = np.abs(np.asarray(torques)) >= self.rule.fraction * self.model.stall_torque
+        self._since[~over] = math.nan
+        starting = over & np.isnan(self._since)
+        self._since[starting] = stamp
+        long_enough = over & (stamp - self._since >= self.rule.hold_s - 1e-9) & ~self.tripped
+        self.tripped |= long_enough
+        return [int(i) for i in np.flatnonzero(long_enough)]
