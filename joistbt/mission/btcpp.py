@@ -11,6 +11,10 @@ semantics agree; the rest are declared as custom decorators in the model:
 - retry -> RetryUntilSuccessful, repeat -> Repeat, timeout -> Timeout (msec),
   oneshot on_completion -> RunOnce then_skip=false, failure_is_success -> ForceSuccess,
   success_is_failure -> ForceFailure, eternal_guard -> ReactiveSequence [condition, child]
+
+One difference remains: BT.CPP's Parallel does not re-tick children that completed,
+while py_trees' (unsynchronised) does, so a leaf that succeeds every tick beside a
+running task (UpdatePerception) runs once per tick here and once in BT.CPP.
 """
 
 from __future__ import annotations

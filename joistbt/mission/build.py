@@ -28,19 +28,30 @@ _CONVERSIONS: dict[str, type[py_trees.decorators.Decorator]] = {
 }
 
 
-def build_tree(mission: Mission) -> Behaviour:
-    """A fresh tree for ``mission`` (its ``tree:`` node, subtrees expanded)."""
+def build_tree(mission: Mission, label_args: bool = False) -> Behaviour:
+    """A fresh tree for ``mission`` (its ``tree:`` node, subtrees expanded).
+
+    ``label_args`` names unnamed leaves after their arguments too
+    (``JoistWithin(distance_m=0.55)``), for dumps a person reads.
+    """
     assert mission.tree is not None
-    return build_node(mission.tree, mission)
+    return build_node(mission.tree, mission, label_args)
 
 
-def build_node(node: Node, mission: Mission) -> Behaviour:
+def _arg_text(value: object) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def build_node(node: Node, mission: Mission, label_args: bool = False) -> Behaviour:
     if isinstance(node, LeafNode):
         cls = mission.registry.get(node.behaviour).cls
         args = {k: mission.value(v) for k, v in node.args.items()}
-        return cls(name=node.label, **args)
+        name = node.label
+        if label_args and not node.name and args:
+            name += "(" + ", ".join(f"{k}={_arg_text(v)}" for k, v in args.items()) + ")"
+        return cls(name=name, **args)
     if isinstance(node, CompositeNode):
-        children = [build_node(c, mission) for c in node.children]
+        children = [build_node(c, mission, label_args) for c in node.children]
         if node.kind == "sequence":
             return py_trees.composites.Sequence(node.label, memory=bool(node.memory),
                                                 children=children)
@@ -53,15 +64,16 @@ def build_node(node: Node, mission: Mission) -> Behaviour:
         return py_trees.composites.Parallel(node.label, policy=policy, children=children)
     if isinstance(node, SubtreeNode):
         sub = mission.subtrees[node.ref]
-        return nodes.Subtree(name=f"{node.label} (subtree)", child=build_node(sub.root, mission))
+        child = build_node(sub.root, mission, label_args)
+        return nodes.Subtree(name=f"{node.label} (subtree)", child=child)
     if isinstance(node, DecoratorNode):
-        return _decorator(node, mission)
+        return _decorator(node, mission, label_args)
     raise TypeError(f"not a node: {node!r}")
 
 
-def _decorator(node: DecoratorNode, mission: Mission) -> Behaviour:
+def _decorator(node: DecoratorNode, mission: Mission, label_args: bool) -> Behaviour:
     assert node.child is not None
-    child = build_node(node.child, mission)
+    child = build_node(node.child, mission, label_args)
     opts = {k: mission.value(v) for k, v in node.options.items()}
     name = node.label
     kind = node.kind
@@ -80,6 +92,6 @@ def _decorator(node: DecoratorNode, mission: Mission) -> Behaviour:
         return py_trees.decorators.OneShot(name=name, child=child, policy=policy)
     if kind == "eternal_guard":
         assert node.condition is not None
-        return nodes.EternalGuard(name=name, condition=build_node(node.condition, mission),
-                                  child=child)
+        condition = build_node(node.condition, mission, label_args)
+        return nodes.EternalGuard(name=name, condition=condition, child=child)
     return _CONVERSIONS[kind](name=name, child=child)

@@ -53,7 +53,7 @@ def blackboard_table(mission: Mission) -> str:
 
 
 def dot_text(mission: Mission, blackboard: bool = False) -> str:
-    root = mission.build()
+    root = mission.build(label_args=True)
     graph = py_trees.display.dot_tree(root, with_blackboard_variables=blackboard)
     graph.set_name(mission.name)
     return graph.to_string()
@@ -76,7 +76,7 @@ def render(dot: str, fmt: str) -> bytes:
 def dump(mission: Mission, fmt: str, blackboard: bool = False) -> str | bytes:
     """The mission in ``fmt`` (one of FORMATS); ``png`` is bytes, the rest text."""
     if fmt in ("ascii", "unicode"):
-        root = mission.build()
+        root = mission.build(label_args=True)
         draw = py_trees.display.ascii_tree if fmt == "ascii" else py_trees.display.unicode_tree
         return draw(root) + blackboard_table(mission)
     if fmt == "dot":

@@ -63,14 +63,17 @@ class Mission:
     description: str = ""
     files: list[Path] = field(default_factory=list)  # this file and every include
 
-    def build(self) -> py_trees.behaviour.Behaviour:
-        """A new py_trees tree (its root behaviour); leaves come from the registry."""
+    def build(self, label_args: bool = False) -> py_trees.behaviour.Behaviour:
+        """A new py_trees tree (its root behaviour); leaves come from the registry.
+
+        ``label_args`` names unnamed leaves with their arguments, for dumps.
+        """
         from joistbt.mission.build import build_tree
 
         if self.tree is None:
             raise SourceError([Problem(Mark(display_path(self.path), 1, 1), "expected "
                                        "'tree:' (this file only defines subtrees)")])
-        return build_tree(self)
+        return build_tree(self, label_args)
 
     def value(self, arg: Any) -> Any:
         """A leaf or decorator argument with ``$name`` references replaced by their value."""

@@ -31,7 +31,7 @@ CONVERSIONS = {
 # Decorator kind -> its options (besides name and child), typed like leaf parameters.
 DECORATORS: dict[str, tuple[Param, ...]] = {
     "inverter": (),
-    "retry": (Param("attempts", int, doc="tries before giving up (failures tolerated)",
+    "retry": (Param("attempts", int, doc="tries in all before giving up",
                     minimum=1, maximum=1_000_000),),
     "repeat": (Param("count", int, doc="successes needed before the repeat succeeds",
                      minimum=1, maximum=1_000_000),),
