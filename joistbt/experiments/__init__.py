@@ -25,6 +25,7 @@ EXPERIMENTS: dict[str, str] = {
     "camera-view": "camera_view",
     "shadow": "shadow",
     "line-accuracy": "line_accuracy",
+    "detectors": "detectors",
 }
 
 

@@ -69,3 +69,17 @@ def test_line_accuracy_at_least_as_good_as_the_report(ctx):
     assert [r[:2] for r in rows] == [["60", "0.10"], ["45", "0.10"], ["30", "0.10"],
                                      ["60", "0.18"], ["45", "0.18"], ["30", "0.18"]]
     assert rows[0][2] == "55" and rows[0][6] == "0.083"  # the report's numbers beside ours
+
+
+def test_detectors_compared_on_the_same_maps(ctx):
+    s = run_experiment("detectors", ctx)
+    assert not s.skipped
+    h = s.headline
+    names = ("edge_drawing", "houghlinesp", "lsd", "fastlinedetector")
+    for n in names:
+        assert f"near_{n}_matched" in h and f"far_{n}_matched" in h
+    # Edge Drawing, joistbt's default, finds every near joist within the report's yaw tolerance.
+    assert h["near_edge_drawing_matched"] == 1.0
+    assert h["near_edge_drawing_yaw_p90_deg"] <= 3.0
+    assert [r[0] for r in s.tables[0].rows] == ["Edge Drawing", "HoughLinesP", "LSD",
+                                                "FastLineDetector"]
