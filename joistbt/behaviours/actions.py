@@ -125,7 +125,11 @@ class UpdatePerception(StatefulAction):
 
 @register
 class WalkStraight(MoveAction):
-    """Tripod walk ahead (the report's move_straight); FAILURE if perception goes stale."""
+    """Tripod walk ahead (the report's move_straight); FAILURE if perception goes stale.
+
+    It starts only once a frame paired with odometry is at most perception_timeout_s old
+    (waiting that long at most), and stops the robot as soon as perception goes stale.
+    """
 
     PARAMS = (
         Param("distance_m", float, 0.0, "how far to walk (m); 0 walks until halted",
@@ -139,14 +143,16 @@ class WalkStraight(MoveAction):
     CHUNK_M = 1.0  # an endless walk is played one metre at a time
 
     def plan(self) -> Any:
-        stale = self._stale()
-        if stale:
-            self.feedback_message = stale
-            return Status.FAILURE
         self._left = self.params["distance_m"] or math.inf
+        self._since = self.context.now()
+        self._walking = False
+        if self._stale():
+            self.feedback_message = "waiting for a frame paired with odometry"
+            return Status.RUNNING
         return self._next_leg()
 
     def _next_leg(self) -> Any:
+        self._walking = True
         leg = min(self._left, self.CHUNK_M)
         self._left -= leg
         self.feedback_message = f"walking {leg:.2f} m"
@@ -161,6 +167,14 @@ class WalkStraight(MoveAction):
 
     def watch(self) -> Status | None:
         stale = self._stale()
+        if not self._walking:
+            # Not moving yet: wait for perception, but never longer than the timeout.
+            if not stale:
+                return self.submit(self._next_leg)
+            if self.context.now() - self._since > self.params["perception_timeout_s"]:
+                self.feedback_message = stale
+                return Status.FAILURE
+            return Status.RUNNING
         if stale:
             self.feedback_message = stale
             return Status.FAILURE

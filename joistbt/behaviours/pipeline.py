@@ -96,6 +96,8 @@ class PerceptionPipeline:
                  max_pair_gap_s: float = 0.2, hold_s: float = 3.0,
                  odometry_history_s: float = 30.0,
                  on_frame: Callable[[DepthFrame, Any, Any], None] | None = None) -> None:
+        """``on_frame(frame, analysis, pose)`` sees every processed frame with the detector's
+        DetectionResult (None when the frame could not be paired) and its odometry pose."""
         self.backend = backend
         self.detector = detector
         self.mount = mount or CameraMount()
@@ -138,7 +140,7 @@ class PerceptionPipeline:
             self.stats.update_time_s += time.perf_counter() - t0
 
     def _update(self) -> PerceptionState:
-        from joistbt.perception import compensate
+        from joistbt.perception import compensate, depth_to_points
 
         now = self.backend.now()
         pose_now = self._poll_odometry()
@@ -151,13 +153,14 @@ class PerceptionPipeline:
             self.stats.frames += 1
             pose_then = self._pair(frame.stamp)
             self._paired = pose_then is not None
-            estimate = None
+            estimate = analysis = None
             if pose_then is None:
                 self.stats.unpaired += 1
             else:
                 self._last_paired_stamp = frame.stamp
                 t0 = time.perf_counter()
-                estimate = self.detector.detect_frame(frame)
+                analysis = self.detector.analyse(depth_to_points(frame), frame.stamp)
+                estimate = analysis.estimate
                 self.stats.detect_time_s += time.perf_counter() - t0
                 if estimate is not None:
                     self.stats.detections += 1
@@ -168,7 +171,7 @@ class PerceptionPipeline:
                 elif self._held is not None and frame.stamp - self._held.stamp > self.hold_s:
                     self._held = None
             if self.on_frame is not None:
-                self.on_frame(frame, estimate, pose_then)
+                self.on_frame(frame, analysis, pose_then)
         joist = None
         if self._held is not None and pose_now is not None:
             joist = compensate(self._held.estimate, self._held.pose.pose, pose_now.pose)

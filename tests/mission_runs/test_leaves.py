@@ -270,13 +270,24 @@ def test_walk_stops_when_perception_goes_stale():
     assert "perception stale" in walk.feedback_message
 
 
-def test_walk_refuses_to_start_blind():
-    runner = FakeRunner()
-    walk = WalkStraight()
-    walk.setup(context=context(runner))
+def test_walk_waits_for_perception_then_refuses_to_start_blind():
+    runner, backend = FakeRunner(), FakeBackend()
+    walk = WalkStraight(perception_timeout_s=4.0)
+    walk.setup(context=context(runner, backend))
     put(paired_age=math.inf)
+    for _ in range(40):  # 4 s of waiting at 10 Hz
+        walk.tick_once()
+        backend.advance(0.1)
+    assert walk.status == Status.RUNNING and runner.submitted == []
     walk.tick_once()
     assert walk.status == Status.FAILURE and runner.submitted == []
+    assert "perception stale" in walk.feedback_message
+    walk2 = WalkStraight()
+    walk2.setup(context=context(runner, backend))
+    walk2.tick_once()
+    put(paired_age=1.0)  # the first paired frame arrives: walk
+    walk2.tick_once()
+    assert walk2.status == Status.RUNNING and len(runner.submitted) == 1
 
 
 def test_walk_of_a_given_distance_in_chunks_then_success():

@@ -1,0 +1,162 @@
+"""One mission run end to end: load the mission and world, open the backend, build the
+perception pipeline and the context, tick the tree, and assemble the result.
+
+``joistbt run``, the tests and ``joistbt bench mission`` all go through ``run_mission``,
+so what is measured and asserted is exactly what a person runs.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import py_trees
+
+from joistbt.backend import create_backend
+from joistbt.behaviours.context import MissionContext
+from joistbt.behaviours.moves import LocomotionMoves
+from joistbt.behaviours.pipeline import PerceptionPipeline
+from joistbt.execution import MissionExecutor, RunReport
+from joistbt.locomotion import MotionRunner, load_robot
+from joistbt.mission.loader import load_mission
+from joistbt.perception import DetectorConfig, JoistDetector
+from joistbt.perception.camera import CameraMount
+from joistbt.pose import Pose2D
+from joistbt.record import RunRecorder, result_json, true_near_face, write_json
+from joistbt.world import World, load_world
+
+DEFAULT_MISSION = "trees/cross_joist.yaml"
+DEFAULT_WORLD = "paper-test-1"
+DEFAULT_BACKEND = "pybullet"
+
+# Mission parameters the run itself reads (besides those its leaves take through `$name`).
+DETECTOR_PARAMETERS = {"crop_forward": "forward", "min_line_height": "min_line_height"}
+
+
+@dataclass
+class RunSettings:
+    """What ``joistbt run`` is asked to do."""
+
+    mission: str | Path = DEFAULT_MISSION
+    world: str | Path | World = DEFAULT_WORLD
+    backend: str = DEFAULT_BACKEND
+    gui: bool = False
+    overrides: Mapping[str, Any] = field(default_factory=dict)
+    seed: int = 0
+    rate_hz: float = 25.0
+    time_limit_s: float = 400.0
+    record_dir: Path | None = None
+    result_path: Path | None = None
+    record_frames: bool = True
+    record_gif: bool = True
+    backend_options: dict[str, Any] = field(default_factory=dict)
+    detector: dict[str, Any] = field(default_factory=dict)  # DetectorConfig fields to override
+
+
+@dataclass
+class RunResult:
+    """The run's report and its result JSON (the contract's object)."""
+
+    report: RunReport
+    result: dict[str, Any]
+
+
+def detector_config(parameters: Mapping[str, Any], camera_x: float,
+                    overrides: Mapping[str, Any] | None = None) -> DetectorConfig:
+    """The report's detector, with the mission's crop_forward / min_line_height when declared
+    and any explicit DetectorConfig field overrides (Test 7's 3.0 m crop)."""
+    given = {field_: float(parameters[name]) for name, field_ in DETECTOR_PARAMETERS.items()
+             if name in parameters}
+    given.update(overrides or {})
+    return DetectorConfig(camera_x=camera_x, **given)
+
+
+def run_mission(settings: RunSettings,
+                on_tick: Callable[[MissionExecutor], None] | None = None) -> RunResult:
+    """Run one mission against one backend and world; bad input raises JoistbtError first."""
+    mission = load_mission(settings.mission, dict(settings.overrides))
+    world = load_world(settings.world)
+    robot = load_robot()
+    backend = create_backend(settings.backend, world=world, robot=robot, gui=settings.gui,
+                             seed=settings.seed, **settings.backend_options)
+    py_trees.blackboard.Blackboard.clear()
+    root = mission.build()
+    wall0 = time.perf_counter()
+    with backend:
+        cam = world.camera
+        mount = CameraMount(x=cam.forward, height=robot.stance.height + cam.above_body,
+                            pitch=cam.pitch)
+        detector = JoistDetector(detector_config(mission.parameters, cam.forward,
+                                                   settings.detector))
+        runner = MotionRunner(backend, robot, rate_hz=settings.rate_hz)
+        recorder = (RunRecorder(settings.record_dir, root, backend,
+                                frames=settings.record_frames, gif=settings.record_gif)
+                    if settings.record_dir is not None else None)
+        truths: dict[float, Any] = {}
+        pipeline = PerceptionPipeline(backend, detector, mount)
+
+        def on_frame(frame: Any, analysis: Any, pose: Any) -> None:
+            if analysis is not None and analysis.estimate is not None:
+                gt = backend.ground_truth()
+                if gt is not None:
+                    truths[frame.stamp] = _matching_truth(world, gt.pose, pipeline)
+            if recorder is not None:
+                recorder.on_frame(frame, analysis, pose)
+
+        pipeline.on_frame = on_frame
+        start = Pose2D(world.robot.x, world.robot.y, world.robot.yaw)
+        ctx = MissionContext(backend=backend, robot=robot, runner=runner, perception=pipeline,
+                             moves=LocomotionMoves(robot, runner), mount=mount,
+                             goal_x=world.goal_x, start_pose=start, recorder=recorder)
+
+        def tick(executor: MissionExecutor) -> None:
+            if recorder is not None:
+                recorder.on_tick(executor)
+            if on_tick is not None:
+                on_tick(executor)
+
+        if recorder is not None:
+            recorder.start({"mission": mission.name, "world": world.name,
+                            "backend": settings.backend, "parameters": dict(mission.parameters)})
+        executor = MissionExecutor(root, ctx, rate_hz=settings.rate_hz,
+                                   time_limit_s=settings.time_limit_s, on_tick=tick)
+        report = executor.run()
+        report.wall_time_s = time.perf_counter() - wall0
+        truth = backend.ground_truth()
+        final = truth.pose if truth is not None else ctx.world_pose(backend.odometry())
+        stats = pipeline.stats
+        result = result_json(
+            mission=mission.name, world=world.name, backend=settings.backend, report=report,
+            detections=stats.detections_log, truth=truth, final_pose=final, truths=truths,
+            extras={"outcomes": list(ctx.outcomes), "faults": report.faults,
+                    "ticks": report.ticks,
+                    "tick_overhead_ms": round(report.tick_overhead_s * 1e3, 4),
+                    "perception": {"frames": stats.frames, "unpaired": stats.unpaired,
+                                   "detections": stats.detections,
+                                   "detect_wall_s": round(stats.detect_time_s, 3)},
+                    "parameters": dict(mission.parameters)})
+        if recorder is not None:
+            recorder.finish(result)
+    if settings.result_path is not None:
+        write_json(Path(settings.result_path), result)
+    return RunResult(report, result)
+
+
+def _matching_truth(world: World, pose: Pose2D, pipeline: PerceptionPipeline) -> dict[str, Any]:
+    """The true near face the newest detection most likely saw (closest in distance and yaw)."""
+    det = pipeline.stats.detections_log[-1] if pipeline.stats.detections_log else None
+    faces = [f for f in true_near_face(world, pose) if f["distance"] > -0.05]
+    if not faces:
+        return {}
+    if det is None:
+        best = min(faces, key=lambda f: f["distance"])
+    else:
+        est = det.compensated
+        best = min(faces, key=lambda f: abs(f["distance"] - est.distance)
+                   + 0.01 * abs(f["yaw_deg"] - est.yaw_deg))
+    return {k: round(v, 4) if isinstance(v, float) and math.isfinite(v) else v
+            for k, v in best.items()}
