@@ -93,27 +93,61 @@ def run(ctx: Context) -> Section:
         name=NAME, title=TITLE,
         method=("The camera 0.35 m above the floor with the L515's 70 x 55 deg field of view; "
                 "for each pitch the nearest and farthest floor distances ahead, once from the "
-                "pinhole model and once from a rendered depth image of an empty floor."),
+                "pinhole model and once from the PyBullet L515's depth image of an empty floor "
+                "seen from the standing robot (points within 5 cm of the centre line)."),
         tables=[table], figures=figures, reading=_reading(headline), headline=headline)
 
 
+def simulated_floor_band(pitch_deg: float, resolution: tuple[int, int] = (640, 480),
+                         strip_m: float = 0.05) -> tuple[float, float]:
+    """Nearest and farthest floor point (m ahead of the camera's ground projection) within
+    ``strip_m`` of the centre line, in one frame of the PyBullet L515 on the standing robot
+    in an empty world; the camera pose is the true one, so the body's real height counts."""
+    from joistbt_pybullet import PyBulletBackend
+
+    from joistbt.perception.cloud import depth_to_points
+    from joistbt.world import CameraSettings, World
+
+    world = World(name=f"empty-floor-pitch-{pitch_deg:g}", joists=(),
+                  camera=CameraSettings(pitch=math.radians(pitch_deg), width=resolution[0],
+                                        height=resolution[1]))
+    with PyBulletBackend(world=world) as backend:
+        frame = None
+        while frame is None or frame.stamp < 0.5:  # settled on its feet, a fresh frame
+            backend.advance(0.1)
+            frame = backend.depth_frame()
+    pts = depth_to_points(frame)
+    cam = frame.camera_pose[:3, 3]
+    floor = pts[(np.abs(pts[:, 2]) < 0.01) & (np.abs(pts[:, 1] - cam[1]) < strip_m)]
+    if len(floor) == 0:
+        return math.nan, math.nan
+    ahead = floor[:, 0] - cam[0]
+    return float(ahead.min()), float(ahead.max())
+
+
 def _simulated_bands(ctx: Context) -> dict[float, tuple[float, float]]:
-    return {}
+    try:
+        import joistbt_pybullet  # noqa: F401
+    except ImportError:
+        return {}
+    res = (320, 240) if ctx.quick else (640, 480)
+    return {p: simulated_floor_band(p, res) for p in PITCHES_DEG}
 
 
 def _reading(h: dict[str, float]) -> list[str]:
     text = [
-        f"The nearest distances agree with the report within a few centimetres "
+        f"The nearest distances of the simulated L515 agree with the report within a few "
+        "centimetres "
         f"({h['near_90_m']:.2f}/{h['near_75_m']:.2f}/{h['near_60_m']:.2f} m against "
         "0.7/0.4/0.25 m): they follow from the lower edge of a 55 deg view alone.",
     ]
     far60 = h["far_60_m"]
     text.append(
-        f"The farthest floor at 60 deg does not: the view's upper edge meets the floor at "
-        f"{far60:.1f} m, not 1.5 m. The report read its distances off the RGB image, whose "
-        "vertical field of view (about 43 deg) is narrower than the depth camera's, and at "
-        "grazing angles an attic floor far away is hard to read against a tape; its 1.5 m is "
-        "a practical, not a geometric, limit.")
+        f"The farthest floor at 60 deg does not: the depth image sees the floor out to "
+        f"{far60:.1f} m (the pinhole model's upper edge), not 1.5 m. Geometry does not explain "
+        "the report's number: even the L515's narrower RGB view (43 deg vertical), off which "
+        "the report read its distances, would reach 2.3 m. Its 1.5 m is most likely how far a "
+        "tape could be read at a grazing angle: a practical limit, not the camera's.")
     return text
 
 

@@ -78,7 +78,7 @@ def test_page_has_command_versions_tables_and_figures(tmp_path, capsys):
     page = (tmp_path / "experiments.md").read_text()
     assert "- command: `joistbt experiments camera-view --out" in page
     assert "numpy " in page and "opencv-contrib-python-headless " in page
-    assert "| 75 | 0.40 | >4 | 0.38 | horizon |" in page
+    assert "| 75 | 0.40 | >4 | 0.38 | horizon | 0.38 |" in page
     assert "](img/experiments/camera_view.png)" in page
     png = tmp_path / "img" / "experiments" / "camera_view.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size < 200_000

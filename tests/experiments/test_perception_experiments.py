@@ -30,8 +30,9 @@ def test_camera_view_matches_the_report_nearest_and_sees_far(ctx):
     assert abs(h["near_90_m"] - 0.7) < 0.05
     assert abs(h["near_75_m"] - 0.4) < 0.05
     assert abs(h["near_60_m"] - 0.25) < 0.05
-    assert math.isinf(h["far_90_m"]) and math.isinf(h["far_75_m"])
-    assert 7.0 < h["far_60_m"] < 9.0
+    # Beyond the report's 4 m tape at 90 and 75 deg (the L515's 9 m range ends the floor).
+    assert h["far_90_m"] > 4.0 and h["far_75_m"] > 4.0
+    assert 7.0 < h["far_60_m"] < 9.0  # the view's upper edge, not the report's 1.5 m
     assert (ctx.img_dir / "camera_view.png").stat().st_size > 1000
 
 
