@@ -74,6 +74,7 @@ class FileChecker:
         if not isinstance(root, YMap):
             self.problem(root.mark, "expected a mapping at the top of a mission file (with "
                          f"'tree:', 'parameters:', ...), found {kind_name(root)}")
+            spec.is_mapping = False
             return spec
         if not root.values:
             self.problem(root.mark, "expected a mission (a mapping with 'tree:'), found an "
@@ -107,8 +108,17 @@ class FileChecker:
             return
         for item in items:
             text = self.string(item, "a file path to include")
-            if text is not None:
+            if text is None:
+                continue
+            if any(ord(c) < 32 for c in text) or len(text) > 1024:
+                self.problem(item.mark, "expected a file path to include, found a string "
+                             "with control characters or over 1024 characters")
+                continue
+            try:
                 spec.includes.append(((self.path.parent / text).resolve(), item.mark))
+            except (OSError, ValueError, RuntimeError) as exc:
+                self.problem(item.mark, f"expected a file path to include, found '{text}' "
+                             f"({exc})")
 
     def check_parameters(self, node: YNode, spec: FileSpec) -> None:
         if not isinstance(node, YMap):
@@ -149,7 +159,7 @@ class FileChecker:
         kind = _type_of(default) if not isinstance(default_node, (YMap, YSeq)) else None
         if (type_node := body.get("type")) is not None:
             given = type_node.plain()
-            if given not in PARAMETER_TYPES:
+            if not isinstance(given, str) or given not in PARAMETER_TYPES:
                 self.problem(type_node.mark, f"{where}: expected a type, one of "
                              f"{', '.join(PARAMETER_TYPES)}, found {kind_name(type_node)}"
                              f"{did_you_mean(str(given), PARAMETER_TYPES)}")

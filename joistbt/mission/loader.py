@@ -12,7 +12,6 @@ Every problem of every pass is raised together in one ``SourceError``.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -44,8 +43,8 @@ from joistbt.yamlsource import load as load_yaml
 def display_path(path: Path) -> str:
     """A path as messages show it: relative to the working directory when inside it."""
     try:
-        return os.path.relpath(path)
-    except ValueError:
+        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
+    except (ValueError, OSError):
         return str(path)
 
 
@@ -120,7 +119,12 @@ class _Loader:
             return None
         if path in self.files:
             return self.files[path]
-        if where is not None and not path.is_file():
+        try:
+            missing = where is not None and not path.is_file()
+        except (OSError, ValueError):
+            missing = True
+        if missing:
+            assert where is not None
             siblings = [p.name for p in path.parent.glob("*.yaml")] if path.parent.is_dir() \
                 else []
             self.problems.append(Problem(where, f"expected a mission file to include, found "
@@ -159,7 +163,7 @@ class _Loader:
         roots: list[Node] = [d.root for d in subtrees.values()]
         if top.tree is not None:
             roots.append(top.tree)
-        elif require_tree:
+        elif require_tree and top.is_mapping:
             self.problems.append(Problem(top_mark, "expected 'tree:' (the mission's root "
                                          "node), found none (a file with only subtrees is a "
                                          "library: include it from a mission)"))

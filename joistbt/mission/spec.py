@@ -161,6 +161,7 @@ class FileSpec:
     parameters: dict[str, ParameterDecl] = field(default_factory=dict)
     subtrees: dict[str, SubtreeDef] = field(default_factory=dict)
     tree: Node | None = None
+    is_mapping: bool = True  # False when the file's top level was not a mapping at all
 
 
 def walk(node: Node | None):
