@@ -198,7 +198,7 @@ class _Reader:
         deg = self.number(m, "yaw_deg", where, 0.0)
         node = m.get("yaw_deg")
         if joist and node is not None and not -90.0 < deg <= 90.0:
-            self.fail(node.mark, f"{where}.yaw_deg: expected an angle in (-90, 90], found {deg}")
+            self.fail(node.mark, f"{where}.yaw_deg: expected an angle in (-90, 90], found {node.plain()}")
         return math.radians(deg)
 
     def sequence(self, node: YNode | None, where: str) -> list[YNode]:
@@ -276,8 +276,8 @@ def _read_camera(r: _Reader, node: YNode) -> CameraSettings:
         res = res_node.plain()
         options = ", ".join(f"[{w}, {h}]" for w, h in RESOLUTIONS)
         if not isinstance(res, list) or tuple(res) not in RESOLUTIONS:
-            r.fail(res_node.mark, f"camera.resolution: expected one of {options}, "
-                   f"found {kind_name(res_node)}")
+            found = f"{res}" if isinstance(res, list) else kind_name(res_node)
+            r.fail(res_node.mark, f"camera.resolution: expected one of {options}, found {found}")
         else:
             width, height = int(res[0]), int(res[1])
     return CameraSettings(

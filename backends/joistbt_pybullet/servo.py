@@ -14,9 +14,9 @@ import pybullet as p
 
 from joistbt.servo import OverloadMonitor, OverloadRule, ServoModel
 
-# Motor gains of PyBullet's position constraint: velocity target = kp * error / dt-ish
-# + kd * (v_goal - v), capped by the force limit. Chosen stiff enough to hold a stand
-# within a servo count, soft enough to stay stable at 240 Hz.
+# Gains of PyBullet's position motor, which tracks the moving setpoint with a velocity
+# of about kp * error / dt: a first-order lag, so the joint approaches the profile's
+# speed from below and never overshoots the commanded Moving Speed.
 POSITION_GAIN = 0.5
 VELOCITY_GAIN = 1.0
 
@@ -38,6 +38,7 @@ class SimServos:
         n = len(joints)
         self._kp = [POSITION_GAIN] * n
         self._kd = [VELOCITY_GAIN] * n
+        self._zeros = [0.0] * n
 
     def set_goal(self, positions: np.ndarray, speeds: np.ndarray | None) -> None:
         """New goal positions (rad) and Moving Speeds (rad/s; None = full speed)."""
@@ -54,12 +55,10 @@ class SimServos:
         error = self.goal - self.setpoint
         move = np.clip(error, -self.speed * dt, self.speed * dt)
         self.setpoint = self.setpoint + move
-        moving = np.abs(error) > np.abs(move) + 1e-12
-        target_velocity = np.where(moving, np.sign(error) * self.speed, 0.0)
         forces = np.where(self.torque_on, self.model.torque_limit(velocity), 0.0)
         self.client.setJointMotorControlArray(  # type: ignore[attr-defined]
             self.body, self.joints, p.POSITION_CONTROL, targetPositions=self.setpoint.tolist(),
-            targetVelocities=target_velocity.tolist(), forces=forces.tolist(),
+            targetVelocities=self._zeros, forces=forces.tolist(),
             positionGains=self._kp, velocityGains=self._kd)
 
     def watch(self, stamp: float, torques: np.ndarray) -> list[int]:

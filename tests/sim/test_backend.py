@@ -1,0 +1,134 @@
+"""The backend as the tree sees it: protocol, honest standing, determinism, faults, truth."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from joistbt_pybullet import PyBulletBackend
+from joistbt_pybullet.odometry import SimOdometry
+
+from joistbt.backend import Backend, JointTargets, create_backend
+from joistbt.errors import JoistbtError
+from joistbt.locomotion import MotionRunner, walk
+from joistbt.locomotion.geometry import JOINT_NAMES
+from joistbt.pose import Pose2D
+from joistbt.servo import OverloadRule
+from joistbt.world import OdometrySettings
+
+
+def test_found_by_name_and_speaks_the_protocol(quiet):
+    b = create_backend("pybullet", world=quiet(), gui=False, seed=3)
+    assert isinstance(b, PyBulletBackend) and isinstance(b, Backend)
+    with pytest.raises(JoistbtError, match="not open"):
+        b.advance(0.1)
+    with b:
+        assert b.now() == pytest.approx(0.5)
+        s = b.joint_state()
+        assert s.positions.shape == (18,) and s.efforts.shape == (18,)
+        assert np.allclose(s.positions, b.stand, atol=0.02)
+        assert b.faults() == []
+        assert b.odometry() is not None and b.ground_truth().fell is False
+    b.close()  # twice is fine
+    assert b.ground_truth() is None
+
+
+def test_standing_still_for_10_s_does_not_drift(quiet):
+    with PyBulletBackend(quiet(), camera=False) as b:
+        start = b.ground_truth()
+        b.advance(10.0)
+        end = b.ground_truth()
+        assert math.hypot(end.pose.x - start.pose.x, end.pose.y - start.pose.y) <= 0.005
+        assert abs(end.pose.yaw - start.pose.yaw) < math.radians(0.5)
+        assert end.body_height == pytest.approx(0.15, abs=0.005)  # the robot file's stance
+        assert not end.fell and b.faults() == []
+
+
+def _walk_trace(world, seed: int) -> np.ndarray:
+    with PyBulletBackend(world, seed=seed, camera=False) as b:
+        runner = MotionRunner(b, b.robot, rate_hz=50)
+        runner.submit(walk(b.robot, 0.1))
+        trace = []
+        while runner.busy:
+            runner.step()
+            b.advance(0.02)
+            pos, orn = b.true_pose()
+            trace.append(np.concatenate([pos, orn, b.joint_state().positions]))
+        return np.array(trace)
+
+
+def test_same_world_and_seed_give_the_same_trajectory(quiet):
+    world = quiet("joists:\n  - {x: 0.5, height: 0.1}")
+    a, b = _walk_trace(world, 7), _walk_trace(world, 7)
+    assert np.array_equal(a, b)
+    assert a[-1, 0] - a[0, 0] > 0.07  # it really walked (0.1 m commanded, feet slip a little)
+
+
+def test_commands_are_checked(quiet):
+    with PyBulletBackend(quiet(), camera=False) as b:
+        with pytest.raises(JoistbtError, match="expected 18 joint positions"):
+            b.command(JointTargets(np.zeros(17)))
+        q = b.stand.copy()
+        q[JOINT_NAMES.index("right_back_coxa")] = math.radians(80)
+        with pytest.raises(JoistbtError, match=r"right_back_coxa goal 80\.0 deg is outside"):
+            b.command(JointTargets(q))
+        with pytest.raises(JoistbtError, match="speeds > 0"):
+            b.command(JointTargets(b.stand, np.zeros(18)))
+
+
+def test_overload_stops_the_robot_and_names_the_servo(quiet):
+    # a strict rule: a standing femur carries ~0.3-0.6 N m, so 0.1 of stall for 0.2 s trips it
+    with PyBulletBackend(quiet(), camera=False, overload=OverloadRule(0.1, 0.2)) as b:
+        faults = b.faults()
+        assert faults and all(f.kind == "overload" for f in faults)
+        f = faults[0]
+        assert f.servo_id == b.robot.servos[f.joint].id
+        assert str(f).startswith(f"servo {f.servo_id} ({f.joint}): overload")
+        held = b.joint_state().positions.copy()
+        q = b.stand.copy()
+        q[0] += 0.3
+        b.command(JointTargets(q))  # ignored: a fault stopped the robot
+        b.advance(0.3)
+        assert abs(b.joint_state().positions[0] - held[0]) < 0.02
+
+
+def test_body_on_a_joist_is_touched_and_fell(quiet):
+    # a 0.14 m joist right under the 0.15 m body: the torso comes to rest on it
+    world = quiet("joists:\n  - {x: 0.0, y: 0.0, height: 0.14, width: 0.08, length: 0.1}")
+    with PyBulletBackend(world, camera=False, settle_s=1.0) as b:
+        truth = b.ground_truth()
+        assert truth.joists[0].touched_by_body and truth.fell
+        assert not truth.joists[0].crossed
+
+
+def test_shin_contacts_count_episodes(quiet):
+    # a post against the right middle shin; walking in place rubs it in episodes
+    robot_leg = 0.0, -(0.10 + 0.13) - 0.025
+    world = quiet(f"joists:\n  - {{x: {robot_leg[0]}, y: {robot_leg[1]:.3f}, height: 0.12, "
+                  "width: 0.08, length: 0.03}")
+    with PyBulletBackend(world, camera=False) as b:
+        runner = MotionRunner(b, b.robot, rate_hz=50)
+        runner.submit(walk(b.robot, 0.0001))
+        while runner.busy:
+            runner.step()
+            b.advance(0.02)
+        truth = b.ground_truth()
+        assert truth.joists[0].shin_contacts >= 1
+        assert not truth.joists[0].touched_by_body
+
+
+def test_odometry_drift_and_rate():
+    odo = SimOdometry(OdometrySettings(rate_hz=5, scale_error=0.1,
+                                       yaw_drift_per_m=math.radians(10)), Pose2D(1.0, 2.0, 0.5))
+    samples = []
+    for k in range(241):  # 1 s at 240 Hz, moving 0.2 m/s along the start heading
+        t = k / 240
+        d = 0.2 * t
+        pose = Pose2D(1.0 + d * math.cos(0.5), 2.0 + d * math.sin(0.5), 0.5)
+        if (s := odo.update(t, pose)) is not None:
+            samples.append(s)
+    assert [round(s.stamp, 3) for s in samples] == [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]
+    last = samples[-1].pose
+    assert math.hypot(last.x, last.y) == pytest.approx(0.22, abs=0.002)  # 0.2 m * 1.1
+    assert last.yaw == pytest.approx(math.radians(10) * 0.2, abs=1e-6)

@@ -1,0 +1,145 @@
+"""The simulated L515: pinhole-exact floor depth, joists where the world says, noise, latency."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from joistbt_pybullet import PyBulletBackend
+
+from joistbt.world import parse_world
+
+
+def floor_depth_pinhole(frame) -> np.ndarray:
+    """Axial depth of the plane z = 0 of base_footprint for each pixel, by the pinhole model."""
+    k = frame.intrinsics
+    u, v = np.meshgrid(np.arange(k.width), np.arange(k.height))
+    rays = np.stack([(u - k.cx) / k.fx, (v - k.cy) / k.fy, np.ones(u.shape)], -1)
+    rot, origin = frame.camera_pose[:3, :3], frame.camera_pose[:3, 3]
+    dz = rays @ rot[2]
+    with np.errstate(divide="ignore"):
+        return np.where(dz < 0, -origin[2] / dz, np.inf)
+
+
+def points_in_footprint(frame) -> np.ndarray:
+    """Valid pixels as (N, 3) points in base_footprint."""
+    k = frame.intrinsics
+    v, u = np.nonzero(frame.depth > 0)
+    z = frame.depth[v, u].astype(float)
+    cam = np.stack([(u - k.cx) / k.fx * z, (v - k.cy) / k.fy * z, z], -1)
+    return cam @ frame.camera_pose[:3, :3].T + frame.camera_pose[:3, 3]
+
+
+@pytest.mark.parametrize("resolution", [(320, 240), (640, 480)])
+def test_flat_floor_matches_the_pinhole_model(resolution, quiet):
+    w, h = resolution
+    world = quiet(f"joists: []\ncamera: {{resolution: [{w}, {h}], rate_hz: 5}}")
+    with PyBulletBackend(world, settle_s=0.3) as b:
+        frame = b.depth_frame()
+        assert frame is not None and frame.depth.shape == (h, w)
+        assert frame.intrinsics.fx == pytest.approx((w / 2) / math.tan(math.radians(35)))
+        expected = floor_depth_pinhole(frame)
+        valid = frame.depth > 0
+        # the upper rows look past 9 m or above the horizon: no return, as on the L515
+        assert not valid[0].any() and valid[-1].all()
+        err = np.abs(frame.depth[valid] - expected[valid])
+        assert err.max() < 0.002
+        assert valid.sum() > 0.6 * w * h
+
+
+def test_camera_pose_is_the_mount_on_the_true_body(quiet):
+    with PyBulletBackend(quiet(), settle_s=0.3) as b:
+        frame = b.depth_frame()
+        truth = b.ground_truth()
+        pose = frame.camera_pose
+        # 0.25 m ahead of and 0.20 m above base_link, looking 75 deg up from straight down
+        assert pose[0, 3] == pytest.approx(0.25, abs=0.002)
+        assert pose[2, 3] == pytest.approx(truth.body_height + 0.20, abs=0.002)
+        view = pose[:3, 2]
+        assert math.degrees(math.acos(-view[2])) == pytest.approx(75.0, abs=0.3)
+        assert pose[:3, 0] == pytest.approx([0, -1, 0], abs=0.01)  # image right = robot right
+
+
+def test_joist_is_where_the_world_file_says(quiet):
+    world = quiet("joists:\n  - {x: 0.9, y: 0.1, yaw_deg: 30, height: 0.10, width: 0.04, "
+                        "length: 0.83}")
+    with PyBulletBackend(world, settle_s=0.3) as b:
+        j = world.joists[0]
+        (ax, ay), (lx, ly) = j.axes()
+        inside, outside = [], []
+        for along in (-0.4, 0.0, 0.4):
+            for across, bucket in ((0.0, inside), (0.015, inside), (0.03, outside),
+                                   (-0.03, outside)):
+                x = j.x + across * ax + along * lx
+                y = j.y + across * ay + along * ly
+                bucket.append(([x, y, 1.0], [x, y, -0.1]))
+        for bucket, height in ((inside, 0.10), (outside, 0.0)):
+            hits = b.client.rayTestBatch([f for f, _ in bucket], [t for _, t in bucket])
+            for hit in hits:
+                assert hit[3][2] == pytest.approx(height, abs=1e-4)
+        # and the camera sees its top: points 0.10 m high lie on the joist's footprint
+        pts = points_in_footprint(b.depth_frame())
+        top = pts[np.abs(pts[:, 2] - 0.10) < 0.004]
+        assert len(top) > 50
+        rel = top[:, :2] - (j.x, j.y)  # the robot stands at the origin with yaw 0
+        assert np.abs(rel @ (ax, ay)).max() <= 0.02 + 0.005
+        assert np.abs(rel @ (lx, ly)).max() <= 0.415 + 0.005
+
+
+def _frame_with(noise: str, seed: int = 0, joist: bool = True):
+    joists = ("joists:\n  - {x: 0.9, y: 0.0, height: 0.10, width: 0.04, length: 0.83}"
+              if joist else "joists: []")
+    world = parse_world(f"{joists}\nnoise: {noise}\n")
+    with PyBulletBackend(world, settle_s=0.3, seed=seed) as b:
+        return b.depth_frame()
+
+
+def test_noise_grows_with_range_and_is_seeded():
+    clean = _frame_with("{depth_std_at_1m: 0.0}", joist=False)
+    noisy = _frame_with("{depth_std_at_1m: 0.0025}", joist=False)
+    again = _frame_with("{depth_std_at_1m: 0.0025}", joist=False)
+    other = _frame_with("{depth_std_at_1m: 0.0025}", seed=1, joist=False)
+    assert np.array_equal(noisy.depth, again.depth)
+    assert not np.array_equal(noisy.depth, other.depth)
+    both = (clean.depth > 0) & (noisy.depth > 0)
+    d, e = clean.depth[both], noisy.depth[both] - clean.depth[both]
+    near, far = (d > 0.8) & (d < 1.2), (d > 2.5) & (d < 3.5)
+    assert np.std(e[near]) == pytest.approx(0.0025, rel=0.15)
+    assert np.std(e[far]) == pytest.approx(0.0025 * 3.0, rel=0.15)
+
+
+def test_dropout_and_bias():
+    clean = _frame_with("{depth_std_at_1m: 0.0}", joist=False)
+    dropped = _frame_with("{depth_std_at_1m: 0.0, dropout: 0.2, bias: 0.01}", joist=False)
+    valid = clean.depth > 0
+    lost = valid & (dropped.depth == 0)
+    assert lost.sum() / valid.sum() == pytest.approx(0.2, abs=0.01)
+    kept = valid & (dropped.depth > 0)
+    assert np.median(dropped.depth[kept] - clean.depth[kept]) == pytest.approx(0.01, abs=3e-4)
+
+
+def test_reflections_put_points_below_the_floor_in_front_of_the_joist():
+    clean = _frame_with("{depth_std_at_1m: 0.0}")
+    glossy = _frame_with("{depth_std_at_1m: 0.0, reflections: 1.0}")
+    assert (points_in_footprint(clean)[:, 2] > -0.002).all()
+    pts = points_in_footprint(glossy)
+    below = pts[pts[:, 2] < -0.005]
+    assert len(below) > 100
+    # the joist's mirror image: under its near face, no deeper than its height
+    assert below[:, 2].min() >= -0.10 - 0.002
+    near_face = 0.9 - 0.02
+    assert np.all(np.abs(below[:, 0] - near_face) < 0.05)
+    assert np.all(np.abs(below[:, 1]) <= 0.415 + 0.01)
+
+
+def test_latency_delays_delivery_not_the_stamp(quiet):
+    world = quiet("joists: []\nlatency_s: 0.5\ncamera: {rate_hz: 4}")
+    with PyBulletBackend(world, settle_s=0.0) as b:
+        b.advance(0.45)
+        assert b.depth_frame() is None
+        b.advance(0.1)
+        frame = b.depth_frame()
+        assert frame is not None and frame.stamp < 0.01  # the first capture, at the first step
+        b.advance(1.0)  # now 1.55 s: the frame captured at 1.0 s arrived at 1.5 s
+        assert b.depth_frame().stamp == pytest.approx(1.0, abs=1e-6)
