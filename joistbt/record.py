@@ -17,7 +17,6 @@ from typing import IO, Any
 
 import numpy as np
 import py_trees
-from py_trees.common import Status
 
 from joistbt.pose import Pose2D, wrap_angle
 
@@ -118,6 +117,17 @@ def node_key(node: py_trees.behaviour.Behaviour) -> str:
     return f"{node.name}#{str(node.id)[:8]}"
 
 
+def unique_labels(root: py_trees.behaviour.Behaviour) -> dict[str, str]:
+    """Node key -> the name the log uses: the node's name, with [2], [3]... for repeats."""
+    seen: dict[str, int] = {}
+    out = {}
+    for node in root.iterate():
+        seen[node.name] = seen.get(node.name, 0) + 1
+        n = seen[node.name]
+        out[node_key(node)] = node.name if n == 1 else f"{node.name}[{n}]"
+    return out
+
+
 class RunRecorder:
     """Everything ``--record DIR`` writes: ticks.jsonl, frames/, tree.png, run.gif, result.json."""
 
@@ -139,6 +149,7 @@ class RunRecorder:
         self._last_final: dict[str, str] = {}
         self._last_joist: Any = None
         self._last_motion: str | None = None
+        self._labels = unique_labels(root)
 
     def start(self, info: dict[str, Any]) -> None:
         self.log.write({"event": "start", **info})
@@ -151,10 +162,9 @@ class RunRecorder:
         for node in self.root.iterate():
             key, status = node_key(node), node.status.name
             if self._status.get(key) != status:
-                changes[node.name] = status
+                changes[self._labels[key]] = status
                 self._status[key] = status
-            if node.status != Status.INVALID:
-                self._last_final[key] = status
+            self._last_final[key] = status
         record: dict[str, Any] = {"t": round(t, 3)}
         if changes:
             record["changes"] = changes
