@@ -45,7 +45,16 @@ def depth_to_points(frame: DepthFrame, min_range: float = L515_MIN_RANGE_M,
     d = depth.reshape(-1).astype(np.float32, copy=False)
     with np.errstate(invalid="ignore"):
         keep = np.flatnonzero((d >= min_range) & (d <= max_range))  # NaN compares False
-    rot = pose[:3, :3].T.astype(np.float32)
-    pts = (_rays(intr)[keep] * d[keep, None]) @ rot
+    pts = _rays_in_base(intr, pose.tobytes())[keep]
+    pts *= d[keep, None]
     pts += pose[:3, 3].astype(np.float32)
     return pts
+
+
+@lru_cache(maxsize=8)
+def _rays_in_base(intr: CameraIntrinsics, pose_bytes: bytes) -> np.ndarray:
+    """The rays of ``_rays`` turned into ``base_footprint`` by a (cached) camera pose."""
+    pose = np.frombuffer(pose_bytes, dtype=np.float64).reshape(4, 4)
+    rays = (_rays(intr).astype(np.float64) @ pose[:3, :3].T).astype(np.float32)
+    rays.flags.writeable = False
+    return rays

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from joistbt.pose import Pose2D
@@ -73,36 +74,44 @@ class ElevationGrid:
     heights: np.ndarray
 
 
+_COUNT_UNIT = float(2**20)  # one bincount gives sum and count: each point weighs z + 2**20
+
+
 def grid_from_points(points: np.ndarray, spec: GridSpec) -> ElevationGrid:
     """Mean height per cell of the points inside the crop of ``spec``; NaN where none fell.
 
     ``points`` is (N, 3) in ``base_footprint``; NaN or inf rows are ignored.
     """
     pts = np.asarray(points)
+    if pts.dtype != np.float32 and pts.dtype != np.float64:
+        pts = pts.astype(np.float64)
     rows, cols = spec.rows, spec.cols
     inv = 1.0 / spec.resolution
     z_lo = -spec.floor_tolerance
     z_span = spec.max_height - z_lo
-    # One affine map to (row + 1, col + 1, z-bin + 1); truncation then equals floor for the
-    # cells in range, and anything outside (or NaN, which casts to INT_MIN) fails one unsigned
-    # comparison per axis.
-    a = np.array([[-inv, 0.0, 0.0], [0.0, -inv, 0.0], [0.0, 0.0, 1.0 / z_span]], dtype=pts.dtype)
-    b = np.array([spec.x_far * inv + 1.0, spec.y_left * inv + 1.0, 1.0 - z_lo / z_span],
-                 dtype=pts.dtype)
-    q = pts @ a.T
-    q += b
+    # One affine pass (cv2.transform) to (row + 1, col + 1, z-bin + 1), one range test
+    # (cv2.inRange; NaN fails it), truncation to cells, and one bincount whose weights carry
+    # both the count (in units of 2**20) and the sum of heights (far below 2**19 per cell).
+    m = np.array([[-inv, 0.0, 0.0, spec.x_far * inv + 1.0],
+                  [0.0, -inv, 0.0, spec.y_left * inv + 1.0],
+                  [0.0, 0.0, 1.0 / z_span, 1.0 - z_lo / z_span]])
+    q = cv2.transform(np.ascontiguousarray(pts).reshape(-1, 1, 3), m.astype(pts.dtype))
+    hi = 1.0 - 1e-4
+    inside = cv2.inRange(q, (1.0, 1.0, 1.0), (rows + hi, cols + hi, 1.0 + hi)).reshape(-1)
+    q = q.reshape(-1, 3)
     with np.errstate(invalid="ignore"):
-        qi = q.astype(np.int32)
-    qi -= 1
-    qu = qi.view(np.uint32)
-    keep = (qu[:, 0] < rows) & (qu[:, 1] < cols) & (qu[:, 2] < 1)
-    sel = np.flatnonzero(keep)
-    cell = qi[sel, 0] * cols + qi[sel, 1]
-    z = pts[sel, 2]
-    total = np.bincount(cell, weights=z, minlength=rows * cols)
-    count = np.bincount(cell, minlength=rows * cols)
+        rc = q.astype(np.int32)
+    cell = rc[:, 0] * cols
+    cell += rc[:, 1]
+    cell -= cols + 1
+    dump = rows * cols
+    cell[inside == 0] = dump
+    weights = pts[:, 2].astype(np.float64)
+    weights += _COUNT_UNIT
+    acc = np.bincount(cell, weights=weights, minlength=dump + 1)[:dump]
+    count = np.rint(acc / _COUNT_UNIT)
     with np.errstate(invalid="ignore", divide="ignore"):
-        heights = (total / count).astype(np.float32)
+        heights = ((acc - count * _COUNT_UNIT) / count).astype(np.float32)
     return ElevationGrid(spec, heights.reshape(rows, cols))
 
 

@@ -89,7 +89,10 @@ def fit_segments(segments: list[np.ndarray], settings: EdgeDrawingSettings) -> n
         if len(chain) < settings.min_line_length:
             continue
         poly = cv2.approxPolyDP(chain.reshape(-1, 1, 2), settings.line_fit_error, False)
-        knots = [int(np.flatnonzero((chain == k).all(axis=1))[0]) for k in poly.reshape(-1, 2)]
+        knots, pos = [], 0
+        for k in poly.reshape(-1, 2):  # the polygon's vertices, in chain order
+            pos += int(np.flatnonzero((chain[pos:] == k).all(axis=1))[0])
+            knots.append(pos)
         knots = sorted(set([*knots, len(chain) - 1]))
         for a, b in itertools.pairwise(knots):
             piece = chain[a:b + 1].astype(np.float32)

@@ -1,0 +1,193 @@
+"""``joistbt bench perception``: per-stage speed of the joist detector, and its accuracy sweep.
+
+Speed: median times on one 640x480 ray-cast frame on one core
+(``cv2.setNumThreads(1)``), beside a plain copy of the same cloud. Accuracy
+(``--accuracy``): seeded random crossing joists (centre 0.8-1.3 m ahead,
+within 0.15 m of the heading line, yaw -60..60 deg, 0.08-0.20 m high,
+0.04-0.06 m wide, 0.83 m long), both NaN fills on the same scenes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from collections.abc import Callable
+
+import cv2
+import numpy as np
+
+NAME = "perception"
+HELP = "joist detector: per-stage median times on one frame (and --accuracy sweep)"
+
+# The report's pipeline per frame (section 2.4): cloud 0.2 s + grid map 1.5-2 s + lines 0.15 s.
+REPORT_SECONDS = 0.2 + 1.5 + 0.15
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--repeat", type=int, default=200, help="timed runs per stage (median)")
+    p.add_argument("--accuracy", action="store_true", help="also run the accuracy sweep")
+    p.add_argument("--scenes", type=int, default=40, help="scenes in the accuracy sweep")
+    p.add_argument("--seed", type=int, default=1, help="seed of the accuracy sweep")
+    p.add_argument("--forward", type=float, default=1.0, help="crop length ahead (m)")
+
+
+_MINIMA: dict[int, float] = {}
+
+
+def _median_ms(fn: Callable[[], object], repeat: int) -> float:
+    """Median wall time (ms) of ``fn``; the minimum is kept in ``_MINIMA`` for the report."""
+    fn()
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    med = float(np.median(times)) * 1e3
+    _MINIMA[id(fn)] = float(np.min(times)) * 1e3
+    return med
+
+
+def _timed(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
+    """(median, minimum) wall time in ms; the minimum is what an idle core would give."""
+    med = _median_ms(fn, repeat)
+    return med, _MINIMA.pop(id(fn))
+
+
+def speed(repeat: int, forward: float) -> None:
+    from joistbt.perception import DetectorConfig, JoistDetector, depth_to_points
+    from joistbt.perception.elevation import grid_from_points
+    from joistbt.perception.fill import fill_nan
+    from joistbt.perception.lines import height_image, merge_duplicates
+    from joistbt.perception.scenes import Box, Scene, render_depth
+
+    cv2.setNumThreads(1)
+    frame = render_depth(Scene([Box(1.0, 0.05, math.radians(20.0), 0.10, 0.04)]), seed=0)
+    points = depth_to_points(frame)
+    det = JoistDetector(DetectorConfig(forward=forward))
+    cfg, spec = det.config, det.spec
+    grid = grid_from_points(points, spec)
+    filled = fill_nan(grid, cfg.fill)
+    image = height_image(filled, cfg.max_height)
+    raw = det.edges.detect(image)
+    segs = merge_duplicates(raw, cfg.merge_angle_deg, cfg.merge_offset_cells)
+    seen = ~np.isnan(grid.heights)
+    lines = tuple(det._measure(filled, segs, seen))
+
+    stages = [
+        ("plain copy of the cloud", points.copy),
+        ("1 grid: points -> elevation grid", lambda: grid_from_points(points, spec)),
+        ("2 fill: occlusion-aware min-fill", lambda: fill_nan(grid, "occlusion")),
+        ("  (fill: Telea, for comparison)", lambda: fill_nan(grid, "telea")),
+        ("3 lines: 8-bit image + Edge Drawing",
+         lambda: det.edges.detect(height_image(filled, cfg.max_height))),
+        ("4 merge + measure + closest",
+         lambda: det._closest(tuple(det._measure(filled, merge_duplicates(
+             raw, cfg.merge_angle_deg, cfg.merge_offset_cells), seen)), 0.0)),
+        ("end to end: JoistDetector.detect", lambda: det.detect(points)),
+        ("(depth image -> points, not in detect)", lambda: depth_to_points(frame)),
+    ]
+    times = {name: _timed(fn, repeat) for name, fn in stages}
+    copy_ms = times["plain copy of the cloud"]
+    end = times["end to end: JoistDetector.detect"]
+    cloud = times["(depth image -> points, not in detect)"]
+    print(f"one {frame.intrinsics.width}x{frame.intrinsics.height} frame, {len(points)} points, "
+          f"crop {cfg.forward} x {cfg.lateral} m at {cfg.resolution} m, fill {cfg.fill}, "
+          f"1 thread, {repeat} runs")
+    print(f"{len(lines)} lines, {sum(ln.kept for ln in lines)} kept")
+    print(f"  {'stage':<40s} {'median':>9s} {'min':>9s}")
+    for name, (med, low) in times.items():
+        print(f"  {name:<40s} {med:6.3f} ms {low:6.3f} ms")
+    print(f"detect / copy: {end[0] / copy_ms[0]:.1f} x (median), {end[1] / copy_ms[1]:.1f} x (min)")
+    print(f"report's pipeline ~{REPORT_SECONDS:.2f} s per frame: detect is "
+          f"{REPORT_SECONDS * 1e3 / end[0]:.0f} x faster (median; "
+          f"{REPORT_SECONDS * 1e3 / (end[0] + cloud[0]):.0f} x with the cloud step)")
+
+
+def _top_extent(filled: np.ndarray, spec, box) -> float | None:
+    """How far the filled top reaches behind the near face (m): Table 2.3's joist width."""
+    c, s = math.cos(box.yaw), math.sin(box.yaw)
+    n = np.array([c, s]) if c * box.x + s * box.y > 0 else -np.array([c, s])
+    along = np.array([-s, c])
+    centre = np.array([box.x, box.y])
+    face = centre - n * box.width / 2.0
+    extents = []
+    for t in np.linspace(-0.3, 0.3, 13):
+        offs = np.arange(-0.05, 0.40, 0.0025)
+        xy = face + along * t + offs[:, None] * n
+        r, cc = spec.xy_to_cell(xy[:, 0], xy[:, 1])
+        r, cc = np.rint(r).astype(int), np.rint(cc).astype(int)
+        ok = (r >= 0) & (r < spec.rows) & (cc >= 0) & (cc < spec.cols)
+        if not ok.all():
+            continue
+        high = filled[r, cc] > box.height / 2.0
+        start = np.flatnonzero(high & (offs >= -0.02))
+        if start.size == 0:
+            continue
+        i = start[0]
+        j = i
+        while j + 1 < len(high) and high[j + 1]:
+            j += 1
+        extents.append(offs[j] - offs[i] + 0.0025)
+    return float(np.median(extents)) if extents else None
+
+
+def accuracy(scenes: int, seed: int, forward: float) -> None:
+    from joistbt.perception import DetectorConfig, JoistDetector, depth_to_points
+    from joistbt.perception.scenes import Scene, crossing_scene, render_depth
+
+    rng = np.random.default_rng(seed)
+    boxes = [crossing_scene(rng) for _ in range(scenes)]
+    clouds = [depth_to_points(render_depth(Scene([b]), seed=seed * 1000 + i))
+              for i, b in enumerate(boxes)]
+    print(f"accuracy over {scenes} ray-cast scenes (seed {seed}, 640x480, noise 2-5 mm, "
+          f"2 % dropout, reflections), crop forward {forward} m")
+    for fill in ("occlusion", "telea"):
+        det = JoistDetector(DetectorConfig(fill=fill, forward=forward))
+        errs, widths, extents, missed = [], [], [], 0
+        for b, pts in zip(boxes, clouds, strict=True):
+            res = det.analyse(pts)
+            ext = _top_extent(res.filled, det.spec, b)
+            if ext is not None:
+                extents.append(ext - b.width)
+            e = res.estimate
+            if e is None:
+                missed += 1
+                continue
+            dyaw = (math.degrees(e.yaw - b.yaw) + 90.0) % 180.0 - 90.0
+            errs.append((abs(dyaw), abs(e.distance - b.near_edge_distance()),
+                         abs(e.height - b.height)))
+            if e.width is not None:
+                widths.append(e.width - b.width)
+        a = np.array(errs) if errs else np.zeros((0, 3))
+
+        def q(col: int, p: float, scale: float, a: np.ndarray = a) -> str:
+            return f"{np.percentile(a[:, col], p) * scale:6.2f}" if len(a) else "   n/a"
+
+        w = np.abs(widths)
+        print(f"\nfill {fill}: detected {len(errs)}/{scenes} ({100.0 * len(errs) / scenes:.0f} %)")
+        print("  error          p50     p90     max")
+        print(f"  yaw (deg)   {q(0, 50, 1)}  {q(0, 90, 1)}  {q(0, 100, 1)}")
+        print(f"  distance(cm){q(1, 50, 100)}  {q(1, 90, 100)}  {q(1, 100, 100)}")
+        print(f"  height (cm) {q(2, 50, 100)}  {q(2, 90, 100)}  {q(2, 100, 100)}")
+        if len(w):
+            inside = 100.0 * float(np.mean(w <= 0.01))
+            print(f"  width: back edge found in {len(w)}/{len(errs)}; |error| p90 "
+                  f"{np.percentile(w, 90) * 100:.2f} cm, max {w.max() * 100:.2f} cm, "
+                  f"{inside:.0f} % within 1 cm")
+        else:
+            print(f"  width: back edge found in 0/{len(errs)}")
+        if extents:
+            ex = np.array(extents) * 100
+            print(f"  filled top behind the near face minus true width (Table 2.3's w'): "
+                  f"median {np.median(ex):+.1f} cm, p90 {np.percentile(ex, 90):+.1f} cm")
+    print("\nreport, Table 2.4 (6 real joists): yaw error 1-8 deg, height error 0.5-1.9 cm; "
+          "Table 2.3: 4 cm joist read as 8-13 cm wide after Telea inpainting")
+
+
+def run(args: argparse.Namespace) -> int:
+    speed(max(1, args.repeat), args.forward)
+    if args.accuracy:
+        print()
+        accuracy(max(1, args.scenes), args.seed, args.forward)
+    return 0
