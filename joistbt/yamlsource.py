@@ -166,6 +166,16 @@ class _Builder:
             return None
 
 
+def _reader_problem(name: str, text: str, exc: yaml.reader.ReaderError) -> Problem:
+    """A character YAML does not allow (a control character), located by line and column."""
+    before = text[: exc.position]
+    line = before.count("\n") + 1
+    col = exc.position - (before.rfind("\n") + 1) + 1
+    char = exc.character if isinstance(exc.character, int) else ord(str(exc.character)[:1] or " ")
+    return Problem(Mark(name, line, col), f"expected YAML text, found the control character "
+                   f"#x{char:04x}, which YAML does not allow (a binary file?)")
+
+
 def parse(text: str | bytes, name: str = "<string>", max_nodes: int = MAX_NODES) -> YNode:
     """Parse one YAML document into located nodes; every problem raises one ``SourceError``."""
     if isinstance(text, bytes):
@@ -184,7 +194,10 @@ def parse(text: str | bytes, name: str = "<string>", max_nodes: int = MAX_NODES)
     if len(text) > MAX_FILE_BYTES:
         raise SourceError([Problem(Mark(name, 1, 1), f"expected a file under {MAX_FILE_BYTES} "
                                    f"bytes, found {len(text)} characters")])
-    loader = yaml.SafeLoader(text)
+    try:
+        loader = yaml.SafeLoader(text)  # refuses control characters at once (ReaderError)
+    except yaml.reader.ReaderError as exc:
+        raise SourceError([_reader_problem(name, text, exc)]) from None
     try:
         root = loader.get_single_node()
         if root is None:
@@ -198,6 +211,8 @@ def parse(text: str | bytes, name: str = "<string>", max_nodes: int = MAX_NODES)
         if "expected a single document" in str(exc):
             what = "expected one YAML document, found several (remove the '---' separators)"
         raise SourceError([Problem(_mark(name, where), f"YAML syntax error: {what}")]) from None
+    except yaml.reader.ReaderError as exc:
+        raise SourceError([_reader_problem(name, text, exc)]) from None
     except yaml.YAMLError as exc:
         raise SourceError([Problem(Mark(name, 1, 1), f"YAML error: {exc}")]) from None
     finally:
