@@ -1,0 +1,158 @@
+"""Property: a mutated mission file either loads (and builds) or fails with located messages.
+
+Random edits of valid files (characters deleted or inserted, lines dropped, doubled,
+swapped or re-indented, words replaced by troublesome YAML) must never escape as a
+Python traceback: the only acceptable failure is a SourceError whose every problem
+names one of the files, a line inside it and a column.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from mission_leaves import make_registry
+
+from joistbt.errors import SourceError
+from joistbt.mission import check_file
+from joistbt.mission.registry import default_registry
+
+TREES = Path(__file__).resolve().parents[2] / "trees"
+TOKENS = [":", "-", " ", "  ", "\n", "\t", "{", "}", "[", "]", ",", "&a ", "*a", "!", "!!str ",
+          "!!python/object:os.system ", "$", "$nope", "'", '"', "#", "|", ">", "?", "%", "@",
+          "~", "null", "-1", "1e9", ".inf", "yes", "0x1F", "\x00", "\x07", "é", "memory: true",
+          "children: []", "child: Count", "subtree: climb_over", "include: [x.yaml]",
+          "- Count", "Cuont", "sequence:", "parallel:", "timeout:", "<<: *a"]
+SETTINGS = settings(max_examples=150, derandomize=True, deadline=None, database=None,
+                    suppress_health_check=[HealthCheck.too_slow,
+                                           HealthCheck.function_scoped_fixture])
+
+edit = st.one_of(
+    st.tuples(st.just("delete"), st.integers(0, 10_000), st.integers(1, 12)),
+    st.tuples(st.just("insert"), st.integers(0, 10_000), st.sampled_from(TOKENS)),
+    st.tuples(st.just("dropline"), st.integers(0, 500)),
+    st.tuples(st.just("dupline"), st.integers(0, 500)),
+    st.tuples(st.just("swaplines"), st.integers(0, 500), st.integers(0, 500)),
+    st.tuples(st.just("indent"), st.integers(0, 500), st.sampled_from([-4, -2, 2, 4])),
+    st.tuples(st.just("word"), st.integers(0, 10_000), st.sampled_from(TOKENS)),
+)
+
+
+def mutate(text: str, edits: list[tuple]) -> str:
+    for op, *args in edits:
+        lines = text.split("\n")
+        if op == "delete":
+            pos = args[0] % (len(text) + 1)
+            text = text[:pos] + text[pos + args[1]:]
+        elif op == "insert":
+            pos = args[0] % (len(text) + 1)
+            text = text[:pos] + args[1] + text[pos:]
+        elif op == "dropline":
+            del lines[args[0] % len(lines)]
+            text = "\n".join(lines)
+        elif op == "dupline":
+            i = args[0] % len(lines)
+            lines.insert(i, lines[i])
+            text = "\n".join(lines)
+        elif op == "swaplines":
+            i, j = args[0] % len(lines), args[1] % len(lines)
+            lines[i], lines[j] = lines[j], lines[i]
+            text = "\n".join(lines)
+        elif op == "indent":
+            i = args[0] % len(lines)
+            lines[i] = " " * args[1] + lines[i] if args[1] > 0 else lines[i][-args[1]:]
+            text = "\n".join(lines)
+        elif op == "word":
+            words = list(re.finditer(r"[A-Za-z_$][A-Za-z0-9_.]*", text))
+            if words:
+                w = words[args[0] % len(words)]
+                text = text[:w.start()] + args[1] + text[w.end():]
+    return text
+
+
+def check_located(path: Path, registry, allowed: dict[str, int]) -> None:
+    """Load ``path``; on failure every problem must be located in one of ``allowed``."""
+    try:
+        mission = check_file(path, registry=registry)
+    except SourceError as exc:
+        assert exc.problems, "a SourceError without problems"
+        for problem in exc.problems:
+            mark = problem.mark
+            assert mark.file in allowed, str(problem)
+            assert 1 <= mark.line <= allowed[mark.file] + 1, str(problem)
+            assert mark.col >= 1, str(problem)
+            assert problem.message.strip(), str(problem)
+            assert str(problem).startswith(f"{mark.file}:{mark.line}:{mark.col}: ")
+        return
+    if mission.tree is not None:
+        mission.build()
+
+
+RICH = """
+name: rich
+include: [lib.yaml]
+parameters:
+  limit: {type: number, default: 0.5, minimum: 0.0, maximum: 2.0}
+  mode: {type: string, default: down, choices: [up, down]}
+  tries: 2
+tree:
+  parallel:
+    name: Root
+    policy: success_on_all
+    children:
+      - Count: {ticks: 0}
+      - sequence:
+          memory: true
+          children:
+            - selector:
+                memory: false
+                children:
+                  - Near: {limit_m: $limit}
+                  - Count: {ticks: 3, mode: $mode}
+            - retry: {attempts: $tries, child: {subtree: probe}}
+            - eternal_guard: {condition: IsSet, child: {Say: {text: hello}}}
+            - timeout: {duration_s: 1.5, child: {repeat: {count: 2, child: Count}}}
+            - oneshot: {child: {inverter: {child: IsSet}}}
+"""
+LIB = "subtrees:\n  probe:\n    sequence: {memory: false, children: [IsSet, Count]}\n"
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    root = tmp_path_factory.mktemp("mutations")
+    (root / "lib.yaml").write_text(LIB)
+    (root / "lib").mkdir()
+    shutil.copy(TREES / "lib" / "climb.yaml", root / "lib" / "climb.yaml")
+    return root
+
+
+def test_the_unmutated_files_load(workdir):
+    (workdir / "rich.yaml").write_text(RICH)
+    check_file(workdir / "rich.yaml", registry=make_registry()).build()
+    shutil.copy(TREES / "cross_joist.yaml", workdir / "cross_joist.yaml")
+    check_file(workdir / "cross_joist.yaml", registry=default_registry()).build()
+
+
+@SETTINGS
+@given(st.lists(edit, min_size=1, max_size=4))
+def test_mutated_mission_loads_or_fails_located(workdir, edits):
+    path = workdir / "mutant.yaml"
+    text = mutate(RICH, edits)
+    path.write_text(text, encoding="utf-8", errors="surrogateescape")
+    allowed = {str(path): text.count("\n") + 1, str(workdir / "lib.yaml"): LIB.count("\n")}
+    check_located(path, make_registry(), allowed)
+
+
+@SETTINGS
+@given(st.lists(edit, min_size=1, max_size=3))
+def test_mutated_cross_joist_loads_or_fails_located(workdir, edits):
+    path = workdir / "cross_mutant.yaml"
+    text = mutate((TREES / "cross_joist.yaml").read_text(), edits)
+    path.write_text(text, encoding="utf-8")
+    lib = workdir / "lib" / "climb.yaml"
+    allowed = {str(path): text.count("\n") + 1, str(lib): lib.read_text().count("\n")}
+    check_located(path, default_registry(), allowed)

@@ -1,0 +1,68 @@
+"""Every mission in trees/ is valid against the real behaviour registry and the schema."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import jsonschema
+import py_trees
+import pytest
+import yaml
+
+from joistbt.mission import check_file, load_mission
+from joistbt.mission.registry import default_registry
+from joistbt.mission.schema import mission_schema
+
+TREES = Path(__file__).resolve().parents[2] / "trees"
+FILES = sorted(TREES.rglob("*.yaml"))
+
+
+def test_there_are_trees():
+    names = {p.relative_to(TREES).as_posix() for p in FILES}
+    assert {"cross_joist.yaml", "lib/climb.yaml"} <= names
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: p.relative_to(TREES).as_posix())
+def test_tree_file_is_valid(path):
+    mission = check_file(path, registry=default_registry())
+    validator = jsonschema.Draft7Validator(mission_schema(default_registry()))
+    errors = [f"{'/'.join(map(str, e.absolute_path))}: {e.message}"
+              for e in validator.iter_errors(yaml.safe_load(path.read_text()))]
+    assert errors == []
+    if mission.tree is not None:
+        assert isinstance(mission.build(), py_trees.behaviour.Behaviour)
+
+
+def test_cross_joist_carries_the_reports_numbers():
+    mission = load_mission(TREES / "cross_joist.yaml")
+    assert mission.name == "cross_joist"
+    p = mission.parameters
+    assert (p["approach_distance"], p["max_climb_height"], p["min_line_height"],
+            p["yaw_tolerance_deg"]) == (0.55, 0.14, 0.05, 3.0)
+    root = mission.build()
+    leaves = {b.name: b for b in root.iterate() if not b.children}
+    assert leaves["JoistWithin"].params["distance_m"] == 0.55
+    assert leaves["JoistClimbable"].params["max_height_m"] == 0.14
+    assert leaves["AlignYaw"].params["tolerance_deg"] == 3.0
+    over = load_mission(TREES / "cross_joist.yaml", overrides={"approach_distance": "0.6"})
+    near = next(b for b in over.build().iterate() if b.name == "JoistWithin")
+    assert near.params["distance_m"] == 0.6
+
+
+def test_cross_joist_shape():
+    root = load_mission(TREES / "cross_joist.yaml").build()
+    assert isinstance(root, py_trees.composites.Parallel)
+    update, task = root.children
+    assert update.name == "UpdatePerception"
+    walk, decide = task.children
+    assert (walk.name, walk.memory) == ("WalkUntilNear", False)
+    assert [c.name for c in walk.children] == ["JoistWithin", "WalkStraight"]
+    sidestep, climb = (c.children[0] for c in decide.children)
+    order = [b.name for b in climb.children]
+    assert order == ["JoistClimbable", "AlignYaw", "wait_for_fresh_map (subtree)",
+                     "ApproachJoist", "ClimbFront", "wait_for_fresh_map (subtree)",
+                     "ClimbMiddle", "ClimbBack", "SetOutcome"]
+    assert [b.name for b in sidestep.children] == ["Inverter", "SidestepUntilClear",
+                                                   "SetOutcome"]
+    assert climb.children[-1].params == {"outcome": "climbed"}
+    assert sidestep.children[-1].params == {"outcome": "sidestepped"}
