@@ -32,12 +32,15 @@ class RunReport:
     ticks: int
     tick_wall_s: float  # wall time inside tree ticks (perception update included)
     perception_wall_s: float  # of that, the perception pipeline's share
+    planning_wall_s: float = 0.0  # and the motion planners' share (leaves planning moves)
     faults: list[str] = field(default_factory=list)
 
     @property
     def tick_overhead_s(self) -> float:
-        """Mean wall time of one tree tick without the perception work (the tree's own cost)."""
-        return (self.tick_wall_s - self.perception_wall_s) / self.ticks if self.ticks else 0.0
+        """Mean wall time of one tree tick without perception and motion planning (the tree's
+        own cost: composites, conditions, blackboard, leaf bookkeeping)."""
+        own = self.tick_wall_s - self.perception_wall_s - self.planning_wall_s
+        return own / self.ticks if self.ticks else 0.0
 
 
 def running_leaf(root: py_trees.behaviour.Behaviour) -> py_trees.behaviour.Behaviour | None:
@@ -128,6 +131,7 @@ class MissionExecutor:
                          wall_time_s=time.perf_counter() - wall_start, ticks=self.ticks,
                          tick_wall_s=self.tick_wall_s,
                          perception_wall_s=getattr(stats, "update_time_s", 0.0),
+                         planning_wall_s=getattr(self.context, "planning_wall_s", 0.0),
                          faults=faults)
 
     def _halt(self) -> None:

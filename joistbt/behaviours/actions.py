@@ -10,6 +10,7 @@ starts while the runner still finishes an earlier halt waits for it first.
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 from py_trees.common import Status
@@ -73,6 +74,7 @@ class MoveAction(StatefulAction):
 
     def submit(self, planner: Any) -> Status:
         """Run ``planner()`` and hand its Motion to the runner; planning errors are FAILURE."""
+        t0 = time.perf_counter()
         try:
             motion = planner()
         except PlanRefused as exc:
@@ -83,6 +85,9 @@ class MoveAction(StatefulAction):
                 raise
             self.feedback_message = f"{type(exc).__name__}: {exc}"
             return Status.FAILURE
+        finally:
+            if hasattr(self.context, "planning_wall_s"):
+                self.context.planning_wall_s += time.perf_counter() - t0
         if isinstance(motion, Status):
             return motion
         self.context.runner.submit(motion)

@@ -36,6 +36,7 @@ class MissionContext:
     start_pose: Pose2D = field(default_factory=Pose2D)
     recorder: Any = None
     outcomes: list[str] = field(default_factory=list)
+    planning_wall_s: float = 0.0  # wall time leaves spent planning motions (for the bench)
     _odom_origin: Pose2D | None = None
 
     def now(self) -> float:

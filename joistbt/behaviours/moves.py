@@ -91,9 +91,8 @@ class LocomotionMoves:
 
     def climb(self, stage: str, distance: float, height: float, width: float) -> Motion:
         """One climb stage over a joist ``distance`` m ahead (near face, along +X)."""
-        from joistbt.locomotion import climb as climbing
+        from joistbt.locomotion.climb import JoistGeometry, climb_back, climb_front, climb_middle
 
-        joist = climbing.JoistGeometry(distance=distance, height=height, width=width)
-        planner = {"front": climbing.climb_front, "middle": climbing.climb_middle,
-                   "back": climbing.climb_back}[stage]
+        joist = JoistGeometry(distance=distance, height=height, width=width)
+        planner = {"front": climb_front, "middle": climb_middle, "back": climb_back}[stage]
         return planner(self.robot, joist, self.start())

@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from joistbt.perception.camera import CameraMount, DepthFrame
+from joistbt.perception.camera import L515_VFOV_DEG, CameraMount, DepthFrame
 from joistbt.pose import StampedPose
 
 
@@ -90,11 +90,16 @@ class PerceptionPipeline:
     ``hold_s``: a frame in which nothing is detected keeps the previous detection (moved
     by odometry) if that detection was captured at most ``hold_s`` earlier; the report's
     detector also misses the joist in single frames (its Appendix A, frames 3-7).
+    A held joist whose near edge has come closer than where the view's lower border meets
+    the floor (plus
+    ``blind_margin_m``) is kept regardless: no frame can see it any more, yet it is still
+    the closest joist, until a finished climb calls ``forget``.
     """
 
     def __init__(self, backend: Any, detector: Any, mount: CameraMount | None = None,
                  max_pair_gap_s: float = 0.2, hold_s: float = 3.0,
-                 odometry_history_s: float = 30.0,
+                 odometry_history_s: float = 30.0, blind_margin_m: float = 0.08,
+                 vfov_deg: float = L515_VFOV_DEG,
                  on_frame: Callable[[DepthFrame, Any, Any], None] | None = None) -> None:
         """``on_frame(frame, analysis, pose)`` sees every processed frame with the detector's
         DetectionResult (None when the frame could not be paired) and its odometry pose."""
@@ -103,6 +108,8 @@ class PerceptionPipeline:
         self.mount = mount or CameraMount()
         self.max_pair_gap_s = max_pair_gap_s
         self.hold_s = hold_s
+        self.blind_margin_m = blind_margin_m
+        self.vfov_deg = vfov_deg
         self.odometry_history_s = odometry_history_s
         self.on_frame = on_frame
         self.stats = PipelineStats()
@@ -162,13 +169,17 @@ class PerceptionPipeline:
                 analysis = self.detector.analyse(depth_to_points(frame), frame.stamp)
                 estimate = analysis.estimate
                 self.stats.detect_time_s += time.perf_counter() - t0
+                blind = self._held_is_blind(pose_then)
                 if estimate is not None:
                     self.stats.detections += 1
                     comp = compensate(estimate, pose_then.pose, pose_now.pose) \
                         if pose_now is not None else estimate
-                    self._held = Detection(now, frame.stamp, estimate, pose_then, comp)
-                    self.stats.detections_log.append(self._held)
-                elif self._held is not None and frame.stamp - self._held.stamp > self.hold_s:
+                    detection = Detection(now, frame.stamp, estimate, pose_then, comp)
+                    self.stats.detections_log.append(detection)
+                    if not blind:
+                        self._held = detection
+                elif (self._held is not None and not blind
+                      and frame.stamp - self._held.stamp > self.hold_s):
                     self._held = None
             if self.on_frame is not None:
                 self.on_frame(frame, analysis, pose_then)
@@ -184,6 +195,27 @@ class PerceptionPipeline:
             paired_age_s=now - paired_stamp if paired_stamp is not None else math.inf,
             pose=pose_now, new_frame=new_frame)
         return self._state
+
+    def _held_is_blind(self, pose: StampedPose) -> bool:
+        """Whether the held joist lies between the robot and the camera's view (where no frame
+        can see it) at ``pose``: then it stays the closest joist until a climb forgets it."""
+        if self._held is None:
+            return False
+        from joistbt.perception import compensate
+
+        est = compensate(self._held.estimate, self._held.pose.pose, pose.pose)
+        ahead = distance_along_x(est)
+        if ahead < -0.5:  # long behind the robot: it no longer matters
+            self._held = None
+            return False
+        return ahead < self.view_near_x + self.blind_margin_m
+
+    @property
+    def view_near_x(self) -> float:
+        """Where the lower border of the camera's view meets the floor (m ahead of the body)."""
+        m = self.mount
+        low = m.pitch - math.radians(self.vfov_deg) / 2.0
+        return m.x + m.height * math.tan(max(0.0, low))
 
     @property
     def state(self) -> PerceptionState | None:
