@@ -33,6 +33,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--quick", action="store_true",
                         help="small sizes, the CI set (a few minutes)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random draw")
+    parser.add_argument("--worlds", type=int, default=None, metavar="N",
+                        help="random worlds in the robustness study (default: 40, quick: 2)")
     parser.add_argument("--ray-address", metavar="ADDR", default=None,
                         help="run the robustness sweep on a Ray cluster (needs 'ray' installed)")
     parser.add_argument("--list", action="store_true", help="list the experiments and exit")
@@ -55,13 +57,16 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.workers < 1:
         raise JoistbtError(f"--workers must be at least 1, got {args.workers}")
+    if args.worlds is not None and args.worlds < 1:
+        raise JoistbtError(f"--worlds must be at least 1, got {args.worlds}")
     if args.ray_address and not ray_available():
         raise JoistbtError(f"--ray-address {args.ray_address} needs the optional 'ray' package, "
                            "which is not installed (pip install 'ray[default]'); without it, "
                            "use --workers N to run on this machine")
     names = list(dict.fromkeys(args.names)) or default_names()
     ctx = Context(out_dir=args.out, quick=args.quick, workers=args.workers,
-                  ray_address=args.ray_address, seed=args.seed, progress=not args.no_progress)
+                  ray_address=args.ray_address, seed=args.seed, progress=not args.no_progress,
+                  worlds=args.worlds)
     start = time.monotonic()
     sections = run_experiments(names, ctx)
     page = write_page(sections, ctx, _command_line(args), time.monotonic() - start)
@@ -83,6 +88,8 @@ def _command_line(args: argparse.Namespace) -> list[str]:
         out.append("--quick")
     if args.seed:
         out += ["--seed", str(args.seed)]
+    if args.worlds is not None:
+        out += ["--worlds", str(args.worlds)]
     if args.ray_address:
         out += ["--ray-address", args.ray_address]
     return out

@@ -25,7 +25,9 @@ EXPERIMENTS: dict[str, str] = {
     "camera-view": "camera_view",
     "shadow": "shadow",
     "line-accuracy": "line_accuracy",
+    "integrated": "integrated",
     "detectors": "detectors",
+    "robustness": "robustness",
 }
 
 

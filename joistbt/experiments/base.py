@@ -21,6 +21,7 @@ class Context:
     ray_address: str | None = None
     seed: int = 0
     progress: bool = True
+    worlds: int | None = None  # size of the robustness study; None = its default
 
     @property
     def img_dir(self) -> Path:

@@ -1,0 +1,58 @@
+"""Running whole simulated missions for the experiments, one per worker task.
+
+A task is a plain dict (picklable, printable); the answer is the mission's
+result JSON of DESIGN.md section 5 trimmed to what the experiments read.
+``run_mission`` in ``joistbt.session`` is the same entry point ``joistbt run``
+uses, so these numbers are what a person running the command would see.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import joistbt
+
+_KEEP = ("status", "outcome", "reason", "fell", "joists", "sim_time_s", "wall_time_s",
+         "estimates", "final_pose", "faults", "outcomes")
+
+
+def mission_path() -> Path:
+    """The report's mission, ``trees/cross_joist.yaml``, found beside the package (a source
+    checkout) or in the working directory."""
+    here = Path(joistbt.__file__).resolve().parent.parent / "trees" / "cross_joist.yaml"
+    return here if here.exists() else Path("trees") / "cross_joist.yaml"
+
+
+def unavailable() -> str | None:
+    """Why missions cannot run here, or None."""
+    try:
+        import joistbt_pybullet  # noqa: F401
+
+        from joistbt import session  # noqa: F401
+    except ImportError as exc:
+        return f"the simulated mission is not installed ({exc})"
+    if not mission_path().exists():
+        return f"the mission file {mission_path()} is missing"
+    return None
+
+
+def run_world(task: dict[str, Any]) -> dict[str, Any]:
+    """Run the report's mission in one world: ``task`` has ``world`` (name or World),
+    optional ``detector`` (DetectorConfig overrides), ``seed`` and ``time_limit_s``;
+    the trimmed result comes back with the task's ``label``."""
+    import cv2
+
+    from joistbt.session import RunSettings, run_mission
+
+    cv2.setNumThreads(1)
+    settings = RunSettings(mission=mission_path(), world=task["world"],
+                           seed=int(task.get("seed", 0)),
+                           detector=dict(task.get("detector", {})),
+                           time_limit_s=float(task.get("time_limit_s", 400.0)),
+                           record_frames=False, record_gif=False)
+    result = run_mission(settings).result
+    out = {k: result.get(k) for k in _KEEP}
+    out["label"] = task.get("label", "")
+    return out
+

@@ -1,0 +1,275 @@
+"""Experiment 6 (beyond the report): the mission over hundreds of random worlds.
+
+Each world has one joist at a random distance, offset, yaw, height (half of
+them within 2 cm of the 0.14 m climb threshold), width, some clutter beside
+the path, and random depth noise, dropout, reflections, perception delay and
+odometry drift. The mission should climb a joist under 0.14 m and sidestep
+one above; the simulator's ground truth judges it, and every failure is put
+down to one cause. ``--workers`` runs worlds in parallel processes;
+``--ray-address`` sends the same tasks to a Ray cluster when Ray is installed.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections import Counter
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from joistbt.experiments import missions
+from joistbt.experiments.base import Context, Section, Table, fmt
+from joistbt.experiments.parallel import TaskError, run_tasks
+from joistbt.world import (
+    CameraSettings,
+    Clutter,
+    Joist,
+    NoiseSettings,
+    OdometrySettings,
+    RobotStart,
+    World,
+)
+
+NAME = "robustness"
+TITLE = "Experiment 6: robustness over random worlds (beyond the report)"
+DEFAULT = True
+
+DEFAULT_WORLDS = 40
+QUICK_WORLDS = 2
+CLIMB_LIMIT_M = 0.14
+TIME_LIMIT_S = 150.0
+
+
+@dataclass(frozen=True)
+class Draw:
+    """The random factors of one world (SI units; ``yaw_deg`` and drift in degrees)."""
+
+    index: int
+    ahead: float
+    lateral: float
+    yaw_deg: float
+    height: float
+    width: float
+    clutter: int
+    depth_std: float
+    dropout: float
+    reflections: float
+    latency_s: float
+    scale_error: float
+    drift_deg_per_m: float
+
+    @property
+    def expected(self) -> str:
+        return "climbed" if self.height < CLIMB_LIMIT_M else "sidestepped"
+
+
+def draw(rng: np.random.Generator, index: int) -> Draw:
+    near_threshold = rng.random() < 0.5
+    height = (rng.uniform(CLIMB_LIMIT_M - 0.02, CLIMB_LIMIT_M + 0.02) if near_threshold
+              else rng.uniform(0.06, 0.20))
+    return Draw(index=index, ahead=float(rng.uniform(0.9, 1.6)),
+                lateral=float(rng.uniform(-0.10, 0.10)), yaw_deg=float(rng.uniform(-60, 60)),
+                height=float(height), width=float(rng.uniform(0.03, 0.08)),
+                clutter=int(rng.integers(0, 3)), depth_std=float(rng.uniform(0.001, 0.006)),
+                dropout=float(rng.uniform(0.0, 0.05)), reflections=float(rng.uniform(0.0, 0.4)),
+                latency_s=float(rng.uniform(0.2, 2.0)), scale_error=float(rng.uniform(-0.05, 0.05)),
+                drift_deg_per_m=float(rng.uniform(-2.0, 2.0)))
+
+
+def world_of(d: Draw, rng: np.random.Generator) -> World:
+    """The world of one draw: the joist's near face crosses the heading ``ahead`` m out."""
+    yaw = math.radians(d.yaw_deg)
+    cx = d.ahead + (d.width / 2.0) / math.cos(yaw)
+    joist = Joist(x=cx, y=d.lateral, yaw=yaw, height=d.height, width=d.width, length=0.83)
+    clutter = []
+    for _ in range(d.clutter):  # beside the path, low: things an attic floor has
+        side = 1.0 if rng.random() < 0.5 else -1.0
+        x, y = float(rng.uniform(0.4, 2.0)), side * float(rng.uniform(0.45, 0.8))
+        if rng.random() < 0.5:
+            size = (float(rng.uniform(0.05, 0.2)), float(rng.uniform(0.05, 0.2)),
+                    float(rng.uniform(0.02, 0.08)))
+            clutter.append(Clutter("box", x, y, float(rng.uniform(0, math.pi)), size=size))
+        else:
+            clutter.append(Clutter("cylinder", x, y, radius=float(rng.uniform(0.02, 0.06)),
+                                   height=float(rng.uniform(0.03, 0.10))))
+    return World(
+        name=f"random-{d.index:04d}", joists=(joist,), robot=RobotStart(),
+        clutter=tuple(clutter), goal_x=cx + 0.7, camera=CameraSettings(),
+        noise=NoiseSettings(depth_std_at_1m=d.depth_std, dropout=d.dropout,
+                            reflections=d.reflections),
+        latency_s=d.latency_s,
+        odometry=OdometrySettings(scale_error=d.scale_error,
+                                  yaw_drift_per_m=math.radians(d.drift_deg_per_m)),
+        description="robustness sweep")
+
+
+def worlds(n: int, seed: int) -> list[tuple[Draw, World]]:
+    rng = np.random.default_rng([seed, 6])
+    out = []
+    for i in range(n):
+        d = draw(rng, i)
+        out.append((d, world_of(d, rng)))
+    return out
+
+
+def cause(d: Draw, r: dict[str, Any] | TaskError) -> str:
+    """'' for a success, else the one cause a failure is put down to."""
+    if isinstance(r, TaskError):
+        return f"run raised {r.kind}"
+    if r.get("fell"):
+        return "fell"
+    if r.get("faults"):
+        return "servo fault"
+    est = r.get("estimates") or []
+    if not est:
+        return "joist never detected"
+    outcome = r.get("outcome")
+    joists = r.get("joists") or []
+    crossed = bool(joists) and all(j["crossed"] for j in joists)
+    if r.get("status") == "SUCCESS" and outcome == d.expected:
+        if d.expected == "climbed" and not crossed:
+            return "climb ended short of the far face"
+        if d.expected == "sidestepped" and crossed:
+            return "crossed a joist it should have sidestepped"
+        return ""
+    near = [e["height"] for e in est if e.get("height") is not None and e["distance"] <= 1.0]
+    if near and (np.median(near) < CLIMB_LIMIT_M) != (d.height < CLIMB_LIMIT_M):
+        return "height misread across the 0.14 m threshold"
+    if outcome and outcome not in (d.expected, "stopped") and outcome in ("climbed",
+                                                                          "sidestepped"):
+        return f"{outcome} instead of {d.expected}"
+    reason = str(r.get("reason") or r.get("status"))
+    if "time" in reason.lower():
+        return "time limit"
+    return f"{r.get('status')}: {reason[:60]}"
+
+
+def unavailable() -> str | None:
+    return missions.unavailable()
+
+
+def run(ctx: Context) -> Section:
+    n = ctx.worlds or (QUICK_WORLDS if ctx.quick else DEFAULT_WORLDS)
+    pairs = worlds(n, ctx.seed)
+    tasks = [{"label": w.name, "world": w, "seed": ctx.seed * 100_000 + d.index,
+              "time_limit_s": TIME_LIMIT_S} for d, w in pairs]
+    results = run_tasks(missions.run_world, tasks, workers=ctx.workers,
+                        label="robustness: worlds", ray_address=ctx.ray_address,
+                        progress=ctx.progress)
+    draws = [d for d, _ in pairs]
+    causes = [cause(d, r) for d, r in zip(draws, results, strict=True)]
+    ok = [c == "" for c in causes]
+    rate = sum(ok) / n if n else math.nan
+    climb = [o for d, o in zip(draws, ok, strict=True) if d.expected == "climbed"]
+    side = [o for d, o in zip(draws, ok, strict=True) if d.expected == "sidestepped"]
+    counts = Counter(c for c in causes if c)
+    fail_rows = [[c, str(k), ", ".join(f"{i}" for i, cc in enumerate(causes) if cc == c)[:80]]
+                 for c, k in counts.most_common()]
+    t_fail = Table("Failures by cause", ["cause", "worlds", "world indices"],
+                   fail_rows or [["none", "0", ""]])
+    factor_rows = _factor_rows(draws, ok)
+    t_fac = Table("Success by factor (share of the worlds in each bin that succeeded)",
+                  ["factor", "bin", "worlds", "success"], factor_rows)
+    walls = [r["wall_time_s"] for r in results if isinstance(r, dict) and r.get("wall_time_s")]
+    sims = [r["sim_time_s"] for r in results if isinstance(r, dict) and r.get("sim_time_s")]
+    t_sum = Table("Summary", ["worlds", "succeeded", "climb worlds ok", "sidestep worlds ok",
+                              "median sim time (s)", "median wall time (s)"],
+                  [[str(n), f"{sum(ok)} ({fmt(rate * 100, 0)} %)",
+                    f"{sum(climb)}/{len(climb)}", f"{sum(side)}/{len(side)}",
+                    fmt(float(np.median(sims)) if sims else math.nan, 0),
+                    fmt(float(np.median(walls)) if walls else math.nan, 0)]])
+    headline = {"worlds": float(n), "success_rate": rate,
+                "climb_success": sum(climb) / len(climb) if climb else math.nan,
+                "sidestep_success": sum(side) / len(side) if side else math.nan,
+                "errors": float(sum(isinstance(r, TaskError) for r in results))}
+    return Section(
+        name=NAME, title=TITLE,
+        method=(f"{n} random worlds (seed {ctx.seed}): joist near face 0.9-1.6 m ahead, up to "
+                "0.10 m off the heading, yaw -60..60 deg, height 0.06-0.20 m (half of the "
+                "worlds within 2 cm of the 0.14 m threshold), width 0.03-0.08 m, 0-2 low "
+                "obstacles beside the path; depth noise 1-6 mm at 1 m, dropout 0-5 %, "
+                "reflections 0-40 %, perception delay 0.2-2.0 s, odometry scale error +/-5 % "
+                f"and heading drift +/-2 deg/m. Each run is the report's mission with a "
+                f"{TIME_LIMIT_S:.0f} s limit; success is the expected outcome confirmed by the "
+                "simulator's ground truth (crossed for a climb, not crossed for a sidestep, "
+                "never fallen)."),
+        tables=[t_sum, t_fail, t_fac], figures=[_plot(ctx, draws, ok)],
+        reading=_reading(headline, counts), headline=headline)
+
+
+def _bins(values: list[float], edges: list[float]) -> list[tuple[str, list[int]]]:
+    out = []
+    for lo, hi in itertools.pairwise(edges):
+        idx = [i for i, v in enumerate(values) if lo <= v < hi]
+        out.append((f"{lo:g}..{hi:g}", idx))
+    return out
+
+
+FACTORS: tuple[tuple[str, str, list[float]], ...] = (
+    ("height (m)", "height", [0.06, 0.12, 0.14, 0.16, 0.201]),
+    ("|yaw| (deg)", "abs_yaw", [0.0, 20.0, 40.0, 60.1]),
+    ("delay (s)", "latency_s", [0.2, 0.8, 1.4, 2.01]),
+    ("distance (m)", "ahead", [0.9, 1.25, 1.61]),
+    ("|heading drift| (deg/m)", "abs_drift", [0.0, 1.0, 2.01]),
+)
+
+
+def _factor(d: Draw, key: str) -> float:
+    if key == "abs_yaw":
+        return abs(d.yaw_deg)
+    if key == "abs_drift":
+        return abs(d.drift_deg_per_m)
+    return float(getattr(d, key))
+
+
+def _factor_rows(draws: list[Draw], ok: list[bool]) -> list[list[str]]:
+    rows = []
+    for label, key, edges in FACTORS:
+        vals = [_factor(d, key) for d in draws]
+        for name, idx in _bins(vals, edges):
+            if idx:
+                rate = sum(ok[i] for i in idx) / len(idx) * 100
+                rows.append([label, name, str(len(idx)), f"{rate:.0f} %"])
+    return rows
+
+
+def _reading(h: dict[str, float], counts: Counter) -> list[str]:
+    text = [f"{h['success_rate'] * 100:.0f} % of {h['worlds']:.0f} random worlds succeeded "
+            f"({h['climb_success'] * 100:.0f} % of the climbs, "
+            f"{h['sidestep_success'] * 100:.0f} % of the sidesteps)."]
+    if counts:
+        top = ", ".join(f"{c} ({k})" for c, k in counts.most_common(3))
+        text.append(f"The failures, most common first: {top}. The report ran seven setups by "
+                    "hand; this is where its method, as built here, still breaks.")
+    else:
+        text.append("No world failed at this size; a larger study (--workers on more cores, "
+                    "or --ray-address) is what would find the rarer failures.")
+    return text
+
+
+def _plot(ctx: Context, draws: list[Draw], ok: list[bool]):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from joistbt.experiments.report import save_figure
+
+    fig, axes = plt.subplots(1, 2, figsize=(8.0, 3.2))
+    h = np.array([d.height for d in draws])
+    yaw = np.array([d.yaw_deg for d in draws])
+    lat = np.array([d.latency_s for d in draws])
+    okk = np.array(ok, dtype=bool)
+    for ax, x, lab in ((axes[0], h, "joist height (m)"), (axes[1], lat, "perception delay (s)")):
+        ax.scatter(x[okk], yaw[okk], s=14, marker="o", color="#2ca02c", label="success")
+        ax.scatter(x[~okk], yaw[~okk], s=22, marker="x", color="#d62728", label="failure")
+        ax.set_xlabel(lab)
+        ax.set_ylabel("joist yaw (deg)")
+        ax.grid(True, alpha=0.3)
+    axes[0].axvline(CLIMB_LIMIT_M, color="k", lw=0.8, ls="--")
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    return save_figure(fig, ctx, "robustness", "Random worlds: success and failure by joist "
+                       "height (dashed: the 0.14 m climb threshold), yaw and perception delay.")
