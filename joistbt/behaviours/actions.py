@@ -17,7 +17,7 @@ from py_trees.common import Status
 
 from joistbt.behaviours import keys
 from joistbt.behaviours.base import Param, StatefulAction
-from joistbt.behaviours.pipeline import distance_along_x
+from joistbt.behaviours.pipeline import distance_along_x, in_corridor
 from joistbt.mission.registry import register
 
 
@@ -347,6 +347,9 @@ class SidestepUntilClear(MoveAction):
         self._side = choose_side(est, self._corridor(), self.params["direction"])
         self._total = 0.0
         self._wait_since: float | None = None
+        if not in_corridor(est, self._corridor()):
+            self.feedback_message = "already clear of the joist"
+            return Status.SUCCESS
         return self._step(est)
 
     def _step(self, est: Any) -> Any:
@@ -373,22 +376,10 @@ class SidestepUntilClear(MoveAction):
         self._wait_since = None
         est = self.read(keys.JOIST)
         if est is None or lateral_to_clear(est, self._corridor(), self._side) <= 0.0 \
-                or not _in_corridor(est, self._corridor()):
+                or not in_corridor(est, self._corridor()):
             self.feedback_message = f"clear after {self._total:.2f} m"
             return Status.SUCCESS
         return self.submit(lambda: self._step(est))
-
-
-def _in_corridor(est: Any, half_width: float) -> bool:
-    """Whether the joist's near edge crosses the strip |y| <= half_width ahead of the robot."""
-    (x0, y0), (x1, y1) = est.p0, est.p1
-    if abs(y1 - y0) < 1e-9:
-        return abs(y0) <= half_width and max(x0, x1) > 0.0
-    lo = max(0.0, min((-half_width - y0) / (y1 - y0), (half_width - y0) / (y1 - y0)))
-    hi = min(1.0, max((-half_width - y0) / (y1 - y0), (half_width - y0) / (y1 - y0)))
-    if lo > hi:
-        return False
-    return max(x0 + lo * (x1 - x0), x0 + hi * (x1 - x0)) > 0.0
 
 
 @register

@@ -11,7 +11,7 @@ import math
 
 from joistbt.behaviours import keys
 from joistbt.behaviours.base import Condition, Param
-from joistbt.behaviours.pipeline import camera_distance
+from joistbt.behaviours.pipeline import camera_distance, in_corridor
 from joistbt.mission.registry import register
 from joistbt.perception.camera import CameraMount
 
@@ -54,13 +54,20 @@ class JoistWithin(Condition):
     """The joist's near edge is within distance_m of the camera (the report's 0.55 m rule)."""
 
     PARAMS = (Param("distance_m", float, 0.55, "approach threshold, measured from the camera (m)",
-                    minimum=0.0, maximum=5.0),)
+                    minimum=0.0, maximum=5.0),
+              Param("corridor_m", float, 0.0,
+                    "count the joist only if its near edge crosses |y| <= corridor_m ahead "
+                    "(0: any joist, the report's rule)", minimum=0.0, maximum=3.0))
     READS = (keys.JOIST,)
 
     def check(self) -> bool:
         est = self.read(keys.JOIST)
         if est is None:
             self.feedback_message = "no joist"
+            return False
+        corridor = self.params["corridor_m"]
+        if corridor > 0.0 and not in_corridor(est, corridor):
+            self.feedback_message = f"joist not in the path (|y| <= {corridor} m)"
             return False
         mount = getattr(self.context, "mount", None) or CameraMount()
         d = camera_distance(est, mount)

@@ -84,6 +84,18 @@ def distance_along_x(estimate: Any) -> float:
     return float(x0 - y0 * dx / dy)
 
 
+def in_corridor(estimate: Any, half_width: float) -> bool:
+    """Whether the joist's near edge crosses the strip |y| <= half_width ahead of the robot."""
+    (x0, y0), (x1, y1) = estimate.p0, estimate.p1
+    if abs(y1 - y0) < 1e-9:
+        return abs(y0) <= half_width and max(x0, x1) > 0.0
+    ta, tb = (-half_width - y0) / (y1 - y0), (half_width - y0) / (y1 - y0)
+    lo, hi = max(0.0, min(ta, tb)), min(1.0, max(ta, tb))
+    if lo > hi:
+        return False
+    return max(x0 + lo * (x1 - x0), x0 + hi * (x1 - x0)) > 0.0
+
+
 class PerceptionPipeline:
     """Turns the backend's frames and odometry into a latency-compensated joist estimate.
 
@@ -92,13 +104,15 @@ class PerceptionPipeline:
     detector also misses the joist in single frames (its Appendix A, frames 3-7).
     A held joist whose near edge has come closer than where the view's lower border meets
     the floor (plus
-    ``blind_margin_m``) is kept regardless: no frame can see it any more, yet it is still
-    the closest joist, until a finished climb calls ``forget``.
+    ``blind_margin_m``) and lies across the robot's path (|y| <= ``path_half_width_m``) is
+    kept regardless: no frame can see it any more, yet it is still the closest joist, until
+    a finished climb calls ``forget``.
     """
 
     def __init__(self, backend: Any, detector: Any, mount: CameraMount | None = None,
                  max_pair_gap_s: float = 0.2, hold_s: float = 3.0,
                  odometry_history_s: float = 30.0, blind_margin_m: float = 0.08,
+                 path_half_width_m: float = 0.35,
                  vfov_deg: float = L515_VFOV_DEG,
                  on_frame: Callable[[DepthFrame, Any, Any], None] | None = None) -> None:
         """``on_frame(frame, analysis, pose)`` sees every processed frame with the detector's
@@ -109,6 +123,7 @@ class PerceptionPipeline:
         self.max_pair_gap_s = max_pair_gap_s
         self.hold_s = hold_s
         self.blind_margin_m = blind_margin_m
+        self.path_half_width_m = path_half_width_m
         self.vfov_deg = vfov_deg
         self.odometry_history_s = odometry_history_s
         self.on_frame = on_frame
@@ -208,7 +223,8 @@ class PerceptionPipeline:
         if ahead < -0.5:  # long behind the robot: it no longer matters
             self._held = None
             return False
-        return ahead < self.view_near_x + self.blind_margin_m
+        return (ahead < self.view_near_x + self.blind_margin_m
+                and in_corridor(est, self.path_half_width_m))
 
     @property
     def view_near_x(self) -> float:

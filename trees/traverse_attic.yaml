@@ -1,0 +1,68 @@
+# The mission the report's attic needs and did not attempt: reach a goal line through
+# several joists of mixed heights and orientations. Low joists are climbed (the report's
+# stages), high ones are gone around (sidestep until the joist's end is clear, then on);
+# a joist is only ever climbed after JoistClimbable said it is under max_climb_height.
+# Check it:  joistbt validate trees/traverse_attic.yaml
+# Run it:    joistbt run trees/traverse_attic.yaml --world attic-low-high
+name: traverse_attic
+description: Walk to the goal line, climbing low joists and going around high ones.
+
+include:
+  - lib/climb.yaml
+
+parameters:
+  approach_distance:
+    type: number
+    default: 0.55
+    minimum: 0.2
+    maximum: 1.0
+    doc: stop walking when a joist's near edge in the path is this close to the camera (m)
+  path_half_width:
+    type: number
+    default: 0.40
+    minimum: 0.1
+    maximum: 1.5
+    doc: a joist is in the path when its near edge crosses |y| <= this ahead (m)
+  min_line_height:
+    type: number
+    default: 0.05
+    minimum: 0.0
+    maximum: 0.4
+    doc: perception keeps edge lines whose stripe is at least this high (m)
+
+tree:
+  parallel:
+    name: TraverseAttic
+    policy: success_on_all       # UpdatePerception succeeds every tick: the task decides
+    children:
+      - UpdatePerception
+      - selector:
+          name: UntilGoal
+          memory: false          # the goal is checked before every tick of the crossing
+          children:
+            - sequence:
+                name: AtGoal
+                memory: true
+                children:
+                  - GoalReached
+                  - SetOutcome: {outcome: reached_goal}
+            - success_is_running:     # one joist dealt with: on to the next
+                child:
+                  sequence:
+                    name: NextJoist
+                    memory: true
+                    children:
+                      - selector:
+                          name: WalkUntilJoistInPath
+                          memory: false
+                          children:
+                            - JoistWithin: {distance_m: $approach_distance, corridor_m: $path_half_width}
+                            - GoalReached
+                            - WalkStraight: {distance_m: 0.0, stride_m: 0.10, perception_timeout_s: 4.0}
+                      - selector:
+                          name: ClimbOrGoAround
+                          memory: true
+                          children:
+                            - GoalReached
+                            - subtree: sidestep_past
+                            - subtree: climb_over
