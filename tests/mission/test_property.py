@@ -156,3 +156,22 @@ def test_mutated_cross_joist_loads_or_fails_located(workdir, edits):
     lib = workdir / "lib" / "climb.yaml"
     allowed = {str(path): text.count("\n") + 1, str(lib): lib.read_text().count("\n")}
     check_located(path, default_registry(), allowed)
+
+
+PIECES = [*"abcdeCSTmnor_$:-[]{},&*!|>'\"#%@ \n\t0123456789.", "sequence", "memory",
+          "children", "tree", "Count", "child", "subtree", "parameters", "\u00e9", "\x85"]
+YAMLISH = st.lists(st.sampled_from(PIECES), max_size=80).map("".join)
+
+
+@settings(max_examples=100, derandomize=True, deadline=None, database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(st.one_of(YAMLISH, st.binary(max_size=120)))
+def test_arbitrary_text_or_bytes_loads_or_fails_located(workdir, data):
+    path = workdir / "noise.yaml"
+    if isinstance(data, bytes):
+        path.write_bytes(data)
+        lines = data.count(b"\n") + 1
+    else:
+        path.write_text(data, encoding="utf-8")
+        lines = data.count("\n") + data.count("\x85") + 1
+    check_located(path, make_registry(), {str(path): lines, str(workdir / "lib.yaml"): 3})
