@@ -1,0 +1,194 @@
+"""The servo bus through dynamixel_sdk: ping, reads, writes and sync writes with retries.
+
+Every status packet's error byte goes to ``on_status`` (the backend turns it
+into faults); a transaction that times out or arrives corrupt is sent again up
+to ``retries`` times before it is reported as failed.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+from dynamixel_sdk import (
+    COMM_RX_CORRUPT,
+    COMM_RX_TIMEOUT,
+    COMM_SUCCESS,
+    GroupBulkRead,
+    GroupSyncWrite,
+    PacketHandler,
+)
+
+from joistbt_dynamixel import control_table as ct
+from joistbt_dynamixel.port import OpenPort, open_port
+
+StatusHook = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class Reply:
+    """The outcome of one transaction after retries: data, error byte, and what went wrong."""
+
+    servo_id: int
+    data: bytes | None
+    error: int = 0
+    failure: str = ""  # "", "timeout" or "corrupt"
+    attempts: int = 1
+
+    @property
+    def ok(self) -> bool:
+        return self.data is not None
+
+    def word(self, offset: int = 0) -> int:
+        assert self.data is not None
+        return self.data[offset] | (self.data[offset + 1] << 8)
+
+
+@dataclass
+class BusStats:
+    transactions: int = 0
+    retries: int = 0
+    timeouts: int = 0
+    corrupt: int = 0
+    sync_writes: int = 0
+    per_servo_retries: dict[int, int] = field(default_factory=dict)
+
+
+class DynamixelBus:
+    """One Protocol 1.0 bus; all I/O is serialised by a lock (the watchdog shares it)."""
+
+    def __init__(self, port: str, baud: int = ct.DEFAULT_BAUD, retries: int = 2,
+                 on_status: StatusHook | None = None) -> None:
+        self.port_name = port
+        self.baud = baud
+        self.retries = retries
+        self.on_status = on_status
+        self.packet = PacketHandler(ct.PROTOCOL_VERSION)
+        self.stats = BusStats()
+        self.lock = threading.RLock()
+        self._port: OpenPort | None = None
+        self._sync: dict[tuple[int, int], GroupSyncWrite] = {}
+
+    # --- life cycle ---
+    def open(self) -> None:
+        self._port = open_port(self.port_name, self.baud)
+
+    def close(self) -> None:
+        if self._port is not None:
+            with self.lock:
+                self._port.close()
+            self._port = None
+
+    @property
+    def is_open(self) -> bool:
+        return self._port is not None
+
+    @property
+    def handler(self):  # the SDK's PortHandler
+        if self._port is None:
+            raise RuntimeError("bus is not open")
+        return self._port.handler
+
+    # --- transactions ---
+    def _transact(self, servo_id: int, call: Callable[[], tuple[bytes | None, int, int]]) -> Reply:
+        """Run ``call`` (returning data, comm result, error byte) with retries."""
+        failure = ""
+        attempts = 0
+        with self.lock:
+            for attempt in range(self.retries + 1):
+                attempts = attempt + 1
+                self.stats.transactions += 1
+                data, result, error = call()
+                if result == COMM_SUCCESS:
+                    if self.on_status is not None:
+                        self.on_status(servo_id, error)
+                    if error & ct.ERROR_CHECKSUM:  # the servo saw our packet corrupted
+                        failure = "corrupt"
+                        self._count_retry(servo_id, attempt)
+                        continue
+                    return Reply(servo_id, bytes(data or b""), error, "", attempts)
+                if result == COMM_RX_TIMEOUT:
+                    failure = "timeout"
+                    self.stats.timeouts += 1
+                elif result == COMM_RX_CORRUPT:
+                    failure = "corrupt"
+                    self.stats.corrupt += 1
+                else:
+                    failure = self.packet.getTxRxResult(result) or f"result {result}"
+                self._count_retry(servo_id, attempt)
+        return Reply(servo_id, None, 0, failure, attempts)
+
+    def _count_retry(self, servo_id: int, attempt: int) -> None:
+        if attempt < self.retries:
+            self.stats.retries += 1
+            self.stats.per_servo_retries[servo_id] = (
+                self.stats.per_servo_retries.get(servo_id, 0) + 1)
+
+    def ping(self, servo_id: int) -> Reply:
+        """PING, then the model number (the SDK reads address 0 after the ping)."""
+        def call() -> tuple[bytes | None, int, int]:
+            model, result, error = self.packet.ping(self.handler, servo_id)
+            return model.to_bytes(2, "little"), result, error
+        return self._transact(servo_id, call)
+
+    def read(self, servo_id: int, address: int, length: int) -> Reply:
+        def call() -> tuple[bytes | None, int, int]:
+            data, result, error = self.packet.readTxRx(self.handler, servo_id, address, length)
+            return bytes(data), result, error
+        return self._transact(servo_id, call)
+
+    def write(self, servo_id: int, address: int, data: bytes) -> Reply:
+        def call() -> tuple[bytes | None, int, int]:
+            result, error = self.packet.writeTxRx(self.handler, servo_id, address, len(data),
+                                                  list(data))
+            return b"", result, error
+        return self._transact(servo_id, call)
+
+    def write_byte(self, servo_id: int, address: int, value: int) -> Reply:
+        return self.write(servo_id, address, bytes([value & 0xFF]))
+
+    def write_word(self, servo_id: int, address: int, value: int) -> Reply:
+        return self.write(servo_id, address, int(value).to_bytes(2, "little"))
+
+    def sync_write(self, address: int, size: int, data: Mapping[int, bytes]) -> bool:
+        """One SYNC_WRITE broadcast (no status packets come back); True when sent whole."""
+        with self.lock:
+            group = self._sync.get((address, size))
+            if group is None:
+                group = self._sync[(address, size)] = GroupSyncWrite(
+                    self.handler, self.packet, address, size)
+            group.clearParam()
+            for sid, payload in data.items():
+                group.addParam(sid, list(payload))
+            self.stats.sync_writes += 1
+            return group.txPacket() == COMM_SUCCESS
+
+    def probe_bulk_read(self, ids: list[int], address: int, length: int) -> bool:
+        """Whether the servos answer a BULK_READ (MX firmware does; AX firmware stays silent).
+
+        GroupBulkRead.txPacket of dynamixel_sdk 4.1 passes Protocol 2.0 arguments to the
+        1.0 packet handler, so the packet is built with GroupBulkRead and sent with the
+        handler's own ``bulkReadTx``.
+        """
+        group = GroupBulkRead(self.handler, self.packet)
+        for sid in ids:
+            group.addParam(sid, address, length)
+        group.makeParam()
+        with self.lock:
+            result = self.packet.bulkReadTx(self.handler, group.param, len(ids) * 3)
+            if result != COMM_SUCCESS:
+                return False
+            _, result, _ = self.packet.readRx(self.handler, ids[0], length)
+            if result != COMM_SUCCESS:
+                return False
+            for sid in ids[1:]:  # drain the other answers so the next transaction is clean
+                self.packet.readRx(self.handler, sid, length)
+        return True
+
+    def drain(self, seconds: float = 0.005) -> None:
+        """Wait briefly and drop anything left in the input buffer (after a probe)."""
+        time.sleep(seconds)
+        with self.lock:
+            self.handler.clearPort()

@@ -1,0 +1,314 @@
+"""A virtual AX-18A bus on a pseudo-terminal, answering Protocol 1.0 like the firmware.
+
+The unmodified dynamixel_sdk opens the pty's slave end as if it were a U2D2;
+this side parses every instruction packet byte by byte (checksum included),
+answers PING, READ, WRITE, REG_WRITE and ACTION with status packets, applies
+SYNC_WRITE silently, stays silent on BULK_READ and SYNC_READ as AX firmware
+does, and hears nothing when the port's baud rate is not the bus's.
+Events go to a JSONL log (one object a line, flushed) so tests can time them.
+
+Run it alone: ``python -m joistbt_dynamixel.virtual_bus`` or ``joistbt virtual-bus``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import select
+import signal
+import sys
+import termios
+import threading
+import time
+import tty
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import IO, Any
+
+from joistbt_dynamixel import control_table as ct
+from joistbt_dynamixel.virtual_servo import InjectedFault, VirtualServo
+
+_BAUD_CONSTANTS = {getattr(termios, f"B{b}"): b for b in (
+    9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600, 1000000,
+    1152000, 2000000, 2500000, 3000000, 3500000, 4000000) if hasattr(termios, f"B{b}")}
+
+
+def checksum(body: bytes | Sequence[int]) -> int:
+    """Protocol 1.0 checksum: the inverted low byte of the sum of ID .. last parameter."""
+    return (~sum(body)) & 0xFF
+
+
+def status_packet(servo_id: int, error: int, params: bytes = b"") -> bytes:
+    body = bytes([servo_id, len(params) + 2, error]) + params
+    return b"\xff\xff" + body + bytes([checksum(body)])
+
+
+class VirtualBus:
+    """Servos with the given IDs behind a pty; ``start()`` returns the port path."""
+
+    def __init__(self, servo_ids: Iterable[int] = range(1, 19), baud: int = ct.DEFAULT_BAUD,
+                 faults: Sequence[InjectedFault] = (), log: IO[str] | None = None,
+                 seed: int = 0, start_counts: dict[int, int] | None = None) -> None:
+        rng = random.Random(seed)
+        self.baud = baud
+        self.servos: dict[int, VirtualServo] = {}
+        for sid in servo_ids:
+            counts = (start_counts or {}).get(sid, 512 + rng.randint(-40, 40))
+            self.servos[sid] = VirtualServo(sid, position=float(counts),
+                                            faults=[f for f in faults if f.servo_id == sid])
+        self._log = log
+        self._buf = bytearray()
+        self._t0 = time.monotonic()
+        self.motion_start: float | None = None
+        self._was_moving = False
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.master = -1
+        self.slave = -1
+        self.port = ""
+        self.stats = {"packets": 0, "status": 0, "dropped": 0}
+
+    # --- life cycle ---
+    def open(self) -> str:
+        """Create the pty; the slave end stays open here so a client's close is no hang-up."""
+        self.master, self.slave = os.openpty()
+        tty.setraw(self.slave)
+        attrs = termios.tcgetattr(self.slave)
+        speed = next(k for k, v in _BAUD_CONSTANTS.items() if v == self.baud)
+        attrs[4] = attrs[5] = speed
+        termios.tcsetattr(self.slave, termios.TCSANOW, attrs)
+        self.port = os.ttyname(self.slave)
+        self._event("open", port=self.port, ids=sorted(self.servos), baud=self.baud)
+        return self.port
+
+    def start(self) -> str:
+        """Open and serve in a background thread (handy for demos; tests use a process)."""
+        port = self.open()
+        self._thread = threading.Thread(target=self.serve, name="virtual-bus", daemon=True)
+        self._thread.start()
+        return port
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        self._event("close", **self.stats)
+        for fd in (self.master, self.slave):
+            if fd >= 0:
+                os.close(fd)
+        self.master = self.slave = -1
+
+    def now(self) -> float:
+        return time.monotonic() - self._t0
+
+    def serve(self) -> None:
+        """Answer packets until ``stop()``."""
+        while not self._stop.is_set():
+            ready, _, _ = select.select([self.master], [], [], 0.05)
+            if not ready:
+                self._watch_motion()
+                continue
+            try:
+                chunk = os.read(self.master, 4096)
+            except OSError:
+                time.sleep(0.01)
+                continue
+            if not self._baud_matches():
+                self.stats["dropped"] += len(chunk)
+                self._event("garbage", bytes=len(chunk), reason="baud rate mismatch",
+                            client_baud=self._client_baud())
+                continue
+            self._buf.extend(chunk)
+            self._parse()
+
+    # --- framing ---
+    def _client_baud(self) -> int:
+        return _BAUD_CONSTANTS.get(termios.tcgetattr(self.master)[5], 0)
+
+    def _baud_matches(self) -> bool:
+        return self._client_baud() == self.baud
+
+    def _parse(self) -> None:
+        buf = self._buf
+        while True:
+            start = buf.find(b"\xff\xff")
+            if start < 0:
+                del buf[:max(0, len(buf) - 1)]
+                return
+            del buf[:start]
+            while len(buf) > 2 and buf[2] == 0xFF:  # extra 0xFF before the ID
+                del buf[0]
+            if len(buf) < 4:
+                return
+            length = buf[3]
+            total = length + 4
+            if length < 2:
+                del buf[:2]
+                continue
+            if len(buf) < total:
+                return
+            packet = bytes(buf[:total])
+            del buf[:total]
+            self._handle(packet)
+
+    # --- instructions ---
+    def _handle(self, packet: bytes) -> None:
+        now = self.now()
+        self.stats["packets"] += 1
+        sid, inst, params = packet[2], packet[4], packet[5:-1]
+        good = checksum(packet[2:-1]) == packet[-1]
+        self._event("rx", id=sid, inst=inst, params=list(params), ok=good)
+        for servo in self.servos.values():
+            servo.update(now, self.motion_start)
+        if sid == ct.BROADCAST_ID:
+            if good:
+                self._broadcast(inst, params, now)
+            self._watch_motion()
+            return
+        servo = self.servos.get(sid)
+        if servo is None or servo.active("silent", now, self.motion_start):
+            self._watch_motion()
+            return
+        if not good:
+            self._reply(servo, servo.error_bits() | ct.ERROR_CHECKSUM, b"", now)
+            return
+        error, data = self._unicast(servo, inst, params)
+        if error is not None:
+            self._reply(servo, error, data, now)
+        self._watch_motion()
+
+    def _broadcast(self, inst: int, params: bytes, now: float) -> None:
+        if inst == ct.INST_SYNC_WRITE and len(params) >= 2:
+            address, size = params[0], params[1]
+            if self.motion_start is None:
+                self.motion_start = now
+                self._event("motion_clock")
+            block = params[2:]
+            for i in range(0, len(block) - size, size + 1):
+                servo = self.servos.get(block[i])
+                if servo is not None and not servo.active("silent", now, self.motion_start):
+                    servo.write(address, block[i + 1:i + 1 + size])
+        elif inst == ct.INST_ACTION:
+            for servo in self.servos.values():
+                servo.action()
+        elif inst == ct.INST_WRITE and params:
+            for servo in self.servos.values():
+                servo.write(params[0], params[1:])
+        elif inst in (ct.INST_BULK_READ, ct.INST_SYNC_READ):
+            self._event("silent", inst=inst, reason="AX firmware has no bulk/sync read")
+
+    def _unicast(self, servo: VirtualServo, inst: int, params: bytes) -> tuple[int | None, bytes]:
+        if inst == ct.INST_PING:
+            return servo.error_bits(), b""
+        if inst == ct.INST_READ and len(params) == 2:
+            return servo.read(params[0], params[1])
+        if inst == ct.INST_WRITE and params:
+            return servo.write(params[0], params[1:]), b""
+        if inst == ct.INST_REG_WRITE and params:
+            return servo.reg_write(params[0], params[1:]), b""
+        if inst == ct.INST_ACTION:
+            return servo.action(), b""
+        if inst in (ct.INST_BULK_READ, ct.INST_SYNC_READ):
+            return None, b""
+        return servo.error_bits() | ct.ERROR_INSTRUCTION, b""
+
+    def _reply(self, servo: VirtualServo, error: int, data: bytes, now: float) -> None:
+        level = servo.get(ct.STATUS_RETURN_LEVEL)
+        if level == 0:
+            return
+        packet = status_packet(servo.servo_id, error, data)
+        corrupt = servo.active("corrupt", now, self.motion_start)
+        if corrupt is not None:
+            corrupt.used += 1
+            packet = packet[:-1] + bytes([packet[-1] ^ 0x5A])
+        delay = servo.get(ct.RETURN_DELAY_TIME) * 2e-6
+        if delay:
+            time.sleep(delay)
+        os.write(self.master, packet)
+        self.stats["status"] += 1
+        self._event("tx", id=servo.servo_id, error=error, params=list(data),
+                    corrupt=corrupt is not None)
+
+    def _watch_motion(self) -> None:
+        now = self.now()
+        for servo in self.servos.values():
+            servo.update(now, self.motion_start)
+        moving = any(s.moving for s in self.servos.values())
+        if moving != self._was_moving:
+            self._was_moving = moving
+            # "still" carries the exact moment the last horn came to rest (``at``)
+            at = (max(s.settled_at for s in self.servos.values()) if not moving else now)
+            self._event("motion" if moving else "still", at=round(at, 6),
+                        positions={s.servo_id: round(s.position, 1)
+                                   for s in self.servos.values()})
+
+    def _event(self, ev: str, **fields: Any) -> None:
+        if self._log is None:
+            return
+        self._log.write(json.dumps({"t": round(self.now(), 6), "ev": ev, **fields}) + "\n")
+        self._log.flush()
+
+
+def parse_ids(text: str) -> list[int]:
+    """``1-18`` or ``1,2,5-7`` as a list of IDs."""
+    ids: list[int] = []
+    for part in text.split(","):
+        lo, sep, hi = part.partition("-")
+        ids.extend(range(int(lo), int(hi) + 1) if sep else [int(lo)])
+    return ids
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--ids", default="1-18", help="servo IDs on the bus (default 1-18)")
+    parser.add_argument("--missing", default="", help="IDs to leave off the bus, e.g. 7,12")
+    parser.add_argument("--baud", type=int, default=ct.DEFAULT_BAUD)
+    parser.add_argument("--fault", action="append", default=[], metavar="KIND:ID[@S][xN]",
+                        help="inject a fault: silent, overload, overheating, low_voltage, "
+                             "corrupt; @S = seconds after the first sync write")
+    parser.add_argument("--log", type=Path, help="JSONL event log")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the start positions")
+    parser.add_argument("--link", type=Path, help="also make this symlink to the pty")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Serve until SIGINT/SIGTERM; print the pty path first so a caller can read it."""
+    faults = [InjectedFault.parse(f) for f in args.fault]
+    missing = set(parse_ids(args.missing)) if args.missing else set()
+    ids = [i for i in parse_ids(args.ids) if i not in missing]
+    log = args.log.open("w") if args.log else None
+    bus = VirtualBus(ids, baud=args.baud, faults=faults, log=log, seed=args.seed)
+    port = bus.open()
+    if args.link:
+        args.link.unlink(missing_ok=True)
+        args.link.symlink_to(port)
+    print(port, flush=True)
+    signal.signal(signal.SIGTERM, lambda *_: bus._stop.set())
+    try:
+        bus.serve()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        bus.stop()
+        if log:
+            log.close()
+        if args.link:
+            args.link.unlink(missing_ok=True)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m joistbt_dynamixel.virtual_bus",
+                                     description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except ValueError as exc:
+        print(f"virtual-bus: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

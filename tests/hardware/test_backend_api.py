@@ -1,0 +1,91 @@
+"""DynamixelBackend through the Backend protocol on the virtual bus, as `joistbt run` uses it."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+from joistbt_dynamixel import DynamixelBackend
+from joistbt_dynamixel import control_table as ct
+
+from joistbt.backend import Backend, JointTargets, create_backend
+from joistbt.errors import JoistbtError
+from joistbt.locomotion import load_robot, stand_pose
+
+ROBOT = load_robot()
+
+
+def test_entry_point_builds_a_protocol_backend(virtual_bus):
+    bus = virtual_bus()
+    backend = create_backend("dynamixel", port=bus.port, robot="phantomx_ax18", camera=None)
+    assert isinstance(backend, DynamixelBackend) and isinstance(backend, Backend)
+    with pytest.raises(JoistbtError, match="unknown camera 'kinect'"):
+        DynamixelBackend(port=bus.port, camera="kinect")
+
+
+def test_joint_state_is_the_servo_counts_through_the_calibration(virtual_bus):
+    bus = virtual_bus("--seed", "4")
+    with DynamixelBackend(port=bus.port, stand_on_open=False) as backend:
+        state = backend.joint_state()
+        assert backend.bulk_read is False
+        assert backend.depth_frame() is None and backend.ground_truth() is None
+    counts = {e["id"]: e["params"][0] | e["params"][1] << 8
+              for e in bus.events("tx") if len(e["params"]) == 6}
+    for i, name in enumerate(ROBOT.joint_names):
+        ch = ROBOT.servos[name]
+        assert state.positions[i] == pytest.approx(ch.from_counts(counts[ch.id], ROBOT.servo))
+    assert np.all(state.velocities == 0.0)
+
+
+def test_commands_out_of_range_are_refused_whole(virtual_bus):
+    bus = virtual_bus()
+    with DynamixelBackend(port=bus.port, stand_on_open=False) as backend:
+        q = stand_pose(ROBOT)
+        q[1] = math.radians(120.0)  # left_front_femur past its 100 deg limit
+        with pytest.raises(JoistbtError, match=r"left_front_femur = 120\.0 deg is outside"):
+            backend.command(JointTargets(q))
+        with pytest.raises(JoistbtError, match="expected 18 finite angles"):
+            backend.command(JointTargets(np.full(18, np.nan)))
+
+
+def test_stand_through_the_protocol_and_leg_odometry_stays_put(virtual_bus):
+    from joistbt.locomotion import PoseParams
+
+    bus = virtual_bus()
+    fast = PoseParams(body_speed=0.12, joint_speed=2.4, foot_speed=0.3, step_time=0.15,
+                      min_phase_time=0.08)
+    with DynamixelBackend(port=bus.port, pose_params=fast) as backend:  # stands on open
+        q = backend.joint_state().positions
+        assert np.allclose(q, stand_pose(ROBOT), atol=ROBOT.servo.rad_per_count)
+        odo = backend.odometry()
+        assert odo is not None
+        # standing up on the spot: the feet that bear the robot did not slide
+        assert math.hypot(odo.pose.x, odo.pose.y) < 0.01 and abs(odo.pose.yaw) < 0.02
+        assert backend.faults() == []
+
+
+def test_watchdog_holds_when_advance_stops(virtual_bus):
+    bus = virtual_bus()
+    with DynamixelBackend(port=bus.port, stand_on_open=False) as backend:
+        start = backend.joint_state().positions
+        goal = start + np.where(np.arange(18) % 3 == 1, 0.5, 0.0)  # femurs up 0.5 rad
+        backend.command(JointTargets(goal, np.full(18, 0.3)))  # ~1.7 s of motion
+        backend.advance(0.04)
+        t_last = time.monotonic()
+        while not backend.faults() and time.monotonic() - t_last < 2.0:
+            time.sleep(0.01)  # the "tree" hangs: no advance
+        faults = backend.faults()
+        assert [f.kind for f in faults] == ["watchdog"]
+        assert backend.halted_at is not None
+        backend.advance(0.04)  # a late tick after the trip moves nothing
+        backend.command(JointTargets(goal))
+        backend.advance(0.04)
+    syncs = [e for e in bus.events("rx")
+             if e["inst"] == ct.INST_SYNC_WRITE and e["params"][:2] == [30, 4]]
+    bus.settled()
+    # goal = present before torque on, the far goal, the watchdog's hold; nothing after the trip
+    assert len(syncs) == 3
+    still = [e for e in bus.events("still") if e["t"] > syncs[1]["t"]]
+    assert 0.3 < still[0]["at"] - syncs[1]["t"] <= 0.5

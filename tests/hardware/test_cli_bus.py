@@ -1,0 +1,206 @@
+"""The contract commands through the CLI on the virtual AX-18A bus (real dynamixel_sdk)."""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+from joistbt_dynamixel import control_table as ct
+from joistbt_dynamixel.bus import DynamixelBus
+
+from joistbt.cli import main
+from joistbt.locomotion import load_robot, sit_pose, stand_pose
+
+FAST = ["--speed-scale", "4"]
+ROBOT = load_robot()
+SYNC = ct.INST_SYNC_WRITE
+
+
+def goal_writes(bus):
+    """(t, {id: (goal, speed)}) of every goal-block sync write the bus received."""
+    out = []
+    for e in bus.events("rx"):
+        if e["id"] == ct.BROADCAST_ID and e["inst"] == SYNC and e["params"][:2] == [30, 4]:
+            p = e["params"][2:]
+            out.append((e["t"], {p[i]: (p[i + 1] | p[i + 2] << 8, p[i + 3] | p[i + 4] << 8)
+                                 for i in range(0, len(p), 5)}))
+    return out
+
+
+def final_positions(bus):
+    return bus.settled()
+
+
+def expected_counts(q):
+    return {ROBOT.servos[n].id: ROBOT.servos[n].to_counts(q[i], ROBOT.servo)
+            for i, n in enumerate(ROBOT.joint_names)}
+
+
+def test_servo_table_lists_all_18_id_first(virtual_bus, capsys):
+    bus = virtual_bus()
+    assert main(["servos", "--port", bus.port]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split()[:3] == ["ID", "joint", "model"]
+    rows = [line.split() for line in lines[1:19]]
+    assert [int(r[0]) for r in rows] == list(range(1, 19))
+    assert rows[6][1] == "right_back_coxa" and all(r[2] == "AX-18A" for r in rows)
+    assert all(r[4] == "12.0" and r[5] == "32" and r[6] == "-" for r in rows)
+    assert "18/18 servos answered" in lines[19]
+    # positions in degrees are the servo counts through the robot file's calibration
+    pings = [e for e in bus.events("tx") if len(e["params"]) == 6]
+    counts = {e["id"]: e["params"][0] | e["params"][1] << 8 for e in pings}
+    for r in rows:
+        ch = ROBOT.channel_by_id(int(r[0]))
+        assert float(r[3]) == round(math.degrees(ch.from_counts(counts[ch.id], ROBOT.servo)), 1)
+
+
+def test_servo_table_names_missing_and_faulty_ids(virtual_bus, capsys):
+    bus = virtual_bus("--missing", "7,12", "--fault", "low_voltage:9", "--fault", "overload:3")
+    assert main(["servos", "--port", bus.port]) == 1
+    out = capsys.readouterr().out
+    assert re.search(r"^ 7  right_back_coxa .* no answer \(timeout\)$", out, re.M)
+    assert re.search(r"^ 9  right_back_femur .* 5\.5 .* input_voltage$", out, re.M)
+    assert re.search(r"^ 3  right_front_femur .* overload$", out, re.M)
+    assert ("faulty or missing: 3 (right_front_femur): overload; 7 (right_back_coxa): missing; "
+            "9 (right_back_femur): input_voltage; 12 (left_back_tibia): missing") in out
+
+
+def test_wrong_baud_hears_nothing(virtual_bus, capsys):
+    bus = virtual_bus()
+    assert main(["servos", "--port", bus.port, "--baud", "57600"]) == 1
+    assert "no servo answered" in capsys.readouterr().out
+    assert bus.events("garbage")[0]["client_baud"] == 57600
+
+
+def test_wrong_port_is_named(capsys):
+    assert main(["servos", "--port", "/dev/ttyUSB97"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("joistbt servos: error: port /dev/ttyUSB97 does not exist")
+    assert "Traceback" not in err
+
+
+def test_busy_port_is_named(virtual_bus, capsys):
+    bus = virtual_bus()
+    holder = DynamixelBus(bus.port)
+    holder.open()
+    try:
+        assert main(["pose", "stand", "--port", bus.port]) == 2
+    finally:
+        holder.close()
+    assert f"port {bus.port} is busy" in capsys.readouterr().err
+
+
+def test_corrupt_status_packet_is_retried(virtual_bus, capsys):
+    bus = virtual_bus("--fault", "corrupt:5")
+    assert main(["servos", "--port", bus.port]) == 0
+    assert "1 retried transaction(s)" in capsys.readouterr().out
+    events = [e for e in bus.events() if e.get("id") == 5 and e["ev"] in ("rx", "tx")]
+    bad = next(i for i, e in enumerate(events) if e["ev"] == "tx" and e["corrupt"])
+    # the instruction that drew the corrupt answer is sent again, byte for byte
+    assert events[bad + 1]["ev"] == "rx"
+    assert events[bad + 1]["params"] == events[bad - 1]["params"]
+    assert events[bad + 1]["inst"] == events[bad - 1]["inst"] == ct.INST_PING
+    assert events[bad + 2] == {**events[bad + 2], "ev": "tx", "corrupt": False}
+
+
+def test_stand_then_sit(virtual_bus, capsys):
+    bus = virtual_bus()
+    assert main(["pose", "stand", "--port", bus.port, *FAST]) == 0
+    assert "stand: reached" in capsys.readouterr().out
+    want = expected_counts(stand_pose(ROBOT))
+    got = final_positions(bus)
+    assert all(abs(got[i] - want[i]) <= 2 for i in want), (got, want)
+    # start-up: ping all 18, bulk read probed (AX firmware is silent), return delay 0,
+    # torque ramped on from Torque Limit 0 with goals at the present positions
+    rx = bus.events("rx")
+    assert sorted({e["id"] for e in rx if e["inst"] == ct.INST_PING}) == list(range(1, 19))
+    assert [e["inst"] for e in bus.events("silent")] == [ct.INST_BULK_READ]
+    delay_writes = {e["id"] for e in rx if e["inst"] == ct.INST_WRITE and e["params"] == [5, 0]}
+    assert delay_writes == set(range(1, 19))
+    syncs = [e["params"][:2] for e in rx if e["inst"] == SYNC]
+    assert syncs[:4] == [[34, 2], [30, 4], [24, 1], [34, 2]]
+    first_limit = next(e for e in rx if e["inst"] == SYNC)["params"]
+    assert sorted(first_limit[2::3]) == list(range(1, 19))
+    assert first_limit[3::3] == first_limit[4::3] == [0] * 18  # Torque Limit 0 before torque on
+    writes = goal_writes(bus)
+    assert len(writes) > 20 and all(len(w) == 18 for _, w in writes)
+    assert all(speed > 0 for _, w in writes for _, speed in w.values())  # 0 = "no limit"
+
+    assert main(["pose", "sit", "--port", bus.port, *FAST]) == 0
+    want = expected_counts(sit_pose(ROBOT))
+    got = final_positions(bus)
+    assert all(abs(got[i] - want[i]) <= 2 for i in want), (got, want)
+    last = [e for e in bus.events("rx") if e["inst"] == SYNC][-1]["params"]
+    assert last[:2] == [24, 1] and last[3::2] == [0] * 18  # torque off on all after sitting
+
+
+def test_missing_servo_is_refused_by_name(virtual_bus, capsys):
+    bus = virtual_bus("--missing", "7,12")
+    assert main(["pose", "stand", "--port", bus.port]) == 1
+    err = capsys.readouterr().err
+    assert "servo 7 (right_back_coxa): missing" in err
+    assert "servo 12 (left_back_tibia): missing" in err
+    assert "Traceback" not in err
+    assert not [e for e in bus.events("rx") if e["inst"] in (ct.INST_WRITE, SYNC)]  # untouched
+
+
+def test_overload_mid_move_stops_everything(virtual_bus, capsys):
+    bus = virtual_bus("--fault", "overload:7@1.0")
+    assert main(["pose", "stand", "--port", bus.port, *FAST]) == 1
+    err = capsys.readouterr().err
+    assert "joistbt pose: error: servo 7 (right_back_coxa): overload" in err
+    final_positions(bus)
+    first = next(e for e in bus.events("tx") if e["error"] & ct.ERROR_OVERLOAD)
+    assert first["id"] == 7
+    still = [e for e in bus.events("still") if e["t"] >= first["t"]]
+    assert still and still[0]["at"] - first["t"] <= 0.100
+    assert not [e for e in bus.events("motion") if e["t"] > still[0]["t"]]
+    # it was a move under way, and servo 7 got torque off
+    assert [e for e in bus.events("motion") if e["t"] < first["t"]]
+    assert any(e["inst"] == ct.INST_WRITE and e["id"] == 7 and e["params"] == [24, 0]
+               for e in bus.events("rx"))
+
+
+def test_watchdog_stops_motion_when_ticks_stop(virtual_bus, capsys):
+    bus = virtual_bus()
+    assert main(["pose", "stand", "--port", bus.port, "--drill-hang", "0.5", *FAST]) == 1
+    err = capsys.readouterr().err
+    assert "robot: watchdog (no control tick for" in err
+    final_positions(bus)
+    rx = bus.events("rx")
+    motion = bus.events("motion")
+    still = [e for e in bus.events("still") if e["t"] > motion[0]["t"]]
+    hold_t = still[0]["at"]
+    # the last tick before the hang: the last packet the control loop sent before the hold
+    last_tick = max(e["t"] for e in rx if e["t"] < hold_t - 0.1)
+    assert 0.3 < hold_t - last_tick <= 0.5
+    assert not [e for e in motion if e["t"] > still[0]["t"]]
+    # stopped short of the far goal it was sent
+    goal = goal_writes(bus)[1][1]
+    got = final_positions(bus)
+    assert max(abs(got[i] - goal[i][0]) for i in goal) > 20
+
+
+def test_ctrl_c_stops_sits_and_turns_torque_off(virtual_bus):
+    bus = virtual_bus()
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.Popen([sys.executable, "-m", "joistbt", "pose", "stand", "--port",
+                             bus.port, *FAST], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=env)
+    assert proc.stdout is not None
+    assert proc.stdout.readline().startswith("stand:")
+    time.sleep(0.8)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err
+    assert "sitting down slowly, then torque off" in err and "Traceback" not in err
+    want = expected_counts(sit_pose(ROBOT))
+    got = final_positions(bus)
+    assert all(abs(got[i] - want[i]) <= 2 for i in want), (got, want)
+    last = [e for e in bus.events("rx") if e["inst"] == SYNC][-1]["params"]
+    assert last[:2] == [24, 1] and last[3::2] == [0] * 18
