@@ -198,7 +198,8 @@ def test_cli_dump_and_schema(tmp_path, capsys, monkeypatch):
     (tmp_path / "m.yaml").write_text("parameters: {d: 0.5}\ntree: {JoistWithin: "
                                      "{distance_m: $d}}\n")
     assert main(["dump", "m.yaml", "--format", "btcpp-xml", "--set", "d=0.7"]) == 0
-    assert '<JoistWithin distance_m="0.7" />' in capsys.readouterr().out
+    leaf = ET.fromstring(capsys.readouterr().out).find("BehaviorTree/JoistWithin")
+    assert leaf is not None and leaf.get("distance_m") == "0.7"
     assert main(["dump", "m.yaml", "--set", "d=-1"]) == 2
     assert capsys.readouterr().err == (
         "m.yaml:2:34: at tree/JoistWithin: JoistWithin.distance_m = $d (--set d=-1): "
