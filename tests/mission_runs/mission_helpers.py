@@ -1,0 +1,51 @@
+"""Shared helpers for the simulated mission runs: one place that runs a mission and
+returns its result JSON, and the fault settings of issue 6 applied to any world."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from joistbt.session import RunSettings, run_mission
+from joistbt.world import World, load_world
+
+ROOT = Path(__file__).resolve().parents[2]
+CROSS_JOIST = ROOT / "trees" / "cross_joist.yaml"
+TRAVERSE = ROOT / "trees" / "traverse_attic.yaml"
+
+CLIMB_TESTS = ("paper-test-1", "paper-test-2", "paper-test-4", "paper-test-5", "paper-test-6")
+SIDESTEP_TESTS = ("paper-test-3", "paper-test-7")
+ATTICS = {  # world -> what the robot must do with each joist, in order of the world file
+    "attic-low-high": ("climb", "around"),
+    "attic-high-low": ("around", "climb"),
+    "attic-three": ("climb", "climb", "around"),
+}
+
+
+def faulty(world: str, drop_rate: float = 0.3, latency_s: float = 2.0,
+           drift: float = 0.02) -> World:
+    """The world with issue 6's faults: 30 % of frames dropped, 2 s perception latency (the
+    report's grid map), 2 % odometry scale drift."""
+    w = load_world(world)
+    return dataclasses.replace(
+        w, camera=dataclasses.replace(w.camera, drop_rate=drop_rate), latency_s=latency_s,
+        odometry=dataclasses.replace(w.odometry, scale_error=drift))
+
+
+def detector_for(world: str) -> dict:
+    """Test 7 ran with the 3.0 m crop so the joist is seen from its start (the report)."""
+    return {"forward": 3.0} if world == "paper-test-7" else {}
+
+
+def run(world: str | World, mission: Path = CROSS_JOIST, **kw) -> dict:
+    name = world if isinstance(world, str) else world.name
+    settings = RunSettings(mission=mission, world=world, detector=detector_for(name),
+                           record_gif=False, **kw)
+    return run_mission(settings).result
+
+
+def describe(result: dict) -> str:
+    """The result's gist for assertion messages."""
+    keys = ("status", "outcome", "reason", "sim_time_s", "wall_time_s", "joists", "fell",
+            "final_pose", "outcomes")
+    return ", ".join(f"{k}={result.get(k)!r}" for k in keys)

@@ -1,0 +1,110 @@
+"""Attic traverses (trees/traverse_attic.yaml) and the safety behaviour of a real run:
+a servo fault halts the tree, Ctrl-C ends INVALID with log and result, bad input exits 2."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from mission_helpers import ATTICS, CROSS_JOIST, ROOT, TRAVERSE, describe, run
+
+from joistbt.servo import OverloadRule
+from joistbt.session import RunSettings, run_mission
+
+JOISTBT = [sys.executable, "-m", "joistbt"]
+
+
+@pytest.mark.parametrize("world", sorted(ATTICS))
+def test_attic_traverse_reaches_the_goal(world):
+    r = run(world, mission=TRAVERSE)
+    why = describe(r)
+    assert r["status"] == "SUCCESS" and r["outcome"] == "reached_goal", why
+    assert r["fell"] is False, why
+    for plan, joist in zip(ATTICS[world], r["joists"], strict=True):
+        assert not joist["touched_by_body"], why
+        if plan == "climb":
+            assert joist["crossed"], why
+        else:  # a high joist is never climbed: gone around, so never crossed over
+            assert not joist["crossed"], why
+    assert r["outcomes"].count("climbed") == ATTICS[world].count("climb"), why
+    assert r["outcomes"].count("sidestepped") == ATTICS[world].count("around"), why
+
+
+def test_servo_fault_halts_the_tree_and_says_why():
+    # A strict overload rule (25 % of stall for 0.2 s) trips while the robot walks.
+    settings = RunSettings(mission=CROSS_JOIST, world="paper-test-2", record_gif=False,
+                           backend_options={"overload": OverloadRule(fraction=0.25, hold_s=0.2)})
+    r = run_mission(settings).result
+    why = describe(r)
+    assert r["status"] == "FAILURE" and r["outcome"] == "stopped", why
+    assert r["reason"].startswith("backend fault: servo "), why
+    assert "overload" in r["reason"] and r["faults"], why
+    assert r["fell"] is False and not r["joists"][0]["touched_by_body"], why
+    assert r["sim_time_s"] < 20.0, why
+
+
+def test_stale_perception_stops_the_walk():
+    # The camera is off: no frame ever arrives, so the walk never starts and the tree fails.
+    settings = RunSettings(mission=CROSS_JOIST, world="paper-test-1", record_gif=False,
+                           backend_options={"camera": False})
+    r = run_mission(settings).result
+    why = describe(r)
+    assert r["status"] == "FAILURE", why
+    assert "perception stale" in r["reason"], why
+    assert abs(r["final_pose"]["x"]) < 0.02, why  # it never walked blind
+
+
+def _wait_for(path, predicate, timeout_s=120.0):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if path.exists():
+            lines = path.read_text().splitlines()
+            if predicate(lines):
+                return lines
+        time.sleep(0.2)
+    raise AssertionError(f"timed out waiting on {path}")
+
+
+def test_ctrl_c_stops_the_robot_and_writes_an_invalid_result(tmp_path):
+    rec, res = tmp_path / "rec", tmp_path / "result.json"
+    proc = subprocess.Popen([*JOISTBT, "run", "--world", "paper-test-2", "--record", str(rec),
+                             "--result", str(res)], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        # interrupt once the robot is walking (a tick past 3 s of sim time)
+        _wait_for(rec / "ticks.jsonl",
+                  lambda ls: any(json.loads(x).get("t", 0) > 3.0 for x in ls[-3:] if x))
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, (out, err)
+    result = json.loads(res.read_text())
+    assert result["status"] == "INVALID"
+    assert result["reason"].startswith("interrupted (Ctrl-C)")
+    assert result["fell"] is False
+    assert "outcome: stopped (INVALID)" in out
+    log = [json.loads(x) for x in (rec / "ticks.jsonl").read_text().splitlines()]
+    assert log[0]["event"] == "start" and log[-1]["event"] == "end"
+    assert log[-1]["status"] == "INVALID"
+    assert (rec / "result.json").exists() and (rec / "tree.png").exists()
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--world", "paper-test-9"], "paper-test-9"),
+    (["--backend", "pybulet"], "did you mean 'pybullet'"),
+    (["--set", "approach_distance=far"], "approach_distance"),
+    (["no/such/mission.yaml"], "no mission file 'no/such/mission.yaml'"),
+])
+def test_bad_input_exits_2_with_a_message_and_no_traceback(args, message):
+    proc = subprocess.run([*JOISTBT, "run", *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=120, env={**os.environ, "PYTHONWARNINGS": "ignore"})
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr
+    assert "Traceback" not in proc.stderr
