@@ -86,6 +86,8 @@ def grid_from_points(points: np.ndarray, spec: GridSpec) -> ElevationGrid:
     if pts.dtype != np.float32 and pts.dtype != np.float64:
         pts = pts.astype(np.float64)
     rows, cols = spec.rows, spec.cols
+    if len(pts) == 0:
+        return ElevationGrid(spec, np.full((rows, cols), np.nan, dtype=np.float32))
     inv = 1.0 / spec.resolution
     z_lo = -spec.floor_tolerance
     z_span = spec.max_height - z_lo

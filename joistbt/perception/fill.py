@@ -23,6 +23,7 @@ import numpy as np
 from joistbt.perception.elevation import ElevationGrid, GridSpec
 
 FILL_METHODS = ("occlusion", "telea")
+_TELEA_UNITS_PER_M = 1e6  # heights enter cv2.inpaint in micrometres
 
 
 def fill_telea(grid: ElevationGrid, radius_cells: float = 3.0) -> np.ndarray:
@@ -37,14 +38,15 @@ def _telea(heights: np.ndarray, radius_cells: float) -> np.ndarray:
         return h.copy()
     if unknown.all():
         return np.zeros_like(h)
-    # Millimetres, because OpenCV's float Telea has had a rounding term in pixel-value units
-    # (metres would round every fill to whole metres); a one-cell replicated border, because
-    # the image's own border cells are filled wrongly.
-    mm = np.where(unknown, 0.0, h * 1000.0).astype(np.float32)
-    mm = cv2.copyMakeBorder(mm, 1, 1, 1, 1, cv2.BORDER_REPLICATE)
+    # OpenCV's float Telea adds a rounding term of about one pixel-value unit (measured: a
+    # 0.1234 m plane comes back 1.28 m off in metres, 1.4 mm off in millimetres), so heights go
+    # in as micrometres (1.4 um off; float32 still resolves 0.03 um at 0.4 m). A one-cell
+    # replicated border takes the wrong fill that the image's own border cells would get.
+    um = np.where(unknown, 0.0, h * _TELEA_UNITS_PER_M).astype(np.float32)
+    um = cv2.copyMakeBorder(um, 1, 1, 1, 1, cv2.BORDER_REPLICATE)
     mask = cv2.copyMakeBorder(unknown.astype(np.uint8), 1, 1, 1, 1, cv2.BORDER_REPLICATE)
-    out = cv2.inpaint(mm, mask, float(radius_cells), cv2.INPAINT_TELEA)
-    return (out[1:-1, 1:-1] / 1000.0).astype(np.float32)
+    out = cv2.inpaint(um, mask, float(radius_cells), cv2.INPAINT_TELEA)
+    return (out[1:-1, 1:-1] / _TELEA_UNITS_PER_M).astype(np.float32)
 
 
 @lru_cache(maxsize=8)

@@ -17,7 +17,6 @@ such images itself.
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 
@@ -85,23 +84,39 @@ def fit_segments(segments: list[np.ndarray], settings: EdgeDrawingSettings) -> n
     """Line segments fitted to edge chains: split where a chain bends, least squares per piece."""
     out = []
     for seg in segments:
-        chain = np.asarray(seg, dtype=np.int32).reshape(-1, 2)
+        chain = np.asarray(seg, dtype=np.float64).reshape(-1, 2)
         if len(chain) < settings.min_line_length:
             continue
-        poly = cv2.approxPolyDP(chain.reshape(-1, 1, 2), settings.line_fit_error, False)
-        knots, pos = [], 0
-        for k in poly.reshape(-1, 2):  # the polygon's vertices, in chain order
-            pos += int(np.flatnonzero((chain[pos:] == k).all(axis=1))[0])
-            knots.append(pos)
-        knots = sorted(set([*knots, len(chain) - 1]))
-        for a, b in itertools.pairwise(knots):
-            piece = chain[a:b + 1].astype(np.float32)
-            if len(piece) < settings.min_line_length:
+        for a, b in _split(chain, settings.line_fit_error):
+            if b - a + 1 < settings.min_line_length:
                 continue
+            piece = chain[a:b + 1].astype(np.float32)
             vx, vy, x0, y0 = cv2.fitLine(piece, cv2.DIST_L2, 0, 0.01, 0.01).ravel()
             t = (piece[:, 0] - x0) * vx + (piece[:, 1] - y0) * vy
             out.append([x0 + vx * t.min(), y0 + vy * t.min(), x0 + vx * t.max(), y0 + vy * t.max()])
     return np.array(out, dtype=float).reshape(-1, 4)
+
+
+def _split(chain: np.ndarray, tol: float) -> list[tuple[int, int]]:
+    """Douglas-Peucker on a chain: index ranges whose points lie within ``tol`` of their chord."""
+    pieces, stack = [], [(0, len(chain) - 1)]
+    while stack:
+        a, b = stack.pop()
+        if b - a < 2:
+            pieces.append((a, b))
+            continue
+        p, q = chain[a], chain[b]
+        d = q - p
+        norm = float(np.hypot(*d))
+        rel = chain[a + 1:b] - p
+        dist = np.abs(rel[:, 0] * d[1] - rel[:, 1] * d[0]) / norm if norm > 0 \
+            else np.hypot(rel[:, 0], rel[:, 1])
+        k = int(np.argmax(dist))
+        if dist[k] > tol:
+            stack += [(a + 1 + k, b), (a, a + 1 + k)]
+        else:
+            pieces.append((a, b))
+    return sorted(pieces)
 
 
 def height_image(heights: np.ndarray, max_height: float) -> np.ndarray:
@@ -210,8 +225,12 @@ def cross_profiles(heights: np.ndarray, segs: np.ndarray, stripe: int = 2,
         xs.append(pts[..., 0].ravel())
         ys.append(pts[..., 1].ravel())
         spans.append(m)
-    mx = np.concatenate(xs).astype(np.float32)[None, :]
-    my = np.concatenate(ys).astype(np.float32)[None, :]
+    # remap wants maps under SHRT_MAX on a side: fold the samples into rows of 1024.
+    total = sum(len(x) for x in xs)
+    width = 1024
+    pad = -total % width
+    mx = np.concatenate([*xs, np.zeros(pad)]).astype(np.float32).reshape(-1, width)
+    my = np.concatenate([*ys, np.zeros(pad)]).astype(np.float32).reshape(-1, width)
     vals = cv2.remap(h, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).ravel()
     if seen is None:
         seen_vals = np.ones_like(vals)

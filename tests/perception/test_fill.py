@@ -1,0 +1,78 @@
+"""Stage 3: NaN fill, Telea (the report's) and the occlusion-aware min-fill."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from joistbt.perception import ElevationGrid, GridSpec, fill_nan, fill_occlusion, fill_telea
+
+SPEC = GridSpec()  # 100 x 120, camera below the middle of the bottom row
+
+
+def _joist_grid() -> np.ndarray:
+    """Floor 0, a 4-cell joist top 0.10 on rows 40-43, its shadow (NaN) on rows 25-39."""
+    h = np.zeros((SPEC.rows, SPEC.cols), np.float32)
+    h[40:44, :] = 0.10
+    h[25:40, :] = np.nan
+    return h
+
+
+def test_occlusion_fill_puts_the_floor_in_the_shadow():
+    out = fill_occlusion(ElevationGrid(SPEC, _joist_grid()))
+    assert not np.isnan(out).any()
+    np.testing.assert_array_equal(out[25:40, 30:90], 0.0)
+    np.testing.assert_array_equal(out[40:44], np.float32(0.10))
+
+
+def test_occlusion_fill_with_the_shadow_running_off_the_grid():
+    h = _joist_grid()
+    h[:40, :] = np.nan  # nothing seen beyond the joist
+    out = fill_occlusion(ElevationGrid(SPEC, h))
+    np.testing.assert_array_equal(out[:40, 20:100], 0.0)  # the floor in front, not the top
+
+
+def test_occlusion_fill_of_reflection_holes_in_front_of_a_joist():
+    h = _joist_grid()
+    h[44:47, 50:70] = np.nan  # the points below the floor were dropped
+    out = fill_occlusion(ElevationGrid(SPEC, h))
+    np.testing.assert_array_equal(out[44:47, 50:70], 0.0)
+
+
+def test_telea_smears_the_top_into_the_shadow():
+    out = fill_telea(ElevationGrid(SPEC, _joist_grid()))
+    assert not np.isnan(out).any()
+    # Diffusion from the top (below) and the floor (above): the shadow's near rows are high.
+    assert float(out[37:40, 30:90].mean()) > 0.05
+    np.testing.assert_array_equal(out[40:44], np.float32(0.10))
+
+
+def test_telea_keeps_sub_millimetre_values_and_fills_border_cells():
+    h = np.full((SPEC.rows, SPEC.cols), 0.1234, np.float32)
+    h[0:3, 0:5] = np.nan  # a corner hole: border cells
+    h[50:53, 60:63] = np.nan
+    out = fill_telea(ElevationGrid(SPEC, h))
+    np.testing.assert_allclose(out, 0.1234, atol=1e-5)
+    # The trap it avoids: OpenCV's float Telea fed metres is off by about one unit (a metre).
+    raw = cv2.inpaint(np.nan_to_num(h), np.isnan(h).astype(np.uint8), 3.0, cv2.INPAINT_TELEA)
+    assert np.abs(raw - 0.1234).max() > 0.5
+
+
+def test_all_nan_and_no_nan():
+    nan = np.full((SPEC.rows, SPEC.cols), np.nan, np.float32)
+    for method in ("occlusion", "telea"):
+        np.testing.assert_array_equal(fill_nan(ElevationGrid(SPEC, nan), method), 0.0)
+    flat = np.full((SPEC.rows, SPEC.cols), 0.05, np.float32)
+    np.testing.assert_array_equal(fill_nan(ElevationGrid(SPEC, flat)), flat)
+    with pytest.raises(ValueError, match="unknown fill method 'paint'"):
+        fill_nan(ElevationGrid(SPEC, flat), "paint")
+
+
+def test_cells_beside_the_camera_take_the_first_known_cell_ahead():
+    h = np.full((SPEC.rows, SPEC.cols), np.nan, np.float32)
+    h[:60, 40:80] = 0.0  # seen: a band ahead of the camera
+    h[:60, 0] = 0.02  # and one column at the far left
+    out = fill_occlusion(ElevationGrid(SPEC, h))
+    assert not np.isnan(out).any()
+    assert out[95, 0] == np.float32(0.02)
