@@ -8,6 +8,7 @@ be installed (``make sysdeps`` does it); without it the dump says so (exit 2).
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 from typing import TYPE_CHECKING
@@ -56,7 +57,10 @@ def dot_text(mission: Mission, blackboard: bool = False) -> str:
     root = mission.build(label_args=True)
     graph = py_trees.display.dot_tree(root, with_blackboard_variables=blackboard)
     graph.set_name(mission.name)
-    return graph.to_string()
+    text = graph.to_string().replace('fontname="times-roman"', 'fontname="DejaVu Sans"')
+    # py_trees marks composites with memory by a circled M (U+24C2), which common fonts
+    # lack (a missing-glyph box in pictures): say it in words instead.
+    return re.sub('label="\u24c2 ([^"]*)"', r'label="\1\\n(memory)"', text)
 
 
 def render(dot: str, fmt: str) -> bytes:
