@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from joistbt.commands._missionargs import add_set_argument, overrides
 from joistbt.errors import SourceError
@@ -12,7 +13,8 @@ from joistbt.mission.registry import default_registry
 
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("validate", help="check mission files; all problems, located")
-    parser.add_argument("files", nargs="+", metavar="FILE")
+    parser.add_argument("files", nargs="+", metavar="FILE",
+                        help="mission or library files; a directory means every *.yaml in it")
     add_set_argument(parser)
     parser.add_argument("-q", "--quiet", action="store_true", help="print problems only")
     parser.set_defaults(func=run)
@@ -22,7 +24,7 @@ def run(args: argparse.Namespace) -> int:
     registry = default_registry()
     given = overrides(args)
     bad = 0
-    for path in args.files:
+    for path in _expand(args.files):
         try:
             mission = check_file(path, given, registry)
         except SourceError as exc:
@@ -32,6 +34,16 @@ def run(args: argparse.Namespace) -> int:
             continue
         if not args.quiet:
             what = (f"mission '{mission.name}'" if mission.tree is not None
-                    else f"library of {len(mission.subtrees)} subtrees")
+                    else f"library of {len(mission.subtrees)} subtree"
+                    f"{'' if len(mission.subtrees) == 1 else 's'}")
             print(f"{path}: ok ({what})")
     return 1 if bad else 0
+
+
+def _expand(paths: list[str]) -> list[str]:
+    """Files as given; a directory becomes its *.yaml files (recursively, sorted)."""
+    out: list[str] = []
+    for path in paths:
+        p = Path(path)
+        out += sorted(str(f) for f in p.rglob("*.yaml")) if p.is_dir() else [path]
+    return out

@@ -189,6 +189,10 @@ def test_cli_validate(tmp_path, capsys, monkeypatch):
         "bad.yaml:3:16: at tree/sequence/Stnd: unknown behaviour 'Stnd'; did you mean "
         "'Stand'? (`joistbt behaviours` lists them)",
     ]
+    (tmp_path / "lib").mkdir()
+    (tmp_path / "lib" / "parts.yaml").write_text("subtrees:\n  done: Stop\n")
+    assert main(["validate", "lib"]) == 0
+    assert capsys.readouterr().out == "lib/parts.yaml: ok (library of 1 subtree)\n"
     assert main(["validate", "ok.yaml", "--set", "nothing"]) == 2
     assert "--set expects name=value, found 'nothing'" in capsys.readouterr().err
 
