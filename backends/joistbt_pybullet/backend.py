@@ -31,6 +31,7 @@ from joistbt.world import World, load_world
 from joistbt_pybullet.camera import SimulatedL515
 from joistbt_pybullet.noise import DepthNoise
 from joistbt_pybullet.odometry import SimOdometry
+from joistbt_pybullet.quiet import quiet_stdout
 from joistbt_pybullet.servo import SimServos
 from joistbt_pybullet.truth import RobotLinks, TruthTracker, true_footprint
 from joistbt_pybullet.urdf import FOOT_RADIUS, robot_urdf
@@ -111,7 +112,9 @@ class PyBulletBackend:
         """Build the world, spawn the robot standing on its feet, and let it settle."""
         if self.client is not None:
             return
-        self.client = bullet_client.BulletClient(connection_mode=p.GUI if self.gui else p.DIRECT)
+        with quiet_stdout():
+            self.client = bullet_client.BulletClient(
+                connection_mode=p.GUI if self.gui else p.DIRECT)
         c = self.client
         c.resetSimulation()
         c.setGravity(0, 0, -9.81)

@@ -16,7 +16,8 @@ TABLE_2_5 = {  # test: (distance to near face m, yaw deg, height m)
 
 
 def test_builtins_are_table_2_5():
-    assert builtin_worlds()[:7] == [f"paper-test-{n}" for n in range(1, 8)]
+    papers = [n for n in builtin_worlds() if n.startswith("paper-test-")]
+    assert papers == [f"paper-test-{n}" for n in range(1, 8)]
     for n, (distance, yaw_deg, height) in TABLE_2_5.items():
         w = load_world(f"paper-test-{n}")
         assert w.name == f"paper-test-{n}"

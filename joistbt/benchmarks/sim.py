@@ -1,0 +1,71 @@
+"""``joistbt bench sim``: how much faster than real time the simulator runs the scripted climb.
+
+The whole scripted climb of ``joistbt sim-climb`` with the simulated L515 on at the
+world's rate and resolution, and the perception pipeline (depth_to_points +
+JoistDetector) run on every delivered frame, as a mission would. Prints simulated
+seconds per wall second and per CPU second (the machine may be shared), and where
+the time went: physics, rendering, perception, motion planning, the rest.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+NAME = "sim"
+HELP = "simulated seconds per wall second for the scripted climb, camera and perception on"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--world", default="paper-test-1", help="built-in name or world file")
+    parser.add_argument("--no-perception", action="store_true",
+                        help="render frames but do not run the detector on them")
+    parser.add_argument("--solver-iterations", type=int, default=None,
+                        help="PyBullet solver iterations (default: the backend's 50)")
+    parser.add_argument("--seed", type=int, default=0)
+
+
+def run(args: argparse.Namespace) -> int:
+    from joistbt_pybullet import PyBulletBackend
+
+    from joistbt.commands.sim_climb import print_run, scripted_climb
+    from joistbt.perception import DetectorConfig, JoistDetector, depth_to_points
+    from joistbt.world import load_world
+
+    world = load_world(args.world)
+    options = {} if args.solver_iterations is None else {"solver_iterations":
+                                                         args.solver_iterations}
+    detector = JoistDetector(DetectorConfig())
+    perception = {"time": 0.0, "frames": 0, "found": 0}
+
+    def on_frame(frame: object) -> None:
+        if args.no_perception:
+            return
+        t0 = time.perf_counter()
+        est = detector.detect(depth_to_points(frame))
+        perception["time"] += time.perf_counter() - t0
+        perception["frames"] += 1
+        perception["found"] += est is not None
+
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    with PyBulletBackend(world, seed=args.seed, camera=True, **options) as backend:
+        result = scripted_climb(backend, on_frame=on_frame)
+        frames = backend.camera.intrinsics
+        rate = world.camera.rate_hz
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    print_run(result)
+    sim = result.sim_time_s
+    t = result.timing
+    parts = {"physics": t.get("physics", 0.0), "rendering": t.get("rendering", 0.0),
+             "perception": perception["time"], "planning": t.get("planning", 0.0)}
+    parts["other"] = max(0.0, wall - sum(parts.values()))
+    print(f"camera {frames.width}x{frames.height} at {rate:g} Hz; perception on "
+          f"{perception['frames']} frames, a joist found in {perception['found']}")
+    print(f"simulated {sim:.1f} s in {wall:.1f} s wall ({sim / wall:.1f}x real time), "
+          f"{cpu:.1f} s CPU ({sim / cpu:.1f}x per CPU second)")
+    for name, seconds in parts.items():
+        print(f"  {name:<10} {seconds:7.2f} s wall  {100 * seconds / wall:5.1f} %  "
+              f"({sim / seconds if seconds > 0 else float('inf'):.1f}x real time alone)")
+    no_plan = wall - parts["planning"]
+    print(f"without motion planning: {sim / no_plan:.1f}x real time")
+    return 0

@@ -1,0 +1,255 @@
+"""``joistbt sim-climb``: a scripted run (no tree, no perception) over the first joist of a world.
+
+The script knows the world (it reads the joist from the world file and the robot's
+true pose from the simulator's ground truth), turns square to the joist, walks up
+to it and plays the locomotion package's climb stages, re-measuring the distance
+to the near face before each stage as the tree would. Everything physical happens
+in the simulator: the feet push the body over the joist, or they do not.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from joistbt.errors import JoistbtError
+from joistbt.pose import wrap_angle
+from joistbt.world import Joist, load_world
+
+APPROACH_DISTANCE = 0.30  # m from base_footprint to the near face where the climb starts
+
+
+@dataclass
+class StageReport:
+    """What one move did: its name, commanded and simulated time, and the truth after it."""
+
+    name: str
+    duration: float
+    x: float
+    y: float
+    yaw_deg: float
+    body_height: float
+    max_torque: float
+    touched_by_body: bool
+    shin_contacts: int
+    fell: bool
+
+
+@dataclass
+class ClimbRun:
+    """The whole scripted run: per-move reports, the outcome and the time it took."""
+
+    world: str
+    outcome: str  # climbed, refused, failed
+    message: str = ""
+    stages: list[StageReport] = field(default_factory=list)
+    crossed: bool = False
+    touched_by_body: bool = False
+    shin_contacts: int = 0
+    fell: bool = False
+    faults: list[str] = field(default_factory=list)
+    sim_time_s: float = 0.0
+    wall_time_s: float = 0.0
+    timing: dict[str, float] = field(default_factory=dict)
+
+
+def joist_frame(joist: Joist, x: float, y: float, yaw: float) -> tuple[float, float]:
+    """Distance (m) from (x, y) to the joist's near face along its normal, and the heading
+    (rad) that faces the joist square on."""
+    (ax, ay), _ = joist.axes()
+    normal = np.array([ax, ay])
+    to_joist = np.array([joist.x - x, joist.y - y])
+    if normal @ to_joist < 0:
+        normal = -normal
+    distance = float(normal @ to_joist) - joist.width / 2
+    return distance, math.atan2(normal[1], normal[0])
+
+
+def play(backend: Any, runner: Any, motion: Any, rate_hz: float, on_tick: Any = None) -> float:
+    """Play ``motion`` to its end at the control rate; returns the largest |torque| seen."""
+    period = 1.0 / rate_hz
+    peak = 0.0
+    runner.submit(motion)
+    while runner.busy:
+        runner.step()
+        backend.advance(period)
+        peak = max(peak, float(np.max(np.abs(backend.joint_state().efforts))))
+        if on_tick is not None:
+            on_tick()
+        if backend.faults():
+            runner.halt() if hasattr(runner, "halt") else None
+            break
+    return peak
+
+
+def scripted_climb(backend: Any, approach: float = APPROACH_DISTANCE, rate_hz: float = 50.0,
+                   on_tick: Any = None, on_frame: Any = None, params: Any = None) -> ClimbRun:
+    """Run the scripted climb on an opened backend; ``on_tick`` is called each control period,
+    ``on_frame(frame)`` with every newly delivered depth frame (the bench times perception)."""
+    from joistbt.locomotion import MotionRunner, turn, walk
+    from joistbt.locomotion.climb import ClimbRefused, JoistGeometry, stage_function
+
+    world, robot = backend.world, backend.robot
+    run = ClimbRun(world=world.name, outcome="failed")
+    if not world.joists:
+        raise JoistbtError(f"world '{world.name}' has no joist to climb")
+    joist = world.joists[0]
+    runner = MotionRunner(backend, robot, rate_hz=rate_hz)
+    wall0 = time.perf_counter()
+    planning = [0.0]
+
+    def plan(fn: Any, *args: Any, **kwargs: Any) -> Any:
+        t0 = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            planning[0] += time.perf_counter() - t0
+    last_frame = [None]
+
+    def tick() -> None:
+        frame = backend.depth_frame()
+        if on_frame is not None and frame is not None and frame is not last_frame[0]:
+            last_frame[0] = frame
+            on_frame(frame)
+        if on_tick is not None:
+            on_tick()
+
+    def report(name: str, motion: Any, peak: float) -> None:
+        g = backend.ground_truth()
+        jt = g.joists[0]
+        run.stages.append(StageReport(name, motion.duration, g.pose.x, g.pose.y,
+                                      math.degrees(g.pose.yaw), g.body_height, peak,
+                                      jt.touched_by_body, jt.shin_contacts, g.fell))
+
+    def distance_now() -> tuple[float, float]:
+        g = backend.ground_truth()
+        d, heading = joist_frame(joist, g.pose.x, g.pose.y, g.pose.yaw)
+        return d, wrap_angle(heading - g.pose.yaw)
+
+    try:
+        d, off = distance_now()
+        if abs(off) > math.radians(2.0):
+            m = plan(turn, robot, off)
+            report(f"turn {math.degrees(off):+.1f} deg", m, play(backend, runner, m, rate_hz, tick))
+            d, off = distance_now()
+        for _ in range(3):  # walk, then correct for the feet's slip on the way
+            if d - approach < 0.02 or backend.faults():
+                break
+            m = plan(walk, robot, d - approach)
+            report(f"walk {d - approach:.3f} m", m, play(backend, runner, m, rate_hz, tick))
+            d, off = distance_now()
+        start = None
+        for stage in ("front", "middle", "back"):
+            if backend.faults():
+                break
+            d, _ = distance_now()
+            geometry = JoistGeometry(distance=d, height=joist.height, width=joist.width)
+            m = plan(stage_function(stage), robot, geometry, start, params)
+            report(f"climb {stage} (joist {d:.3f} m ahead)", m,
+                   play(backend, runner, m, rate_hz, tick))
+            start = m.end
+    except ClimbRefused as exc:
+        run.outcome, run.message = "refused", str(exc)
+    backend.advance(0.5)
+    g = backend.ground_truth()
+    jt = g.joists[0]
+    run.crossed, run.touched_by_body = jt.crossed, jt.touched_by_body
+    run.shin_contacts, run.fell = jt.shin_contacts, g.fell
+    run.faults = [str(f) for f in backend.faults()]
+    if run.outcome != "refused":
+        ok = run.crossed and not run.fell and not run.touched_by_body and not run.faults
+        run.outcome = "climbed" if ok else "failed"
+    run.sim_time_s = backend.now()
+    run.wall_time_s = time.perf_counter() - wall0
+    run.timing = dict(backend.timing, planning=planning[0])
+    return run
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser(
+        "sim-climb", help="scripted climb over a world's first joist in the simulator",
+        description="Walk up to the first joist of WORLD and climb it (front, middle, back legs) "
+        "with the locomotion stages, no tree and no perception; prints the ground truth. "
+        "Exit 0 when crossed without falling or touching it with the body, 1 otherwise "
+        "(a joist the planner refuses is 1 too, with its reason).")
+    parser.add_argument("--world", default="paper-test-1", help="built-in name or world file")
+    parser.add_argument("--gif", type=Path, help="write a third-person recording (.gif or .mp4)")
+    parser.add_argument("--gui", action="store_true", help="watch in the PyBullet window")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--camera", action="store_true",
+                        help="render the L515 too (off by default: the script does not need it)")
+    parser.add_argument("--approach", type=float, default=APPROACH_DISTANCE,
+                        help="distance (m) to the near face where the climb starts")
+    parser.add_argument("--climb-param", action="append", default=[], metavar="NAME=VALUE",
+                        help="override a ClimbParams field (repeatable), e.g. leg_clearance=0.025")
+    parser.set_defaults(func=run)
+
+
+def climb_params(pairs: list[str]) -> Any:
+    """ClimbParams with NAME=VALUE overrides; an unknown name is an error naming the fields."""
+    from dataclasses import fields, replace
+
+    from joistbt.errors import did_you_mean
+    from joistbt.locomotion.climb import ClimbParams
+
+    known = {f.name: f for f in fields(ClimbParams)}
+    changes: dict[str, Any] = {}
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        if not sep or name not in known:
+            raise JoistbtError(f"--climb-param: expected NAME=VALUE with NAME one of "
+                               f"{', '.join(known)}, found '{pair}'{did_you_mean(name, known)}")
+        default = getattr(ClimbParams(), name)
+        try:
+            changes[name] = type(default)(value) if not isinstance(default, tuple) else \
+                tuple(float(v) for v in value.split(","))
+        except ValueError:
+            raise JoistbtError(f"--climb-param {name}: expected a {type(default).__name__}, "
+                               f"found '{value}'") from None
+    return replace(ClimbParams(), **changes)
+
+
+def print_run(run: ClimbRun, out: Any = sys.stdout) -> None:
+    """The run as a person reads it: one line a move, then the verdict."""
+    print(f"world {run.world}", file=out)
+    for s in run.stages:
+        print(f"  {s.name:<34} {s.duration:5.1f} s  ->  x {s.x:+.3f} y {s.y:+.3f} m "
+              f"yaw {s.yaw_deg:+5.1f} deg  body {s.body_height:.3f} m  peak torque "
+              f"{s.max_torque:.2f} N m  body touched {str(s.touched_by_body).lower()}  "
+              f"shin contacts {s.shin_contacts}", file=out)
+    if run.message:
+        print(f"  {run.message}", file=out)
+    for f in run.faults:
+        print(f"  fault: {f}", file=out)
+    print(f"outcome {run.outcome}: crossed {str(run.crossed).lower()}, fell "
+          f"{str(run.fell).lower()}, touched_by_body {str(run.touched_by_body).lower()}, "
+          f"shin_contacts {run.shin_contacts}; {run.sim_time_s:.1f} s simulated in "
+          f"{run.wall_time_s:.1f} s", file=out)
+
+
+def run(args: argparse.Namespace) -> int:
+    from joistbt_pybullet import PyBulletBackend
+
+    world = load_world(args.world)
+    with PyBulletBackend(world, gui=args.gui, seed=args.seed, camera=args.camera) as backend:
+        recorder = None
+        if args.gif is not None:
+            from joistbt_pybullet.record import Recorder
+
+            recorder = Recorder(backend, every_s=0.25)
+        result = scripted_climb(backend, approach=args.approach,
+                                on_tick=recorder.poll if recorder else None,
+                                params=climb_params(args.climb_param))
+        print_run(result)
+        if recorder is not None:
+            path = recorder.save(args.gif, fps=12)
+            print(f"wrote {path} ({len(recorder.frames)} frames, "
+                  f"{path.stat().st_size / 1e6:.1f} MB)")
+    return 0 if result.outcome == "climbed" else 1
