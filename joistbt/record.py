@@ -71,6 +71,8 @@ def result_json(*, mission: str, world: str, backend: str, report: Any, detectio
                        "height": _r(d.compensated.height, 3),
                        "width": _r(d.compensated.width, 3), "stamp": _r(d.stamp, 2),
                        "distance_at_capture": _r(d.estimate.distance, 3),
+                       "p0": [_r(v, 3) for v in d.compensated.p0],
+                       "p1": [_r(v, 3) for v in d.compensated.p1],
                        **({"truth": truths[d.stamp]} if d.stamp in truths else {})}
                       for d in detections],
         "joists": [{"index": j.index, "crossed": bool(j.crossed),

@@ -35,6 +35,7 @@ DEFAULT_BACKEND = "pybullet"
 
 # Mission parameters the run itself reads (besides those its leaves take through `$name`).
 DETECTOR_PARAMETERS = {"crop_forward": "forward", "min_line_height": "min_line_height"}
+TRAJECTORY_PERIOD_S = 0.25  # result["trajectory"]: [t, true x, y, yaw_deg, odometry x, y, yaw_deg]
 
 
 @dataclass
@@ -113,9 +114,16 @@ def run_mission(settings: RunSettings,
                              moves=LocomotionMoves(robot, runner), mount=mount,
                              goal_x=world.goal_x, start_pose=start, recorder=recorder)
 
+        trajectory: list[list[Any]] = []
+        next_sample = [0.0]
+
         def tick(executor: MissionExecutor) -> None:
             if recorder is not None:
                 recorder.on_tick(executor)
+            t = backend.now()
+            if t >= next_sample[0]:
+                next_sample[0] = t + TRAJECTORY_PERIOD_S
+                trajectory.append(_trajectory_sample(t, backend, ctx))
             if on_tick is not None:
                 on_tick(executor)
 
@@ -139,12 +147,26 @@ def run_mission(settings: RunSettings,
                     "perception": {"frames": stats.frames, "unpaired": stats.unpaired,
                                    "detections": stats.detections,
                                    "detect_wall_s": round(stats.detect_time_s, 3)},
-                    "parameters": dict(mission.parameters)})
+                    "parameters": dict(mission.parameters),
+                    "backend_timing_s": {k: round(v, 3) for k, v in
+                                         getattr(backend, "timing", {}).items()},
+                    "trajectory": trajectory})
         if recorder is not None:
             recorder.finish(result)
     if settings.result_path is not None:
         write_json(Path(settings.result_path), result)
     return RunResult(report, result)
+
+
+def _trajectory_sample(t: float, backend: Any, ctx: MissionContext) -> list[Any]:
+    """[t, true x, true y, true yaw_deg, odometry x, y, yaw_deg] (world frame; None if unknown)."""
+    gt = backend.ground_truth()
+    odo = ctx.world_pose(backend.odometry())
+    row: list[Any] = [round(t, 3)]
+    for pose in (gt.pose if gt is not None else None, odo):
+        row += ([round(pose.x, 4), round(pose.y, 4), round(pose.yaw_deg, 2)] if pose is not None
+                else [None, None, None])
+    return row
 
 
 def _matching_truth(world: World, pose: Pose2D, pipeline: PerceptionPipeline) -> dict[str, Any]:
