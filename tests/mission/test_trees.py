@@ -66,3 +66,24 @@ def test_cross_joist_shape():
                                                    "SetOutcome"]
     assert climb.children[-1].params == {"outcome": "climbed"}
     assert sidestep.children[-1].params == {"outcome": "sidestepped"}
+
+
+def test_real_leaves_refuse_negative_distances_and_heights_the_camera_cannot_see(tmp_path):
+    from joistbt.errors import SourceError
+
+    path = tmp_path / "m.yaml"
+    path.write_text("tree:\n  sequence:\n    memory: true\n    children:\n"
+                    "      - JoistClimbable: {max_height_m: 2.0}\n"
+                    "      - Sidestep: {distance_m: -0.5}\n"
+                    "      - WalkStraight: {stride_m: 0.5}\n")
+    with pytest.raises(SourceError) as info:
+        load_mission(path)
+    msgs = [str(p).replace(str(tmp_path) + "/", "") for p in info.value.problems]
+    assert len(msgs) == 3
+    assert msgs[0].startswith("m.yaml:5:40: at tree/sequence/JoistClimbable: "
+                              "JoistClimbable.max_height_m: expected a value <= ")
+    assert msgs[0].endswith(", found 2.0")
+    assert msgs[1] == ("m.yaml:6:32: at tree/sequence/Sidestep: Sidestep.distance_m: "
+                       "expected a value >= 0.0, found -0.5")
+    assert msgs[2].startswith("m.yaml:7:34: at tree/sequence/WalkStraight: "
+                              "WalkStraight.stride_m: expected a value <= ")
