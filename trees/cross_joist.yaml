@@ -3,6 +3,7 @@
 # Check it:   joistbt validate trees/cross_joist.yaml
 # Look at it: joistbt dump trees/cross_joist.yaml --format png -o cross_joist.png
 # Run it:     joistbt run trees/cross_joist.yaml --set approach_distance=0.6
+# (crop_forward and min_line_height configure perception: joistbt run reads them too)
 name: cross_joist
 description: Approach the closest joist, then climb over it or sidestep past it.
 
@@ -22,6 +23,12 @@ parameters:
     minimum: 0.0
     maximum: 0.4
     doc: joists lower than this are climbed, higher ones sidestepped (m)
+  crop_forward:
+    type: number
+    default: 1.0
+    minimum: 0.3
+    maximum: 4.0
+    doc: perception's crop window ahead of the camera's ground projection (m); Test 7 uses 3.0
   min_line_height:
     type: number
     default: 0.05

@@ -38,7 +38,7 @@ def test_cross_joist_carries_the_reports_numbers():
     assert mission.name == "cross_joist"
     p = mission.parameters
     assert (p["approach_distance"], p["max_climb_height"], p["min_line_height"],
-            p["yaw_tolerance_deg"]) == (0.55, 0.14, 0.05, 3.0)
+            p["yaw_tolerance_deg"], p["crop_forward"]) == (0.55, 0.14, 0.05, 3.0, 1.0)
     root = mission.build()
     leaves = {b.name: b for b in root.iterate() if not b.children}
     assert leaves["JoistWithin"].params["distance_m"] == 0.55
