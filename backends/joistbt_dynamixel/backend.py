@@ -111,7 +111,12 @@ class DynamixelBackend:
         return time.monotonic() - self._t0
 
     def open(self) -> None:
-        """Start-up: port, ping all, model check, return delay 0, torque ramp, stand slowly."""
+        """Start-up: camera, port, ping all, model check, return delay 0, torque ramp, stand."""
+        if self.camera_kind == "realsense" and self._camera is None:
+            from joistbt_dynamixel.realsense import RealSenseCamera
+            camera = RealSenseCamera(clock=self.now, warn=self.warn)
+            camera.start()  # a missing extra or camera stops here, before anything moves
+            self._camera = camera
         self.bus.open()
         try:
             self._startup()
@@ -126,6 +131,9 @@ class DynamixelBackend:
     def close(self) -> None:
         """Stop all motion and release the port; the servos keep holding where they are."""
         self.watchdog.stop()
+        if self._camera is not None:
+            self._camera.stop()
+            self._camera = None
         if self.bus.is_open:
             if self._opened and not self._faults:
                 with contextlib.suppress(Exception):
@@ -390,13 +398,14 @@ class DynamixelBackend:
                 self._read_health(sid)
 
     def _read_state(self, sid: int) -> None:
+        asked = self.now()
         reply = self._checked(self.bus.read(sid, *ct.STATE_BLOCK))
         if reply.ok:
             r = self.readings.setdefault(sid, ServoReading(reply.word()))
             r.counts = reply.word(0)
             r.speed = ct.decode_speed(reply.word(2))
             r.load = ct.decode_speed(reply.word(4))
-            r.stamp = self.now()
+            r.stamp = 0.5 * (asked + self.now())  # the servo sampled between ask and answer
             self._fresh.add(sid)
 
     def _read_health(self, sid: int) -> None:
@@ -464,13 +473,17 @@ class DynamixelBackend:
             if sid in self._faulted_ids or sid not in self.readings:
                 continue
             counts = round(self._estimate(sid, now))
+            # the estimate's small error is taken up at the move's own speed, not crept to
+            sends = self._goal_sent.get(sid)
+            units = max(slow, sends[-1][2]) if sends else slow
             self._goal_counts[sid] = counts
-            payload[sid] = counts.to_bytes(2, "little") + slow.to_bytes(2, "little")
+            payload[sid] = counts.to_bytes(2, "little") + units.to_bytes(2, "little")
         if payload:
             sent = self.now()
             self.bus.sync_write(*ct.GOAL_BLOCK, payload)
             for sid, b in payload.items():
-                self._remember_goal(sid, sent, int.from_bytes(b[:2], "little"), slow)
+                self._remember_goal(sid, sent, int.from_bytes(b[:2], "little"),
+                                    int.from_bytes(b[2:], "little"))
 
     def _estimate(self, sid: int, now: float) -> float:
         """Where servo ``sid`` is at ``now``: its last read carried on through the goals sent

@@ -204,3 +204,38 @@ def test_ctrl_c_stops_sits_and_turns_torque_off(virtual_bus):
     assert all(abs(got[i] - want[i]) <= 2 for i in want), (got, want)
     last = [e for e in bus.events("rx") if e["inst"] == SYNC][-1]["params"]
     assert last[:2] == [24, 1] and last[3::2] == [0] * 18
+
+
+def test_calibrate_prints_offsets_that_zero_the_present_pose(virtual_bus, capsys):
+    bus = virtual_bus("--seed", "9")
+    assert main(["calibrate", "--port", bus.port]) == 0
+    out = capsys.readouterr().out
+    block = out[out.index("servos:"):].splitlines()[1:]
+    assert len(block) == 18
+    rows = {int(r.split()[0]): int(r.split()[2]) for r in out.splitlines()[1:19]}
+    for line in block:
+        m = re.match(r"\s+(\w+):\s+\{id: (\d+), direction: (-?1), offset_deg: (-?[\d.]+)\}", line)
+        assert m, line
+        name, sid, direction, offset = m[1], int(m[2]), int(m[3]), float(m[4])
+        ch = ROBOT.servos[name]
+        assert (ch.id, ch.direction) == (sid, direction)
+        zeroed = type(ch)(name, sid, direction, math.radians(offset))
+        assert zeroed.to_counts(0.0, ROBOT.servo) == rows[sid]  # this pose is joint zero
+
+
+def test_camera_requested_but_absent_stops_before_the_bus(virtual_bus, capsys):
+    bus = virtual_bus()
+    assert main(["servos", "--port", bus.port]) == 0  # the bus itself is fine
+    capsys.readouterr()
+    from joistbt_dynamixel import DynamixelBackend
+
+    from joistbt.errors import JoistbtError
+
+    before = len(bus.events("rx"))
+    backend = DynamixelBackend(port=bus.port, camera="realsense")
+    try:
+        backend.open()
+        raise AssertionError("open() went on without a camera")
+    except JoistbtError as exc:
+        assert "RealSense" in str(exc) or "realsense" in str(exc)
+    assert len(bus.events("rx")) == before  # nothing was sent to the servos

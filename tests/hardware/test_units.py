@@ -94,3 +94,29 @@ def test_leg_odometry_follows_a_body_shift_over_planted_feet():
     pose = odo.latest().pose
     assert (pose.x, pose.y, pose.yaw) == pytest.approx((0.03, 0.015, 0.05), abs=1e-9)
     assert math.isclose(odo.latest().stamp, 3.0)
+
+
+def test_realsense_depth_is_metres_with_nan_holes_and_the_mount_pose():
+    from joistbt_dynamixel.realsense import depth_frame_from
+
+    from joistbt.perception.camera import CameraIntrinsics, CameraMount
+
+    raw = np.array([[0, 1000], [4000, 250]], dtype=np.uint16)
+    intr = CameraIntrinsics(2, 2, 1.0, 1.0, 0.5, 0.5)
+    frame = depth_frame_from(raw, 0.00025, intr, 3.5, CameraMount())
+    assert frame.depth.dtype == np.float32 and np.isnan(frame.depth[0, 0])
+    assert frame.depth[0, 1] == pytest.approx(0.25) and frame.depth[1, 0] == pytest.approx(1.0)
+    assert frame.stamp == 3.5 and np.allclose(frame.camera_pose, CameraMount().transform())
+
+
+def test_realsense_missing_extra_or_camera_is_said_plainly():
+    from joistbt_dynamixel.realsense import RealSenseCamera
+
+    from joistbt.errors import JoistbtError
+
+    with pytest.raises(JoistbtError) as err:
+        RealSenseCamera(clock=lambda: 0.0).start()
+    msg = str(err.value)
+    # without pyrealsense2: how to install it; with it but no camera plugged in: that
+    assert ("pip install 'joistbt[realsense]'" in msg) or msg.startswith(
+        "no RealSense camera found")
