@@ -15,6 +15,7 @@ ever assumes that unknown means floor.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from functools import lru_cache
 
 import cv2
@@ -49,100 +50,80 @@ def _telea(heights: np.ndarray, radius_cells: float) -> np.ndarray:
     return (out[1:-1, 1:-1] / _TELEA_UNITS_PER_M).astype(np.float32)
 
 
-@lru_cache(maxsize=8)
-def _ray_steps(spec: GridSpec) -> tuple[np.ndarray, np.ndarray, int]:
-    """For each cell, the next cell outward and inward along its ray from the camera.
+@dataclass(frozen=True)
+class _Rays:
+    """The grid resampled along rays from the camera's ground projection (nearest cell).
 
-    Returned as flat indices with ``rows * cols`` as the "off the grid" sentinel,
-    plus the number of pointer-doubling rounds that cover the longest ray.
+    ``sample_cell`` (R, A) is the flat cell under step r of ray a (``rows * cols`` off
+    the grid), steps first so running operations go along axis 0 over whole rows;
+    ``cell_sample`` the flat (r * A + a) sample each cell reads its fill from.
     """
+
+    sample_cell: np.ndarray
+    cell_sample: np.ndarray
+
+
+@lru_cache(maxsize=8)
+def _rays(spec: GridSpec) -> _Rays:
     rows, cols = spec.rows, spec.cols
     rc, cc = spec.camera_cell()
-    r, c = np.meshgrid(np.arange(rows, dtype=float), np.arange(cols, dtype=float), indexing="ij")
-    dr, dc = r - rc, c - cc
-    norm = np.hypot(dr, dc)
-    norm[norm == 0] = 1.0
-    ur, uc = dr / norm, dc / norm
-    sentinel = rows * cols
-
-    def step(sign: float) -> np.ndarray:
-        nr = np.rint(r + sign * ur).astype(np.int64)
-        nc = np.rint(c + sign * uc).astype(np.int64)
-        ok = (nr >= 0) & (nr < rows) & (nc >= 0) & (nc < cols)
-        nxt = np.where(ok, nr * cols + nc, sentinel).ravel()
-        return np.append(nxt, sentinel)
-
-    rounds = max(1, math.ceil(math.log2(rows + cols + 2)))
-    out_, in_ = step(1.0), step(-1.0)
-    out_.flags.writeable = False
-    in_.flags.writeable = False
-    return out_, in_, rounds
-
-
-@lru_cache(maxsize=8)
-def _column_steps(spec: GridSpec) -> np.ndarray:
-    """For each cell, the cell one row farther from the camera (sentinel past the far edge)."""
-    rows, cols = spec.rows, spec.cols
-    idx = np.arange(rows * cols).reshape(rows, cols)
-    nxt = np.where(idx >= cols, idx - cols, rows * cols).ravel()
-    out = np.append(nxt, rows * cols)
-    out.flags.writeable = False
-    return out
-
-
-def _first_known(known_idx: np.ndarray, nxt: np.ndarray, rounds: int) -> np.ndarray:
-    """Per cell, the first known cell met following ``nxt`` (itself if known); -1 if none.
-
-    Pointer doubling: after round k, ``f`` looks 2**k steps ahead, so the whole
-    grid is done in log2(ray length) vectorised gathers.
-    """
-    f = known_idx
-    p = nxt
-    for _ in range(rounds):
-        f = np.where(f >= 0, f, f[p])
-        p = p[p]
-    return f
-
-
-def _path_min(values: np.ndarray, nxt: np.ndarray, rounds: int) -> np.ndarray:
-    """Per cell, the minimum of ``values`` over the cell and every cell ``nxt`` leads to."""
-    m = values
-    p = nxt
-    for _ in range(rounds):
-        m = np.minimum(m, m[p])
-        p = p[p]
-    return m
+    reach = math.hypot(max(rc + 0.5, rows - rc), max(cc + 0.5, cols - cc))
+    n_steps = math.ceil(reach) + 1
+    n_rays = max(8, math.ceil(math.pi * reach))  # about 1 cell apart at the far corners
+    ang = np.linspace(0.0, math.pi, n_rays)  # from the robot's right (+col) to its left
+    rad = np.arange(n_steps, dtype=float)
+    r = np.rint(rc - rad[:, None] * np.sin(ang)[None, :]).astype(np.int64)
+    c = np.rint(cc + rad[:, None] * np.cos(ang)[None, :]).astype(np.int64)
+    ok = (r >= 0) & (r < rows) & (c >= 0) & (c < cols)
+    sample_cell = np.where(ok, r * cols + c, rows * cols)
+    gr, gc = np.meshgrid(np.arange(rows, dtype=float), np.arange(cols, dtype=float),
+                         indexing="ij")
+    a = np.rint(np.arctan2(rc - gr, gc - cc) / math.pi * (n_rays - 1)).astype(np.int64)
+    k = np.rint(np.hypot(rc - gr, gc - cc)).astype(np.int64)
+    cell_sample = (np.clip(k, 0, n_steps - 1) * n_rays + np.clip(a, 0, n_rays - 1)).ravel()
+    for arr in (sample_cell, cell_sample):
+        arr.flags.writeable = False
+    return _Rays(sample_cell, cell_sample)
 
 
 def fill_occlusion(grid: ElevationGrid) -> np.ndarray:
-    """Occlusion-aware min-fill along camera rays (m, float32); Telea for cells no ray bounds."""
+    """Occlusion-aware min-fill along camera rays (m, float32); see the module docstring.
+
+    Along each ray (one row of the resampled grid) a running minimum from the
+    camera gives the lowest cell seen so far, and a reversed running minimum of
+    sample indices the first known cell beyond; both are one ``accumulate``.
+    Cells no ray bounds (beside the camera, outside the field of view) take the
+    first known cell straight ahead; Telea only if whole columns are unknown.
+    """
     h = np.asarray(grid.heights, dtype=np.float32)
     unknown = np.isnan(h)
     if not unknown.any():
         return h.copy()
     if unknown.all():
         return np.zeros_like(h)
-    outward, inward, rounds = _ray_steps(grid.spec)
-    flat = h.ravel()
-    n = flat.size
-    known_idx = np.append(np.where(unknown.ravel(), -1, np.arange(n)), -1)
-    far = _first_known(known_idx, outward, rounds)[:n]
-    vals = np.append(flat, np.nan)
-    far_v = vals[far]  # index -1 reads the NaN sentinel
-    # The lower side of whatever raised edge casts the shadow: the lowest cell seen on the
-    # way from the camera (the floor in front of a joist), not the joist's top.
-    lower = _path_min(np.where(np.isnan(vals), np.inf, vals), inward, rounds)[:n]
-    lower = np.where(np.isinf(lower), np.nan, lower)
+    rays = _rays(grid.spec)
+    vals = np.append(h.ravel(), np.float32(np.nan))
+    v = vals[rays.sample_cell]  # (R, A), NaN where unknown or off the grid
+    known = ~np.isnan(v)
+    lower = np.minimum.accumulate(np.where(known, v, np.float32(np.inf)), axis=0)
+    n_steps, n_rays = v.shape
+    idx = np.where(known, np.arange(n_steps, dtype=np.int32)[:, None], np.int32(n_steps))
+    nxt = np.minimum.accumulate(idx[::-1], axis=0)[::-1]
+    v_pad = np.concatenate([v.ravel(), np.full(n_rays, np.nan, np.float32)])
+    far = v_pad[nxt * n_rays + np.arange(n_rays, dtype=np.int32)[None, :]]
+    lower[np.isinf(lower)] = np.nan
     with np.errstate(invalid="ignore"):
-        filled = np.fmin(far_v, lower)  # NaN only where neither side is known
-    out = np.where(unknown.ravel(), filled, flat)
+        fill = np.fmin(far, lower).ravel()[rays.cell_sample]  # NaN where neither is known
+    out = np.where(unknown.ravel(), fill, h.ravel()).reshape(h.shape)
     left = np.isnan(out)
     if left.any():
-        # Cells whose ray leaves the grid before meeting a known cell (outside the field of
-        # view, beside the camera): take the first known cell straight ahead of them.
-        ahead = _first_known(known_idx, _column_steps(grid.spec), rounds)[:n]
-        out[left] = vals[ahead[left]]
-    out = out.reshape(h.shape).astype(np.float32)
+        # first known cell straight ahead (smaller row): last known row at or above each cell
+        rows = np.arange(h.shape[0])[:, None]
+        last = np.maximum.accumulate(np.where(~unknown, rows, -1), axis=0)
+        ahead = np.take_along_axis(h, np.maximum(last, 0), axis=0)
+        ahead[last < 0] = np.nan
+        out[left] = ahead[left]
+    out = out.astype(np.float32)
     if np.isnan(out).any():  # whole columns unknown: nothing but diffusion is left
         out = _telea(out, 3.0)
     return out

@@ -203,77 +203,90 @@ class CrossProfile:
     plus_seen: float = 1.0
 
 
+_ALONG = 24  # samples along every line, whatever its length
+
+
 def cross_profiles(heights: np.ndarray, segs: np.ndarray, stripe: int = 2,
                    seen: np.ndarray | None = None) -> list[CrossProfile]:
-    """Sample the filled ``heights`` (and the ``seen`` mask) across each segment (K, 4 pixels)."""
+    """Sample the filled ``heights`` (and the ``seen`` mask) across each segment (K, 4 pixels).
+
+    Every line gets the same grid of samples (``_ALONG`` along it, ``_OFFSETS``
+    across), so all lines are measured together in array operations.
+    """
     segs = np.asarray(segs, dtype=float).reshape(-1, 4)
-    if len(segs) == 0:
+    k = len(segs)
+    if k == 0:
         return []
-    h = np.ascontiguousarray(heights, dtype=np.float32)
-    xs, ys, spans = [], [], []
-    normals = []
-    for s in segs:
-        p0, p1 = s[:2], s[2:]
-        length = float(np.hypot(*(p1 - p0)))
-        d = (p1 - p0) / max(length, 1e-9)
-        n = np.array([-d[1], d[0]])
-        normals.append(n)
-        m = max(1, int(length) - 2)
-        t = np.linspace(1.0, max(length - 1.0, 1.0), m)
-        base = p0[None, :] + t[:, None] * d[None, :]  # (m, 2)
-        pts = base[:, None, :] + _OFFSETS[None, :, None] * n[None, None, :]  # (m, O, 2)
-        xs.append(pts[..., 0].ravel())
-        ys.append(pts[..., 1].ravel())
-        spans.append(m)
+    p0, p1 = segs[:, :2], segs[:, 2:]
+    length = np.hypot(*(p1 - p0).T)
+    d = (p1 - p0) / np.maximum(length, 1e-9)[:, None]
+    n = np.column_stack([-d[:, 1], d[:, 0]])
+    frac = np.linspace(0.0, 1.0, _ALONG)
+    t = 1.0 + frac[None, :] * np.maximum(length - 2.0, 0.0)[:, None]  # 1 cell in from each end
+    pts = (p0[:, None, None, :] + t[:, :, None, None] * d[:, None, None, :]
+           + _OFFSETS[None, None, :, None] * n[:, None, None, :])  # (K, along, offsets, 2)
     # remap wants maps under SHRT_MAX on a side: fold the samples into rows of 1024.
-    total = sum(len(x) for x in xs)
+    flat = pts.reshape(-1, 2).astype(np.float32)
     width = 1024
-    pad = -total % width
-    mx = np.concatenate([*xs, np.zeros(pad)]).astype(np.float32).reshape(-1, width)
-    my = np.concatenate([*ys, np.zeros(pad)]).astype(np.float32).reshape(-1, width)
-    vals = cv2.remap(h, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).ravel()
+    pad = -len(flat) % width
+    flat = np.vstack([flat, np.zeros((pad, 2), np.float32)])
+    mx = np.ascontiguousarray(flat[:, 0].reshape(-1, width))
+    my = np.ascontiguousarray(flat[:, 1].reshape(-1, width))
+    h = np.ascontiguousarray(heights, dtype=np.float32)
+    shape = (k, _ALONG, len(_OFFSETS))
+    v = cv2.remap(h, mx, my, cv2.INTER_LINEAR,
+                  borderMode=cv2.BORDER_REPLICATE).ravel()[:flat.shape[0] - pad].reshape(shape)
     if seen is None:
-        seen_vals = np.ones_like(vals)
+        sv = np.ones(shape[::2], np.float32)
     else:
-        seen_vals = cv2.remap(np.asarray(seen, dtype=np.float32), mx, my, cv2.INTER_NEAREST,
-                              borderMode=cv2.BORDER_CONSTANT, borderValue=0.0).ravel()
-    out = []
-    k = 0
-    no = len(_OFFSETS)
-    for m, n in zip(spans, normals, strict=True):
-        v = vals[k:k + m * no].reshape(m, no)
-        sv = seen_vals[k:k + m * no].reshape(m, no).mean(axis=0)
-        k += m * no
-        prof = v.mean(axis=0)
-        lo_side = float(np.interp(-2.0, _OFFSETS, prof))
-        hi_side = float(np.interp(2.0, _OFFSETS, prof))
-        shift = _crossing(prof, (lo_side + hi_side) / 2.0)
-        at = shift + np.arange(1, stripe + 1, dtype=float)
-        plus = float(np.mean(np.interp(at, _OFFSETS, prof)))
-        minus = float(np.mean(np.interp(shift - at + 0.0, _OFFSETS, prof)))
-        near = (shift + 0.5 <= _OFFSETS) & (shift + 3.0 >= _OFFSETS)
-        plus_near = float(np.median(v[:, near].max(axis=1))) if near.any() else plus
-        near = (shift - 0.5 >= _OFFSETS) & (shift - 3.0 <= _OFFSETS)
-        minus_near = float(np.median(v[:, near].max(axis=1))) if near.any() else minus
-        side = (np.abs(_OFFSETS - shift) >= 1.0) & (np.abs(_OFFSETS - shift) <= stripe + 0.5)
-        plus_seen = float(sv[side & (shift < _OFFSETS)].mean())
-        minus_seen = float(sv[side & (shift > _OFFSETS)].mean())
-        out.append(CrossProfile(shift, (float(n[0]), float(n[1])), minus, plus,
-                                minus_near, plus_near, minus_seen, plus_seen))
-    return out
+        sv = cv2.remap(np.asarray(seen, dtype=np.float32), mx, my, cv2.INTER_NEAREST,
+                       borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+        sv = sv.ravel()[:flat.shape[0] - pad].reshape(shape).mean(axis=1)
+    prof = v.mean(axis=1)  # (K, offsets)
+    level = (_interp_rows(prof, np.full((k, 1), -2.0)) + _interp_rows(prof, np.full((k, 1), 2.0)))
+    shift = _crossings(prof, level[:, 0] / 2.0)
+    at = shift[:, None] + np.arange(1, stripe + 1, dtype=float)[None, :]
+    plus = _interp_rows(prof, at).mean(axis=1)
+    minus = _interp_rows(prof, shift[:, None] - (at - shift[:, None])).mean(axis=1)
+    rel = _OFFSETS[None, :] - shift[:, None]  # (K, offsets)
+    plus_near = _near_top(v, (rel >= 0.5) & (rel <= 3.0))
+    minus_near = _near_top(v, (rel <= -0.5) & (rel >= -3.0))
+    side = (np.abs(rel) >= 1.0) & (np.abs(rel) <= stripe + 0.5)
+    plus_seen = _masked_mean(sv, side & (rel > 0))
+    minus_seen = _masked_mean(sv, side & (rel < 0))
+    return [CrossProfile(float(shift[i]), (float(n[i, 0]), float(n[i, 1])), float(minus[i]),
+                         float(plus[i]), float(minus_near[i]), float(plus_near[i]),
+                         float(minus_seen[i]), float(plus_seen[i])) for i in range(k)]
 
 
-def _crossing(prof: np.ndarray, level: float) -> float:
-    """The offset nearest 0 where the profile crosses ``level`` (linear interpolation), else 0."""
-    above = prof >= level
-    flips = np.flatnonzero(above[1:] != above[:-1])
-    if flips.size == 0:
-        return 0.0
-    best = None
-    for i in flips:
-        a, b = prof[i], prof[i + 1]
-        f = 0.0 if b == a else (level - a) / (b - a)
-        o = _OFFSETS[i] + f * (_OFFSETS[i + 1] - _OFFSETS[i])
-        if best is None or abs(o) < abs(best):
-            best = float(o)
-    return float(np.clip(best, -2.0, 2.0))
+def _interp_rows(prof: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Each row's profile (K, offsets) read at fractional offsets ``x`` (K, m), clamped."""
+    step = _OFFSETS[1] - _OFFSETS[0]
+    pos = np.clip((x - _OFFSETS[0]) / step, 0.0, len(_OFFSETS) - 1.0)
+    i = np.minimum(pos.astype(int), len(_OFFSETS) - 2)
+    w = pos - i
+    rows = np.arange(len(prof))[:, None]
+    return prof[rows, i] * (1.0 - w) + prof[rows, i + 1] * w
+
+
+def _crossings(prof: np.ndarray, level: np.ndarray) -> np.ndarray:
+    """Per row, the offset nearest 0 where the profile crosses ``level`` (else 0), in +/-2."""
+    a, b = prof[:, :-1], prof[:, 1:]
+    lv = level[:, None]
+    flip = (a >= lv) != (b >= lv)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        f = np.where(b != a, (lv - a) / (b - a), 0.0)
+    o = _OFFSETS[None, :-1] + f * (_OFFSETS[1] - _OFFSETS[0])
+    cand = np.where(flip, o, np.inf)
+    best = cand[np.arange(len(prof)), np.argmin(np.abs(cand), axis=1)]
+    return np.clip(np.where(np.isfinite(best), best, 0.0), -2.0, 2.0)
+
+
+def _near_top(v: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Median along each line of its highest sample inside ``mask`` (K, offsets)."""
+    top = np.where(mask[:, None, :], v, -np.inf).max(axis=2)
+    return np.median(top, axis=1)
+
+
+def _masked_mean(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    return (values * mask).sum(axis=1) / np.maximum(mask.sum(axis=1), 1)
