@@ -193,22 +193,54 @@ class WalkStraight(MoveAction):
 
 @register
 class ApproachJoist(MoveAction):
-    """Walk up to the joist on the compensated estimate until the front feet are stop_distance_m
-    from its near face."""
+    """Close in on the joist using the compensated estimate: first step sideways until the
+    robot stands in front of the part of the joist it has seen (a yawed joist, once aligned,
+    may lie off to one side), then walk until the front feet are stop_distance_m from it."""
 
     PARAMS = (Param("stop_distance_m", float, 0.05, "gap left between front feet and joist (m)",
                     minimum=0.0, maximum=0.5),
               Param("stride_m", float, 0.05, "body travel per gait cycle (m)", minimum=0.01,
-                    maximum=0.12))
+                    maximum=0.12),
+              Param("side_margin_m", float, 0.05,
+                    "keep the feet this far inside the seen joist's ends (m)", minimum=0.0,
+                    maximum=0.5))
 
     def plan(self) -> Any:
         est = self.estimate()
+        self._walked = False
+        shift = lateral_to_centre(est, self.context.moves.half_width()
+                                  + self.params["side_margin_m"])
+        if abs(shift) > 0.02:
+            self.feedback_message = f"stepping {shift:+.3f} m to stand in front of the joist"
+            return self.context.moves.sidestep(shift)
+        return self._walk(est)
+
+    def _walk(self, est: Any) -> Any:
+        self._walked = True
         gap = distance_along_x(est) - self.context.moves.front_reach()
         d = gap - self.params["stop_distance_m"]
         self.feedback_message = f"front feet {gap:.3f} m from the joist; walking {d:.3f} m"
         if abs(d) < 0.01:
             return Status.SUCCESS
         return self.context.moves.walk(d, self.params["stride_m"])
+
+    def finished(self) -> Status:
+        if self._walked:
+            return Status.SUCCESS
+        return self.submit(lambda: self._walk(self.estimate()))
+
+
+def lateral_to_centre(est: Any, half_width: float) -> float:
+    """Sideways step (m, + left) that puts the corridor |y| <= half_width inside the seen near
+    edge's lateral extent, or onto its middle when the seen part is shorter than the corridor."""
+    lo, hi = _blocked_span(est)
+    if hi - lo <= 2.0 * half_width:
+        return (lo + hi) / 2.0
+    if lo + half_width > 0.0:
+        return lo + half_width
+    if hi - half_width < 0.0:
+        return hi - half_width
+    return 0.0
 
 
 @register

@@ -434,3 +434,34 @@ def test_time_limit_stops_a_mission_that_never_ends():
                              settle_s=0.0).run()
     assert report.status == Status.FAILURE and report.reason == "time limit 3 s reached"
     assert runner.halts >= 1
+
+
+def test_approach_first_steps_in_front_of_a_joist_seen_off_to_one_side():
+    runner = FakeRunner(dt=0.5)
+    ctx = context(runner)
+    leaf = ApproachJoist(stop_distance_m=0.05)
+    leaf.setup(context=ctx)
+    # aligned, 0.5 m ahead, but its seen part spans y -1.2 .. -0.6 (right of the robot)
+    put(joist=Est.line(0.5, half_length=0.3, centre_y=-0.9))
+    leaf.tick_once()
+    assert runner.submitted[0].name == "sidestep"
+    # the corridor (0.23 + 0.05 m each side) ends up just inside the seen part's left end
+    assert runner.submitted[0].args[0] == pytest.approx(-0.6 - 0.28)
+    put(joist=Est.line(0.5, half_length=0.3))  # after the step it is straight ahead
+    for _ in range(4):
+        runner.step()
+        leaf.tick_once()
+    assert [m.name for m in runner.submitted] == ["sidestep", "walk"]
+    assert runner.submitted[1].args[0] == pytest.approx(0.5 - 0.212 - 0.05)
+
+
+@pytest.mark.parametrize(("centre_y", "half_length", "expected"), [
+    (0.0, 0.4, 0.0),  # robot already inside the seen part
+    (0.3, 0.4, 0.3 - 0.4 + 0.28),  # the right end is 0.1 m to the left of the robot
+    (-0.3, 0.4, -0.3 + 0.4 - 0.28),
+    (0.5, 0.1, 0.5)])  # shorter than the corridor: onto its middle
+def test_lateral_to_centre(centre_y, half_length, expected):
+    from joistbt.behaviours.actions import lateral_to_centre
+
+    est = Est.line(0.5, half_length=half_length, centre_y=centre_y)
+    assert lateral_to_centre(est, 0.28) == pytest.approx(expected)
