@@ -132,3 +132,21 @@ def test_odometry_drift_and_rate():
     last = samples[-1].pose
     assert math.hypot(last.x, last.y) == pytest.approx(0.22, abs=0.002)  # 0.2 m * 1.1
     assert last.yaw == pytest.approx(math.radians(10) * 0.2, abs=1e-6)
+
+
+def test_walking_over_a_strip_crosses_it(quiet):
+    # a 1 cm strip the tripod gait steps over: crossed once body and all six feet are past it
+    world = quiet("joists:\n  - {x: 0.2, height: 0.01, width: 0.04, length: 0.83}")
+    with PyBulletBackend(world, camera=False) as b:
+        assert not b.ground_truth().joists[0].crossed
+        runner = MotionRunner(b, b.robot, rate_hz=50)
+        runner.submit(walk(b.robot, 0.6))
+        while runner.busy:
+            runner.step()
+            b.advance(0.02)
+        b.advance(0.2)
+        truth = b.ground_truth()
+        feet_x = b.feet_positions()[:, 0]
+        assert truth.joists[0].crossed == bool(feet_x.min() > 0.22 and truth.pose.x > 0.22)
+        assert truth.joists[0].crossed and not truth.fell
+        assert not truth.joists[0].touched_by_body

@@ -1,0 +1,33 @@
+"""The issue's must-show scripted runs: a 10 cm joist climbed physically, an 18 cm one refused."""
+
+from __future__ import annotations
+
+import pytest
+from joistbt_pybullet import PyBulletBackend
+
+from joistbt.commands.sim_climb import scripted_climb
+from joistbt.world import load_world
+
+
+def test_scripted_climb_over_a_10_cm_joist():
+    with PyBulletBackend(load_world("paper-test-1"), camera=False) as b:
+        run = scripted_climb(b)
+        truth = b.ground_truth()
+    stages = [s.name.split(" (")[0] for s in run.stages]
+    assert stages[-3:] == ["climb front", "climb middle", "climb back"]
+    assert run.outcome == "climbed", run
+    assert run.crossed and not run.fell and not run.touched_by_body and run.faults == []
+    assert truth.pose.x > 1.04 + 0.2  # the body centre well past the far face
+    assert truth.body_height == pytest.approx(0.15, abs=0.01)  # back on its stance
+
+
+def test_scripted_climb_refuses_an_18_cm_joist_at_the_planner():
+    world = load_world("paper-test-3")
+    with PyBulletBackend(world, camera=False) as b:
+        run = scripted_climb(b)
+        truth = b.ground_truth()
+    assert run.outcome == "refused"
+    assert run.message.startswith("climb front: joist too high: 0.180 m")
+    assert not any(s.name.startswith("climb") for s in run.stages)  # no climbing motion
+    assert not truth.fell and not truth.joists[0].touched_by_body
+    assert truth.joists[0].shin_contacts == 0 and not truth.joists[0].crossed
