@@ -34,7 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="small sizes, the CI set (a few minutes)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random draw")
     parser.add_argument("--worlds", type=int, default=None, metavar="N",
-                        help="random worlds in the robustness study (default: 40, quick: 2)")
+                        help="random worlds in the robustness study (default: 20, quick: 2)")
     parser.add_argument("--ray-address", metavar="ADDR", default=None,
                         help="run the robustness sweep on a Ray cluster (needs 'ray' installed)")
     parser.add_argument("--list", action="store_true", help="list the experiments and exit")
@@ -67,15 +67,27 @@ def run(args: argparse.Namespace) -> int:
     ctx = Context(out_dir=args.out, quick=args.quick, workers=args.workers,
                   ray_address=args.ray_address, seed=args.seed, progress=not args.no_progress,
                   worlds=args.worlds)
-    start = time.monotonic()
+    start, cpu0 = time.monotonic(), _cpu_seconds()
     sections = run_experiments(names, ctx)
-    page = write_page(sections, ctx, _command_line(args), time.monotonic() - start)
+    page = write_page(sections, ctx, _command_line(args), time.monotonic() - start,
+                      _cpu_seconds() - cpu0)
     bad = [s for s in sections if s.skipped]
     for s in sections:
         state = f"not run: {s.skipped}" if s.skipped else f"{s.seconds:.1f} s"
         print(f"{s.name}: {state}")
     print(f"wrote {page}")
     return 1 if bad else 0
+
+
+def _cpu_seconds() -> float:
+    """CPU time of this process and its finished workers (user + system), in seconds."""
+    import resource
+
+    total = 0.0
+    for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN):
+        r = resource.getrusage(who)
+        total += r.ru_utime + r.ru_stime
+    return total
 
 
 def _command_line(args: argparse.Namespace) -> list[str]:

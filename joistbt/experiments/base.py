@@ -69,6 +69,7 @@ class Section:
     headline: dict[str, float] = field(default_factory=dict)
     seconds: float = 0.0
     skipped: str = ""
+    verdict: str = ""  # one line for the page's summary: where we beat the report, where not
 
 
 def fmt(value: float | None, digits: int = 2, unit: str = "") -> str:

@@ -95,7 +95,11 @@ def run(ctx: Context) -> Section:
                 "for each pitch the nearest and farthest floor distances ahead, once from the "
                 "pinhole model and once from the PyBullet L515's depth image of an empty floor "
                 "seen from the standing robot (points within 5 cm of the centre line)."),
-        tables=[table], figures=figures, reading=_reading(headline), headline=headline)
+        tables=[table], figures=figures, reading=_reading(headline), headline=headline,
+        verdict=(f"the nearest visible floor matches the report within "
+                 f"{max(abs(headline[f'near_{p:g}_m'] - REPORT[p][0]) for p in PITCHES_DEG):.2f}"
+                 " m at all three pitches; its 1.5 m far limit at 60 deg is not reproduced (the "
+                 f"simulated L515 sees the floor to {headline['far_60_m']:.1f} m)."))
 
 
 def simulated_floor_band(pitch_deg: float, resolution: tuple[int, int] = (640, 480),

@@ -226,7 +226,8 @@ def run(ctx: Context) -> Section:
                 "detector. 'Joist found': an estimate within 10 deg and 0.10 m of the truth; "
                 "'wrong line': an estimate that is not the joist. Times on one core."),
         tables=tables, figures=[_plot(ctx, summaries, list(sets))],
-        reading=_reading(summaries, list(sets)), headline=headline)
+        reading=_reading(summaries, list(sets)), headline=headline,
+        verdict=_verdict(summaries, list(sets)))
 
 
 def _reading(summaries: dict[tuple[str, str], dict[str, float]], sets: list[str]) -> list[str]:
@@ -250,6 +251,20 @@ def _reading(summaries: dict[tuple[str, str], dict[str, float]], sets: list[str]
                "distance among the detectors that find the joist are small, because the edge is "
                "placed by the cross-profile, not by the line finder's own end points.")
     return out
+
+
+def _verdict(summaries: dict[tuple[str, str], dict[str, float]], sets: list[str]) -> str:
+    parts = []
+    for label in sets:
+        found = {n: summaries[(label, n)]["matched"] for n in DETECTORS}
+        top = max(found.values())
+        best = [n for n, v in found.items() if v == top]
+        parts.append(f"{label.split(' (')[0]}: " + (" = ".join(best)) + f" best ({top * 100:.0f} %"
+                     f"; Edge Drawing {found['Edge Drawing'] * 100:.0f} %)")
+    ed_best = all(summaries[(lab, "Edge Drawing")]["matched"]
+                  >= max(summaries[(lab, n)]["matched"] for n in DETECTORS) for lab in sets)
+    return ("the report's claim that Edge Drawing does best "
+            + ("holds" if ed_best else "is not confirmed") + " here: " + "; ".join(parts) + ".")
 
 
 def _plot(ctx: Context, summaries: dict[tuple[str, str], dict[str, float]], sets: list[str]):

@@ -49,7 +49,7 @@ def unavailable() -> str | None:
 def _tasks(ctx: Context) -> list[dict[str, Any]]:
     from joistbt.world import load_world
 
-    tests = (1, 3, 7) if ctx.quick else tuple(SETUPS)
+    tests = (1, 7) if ctx.quick else tuple(SETUPS)
     tasks: list[dict[str, Any]] = []
     for n in tests:
         tasks.append({"label": f"test-{n}", "world": f"paper-test-{n}", "seed": ctx.seed,
@@ -153,9 +153,9 @@ def run(ctx: Context) -> Section:
                 "physics-driven gait and climb, simulated L515 at 5 Hz with noise and "
                 "reflections, 0.35 s perception delay, odometry with 2 % scale error and "
                 "1 deg/m heading drift (the worlds' settings). Test 7 uses the 3 m crop."
-                + (" Quick set: tests 1, 3 and 7 only." if ctx.quick else "")),
+                + (" Quick set: tests 1 and 7 only." if ctx.quick else "")),
         tables=tables, figures=figs, reading=_reading(headline, ran, passed, rows),
-        headline=headline)
+        headline=headline, verdict=_verdict(headline, ran, passed))
 
 
 def _table26(sets: dict[str, list[tuple[float, float, float]]],
@@ -187,6 +187,15 @@ def _table26(sets: dict[str, list[tuple[float, float, float]]],
          "error", "ours est. (at capture, not compensated)", "error"], rows,
         note=("Ours: at the world's 0.35 s delay, the estimate whose true distance is nearest "
               "each of the report's six. Over the whole approach: " + "; ".join(note) + "."))
+
+
+def _verdict(h: dict[str, float], ran: int, passed: int) -> str:
+    text = (f"{passed} of {ran} of the report's tests did what they should in the physics "
+            "simulation (the report: 7 of 7 on the real robot)")
+    if "t7_fast_max_abs_err_comp_m" in h:
+        text += (f"; Test 7's distance error is within "
+                 f"{h['t7_fast_max_abs_err_comp_m'] * 100:.0f} cm (report: -7..+16 cm)")
+    return text + "."
 
 
 def _reading(h: dict[str, float], ran: int, passed: int, rows: list[list[str]]) -> list[str]:

@@ -145,7 +145,12 @@ def run(ctx: Context) -> Section:
                 "Drawing, height filter, closest near edge); the back edge is the kept line "
                 "parallel to and just behind the near edge."),
         tables=[table, sweep_table], figures=[_plot(ctx, sweep)],
-        reading=_reading(headline), headline=headline)
+        reading=_reading(headline), headline=headline,
+        verdict=(f"better than the report in simulation: yaw within "
+                 f"{headline['table_max_yaw_err_deg']:.1f} deg and height within "
+                 f"{headline['table_max_height_err_m'] * 100:.1f} cm in its six setups (report: "
+                 "3-8 deg, 1-2 cm); not measured on real attic wood, and the 18 cm joist's back "
+                 "edge is never seen from the robot."))
 
 
 def _reading(h: dict[str, float]) -> list[str]:

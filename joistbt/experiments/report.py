@@ -38,10 +38,15 @@ def save_figure(fig: object, ctx: Context, name: str, caption: str) -> Figure:
     return Figure(path=(IMG_SUBDIR / path.name).as_posix(), caption=caption)
 
 
+def _cell(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
 def markdown_table(table: Table) -> str:
-    head = "| " + " | ".join(table.columns) + " |"
+    """A GitHub markdown table (pipes inside cells escaped) with its title and note."""
+    head = "| " + " | ".join(_cell(c) for c in table.columns) + " |"
     rule = "| " + " | ".join("---" for _ in table.columns) + " |"
-    body = ["| " + " | ".join(row) + " |" for row in table.rows]
+    body = ["| " + " | ".join(_cell(c) for c in row) + " |" for row in table.rows]
     text = [f"**{table.title}**", "", head, rule, *body]
     if table.note:
         text += ["", table.note]
@@ -49,7 +54,7 @@ def markdown_table(table: Table) -> str:
 
 
 def render(sections: Sequence[Section], ctx: Context, argv: Sequence[str],
-           total_seconds: float) -> str:
+           total_seconds: float, cpu_seconds: float | None = None) -> str:
     """The whole page as markdown."""
     ver = versions()
     lines = [
@@ -60,6 +65,8 @@ def render(sections: Sequence[Section], ctx: Context, argv: Sequence[str],
         f"- command: `{' '.join(['joistbt', 'experiments', *argv])}`",
         f"- generated: {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}, "
         f"{total_seconds:.0f} s wall time, {ctx.workers} worker process(es)"
+        + (f", {cpu_seconds:.0f} CPU-seconds (about {cpu_seconds / 2 / 60:.1f} min on two "
+           "free cores)" if cpu_seconds else "")
         + (", quick set" if ctx.quick else ""),
         "- versions: " + ", ".join(f"{k} {v}" for k, v in ver.items()),
         f"- machine: {platform.machine()}, {platform.system()} {platform.release()}, "
@@ -72,7 +79,14 @@ def render(sections: Sequence[Section], ctx: Context, argv: Sequence[str],
         "",
         "Contents: " + ", ".join(f"[{s.title}](#{_anchor(s.title)})" for s in sections),
         "",
+        "## In short",
+        "",
     ]
+    for s in sections:
+        short = s.title.split(":")[0]
+        lines.append(f"- **{short}**: " + (s.verdict or (f"not run ({s.skipped})" if s.skipped
+                                                          else "see below")))
+    lines.append("")
     for s in sections:
         lines += [f"## {s.title}", ""]
         if s.skipped:
@@ -95,9 +109,9 @@ def _anchor(title: str) -> str:
 
 
 def write_page(sections: Sequence[Section], ctx: Context, argv: Sequence[str],
-               total_seconds: float) -> Path:
+               total_seconds: float, cpu_seconds: float | None = None) -> Path:
     """Write ``experiments.md`` into ``ctx.out_dir`` and return its path."""
     ctx.out_dir.mkdir(parents=True, exist_ok=True)
     path = ctx.out_dir / PAGE_NAME
-    path.write_text(render(sections, ctx, argv, total_seconds), encoding="utf-8")
+    path.write_text(render(sections, ctx, argv, total_seconds, cpu_seconds), encoding="utf-8")
     return path

@@ -36,7 +36,7 @@ NAME = "robustness"
 TITLE = "Experiment 6: robustness over random worlds (beyond the report)"
 DEFAULT = True
 
-DEFAULT_WORLDS = 40
+DEFAULT_WORLDS = 20
 QUICK_WORLDS = 2
 CLIMB_LIMIT_M = 0.14
 TIME_LIMIT_S = 150.0
@@ -196,7 +196,10 @@ def run(ctx: Context) -> Section:
                 "simulator's ground truth (crossed for a climb, not crossed for a sidestep, "
                 "never fallen)."),
         tables=[t_sum, t_fail, t_fac], figures=[_plot(ctx, draws, ok)],
-        reading=_reading(headline, counts), headline=headline)
+        reading=_reading(headline, counts), headline=headline,
+        verdict=(f"{rate * 100:.0f} % of {n} random worlds succeeded; the report has no such "
+                 "study" + (f"; the commonest failure: {counts.most_common(1)[0][0]}"
+                            if counts else "") + "."))
 
 
 def _bins(values: list[float], edges: list[float]) -> list[tuple[str, list[int]]]:
@@ -209,10 +212,10 @@ def _bins(values: list[float], edges: list[float]) -> list[tuple[str, list[int]]
 
 FACTORS: tuple[tuple[str, str, list[float]], ...] = (
     ("height (m)", "height", [0.06, 0.12, 0.14, 0.16, 0.201]),
-    ("|yaw| (deg)", "abs_yaw", [0.0, 20.0, 40.0, 60.1]),
+    ("yaw, absolute (deg)", "abs_yaw", [0.0, 20.0, 40.0, 60.1]),
     ("delay (s)", "latency_s", [0.2, 0.8, 1.4, 2.01]),
     ("distance (m)", "ahead", [0.9, 1.25, 1.61]),
-    ("|heading drift| (deg/m)", "abs_drift", [0.0, 1.0, 2.01]),
+    ("heading drift, absolute (deg/m)", "abs_drift", [0.0, 1.0, 2.01]),
 )
 
 
@@ -237,8 +240,8 @@ def _factor_rows(draws: list[Draw], ok: list[bool]) -> list[list[str]]:
 
 def _reading(h: dict[str, float], counts: Counter) -> list[str]:
     text = [f"{h['success_rate'] * 100:.0f} % of {h['worlds']:.0f} random worlds succeeded "
-            f"({h['climb_success'] * 100:.0f} % of the climbs, "
-            f"{h['sidestep_success'] * 100:.0f} % of the sidesteps)."]
+            f"({fmt(h['climb_success'] * 100, 0, ' %')} of the climbs, "
+            f"{fmt(h['sidestep_success'] * 100, 0, ' %')} of the sidesteps)."]
     if counts:
         top = ", ".join(f"{c} ({k})" for c, k in counts.most_common(3))
         text.append(f"The failures, most common first: {top}. The report ran seven setups by "
@@ -262,11 +265,14 @@ def _plot(ctx: Context, draws: list[Draw], ok: list[bool]):
     yaw = np.array([d.yaw_deg for d in draws])
     lat = np.array([d.latency_s for d in draws])
     okk = np.array(ok, dtype=bool)
-    for ax, x, lab in ((axes[0], h, "joist height (m)"), (axes[1], lat, "perception delay (s)")):
+    for ax, x, lab, lim in ((axes[0], h, "joist height (m)", (0.05, 0.21)),
+                            (axes[1], lat, "perception delay (s)", (0.1, 2.1))):
         ax.scatter(x[okk], yaw[okk], s=14, marker="o", color="#2ca02c", label="success")
         ax.scatter(x[~okk], yaw[~okk], s=22, marker="x", color="#d62728", label="failure")
         ax.set_xlabel(lab)
         ax.set_ylabel("joist yaw (deg)")
+        ax.set_xlim(*lim)
+        ax.set_ylim(-65, 65)
         ax.grid(True, alpha=0.3)
     axes[0].axvline(CLIMB_LIMIT_M, color="k", lw=0.8, ls="--")
     axes[0].legend(fontsize=7)

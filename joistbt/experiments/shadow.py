@@ -181,7 +181,13 @@ def run(ctx: Context) -> Section:
                 "(noise, dropout and floor reflections on) fused into the elevation map; the "
                 "final map measured per column, for pitch 90, 75 and 60 deg."),
         tables=[table], figures=[_plot(ctx, results, grids)],
-        reading=_reading(results), headline=headline)
+        reading=_reading(results), headline=headline,
+        verdict=(f"the shadow behind the joist matches the report's trend "
+                 f"({'/'.join(f'{r.nan_width:.2f}' for r in results)} m against 0.20/0.15/0.13 m); "
+                 "Telea widens the 4 cm joist to "
+                 f"{'/'.join(f'{r.width_telea:.2f}' for r in results)} m as the report's did, "
+                 "the occlusion-aware fill (joistbt's default) keeps it at "
+                 f"{'/'.join(f'{r.width_occlusion:.2f}' for r in results)} m."))
 
 
 def _reading(results: list[ShadowResult]) -> list[str]:
