@@ -243,7 +243,7 @@ def run(args: argparse.Namespace) -> int:
         if args.gif is not None:
             from joistbt_pybullet.record import Recorder
 
-            recorder = Recorder(backend, every_s=0.25)
+            recorder = Recorder(backend, every_s=0.4)
         result = scripted_climb(backend, approach=args.approach,
                                 on_tick=recorder.poll if recorder else None,
                                 params=climb_params(args.climb_param))
