@@ -230,15 +230,21 @@ class DynamixelBackend:
 
     # --- moves the backend makes itself ---
     def move_to(self, motion: Any, rate_hz: float | None = None) -> None:
-        """Play a motion (``.duration``, ``.joints(t)``) by command/advance; stops on a fault."""
+        """Play a Motion with the locomotion MotionRunner, ticking ``advance``; then settle.
+
+        Raises BackendFault as soon as a fault stops the robot."""
+        from joistbt.locomotion import MotionRunner
+
         rate = rate_hz or self.rate_hz
-        n = max(1, math.ceil(motion.duration * rate))
-        for k in range(1, n + 1):
-            self.command(JointTargets(motion.joints(min(k / rate, motion.duration))))
+        runner = MotionRunner(self, self.robot, rate_hz=rate)
+        runner.submit(motion)
+        while runner.busy:
+            runner.step()
             self.advance(1.0 / rate)
             if self._faults:
                 raise BackendFault(self.faults())
-        self.settle()
+        if not self.settle():
+            raise BackendFault(self.unreached())
 
     def settle(self, timeout: float = 2.0, tolerance: int = 3) -> bool:
         """Tick without new goals until every servo is still (Present Speed 0) within

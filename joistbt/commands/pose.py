@@ -64,14 +64,7 @@ def run(args: argparse.Namespace) -> int:
         dt = 1.0 / args.rate
         if args.drill_hang is not None:
             _drill(backend, motion, dt, args.drill_hang)
-        for k in range(1, max(1, round(motion.duration * args.rate)) + 1):
-            backend.command(JointTargets(motion.joints(min(k * dt, motion.duration))))
-            backend.advance(dt)
-            if backend.faults():
-                raise BackendFault(backend.faults())
-        if not backend.settle():
-            far = backend.unreached()
-            raise BackendFault(far)
+        backend.move_to(motion)  # MotionRunner ticks; a fault raises BackendFault (exit 1)
         if args.pose == "sit":
             backend.torque_off()
     print(f"{args.pose}: reached; {backend.bus.stats.sync_writes} sync writes, "

@@ -239,3 +239,17 @@ def test_camera_requested_but_absent_stops_before_the_bus(virtual_bus, capsys):
     except JoistbtError as exc:
         assert "RealSense" in str(exc) or "realsense" in str(exc)
     assert len(bus.events("rx")) == before  # nothing was sent to the servos
+
+
+def test_a_servo_going_silent_mid_move_is_a_timeout_fault(virtual_bus, capsys):
+    bus = virtual_bus("--fault", "silent:12@1.2")
+    assert main(["pose", "stand", "--port", bus.port, *FAST]) == 1
+    err = capsys.readouterr().err
+    assert ("servo 12 (left_back_tibia): timeout (no valid status packet after 3 tries)"
+            in err)
+    reads_12 = [e for e in bus.events("rx") if e["id"] == 12 and e["inst"] == ct.INST_READ]
+    assert reads_12[-3]["params"] == reads_12[-2]["params"] == reads_12[-1]["params"]
+    bus.settled()
+    last_read = reads_12[-1]["t"]
+    assert [e for e in bus.events("motion") if e["t"] < reads_12[-3]["t"]]  # mid-move
+    assert not [e for e in bus.events("motion") if e["t"] > last_read]
