@@ -245,18 +245,42 @@ def lateral_to_centre(est: Any, half_width: float) -> float:
 
 @register
 class AlignYaw(MoveAction):
-    """Turn in place until the joist lies perpendicular to the heading (within tolerance_deg)."""
+    """Turn in place until the joist lies perpendicular to the heading (within tolerance_deg).
+
+    After each turn it waits for an odometry sample taken after the turn ended, re-reads
+    the compensated estimate and turns again by what is left (the feet slip, so a commanded
+    turn comes out short), at most max_turns times.
+    """
 
     PARAMS = (Param("tolerance_deg", float, 3.0, "accepted |yaw| (deg)", minimum=0.0,
-                    maximum=90.0),)
+                    maximum=90.0),
+              Param("max_turns", int, 4, "turns tried before giving up", minimum=1,
+                    maximum=20))
 
     def plan(self) -> Any:
-        est = self.estimate()
+        self._turns = 0
+        self._ended: float | None = None
+        return self._turn(self.estimate())
+
+    def _turn(self, est: Any) -> Any:
         if abs(est.yaw_deg) <= self.params["tolerance_deg"]:
             self.feedback_message = f"aligned (yaw {est.yaw_deg:.1f} deg)"
             return Status.SUCCESS
-        self.feedback_message = f"turning {est.yaw_deg:.1f} deg"
+        if self._turns >= self.params["max_turns"]:
+            raise PlanRefused(f"yaw still {est.yaw_deg:.1f} deg after {self._turns} turns")
+        self._turns += 1
+        self.feedback_message = f"turning {est.yaw_deg:.1f} deg (turn {self._turns})"
         return self.context.moves.turn(math.radians(est.yaw_deg))
+
+    def finished(self) -> Status:
+        now = self.context.now()
+        if self._ended is None:
+            self._ended = now
+        pose = self.read(keys.POSE)
+        if pose is None or pose.stamp < self._ended + 0.05:
+            return Status.RUNNING  # the odometry of the turn's end is not in yet
+        self._ended = None
+        return self.submit(lambda: self._turn(self.estimate()))
 
 
 class ClimbStage(MoveAction):

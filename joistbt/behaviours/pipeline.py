@@ -17,7 +17,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from joistbt.perception.camera import L515_VFOV_DEG, CameraMount, DepthFrame
+import numpy as np
+
+from joistbt.perception.camera import L515_HFOV_DEG, L515_VFOV_DEG, CameraMount, DepthFrame
 from joistbt.pose import StampedPose
 
 
@@ -101,7 +103,8 @@ class PerceptionPipeline:
 
     ``hold_s``: a frame in which nothing is detected keeps the previous detection (moved
     by odometry) if that detection was captured at most ``hold_s`` earlier; the report's
-    detector also misses the joist in single frames (its Appendix A, frames 3-7).
+    detector also misses the joist in single frames (its Appendix A, frames 3-7). Frames
+    that could not have seen the held joist (it lies outside their view) never drop it.
     A held joist whose near edge has come closer than where the view's lower border meets
     the floor (plus
     ``blind_margin_m``) and lies across the robot's path (|y| <= ``path_half_width_m``) is
@@ -113,7 +116,7 @@ class PerceptionPipeline:
                  max_pair_gap_s: float = 0.2, hold_s: float = 3.0,
                  odometry_history_s: float = 30.0, blind_margin_m: float = 0.08,
                  path_half_width_m: float = 0.35,
-                 vfov_deg: float = L515_VFOV_DEG,
+                 vfov_deg: float = L515_VFOV_DEG, hfov_deg: float = L515_HFOV_DEG,
                  on_frame: Callable[[DepthFrame, Any, Any], None] | None = None) -> None:
         """``on_frame(frame, analysis, pose)`` sees every processed frame with the detector's
         DetectionResult (None when the frame could not be paired) and its odometry pose."""
@@ -125,6 +128,7 @@ class PerceptionPipeline:
         self.blind_margin_m = blind_margin_m
         self.path_half_width_m = path_half_width_m
         self.vfov_deg = vfov_deg
+        self.hfov_deg = hfov_deg
         self.odometry_history_s = odometry_history_s
         self.on_frame = on_frame
         self.stats = PipelineStats()
@@ -193,7 +197,7 @@ class PerceptionPipeline:
                     self.stats.detections_log.append(detection)
                     if not blind:
                         self._held = detection
-                elif (self._held is not None and not blind
+                elif (self._held is not None and self._held_in_view(pose_then)
                       and frame.stamp - self._held.stamp > self.hold_s):
                     self._held = None
             if self.on_frame is not None:
@@ -225,6 +229,26 @@ class PerceptionPipeline:
             return False
         return (ahead < self.view_near_x + self.blind_margin_m
                 and in_corridor(est, self.path_half_width_m))
+
+    def _held_in_view(self, pose: StampedPose) -> bool:
+        """Whether any of the held joist's near edge lies where the frame taken at ``pose``
+        could see it (inside the crop and the camera's footprint on the floor). A frame that
+        could not see it says nothing about it, so only such frames let the hold expire."""
+        if self._held is None:
+            return False
+        from joistbt.perception import compensate
+
+        est = compensate(self._held.estimate, self._held.pose.pose, pose.pose)
+        spec = getattr(self.detector, "spec", None)
+        x_far = spec.x_far if spec is not None else self.mount.x + 1.0
+        half_lateral = spec.lateral / 2.0 if spec is not None else 0.6
+        tan_h = math.tan(math.radians(self.hfov_deg) / 2.0)
+        s = np.linspace(0.0, 1.0, 21)[:, None]
+        pts = np.asarray(est.p0) * (1.0 - s) + np.asarray(est.p1) * s
+        x, y = pts[:, 0], np.abs(pts[:, 1])
+        inside = ((x >= self.view_near_x + 0.03) & (x <= x_far - 0.03)
+                  & (y <= half_lateral - 0.03) & (y <= (x - self.mount.x) * tan_h))
+        return bool(inside.any())
 
     @property
     def view_near_x(self) -> float:

@@ -465,3 +465,29 @@ def test_lateral_to_centre(centre_y, half_length, expected):
 
     est = Est.line(0.5, half_length=half_length, centre_y=centre_y)
     assert lateral_to_centre(est, 0.28) == pytest.approx(expected)
+
+
+def test_align_yaw_turns_again_by_what_is_left_once_odometry_has_caught_up():
+    runner, backend = FakeRunner(dt=0.5), FakeBackend()
+    leaf = AlignYaw(tolerance_deg=3.0)
+    leaf.setup(context=context(runner, backend))
+    put(joist=Est.line(0.3, 74.8), pose=StampedPose(0.0, Pose2D()))
+    leaf.tick_once()
+    for _ in range(3):  # the turn plays (1 s) and ends
+        runner.step()
+        backend.advance(0.5)
+        leaf.tick_once()
+    put(joist=Est.line(0.3, 7.2))  # it came out short; the odometry sample is still old
+    leaf.tick_once()
+    assert len(runner.submitted) == 1 and leaf.status == Status.RUNNING
+    put(pose=StampedPose(backend.t + 0.1, Pose2D(0.0, 0.0, math.radians(67.6))))
+    leaf.tick_once()
+    assert [m.args[0] for m in runner.submitted] == pytest.approx(
+        [math.radians(74.8), math.radians(7.2)])
+    for _ in range(3):
+        runner.step()
+        backend.advance(0.5)
+        leaf.tick_once()
+    put(joist=Est.line(0.3, 1.1), pose=StampedPose(backend.t + 0.1, Pose2D()))
+    leaf.tick_once()
+    assert leaf.status == Status.SUCCESS and len(runner.submitted) == 2

@@ -138,15 +138,19 @@ def test_a_joist_in_the_blind_zone_stays_the_closest_until_forgotten():
     assert pipe.update().joist is None
 
 
-def test_a_joist_beside_the_path_is_not_held_in_the_blind_zone():
-    backend, det = ScriptBackend(speed=0.0), ScriptDetector([edge(0.6, half=0.2, y=0.8), None])
+def test_an_unseeable_joist_beside_the_path_is_held_but_gives_way_to_a_new_one():
+    backend = ScriptBackend(speed=0.0)
+    det = ScriptDetector([edge(0.6, half=0.2, y=0.8), None, edge(1.3)])
     pipe = PerceptionPipeline(backend, det, hold_s=1.0)
     step(backend, pipe, until=1.0)
     backend.capture(0.9)
     assert pipe.update().joist is not None
     step(backend, pipe, until=3.0)
-    backend.capture(2.9)
-    assert pipe.update().joist is None
+    backend.capture(2.9)  # out of every frame's view: a miss says nothing, it is kept
+    assert pipe.update().joist.distance == pytest.approx(0.6)
+    step(backend, pipe, until=4.0)
+    backend.capture(3.9)  # not across the path: a new joist ahead replaces it
+    assert pipe.update().joist.distance == pytest.approx(1.3)
 
 
 @pytest.mark.parametrize(("y", "half", "corridor", "expected"), [
