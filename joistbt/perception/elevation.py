@@ -102,7 +102,7 @@ def grid_from_points(points: np.ndarray, spec: GridSpec) -> ElevationGrid:
     inside = cv2.inRange(q, (1.0, 1.0, 1.0), (rows + hi, cols + hi, 1.0 + hi)).reshape(-1)
     q = q.reshape(-1, 3)
     with np.errstate(invalid="ignore"):
-        rc = q.astype(np.int32)
+        rc = q.astype(np.int32)  # truncation: the cell + 1 for everything inside
     cell = rc[:, 0] * cols
     cell += rc[:, 1]
     cell -= cols + 1

@@ -5,10 +5,11 @@ It diffuses the joist's top into the occlusion shadow behind it, which is why
 the report's Table 2.3 reads a 4 cm joist as 8-13 cm wide. ``fill_occlusion``
 knows where the camera is: it walks each unknown run along the ray from the
 camera's ground projection and fills it from the *lower* side (a min-fill, as
-ANYbotics' perceptive-locomotion filters do): the lower of the first known
-cell beyond the run and the lowest cell seen on the way from the camera. A
-shadow behind a raised edge so takes the floor, not the joist's top, and the
-back edge stays where it is, even when the shadow runs off the grid. Neither
+ANYbotics' perceptive-locomotion filters do): the lower of the two known cells
+that bound the run, or, when nothing beyond it is known, the lowest cell seen
+on the way from the camera. A shadow behind a raised edge so takes the floor,
+not the joist's top, and the back edge stays where it is, even when the shadow
+runs off the grid; a hole in the joist's top takes the top. Neither
 ever assumes that unknown means floor.
 """
 
@@ -109,11 +110,17 @@ def fill_occlusion(grid: ElevationGrid) -> np.ndarray:
     n_steps, n_rays = v.shape
     idx = np.where(known, np.arange(n_steps, dtype=np.int32)[:, None], np.int32(n_steps))
     nxt = np.minimum.accumulate(idx[::-1], axis=0)[::-1]
+    prev = np.maximum.accumulate(np.where(known, idx, np.int32(-1)), axis=0)
     v_pad = np.concatenate([v.ravel(), np.full(n_rays, np.nan, np.float32)])
-    far = v_pad[nxt * n_rays + np.arange(n_rays, dtype=np.int32)[None, :]]
+    ray = np.arange(n_rays, dtype=np.int32)[None, :]
+    far = v_pad[nxt * n_rays + ray]
+    near = np.where(prev >= 0, v_pad[np.maximum(prev, 0) * n_rays + ray], np.float32(np.nan))
     lower[np.isinf(lower)] = np.nan
     with np.errstate(invalid="ignore"):
-        fill = np.fmin(far, lower).ravel()[rays.cell_sample]  # NaN where neither is known
+        # Bounded on both sides: the lower bound (a shadow takes the floor beyond it, a hole
+        # in a joist's top the top). Open beyond: the lowest cell seen on the way out.
+        fill = np.where(np.isnan(far), lower, np.fmin(near, far))
+        fill = fill.ravel()[rays.cell_sample]  # NaN where nothing along the ray is known
     out = np.where(unknown.ravel(), fill, h.ravel()).reshape(h.shape)
     left = np.isnan(out)
     if left.any():

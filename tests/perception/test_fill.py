@@ -76,3 +76,10 @@ def test_cells_beside_the_camera_take_the_first_known_cell_ahead():
     out = fill_occlusion(ElevationGrid(SPEC, h))
     assert not np.isnan(out).any()
     assert out[95, 0] == np.float32(0.02)
+
+
+def test_occlusion_fill_of_a_hole_in_the_top_takes_the_top():
+    h = _joist_grid()
+    h[41:43, 50:55] = np.nan  # sparse rows: no points fell in these top cells
+    out = fill_occlusion(ElevationGrid(SPEC, h))
+    np.testing.assert_array_equal(out[41:43, 50:55], np.float32(0.10))

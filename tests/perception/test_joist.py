@@ -15,6 +15,7 @@ from joistbt.perception import (
     compensate,
     depth_to_points,
 )
+from joistbt.perception.camera import CameraIntrinsics
 from joistbt.perception.scenes import Box, Scene, SensorNoise, render_depth
 from joistbt.pose import Pose2D
 
@@ -61,6 +62,16 @@ def test_detects_a_joist_in_a_noisy_frame(box):
     assert abs(e.distance - box.near_edge_distance()) < 0.02
     assert abs(e.height - box.height) < 0.01
     assert e.width is not None and abs(e.width - box.width) < 0.01
+
+
+def test_detects_at_the_simulator_resolution():
+    box = Box(0.95, -0.05, math.radians(-35.0), 0.10, 0.04)
+    intr = CameraIntrinsics.from_fov(320, 240)  # the PyBullet camera's default
+    e = DET.detect_frame(render_depth(Scene([box]), intrinsics=intr, seed=4))
+    assert e is not None
+    assert abs(e.yaw - box.yaw) < math.radians(2.0)
+    assert abs(e.distance - box.near_edge_distance()) < 0.02
+    assert abs(e.height - box.height) < 0.01
 
 
 def test_telea_fill_loses_the_width():
