@@ -4,6 +4,7 @@ a servo fault halts the tree, Ctrl-C ends INVALID with log and result, bad input
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -15,6 +16,7 @@ from mission_helpers import ATTICS, CROSS_JOIST, ROOT, TRAVERSE, describe, run
 
 from joistbt.servo import OverloadRule
 from joistbt.session import RunSettings, run_mission
+from joistbt.world import load_world
 
 JOISTBT = [sys.executable, "-m", "joistbt"]
 
@@ -25,14 +27,33 @@ def test_attic_traverse_reaches_the_goal(world):
     why = describe(r)
     assert r["status"] == "SUCCESS" and r["outcome"] == "reached_goal", why
     assert r["fell"] is False, why
-    for plan, joist in zip(ATTICS[world], r["joists"], strict=True):
-        assert not joist["touched_by_body"], why
+    joists = load_world(world).joists
+    for plan, joist, truth in zip(ATTICS[world], joists, r["joists"], strict=True):
+        assert not truth["touched_by_body"], why
+        assert truth["crossed"], why  # past its far face, over it or around it
+        passed_at = where_path_passes(joist, r["trajectory"])
         if plan == "climb":
-            assert joist["crossed"], why
-        else:  # a high joist is never climbed: gone around, so never crossed over
-            assert not joist["crossed"], why
+            assert abs(passed_at) < joist.length / 2, why
+        else:  # a high joist is never climbed: the body passed beyond its end, feet clear
+            assert abs(passed_at) > joist.length / 2 + 0.15, why
+            assert truth["shin_contacts"] == 0, why
     assert r["outcomes"].count("climbed") == ATTICS[world].count("climb"), why
     assert r["outcomes"].count("sidestepped") == ATTICS[world].count("around"), why
+
+
+def where_path_passes(joist, trajectory) -> float:
+    """Where along the joist's long axis (m from its centre) the true path crossed its line."""
+    n = (math.cos(joist.yaw), math.sin(joist.yaw))
+    t = (-n[1], n[0])
+    rows = [r for r in trajectory if r[1] is not None]
+    side = [(r[1] - joist.x) * n[0] + (r[2] - joist.y) * n[1] for r in rows]
+    for k in range(1, len(rows)):
+        if side[k - 1] < 0.0 <= side[k]:
+            a = -side[k - 1] / (side[k] - side[k - 1])
+            x = rows[k - 1][1] + a * (rows[k][1] - rows[k - 1][1])
+            y = rows[k - 1][2] + a * (rows[k][2] - rows[k - 1][2])
+            return (x - joist.x) * t[0] + (y - joist.y) * t[1]
+    raise AssertionError("the path never crossed the joist's line")
 
 
 def test_servo_fault_halts_the_tree_and_says_why():
