@@ -120,13 +120,33 @@ class DynamixelBackend:
         self.bus.open()
         try:
             self._startup()
+        except KeyboardInterrupt:
+            self._interrupted_startup()
+            raise
         except BaseException:
-            self._release_port()
+            self.close()
             raise
         self._opened = True
         self.watchdog.start()
         if self.stand_on_open:
-            self.move_to(self._stand_motion())
+            try:
+                self.move_to(self._stand_motion())
+            except KeyboardInterrupt:  # __exit__ does not run when __enter__ raises
+                self.stop_and_sit()
+                self.close()
+                raise
+            except BaseException:
+                self.close()
+                raise
+
+    def _interrupted_startup(self) -> None:
+        """Ctrl-C before the robot stood: nothing carries it yet, so torque off and let go."""
+        with contextlib.suppress(Exception):
+            self.bus.handler.is_using = False
+            self.bus.handler.clearPort()
+        if self._torque:
+            self.torque_off()
+        self.close()
 
     def close(self) -> None:
         """Stop all motion and release the port; the servos keep holding where they are."""
@@ -395,6 +415,7 @@ class DynamixelBackend:
             self._cursor = (self._cursor + 1) % len(self.ids)
             if sid not in self._faulted_ids:
                 self._read_state(sid)
+                self.watchdog.kick()  # the loop is alive, however slow the bus
             if self._faults or time.monotonic() > until:
                 break
         if not self._faults:

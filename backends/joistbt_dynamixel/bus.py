@@ -7,10 +7,12 @@ to ``retries`` times before it is reported as failed.
 
 from __future__ import annotations
 
+import re
 import threading
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError, version
 
 from dynamixel_sdk import (
     COMM_RX_CORRUPT,
@@ -21,10 +23,24 @@ from dynamixel_sdk import (
     PacketHandler,
 )
 
+from joistbt.errors import JoistbtError
 from joistbt_dynamixel import control_table as ct
 from joistbt_dynamixel.port import OpenPort, open_port
 
 StatusHook = Callable[[int, int], None]
+MIN_SDK = (4, 0, 5)  # earlier releases did not clear the input buffer after a timeout
+
+
+def check_sdk_version() -> None:
+    """Refuse a dynamixel_sdk older than 4.0.5 (stale bytes after a timeout poison replies)."""
+    try:
+        text = version("dynamixel-sdk")
+    except PackageNotFoundError:
+        return  # a source checkout of the SDK: nothing to compare
+    parts = tuple(int(p) for p in re.findall(r"\d+", text)[:3])
+    if parts < MIN_SDK:
+        raise JoistbtError(f"dynamixel_sdk {text} is too old: 4.0.5 or newer clears the input "
+                           "buffer after a timeout (pip install -U dynamixel-sdk)")
 
 
 @dataclass(frozen=True)
@@ -73,6 +89,7 @@ class DynamixelBus:
 
     # --- life cycle ---
     def open(self) -> None:
+        check_sdk_version()
         self._port = open_port(self.port_name, self.baud)
 
     def close(self) -> None:

@@ -60,14 +60,17 @@ def test_servo_table_lists_all_18_id_first(virtual_bus, capsys):
 
 
 def test_servo_table_names_missing_and_faulty_ids(virtual_bus, capsys):
-    bus = virtual_bus("--missing", "7,12", "--fault", "low_voltage:9", "--fault", "overload:3")
+    bus = virtual_bus("--missing", "7,12", "--fault", "low_voltage:9", "--fault", "overload:3",
+                      "--fault", "overheating:16")
     assert main(["servos", "--port", bus.port]) == 1
     out = capsys.readouterr().out
     assert re.search(r"^ 7  right_back_coxa .* no answer \(timeout\)$", out, re.M)
     assert re.search(r"^ 9  right_back_femur .* 5\.5 .* input_voltage$", out, re.M)
     assert re.search(r"^ 3  right_front_femur .* overload$", out, re.M)
+    assert re.search(r"^16  left_middle_femur .* 12\.0      80  overheating$", out, re.M)
     assert ("faulty or missing: 3 (right_front_femur): overload; 7 (right_back_coxa): missing; "
-            "9 (right_back_femur): input_voltage; 12 (left_back_tibia): missing") in out
+            "9 (right_back_femur): input_voltage; 12 (left_back_tibia): missing; "
+            "16 (left_middle_femur): overheating") in out
 
 
 def test_wrong_baud_hears_nothing(virtual_bus, capsys):
@@ -82,6 +85,27 @@ def test_wrong_port_is_named(capsys):
     err = capsys.readouterr().err
     assert err.startswith("joistbt servos: error: port /dev/ttyUSB97 does not exist")
     assert "Traceback" not in err
+
+
+def test_a_port_that_is_no_serial_port_is_named(capsys):
+    assert main(["pose", "stand", "--port", "/dev/null"]) == 2
+    assert "port /dev/null cannot be opened" in capsys.readouterr().err
+
+
+def test_the_virtual_bus_command_serves_the_servos_command(tmp_path, capsys):
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.Popen([sys.executable, "-m", "joistbt", "virtual-bus", "--missing", "3",
+                             "--link", str(tmp_path / "ttyDXL")], stdout=subprocess.PIPE,
+                            text=True, env=env)
+    try:
+        assert proc.stdout is not None
+        assert proc.stdout.readline().startswith("/dev/pts/")
+        assert main(["servos", "--port", str(tmp_path / "ttyDXL")]) == 1
+        assert "faulty or missing: 3 (right_front_femur): missing" in capsys.readouterr().out
+    finally:
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=5) == 0
+    assert not (tmp_path / "ttyDXL").exists()
 
 
 def test_busy_port_is_named(virtual_bus, capsys):
