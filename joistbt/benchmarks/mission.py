@@ -38,6 +38,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mission", default="trees/cross_joist.yaml", help="mission file")
     p.add_argument("--faults", action="store_true",
                    help="also run each with 30 %% frame drop, 2 s latency, 2 %% odometry drift")
+    p.add_argument("--attics", action="store_true",
+                   help="also run the attic worlds with trees/traverse_attic.yaml")
     p.add_argument("--out", type=Path, default=Path("out/bench-mission"),
                    help="where the result JSON of each run goes")
     p.add_argument("--docs", type=Path, metavar="MD",
@@ -87,16 +89,30 @@ def run(args: argparse.Namespace) -> int:
                   f"{result['perception']['detect_wall_s']:9.2f}"
                   f"{result.get('planning_wall_s', 0.0):8.2f}"
                   f"{timing.get('physics', float('nan')):10.2f}", flush=True)
-    walls = [r["wall_time_s"] for _, r in rows]
-    ratios = [r["sim_time_s"] / r["wall_time_s"] for _, r in rows]
-    tick_ms = [r["tick_overhead_ms"] for _, r in rows]
+    attic_rows: list[tuple[str, dict[str, Any]]] = []
+    if args.attics:
+        from joistbt.world import builtin_worlds
+
+        for world in [w for w in builtin_worlds() if w.startswith("attic-")]:
+            settings = _settings(world, "trees/traverse_attic.yaml", args.out, "")
+            result = run_mission(settings).result
+            attic_rows.append((world, result))
+            sim, wall = result["sim_time_s"], result["wall_time_s"]
+            print(f"{world:<16}{'no':<8}{result['outcome']:<13}{result['status']:<9}{sim:7.1f}"
+                  f"{wall:8.1f}{sim / wall:9.1f}{result['ticks']:7d}"
+                  f"{result['tick_overhead_ms']:9.3f}", flush=True)
+    rows_all = rows + attic_rows
+    walls = [r["wall_time_s"] for _, r in rows_all]
+    ratios = [r["sim_time_s"] / r["wall_time_s"] for _, r in rows_all]
+    tick_ms = [r["tick_overhead_ms"] for _, r in rows_all]
     print(f"wall time per run: median {statistics.median(walls):.1f} s, max {max(walls):.1f} s "
           f"(goal < 10 s); sim/wall median {statistics.median(ratios):.1f}x, "
           f"min {min(ratios):.1f}x (goal >= 10x); tree tick overhead median "
           f"{statistics.median(tick_ms):.3f} ms")
     if args.docs:
-        write_results_page(args.docs, rows, " ".join(["joistbt bench mission", *(
-            ["--faults"] if args.faults else []), "--docs", str(args.docs)]))
+        flags = [*(["--faults"] if args.faults else []), *(["--attics"] if args.attics else [])]
+        write_results_page(args.docs, rows, " ".join(["joistbt bench mission", *flags, "--docs",
+                                                      str(args.docs)]), attic_rows)
         print(f"wrote {args.docs}")
     return 0
 
@@ -133,7 +149,8 @@ def _truth_words(result: dict[str, Any]) -> str:
     return ", ".join(words)
 
 
-def write_results_page(path: Path, rows: list[tuple[str, dict[str, Any]]], command: str) -> None:
+def write_results_page(path: Path, rows: list[tuple[str, dict[str, Any]]], command: str,
+                       attic_rows: list[tuple[str, dict[str, Any]]] | None = None) -> None:
     img_dir = path.parent / "img" / "results"
     img_dir.mkdir(parents=True, exist_ok=True)
     lines = ["# Results: the report's Experiment 4 as simulated missions", "",
@@ -181,11 +198,28 @@ def write_results_page(path: Path, rows: list[tuple[str, dict[str, Any]]], comma
                 lines.append(f"| {e['t']:.1f} | {e['distance']:.3f} | "
                              f"{e['truth']['distance']:.3f} | "
                              f"{e['distance'] - e['truth']['distance']:+.3f} |")
+    if attic_rows:
+        lines += ["", "## Attic traverses (trees/traverse_attic.yaml)", "",
+                  "Several joists of mixed heights and yaws before a goal line: climb the low "
+                  "ones, go around the high ones. Ground truth per joist in world-file order.", "",
+                  "| world | status / outcome | what the tree did | joists (truth) | sim s "
+                  "| wall s |",
+                  "|---|---|---|---|---|---|"]
+        for name, r in attic_rows:
+            joists = "; ".join(
+                f"{j['index']}: {'past' if j['crossed'] else 'not past'}, "
+                f"{'TOUCHED' if j['touched_by_body'] else 'body clear'}, {j['shin_contacts']} shin"
+                for j in r["joists"])
+            lines.append(f"| {name} | {r['status']} / {r['outcome']} | "
+                         f"{', '.join(r.get('outcomes', [])) or '-'} | {joists} | "
+                         f"{r['sim_time_s']:.1f} | {r['wall_time_s']:.1f} |")
+        failing = [(n, r) for n, r in attic_rows if r["status"] != "SUCCESS"]
+        lines += [f"- {n}: {r['reason']}" for n, r in failing]
     lines += ["", "## Figures", "",
               "Per run: left, the path seen from above (ground truth solid, odometry dashed, "
               "joists as boxes, each estimate's near edge drawn where the robot believed it); "
               "right, estimated and true distance to the near face over time.", ""]
-    for name, r in rows:
+    for name, r in rows + (attic_rows or []):
         png = img_dir / f"{name}.png"
         plot_run(r, png, title=name)
         lines.append(f"![{name}](img/results/{png.name})")
