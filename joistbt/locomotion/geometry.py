@@ -113,6 +113,17 @@ class BodySpec:
 
 
 @dataclass(frozen=True)
+class CollisionSpec:
+    """Collision sizes of the legs (m), shared by the simulator's URDF and the climb planner's
+    clearance checks: the foot is a sphere resting on the IK foot point (its bottom), the
+    tibia a cylinder and the femur a bar, each measured from its centre line."""
+
+    foot_radius: float = 0.010
+    tibia_radius: float = 0.010
+    femur_radius: float = 0.017
+
+
+@dataclass(frozen=True)
 class StanceSpec:
     """The nominal standing pose: body height above the floor (m), horizontal distance from
     each coxa joint to its foot along the mount yaw (m), and the sitting body height and foot
@@ -139,6 +150,7 @@ class RobotModel:
     servos: dict[str, ServoChannel]
     body: BodySpec = BodySpec()
     stance: StanceSpec = StanceSpec()
+    collision: CollisionSpec = CollisionSpec()
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -219,7 +231,7 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
                            f"(built-in: {', '.join(builtin_robots())})")
     root = load(path)
     r = _Reader()
-    optional = ("body", "stance")
+    optional = ("body", "stance", "collision")
     top = r.mapping(root, "robot", ("name", "segments", "max_body_height", "legs",
                                     "limits_deg", "servo", "servos", *optional), root.mark,
                     optional=optional)
@@ -227,6 +239,7 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
         raise SourceError(r.problems)
     body = _optional_spec(r, top, "body", BodySpec)
     stance = _optional_spec(r, top, "stance", StanceSpec)
+    collision = _optional_spec(r, top, "collision", CollisionSpec)
     seg = r.mapping(top.get("segments"), "segments", JOINT_KINDS, top.mark)
     lengths = {k: r.number(seg, k, "segments", positive=True) for k in JOINT_KINDS} if seg else {}
     legs_node = r.mapping(top.get("legs"), "legs", LEG_NAMES, top.mark)
@@ -288,6 +301,7 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
         name=str(top.plain()["name"]), coxa=lengths["coxa"], femur=lengths["femur"],
         tibia=lengths["tibia"], max_body_height=r.number(top, "max_body_height", "robot", True),
         legs=tuple(legs), limits=limits, servo=spec, servos=servos, body=body, stance=stance,
+        collision=collision,
     )
 
 

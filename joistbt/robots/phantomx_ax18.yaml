@@ -4,7 +4,10 @@
 # ROBOTIS AX-18A e-manual (servo facts); Interbotix hexapod ID map (servo wiring).
 name: phantomx-ax18
 segments: {coxa: 0.052, femur: 0.082, tibia: 0.142}
-max_body_height: 0.150
+# Highest body the climb may use. The stock robot walks with the body up to about 0.15 m; the
+# legs reach 0.18 m (femur ~20 deg below horizontal, feet 0.10-0.13 m out) and this carries
+# the 0.04 m body 0.015 m over joists up to 0.145 m (the report climbs below 0.14 m).
+max_body_height: 0.180
 # Coxa joints on the body, from the body centre: x ahead, y left, yaw of the leg's outward axis.
 legs:
   left_front:   {x:  0.120, y:  0.060, yaw_deg:   45}
@@ -59,3 +62,7 @@ body: {length: 0.26, width: 0.14, thickness: 0.04, mass_kg: 1.20,
 # report's 0.35 m; each foot 0.13 m out from its coxa joint along the mount yaw. Sitting: the
 # body 0.035 m up (its bottom 0.015 m off the floor), feet 0.19 m out (femurs raised ~55 deg).
 stance: {height: 0.15, foot_radius: 0.13, sit_height: 0.035, sit_radius: 0.19}
+# Collision sizes (m) for the simulator's URDF and the climb planner's clearances: the foot a
+# sphere whose bottom is the IK foot point, the tibia a cylinder, the femur a bar (0.030 m high,
+# 0.024 m wide: 0.017 m covers its side view at any leg yaw), from each centre line.
+collision: {foot_radius: 0.010, tibia_radius: 0.010, femur_radius: 0.017}
