@@ -21,9 +21,11 @@ _EPS = 1e-9
 class KinematicsError(JoistbtError):
     """A foot target no leg pose reaches, or that needs a joint past its limit."""
 
-    def __init__(self, leg: str, joint: str, message: str) -> None:
+    def __init__(self, leg: str, joint: str, message: str, sample: int = 0) -> None:
         self.leg = leg
         self.joint = joint
+        self.detail = message
+        self.sample = sample
         super().__init__(f"{leg} {joint}: {message}")
 
 
@@ -70,45 +72,51 @@ def leg_fk(robot: RobotModel, q: np.ndarray) -> np.ndarray:
     return np.stack([r * np.cos(q0), r * np.sin(q0), z], axis=-1)
 
 
-def _check_limits(robot: RobotModel, leg: str, q: np.ndarray) -> None:
-    for k, kind in enumerate(JOINT_KINDS):
-        lo, hi = robot.limits[kind]
-        bad = (q[..., k] < lo - 1e-9) | (q[..., k] > hi + 1e-9)
-        if np.any(bad):
-            v = float(np.asarray(q[..., k])[bad].flat[0])
-            raise KinematicsError(
-                leg, kind, f"needs {math.degrees(v):.1f} deg, past its limit "
-                f"[{math.degrees(lo):.0f}, {math.degrees(hi):.0f}] deg")
+def _first(mask: np.ndarray) -> int:
+    """Flat index of the first True in ``mask`` (a sample index for (N,) targets)."""
+    return int(np.flatnonzero(np.asarray(mask).ravel())[0])
 
 
 def leg_ik(robot: RobotModel, foot: np.ndarray, leg: str = "leg") -> np.ndarray:
     """Joint angles (coxa, femur, tibia) putting the foot at ``foot`` in the leg frame.
 
     ``foot`` has shape (..., 3); the knee-up solution is returned. Raises
-    KinematicsError naming ``leg`` and the joint when out of reach or past a limit.
+    KinematicsError naming ``leg`` and the joint when out of reach or past a limit; its
+    ``sample`` is the flat index of the first failing target.
     """
     p = np.asarray(foot, dtype=float)
     x, y, z = p[..., 0], p[..., 1], p[..., 2]
     r = np.hypot(x, y)
+    flat = p.reshape(-1, 3)
     if np.any(r < _EPS):
-        raise KinematicsError(leg, "coxa", "foot target on the coxa axis (no defined yaw)")
+        k = _first(r < _EPS)
+        raise KinematicsError(leg, "coxa", "foot target on the coxa axis (no defined yaw)", k)
     q0 = np.arctan2(y, x)
     u = r - robot.coxa
     d2 = u * u + z * z
     f, t = robot.femur, robot.tibia
     c = (d2 - f * f - t * t) / (2.0 * f * t)
-    if np.any(c > 1.0 + 1e-12) or np.any(c < -1.0 - 1e-12):
-        bad = (c > 1.0 + 1e-12) | (c < -1.0 - 1e-12)
-        d = float(np.sqrt(np.asarray(d2)[bad].flat[0]))
-        pt = np.asarray(p)[bad][0] if p.ndim > 1 else p
+    bad = (c > 1.0 + 1e-12) | (c < -1.0 - 1e-12)
+    if np.any(bad):
+        k = _first(bad)
+        d = float(np.sqrt(np.ravel(d2)[k]))
+        pt = flat[k]
         raise KinematicsError(
             leg, "tibia", f"foot target ({pt[0]:.3f}, {pt[1]:.3f}, {pt[2]:.3f}) m is out of reach: "
-            f"{d:.3f} m from the femur joint, reach is {abs(f - t):.3f}..{f + t:.3f} m")
+            f"{d:.3f} m from the femur joint, reach is {abs(f - t):.3f}..{f + t:.3f} m", k)
     theta2 = -np.arccos(np.clip(c, -1.0, 1.0))  # knee up: the tibia bends down from the femur
     q1 = np.arctan2(z, u) - np.arctan2(t * np.sin(theta2), f + t * np.cos(theta2))
     q2 = theta2 + math.pi / 2.0
     q = np.stack([q0, q1, q2], axis=-1)
-    _check_limits(robot, leg, q)
+    for j, kind in enumerate(JOINT_KINDS):
+        lo, hi = robot.limits[kind]
+        out = (q[..., j] < lo - 1e-9) | (q[..., j] > hi + 1e-9)
+        if np.any(out):
+            k = _first(out)
+            v = float(np.ravel(q[..., j])[k])
+            raise KinematicsError(
+                leg, kind, f"needs {math.degrees(v):.1f} deg, past its limit "
+                f"[{math.degrees(lo):.0f}, {math.degrees(hi):.0f}] deg", k)
     return q
 
 

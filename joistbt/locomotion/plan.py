@@ -134,35 +134,40 @@ class Planner:
         self.body = b[-1].copy()
         self.feet = f[-1].copy()
 
-    def build(self) -> Motion:
-        """Solve IK on every sample and return the Motion; KinematicsError names when and where."""
-        times = np.concatenate(self._t)
-        body = np.concatenate(self._b)
-        feet = np.concatenate(self._f)
-        parts = []
-        offset = 0
-        for q, bk in zip(self._q, self._b, strict=True):
-            n = len(bk)
-            if q is None:
-                sl = slice(offset, offset + n)
-                link = feet_to_link(body[sl], feet[sl])
+    def last_joints(self) -> np.ndarray:
+        """The joint vector (18,) of the last sample (solving the last phase if needed)."""
+        if self._q[-1] is None:
+            self._q[-1] = joints_for_feet_in_body(
+                self.robot, feet_to_link(self._b[-1], self._f[-1]))
+        return self._q[-1][-1].copy()
+
+    def checkpoint(self) -> tuple:
+        """A mark to ``rollback`` to, or to ``build(since=mark)`` a trial of what follows."""
+        return (len(self._t), self._n, self.time, self.body.copy(), self.feet.copy())
+
+    def rollback(self, mark: tuple) -> None:
+        """Forget every phase added after ``mark``."""
+        k, self._n, self.time, body, feet = mark
+        for lst in (self._t, self._b, self._f, self._c, self._s, self._q):
+            del lst[k:]
+        self.body, self.feet = body.copy(), feet.copy()
+
+    def build(self, since: tuple | None = None) -> Motion:
+        """Solve IK on every sample and return the Motion; KinematicsError names when and where.
+
+        With ``since`` (a checkpoint), only the phases added after it (a trial to check)."""
+        first = 0 if since is None else since[0]
+        for k in range(first, len(self._q)):
+            if self._q[k] is None:
+                link = feet_to_link(self._b[k], self._f[k])
                 try:
-                    q = joints_for_feet_in_body(self.robot, link)
+                    self._q[k] = joints_for_feet_in_body(self.robot, link)
                 except KinematicsError as exc:
-                    bad = _first_bad(self.robot, link)
+                    i = min(exc.sample, len(self._t[k]) - 1)
                     raise KinematicsError(
-                        exc.leg, exc.joint, f"{exc.args[0].split(': ', 1)[1]} "
-                        f"(in '{self.name}' at t={times[offset + bad]:.2f} s)") from None
-            parts.append(q)
-            offset += n
-        return Motion(self.name, times, np.concatenate(parts), body, feet,
-                      np.concatenate(self._c), np.concatenate(self._s), self.robot)
-
-
-def _first_bad(robot: RobotModel, link: np.ndarray) -> int:
-    for i in range(len(link)):
-        try:
-            joints_for_feet_in_body(robot, link[i])
-        except KinematicsError:
-            return i
-    return 0
+                        exc.leg, exc.joint, f"{exc.detail} (in '{self.name}' at "
+                        f"t={self._t[k][i]:.2f} s)", exc.sample) from None
+        sl = slice(first, None)
+        return Motion(self.name, np.concatenate(self._t[sl]), np.concatenate(self._q[sl]),
+                      np.concatenate(self._b[sl]), np.concatenate(self._f[sl]),
+                      np.concatenate(self._c[sl]), np.concatenate(self._s[sl]), self.robot)

@@ -1,0 +1,117 @@
+"""Geometric clearance between the robot and a joist, checked on sampled trajectories.
+
+The robot has aligned its heading with the joist's normal and the joist is longer
+than the robot is wide (0.83 m against about 0.5 m), so the check is exact in the
+side view: the joist is the rectangle [near, far] x [0, height] in the x-z plane of
+the plan frame, and every leg segment, foot and the body box are projected on it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Box2D:
+    """An axis-aligned rectangle in the side view (x forward, z up), m."""
+
+    x0: float
+    x1: float
+    z0: float
+    z1: float
+
+
+def point_box_distance(box: Box2D, p: np.ndarray) -> np.ndarray:
+    """Distance from points (..., 2) = (x, z) to the box (0 inside)."""
+    dx = np.maximum(np.maximum(box.x0 - p[..., 0], p[..., 0] - box.x1), 0.0)
+    dz = np.maximum(np.maximum(box.z0 - p[..., 1], p[..., 1] - box.z1), 0.0)
+    return np.hypot(dx, dz)
+
+
+def segment_box_distance(box: Box2D, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from segments a-b (..., 2) to the box: 0 when they touch or cross it."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    # sample-free exact: min over the segment's end points and the box corners projected on it,
+    # and 0 if the segment crosses the box (Liang-Barsky clip).
+    d = np.minimum(point_box_distance(box, a), point_box_distance(box, b))
+    corners = np.array([[box.x0, box.z0], [box.x0, box.z1], [box.x1, box.z0], [box.x1, box.z1]])
+    ab = b - a
+    len2 = np.maximum((ab * ab).sum(axis=-1), 1e-18)
+    for c in corners:
+        t = np.clip(((c - a) * ab).sum(axis=-1) / len2, 0.0, 1.0)
+        near = a + t[..., None] * ab
+        d = np.minimum(d, np.hypot(near[..., 0] - c[0], near[..., 1] - c[1]))
+    crosses = _clips(box, a, ab)
+    return np.where(crosses, 0.0, d)
+
+
+def _clips(box: Box2D, a: np.ndarray, ab: np.ndarray) -> np.ndarray:
+    """True where the segment a + t ab, t in [0, 1], meets the box (Liang-Barsky)."""
+    t0 = np.zeros(a.shape[:-1])
+    t1 = np.ones(a.shape[:-1])
+    ok = np.ones(a.shape[:-1], dtype=bool)
+    for k, (lo, hi) in enumerate(((box.x0, box.x1), (box.z0, box.z1))):
+        d = ab[..., k]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ta = (lo - a[..., k]) / d
+            tb = (hi - a[..., k]) / d
+        parallel = np.abs(d) < 1e-15
+        inside = (a[..., k] >= lo) & (a[..., k] <= hi)
+        ok &= ~parallel | inside
+        tmin = np.where(parallel, -np.inf, np.minimum(ta, tb))
+        tmax = np.where(parallel, np.inf, np.maximum(ta, tb))
+        t0 = np.maximum(t0, tmin)
+        t1 = np.minimum(t1, tmax)
+    return ok & (t0 <= t1)
+
+
+def box_box_distance(a: Box2D, b: Box2D) -> float:
+    """Distance between two rectangles (0 when they overlap)."""
+    dx = max(a.x0 - b.x1, b.x0 - a.x1, 0.0)
+    dz = max(a.z0 - b.z1, b.z0 - a.z1, 0.0)
+    return float(np.hypot(dx, dz))
+
+
+def body_outline(length: float, thickness: float, body: np.ndarray) -> np.ndarray:
+    """Side-view corners (4, 2) of the body box at body pose (x, y, z, roll, pitch, yaw)."""
+    x, z, pitch = body[0], body[2], body[4]
+    c, s = np.cos(pitch), np.sin(pitch)
+    hl, ht = length / 2.0, thickness / 2.0
+    local = np.array([[-hl, -ht], [hl, -ht], [hl, ht], [-hl, ht]])
+    # pitch rotates +x toward -z: x' = c x + s z, z' = -s x + c z
+    return np.column_stack([x + c * local[:, 0] + s * local[:, 1],
+                            z - s * local[:, 0] + c * local[:, 1]])
+
+
+def body_box_distances(robot, box: Box2D, body: np.ndarray) -> np.ndarray:
+    """Side-view distance (N,) from the body box at poses (N, 6) to the joist box."""
+    length, thick = robot.body.length, robot.body.thickness
+    x, z, pitch = body[:, 0], body[:, 2], body[:, 4]
+    c, s = np.cos(pitch), np.sin(pitch)
+    hl, ht = length / 2.0, thick / 2.0
+    local = np.array([[-hl, -ht], [hl, -ht], [hl, ht], [-hl, ht]])
+    cx = x[:, None] + c[:, None] * local[:, 0] + s[:, None] * local[:, 1]
+    cz = z[:, None] - s[:, None] * local[:, 0] + c[:, None] * local[:, 1]
+    corners = np.stack([cx, cz], axis=-1)  # (N, 4, 2)
+    d = segment_box_distance(box, corners, np.roll(corners, -1, axis=1)).min(axis=1)
+    # the joist box wholly inside the body outline also counts as touching
+    centre = np.array([(box.x0 + box.x1) / 2, (box.z0 + box.z1) / 2])
+    edge = np.roll(corners, -1, axis=1) - corners
+    rel = centre - corners
+    inside = np.all(edge[..., 0] * rel[..., 1] - edge[..., 1] * rel[..., 0] >= 0, axis=1)
+    return np.where(inside, 0.0, d)
+
+
+def outline_box_distance(box: Box2D, outline: np.ndarray) -> float:
+    """Distance from a closed convex outline (K, 2) to the box (0 if they touch or overlap)."""
+    a = outline
+    b = np.roll(outline, -1, axis=0)
+    d = float(segment_box_distance(box, a, b).min())
+    cx, cz = (box.x0 + box.x1) / 2, (box.z0 + box.z1) / 2
+    # the box inside the outline also counts as overlap
+    inside = all(((b[i] - a[i])[0] * (cz - a[i][1]) - (b[i] - a[i])[1] * (cx - a[i][0])) >= 0
+                 for i in range(len(a)))
+    return 0.0 if inside else d

@@ -1,0 +1,530 @@
+"""Climbing over a joist in three stages (the report's Figure 2.12): front, middle, back legs.
+
+Each stage is a slow crawl (one foot in the air at a time, five carrying the body):
+the body rises high enough for its belly to clear the joist, moves forward in small
+increments, and after each increment the legs step back to front. A leg whose ideal
+foothold lies past the joist crosses it on a swing that rises above the joist top and
+lands beyond the far face; a leg not yet allowed to cross waits just before the near
+face. Every trial step is solved by IK and checked on its samples before it is kept:
+the swinging foot clears the joist box by ``clearance``, every femur and tibia by
+``leg_clearance``, the body box by ``body_clearance``, and the centre of mass stays
+``stability_margin`` inside the standing feet (the body leans first when it would not).
+
+Frames: each stage's ``joist.distance`` is measured at the stage's start from the
+base_footprint origin to the near face along +X (the robot has aligned its yaw).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from joistbt.errors import JoistbtError
+from joistbt.locomotion.clearance import (
+    Box2D,
+    body_box_distances,
+    point_box_distance,
+    segment_box_distance,
+)
+from joistbt.locomotion.geometry import LEG_NAMES, RobotModel
+from joistbt.locomotion.ik import KinematicsError
+from joistbt.locomotion.motion import Motion
+from joistbt.locomotion.plan import Planner
+from joistbt.locomotion.stability import (
+    centre_of_mass,
+    convex_hull,
+    leg_points_in_plan,
+    margins,
+    polygon_margin,
+)
+from joistbt.locomotion.stance import infer_stance, resolve_start, stand_feet
+from joistbt.locomotion.statics import static_torques
+
+_L = {name: k for k, name in enumerate(LEG_NAMES)}
+FRONT = (_L["left_front"], _L["right_front"])
+MIDDLE = (_L["left_middle"], _L["right_middle"])
+BACK = (_L["left_back"], _L["right_back"])
+STEP_ORDER = (_L["right_back"], _L["left_back"], _L["right_middle"], _L["left_middle"],
+              _L["right_front"], _L["left_front"])
+STAGES = ("front", "middle", "back")
+
+
+class ClimbRefused(JoistbtError):
+    """The joist cannot be climbed from here: ``reason`` says why (too high, out of range...)."""
+
+    exit_code = 1
+
+    def __init__(self, stage: str, reason: str) -> None:
+        self.stage = stage
+        self.reason = reason
+        super().__init__(f"climb {stage}: {reason}")
+
+
+@dataclass(frozen=True)
+class JoistGeometry:
+    """A joist ahead: ``distance`` from base_footprint to its near face along +X, its
+    ``height`` (top above the floor) and ``width`` (near to far face), all in m."""
+
+    distance: float
+    height: float
+    width: float = 0.04
+
+    @property
+    def far(self) -> float:
+        return self.distance + self.width
+
+
+@dataclass(frozen=True)
+class ClimbParams:
+    """Margins (m), speeds and step sizes of the climb; tune here, not in the planner."""
+
+    clearance: float = 0.02  # swinging foot to the joist box
+    leg_clearance: float = 0.01  # every femur and tibia segment to the joist box
+    body_clearance: float = 0.015  # body box to the joist box
+    stability_margin: float = 0.02  # CoM inside the standing feet's polygon
+    behind_margin: float = 0.035  # a foot waiting before the joist: centre this far from it
+    land_margin: float = 0.035  # a foot landing past the joist: centre this far from it
+    apex: float = 0.02  # a crossing swing rises this much above top + clearance
+    floor_lift: float = 0.03  # foot lift of a step on the floor
+    min_body_height: float = 0.12  # body height while climbing, at least
+    advance: float = 0.05  # body travel per crawl cycle
+    step_threshold: float = 0.025  # a foot this close to its ideal foothold does not step
+    cross_time: float = 1.2  # s of a swing over the joist
+    step_time: float = 0.6  # s of a step on the floor
+    body_speed: float = 0.04  # m/s mean of body moves during the climb
+    lean_extra: float = 0.008  # lean this much further than the margin strictly needs
+    max_cycles: int = 14  # crawl cycles per stage before giving up
+    max_start_distance: float = 0.45  # climb_front refuses a joist farther than this
+    cross_out: tuple[float, ...] = (0.0, 0.03, 0.05, 0.07)  # sideways arcs tried over the top
+    cross_pitch: tuple[float, ...] = (0.12, 0.22)  # rad of hip-raising pitch tried
+    max_static_torque: float = 0.9  # N m: estimated static servo load allowed (half of stall)
+
+
+def climb_body_height(robot: RobotModel, joist: JoistGeometry, params: ClimbParams) -> float:
+    """Body height that carries the body box ``body_clearance`` over the joist top."""
+    return max(params.min_body_height,
+               joist.height + robot.body.thickness / 2.0 + params.body_clearance)
+
+
+def _check_joist(robot: RobotModel, stage: str, joist: JoistGeometry,
+                 params: ClimbParams) -> float:
+    if not (joist.height > 0 and joist.width > 0):
+        raise ClimbRefused(stage, f"joist height and width must be positive, found height "
+                           f"{joist.height:.3f} m, width {joist.width:.3f} m")
+    h = climb_body_height(robot, joist, params)
+    if h > robot.max_body_height + 1e-9:
+        raise ClimbRefused(
+            stage, f"joist too high: {joist.height:.3f} m needs the body at {h:.3f} m to clear "
+            f"it by {params.body_clearance:.3f} m, above the robot's maximum body height "
+            f"{robot.max_body_height:.3f} m (highest climbable: "
+            f"{robot.max_body_height - robot.body.thickness / 2 - params.body_clearance:.3f} m)")
+    return h
+
+
+class _Crawl:
+    """The climb planner's state: a Planner, the joist box and the rules for footholds."""
+
+    def __init__(self, robot: RobotModel, stage: str, joist: JoistGeometry,
+                 start: np.ndarray | None, params: ClimbParams) -> None:
+        self.robot = robot
+        self.stage = stage
+        self.joist = joist
+        self.p = params
+        self.height = _check_joist(robot, stage, joist, params)
+        q0 = resolve_start(robot, start)
+        body, feet, _ = infer_stance(robot, q0)
+        self.plan = Planner(robot, f"climb_{stage}", body, feet, start_joints=q0)
+        self.box = Box2D(joist.distance, joist.far, 0.0, joist.height)
+        self.nominal = stand_feet(robot)
+        self.wait_x = joist.distance - params.behind_margin  # furthest foothold before it
+        self.land_x = joist.far + params.land_margin  # nearest foothold past it
+
+    # --- queries -------------------------------------------------------------------------
+    def beyond(self, leg: int) -> bool:
+        return bool(self.plan.feet[leg][0] > self.joist.far)
+
+    def refuse(self, reason: str) -> ClimbRefused:
+        return ClimbRefused(self.stage, reason)
+
+    def violation(self, m: Motion) -> str | None:
+        """What a trial breaks (clearance, stability, torque), or None when it is acceptable."""
+        return check_sample_set(self.robot, m, self.box, self.p)
+
+    def attempt(self, build) -> str | None:
+        """Add phases with ``build()``; keep them if IK and checks pass, else roll back and
+        return the reason."""
+        mark = self.plan.checkpoint()
+        try:
+            build()
+            reason = self.violation(self.plan.build(since=mark))
+        except KinematicsError as exc:
+            reason = str(exc)
+        if reason is not None:
+            self.plan.rollback(mark)
+        return reason
+
+    # --- moves ---------------------------------------------------------------------------
+    def body_to(self, x: float, y: float = 0.0, h: float | None = None,
+                pitch: float = 0.0) -> str | None:
+        """Move the body (all feet down) to (x, y), height ``h`` (None keeps it), ``pitch``."""
+        b = self.plan.body
+        target = np.array([x, y, b[2] if h is None else h, 0.0, pitch, 0.0])
+        dist = float(np.linalg.norm(target[:3] - b[:3]))
+        tilt = float(np.max(np.abs(b[3:] - target[3:])))
+        if dist < 1e-6 and tilt < 1e-9:
+            return None
+        duration = max(0.3, 1.875 * max(dist / self.p.body_speed, tilt / 0.25))
+        return self.attempt(lambda: self.plan.move(duration, body=target))
+
+    def lean_for(self, leg: int) -> str | None:
+        """Shift the body so the CoM is ``stability_margin`` (+ lean_extra) inside the other
+        five feet before ``leg`` lifts; nothing if it already is."""
+        feet = self.plan.feet
+        others = np.array([j for j in range(6) if j != leg])
+        hull = convex_hull(feet[others, :2])
+        need = self.p.stability_margin + self.p.lean_extra
+        q = self.plan.last_joints()[None]
+        body = self.plan.body
+        com = centre_of_mass(self.robot, body[None], q)[0, :2]
+        if polygon_margin(hull, com) >= need:
+            return None
+        centre = hull.mean(axis=0)
+        offset = com - body[:2]
+        for frac in np.linspace(0.1, 1.0, 10):
+            xy = body[:2] + frac * (centre - com)
+            if polygon_margin(hull, xy + offset) >= need:
+                return self.body_to(float(xy[0]), float(xy[1]), pitch=float(body[4]))
+        return f"cannot lean far enough to lift {LEG_NAMES[leg]}"
+
+    def step(self, leg: int, target: np.ndarray, cross: bool) -> str | None:
+        """Lean if needed, then move ``leg``'s foot to ``target`` (x, y) on the floor.
+
+        A crossing swing tries wider arcs (the foot out sideways over the joist, where the
+        leg reaches the height with its femur inside its limits), then body postures that
+        lift the crossing leg's hip: higher, and pitched (nose up for a front leg, tail up
+        for a back leg), as the report's robot leans while a pair of legs is in the air."""
+        goal = np.array([target[0], target[1], 0.0])
+        if not cross:
+            return self._swing(leg, [self._floor_path(leg, goal)], self.p.step_time)
+        first = None
+        sign = -1.0 if leg in FRONT else 1.0 if leg in BACK else 0.0
+        for height, pitch in self._postures(sign):
+            mark = self.plan.checkpoint()
+            b = self.plan.body
+            if abs(height - b[2]) > 1e-9 or abs(pitch - b[4]) > 1e-9:
+                reason = self.body_to(b[0], b[1], height, pitch)
+                if reason is not None:
+                    first = first or f"posture {height:.3f} m, pitch {pitch:+.2f} rad: {reason}"
+                    continue
+            reason = self._swing(leg, [self._cross_path(leg, goal, out)
+                                       for out in self.p.cross_out], self.p.cross_time)
+            if reason is None:
+                return None
+            self.plan.rollback(mark)
+            first = first or reason
+        return first
+
+    def _postures(self, sign: float) -> list[tuple[float, float]]:
+        top = self.robot.max_body_height
+        out = [(self.height, 0.0)]
+        if top > self.height + 1e-9:
+            out.append((top, 0.0))
+        if sign:
+            out += [(h, sign * a) for a in self.p.cross_pitch for h in dict.fromkeys(
+                (self.height, top))]
+        return out
+
+    def _swing(self, leg: int, paths: list[list[np.ndarray]], duration: float) -> str | None:
+        mark = self.plan.checkpoint()
+        reason = self.lean_for(leg)
+        if reason is not None:
+            return reason
+        first = None
+        for path in paths:
+            reason = self.attempt(lambda path=path: self.plan.move(duration, swings={leg: path}))
+            if reason is None:
+                return None
+            first = first or reason
+        self.plan.rollback(mark)
+        return first
+
+    def _floor_path(self, leg: int, goal: np.ndarray) -> list[np.ndarray]:
+        foot = self.plan.feet[leg]
+        top = self.p.floor_lift
+        a, b = foot + 0.25 * (goal - foot), foot + 0.75 * (goal - foot)
+        return [np.array([a[0], a[1], top]), np.array([b[0], b[1], top]), goal]
+
+    def _cross_path(self, leg: int, goal: np.ndarray, out: float) -> list[np.ndarray]:
+        """Rise while moving up to the near face, across above the top, descend onto the
+        foothold; ``out`` m sideways (away from the body) while above the joist. Every point
+        stays ``clearance`` outside the joist box by construction."""
+        foot = self.plan.feet[leg]
+        top = self.joist.height + self.p.clearance + self.p.apex
+        gap = self.p.clearance + self.robot.collision.foot_radius + 0.005
+        x_up = max(foot[0], self.joist.distance - gap)
+        x_down = min(goal[0], self.joist.far + gap)
+        side = 1.0 if self.robot.legs[leg].y > 0 else -1.0
+
+        def at(x: float) -> np.ndarray:
+            f = (x - foot[0]) / max(goal[0] - foot[0], 1e-9)
+            p = foot + f * (goal - foot)
+            return np.array([x, p[1] + side * out, top])
+
+        return [at(x_up), at(x_down), goal]
+
+    def ideal(self, leg: int, ahead: float) -> np.ndarray:
+        """Where ``leg`` would stand under the body moved ``ahead`` m forward."""
+        b = self.plan.body
+        return self.nominal[leg, :2] + np.array([b[0] + ahead, b[1]])
+
+    def cycle(self, may_cross: tuple[int, ...]) -> list[str]:
+        """Body forward one increment (as far as it goes), then each leg steps back to front.
+        Returns the reasons trials were refused (for the error message if nothing works)."""
+        notes = []
+        b = self.plan.body
+        moved = False
+        for adv in (self.p.advance, self.p.advance / 2):
+            for h, pitch in dict.fromkeys(((self.height, 0.0), (float(b[2]), 0.0),
+                                           (float(b[2]), float(b[4])))):
+                reason = self.body_to(b[0] + adv, 0.0, h, pitch)
+                if reason is None:
+                    moved = True
+                    break
+                notes.append(f"body forward {adv:.3f} m: {reason}")
+            if moved:
+                break
+        for leg in STEP_ORDER:
+            want = self.ideal(leg, self.p.advance / 2)
+            foot = self.plan.feet[leg]
+            if self.beyond(leg):
+                target = np.array([max(want[0], self.land_x), want[1]])
+                if np.linalg.norm(target - foot[:2]) > self.p.step_threshold:
+                    reason = self.step(leg, target, cross=False)
+                    if reason:
+                        notes.append(f"{LEG_NAMES[leg]} step: {reason}")
+                continue
+            if leg in may_cross:
+                done = False
+                for extra in (0.0, 0.02, 0.04, 0.06):
+                    target = np.array([max(want[0], self.land_x) + extra, want[1]])
+                    reason = self.step(leg, target, cross=True)
+                    if reason is None:
+                        done = True
+                        break
+                    notes.append(f"{LEG_NAMES[leg]} over the joist: {reason}")
+                if done:
+                    continue
+            target = np.array([min(want[0], self.wait_x), want[1]])
+            if np.linalg.norm(target - foot[:2]) > self.p.step_threshold:
+                reason = self.step(leg, target, cross=False)
+                if reason:
+                    notes.append(f"{LEG_NAMES[leg]} step: {reason}")
+        return notes
+
+    def crawl_until(self, legs: tuple[int, ...], may_cross: tuple[int, ...]) -> None:
+        """Crawl cycles until every leg in ``legs`` stands past the joist."""
+        notes: list[str] = []
+        for _ in range(self.p.max_cycles):
+            if all(self.beyond(j) for j in legs):
+                return
+            notes = self.cycle(may_cross)
+        if not all(self.beyond(j) for j in legs):
+            which = ", ".join(LEG_NAMES[j] for j in legs if not self.beyond(j))
+            last = "; ".join(notes[-3:]) or "no step was possible"
+            raise self.refuse(f"could not bring {which} over the joist in "
+                              f"{self.p.max_cycles} crawl cycles ({last})")
+
+    def recentre(self) -> None:
+        """Reset the body: level, centred in y, at the climb height (or as high as needed)."""
+        first = None
+        for h in dict.fromkeys((self.height, float(self.plan.body[2]), self.robot.max_body_height)):
+            reason = self.body_to(self.plan.body[0], 0.0, h)
+            if reason is None:
+                return
+            first = first or reason
+        raise self.refuse(f"cannot reset the body: {first}")
+
+    def finish(self) -> Motion:
+        try:
+            return self.plan.build()
+        except KinematicsError as exc:  # every phase was solved on trial; kept for safety
+            raise self.refuse(str(exc)) from None
+
+
+def check_sample_set(robot: RobotModel, m: Motion, box: Box2D, p: ClimbParams) -> str | None:
+    """The first rule a sampled motion breaks near the joist ``box``, or None. Rules: lifted
+    foot spheres ``clearance`` from the box, femur and tibia surfaces ``leg_clearance``, the
+    body box ``body_clearance``, CoM ``stability_margin`` inside the standing feet, static
+    servo torque at most ``max_static_torque``."""
+    col = robot.collision
+    pts = leg_points_in_plan(robot, m.body, m.positions)  # (N, 6, 4, 3)
+    sphere = pts[:, :, 3].copy()
+    sphere[..., 2] += col.foot_radius
+    side = sphere[..., [0, 2]]
+    lifted = ~m.contact
+    if lifted.any():
+        d = point_box_distance(box, side[lifted]) - col.foot_radius
+        if d.min() < p.clearance - 1e-9:
+            j = int(np.argwhere(lifted)[int(np.argmin(d))][1])
+            return (f"{LEG_NAMES[j]} foot passes {d.min():.3f} m from the joist "
+                    f"(needs {p.clearance:.3f} m)")
+    knee = pts[:, :, 2][..., [0, 2]]
+    femur = segment_box_distance(box, pts[:, :, 1][..., [0, 2]], knee) - col.femur_radius
+    tibia = segment_box_distance(box, knee, side) - col.tibia_radius
+    for name, d in (("femur", femur), ("tibia", tibia)):
+        if d.min() < p.leg_clearance - 1e-9:
+            j = int(np.unravel_index(int(np.argmin(d)), d.shape)[1])
+            return (f"{LEG_NAMES[j]} {name} passes {d.min():.3f} m from the joist "
+                    f"(needs {p.leg_clearance:.3f} m)")
+    d = body_box_distances(robot, box, m.body)
+    if d.min() < p.body_clearance - 1e-9:
+        return f"body passes {d.min():.3f} m from the joist (needs {p.body_clearance:.3f} m)"
+    com = centre_of_mass(robot, m.body, m.positions)
+    marg = margins(m.feet, m.contact, com[:, :2])
+    if marg.min() < p.stability_margin - 1e-9:
+        i = int(np.argmin(marg))
+        up = ", ".join(LEG_NAMES[j] for j in range(6) if not m.contact[i, j]) or "no leg"
+        return (f"stability margin {marg[i]:.3f} m with {up} lifted "
+                f"(needs {p.stability_margin:.3f} m)")
+    tau = static_torques(robot, m, stride=10)
+    if tau.max() > p.max_static_torque + 1e-9:
+        j = int(np.unravel_index(int(np.argmax(tau)), tau.shape)[1])
+        return (f"{robot.joint_names[j]} would hold {tau.max():.2f} N m "
+                f"(allowed {p.max_static_torque:.2f} N m)")
+    return None
+
+
+def _expect_sides(c: _Crawl, beyond: tuple[int, ...]) -> None:
+    """Refuse when the feet do not stand where this stage starts (a clear reason)."""
+    for leg in range(6):
+        x = c.plan.feet[leg][0]
+        d = point_box_distance(c.box, np.array([x, 0.0]))
+        if leg in beyond:
+            if x <= c.joist.far or d < c.p.clearance - 1e-9:
+                raise c.refuse(
+                    f"{LEG_NAMES[leg]} foot is at x={x:.3f} m, expected past the joist's far "
+                    f"face at {c.joist.far:.3f} m by {c.p.clearance:.3f} m: joist distance "
+                    f"{c.joist.distance:.3f} m is out of range for this stage")
+        elif x >= c.joist.distance or d < c.p.clearance - 1e-9:
+            raise c.refuse(
+                f"{LEG_NAMES[leg]} foot is at x={x:.3f} m, expected before the joist's near "
+                f"face at {c.joist.distance:.3f} m by {c.p.clearance:.3f} m: joist distance "
+                f"{c.joist.distance:.3f} m is out of range for this stage")
+
+
+def stage_distance_range(robot: RobotModel, stage: str, start: np.ndarray | None,
+                         width: float, params: ClimbParams | None = None
+                         ) -> tuple[float, float]:
+    """Near-face distances (m) the stage accepts from ``start`` by its feet alone: feet that
+    should be past the joist at least ``clearance`` past the far face, the others at least
+    ``clearance`` before the near face (climb_front is also capped at max_start_distance)."""
+    p = params or ClimbParams()
+    _, feet, _ = infer_stance(robot, resolve_start(robot, start))
+    beyond = {"front": (), "middle": FRONT, "back": FRONT + MIDDLE}[stage]
+    behind = [j for j in range(6) if j not in beyond]
+    lo = float(max(feet[j][0] for j in behind)) + p.clearance
+    hi = (float(min(feet[j][0] for j in beyond)) - width - p.clearance if beyond
+          else p.max_start_distance)
+    if stage == "front":
+        hi = min(hi, p.max_start_distance)
+    return lo, hi
+
+
+def climb_front(robot: RobotModel, joist: JoistGeometry, start: np.ndarray | None = None,
+                params: ClimbParams | None = None) -> Motion:
+    """Stage 1: raise the body, crawl up to the joist and bring both front legs over it.
+
+    Expects all six feet before the joist: ``joist.distance`` from about 0.24 m (the front
+    feet of the stand pose 0.02 m before the near face) to ``max_start_distance`` (0.45 m;
+    the crawl closes the gap). Ends standing, front feet past the far face, body level at
+    the climb height."""
+    p = params or ClimbParams()
+    c = _Crawl(robot, "front", joist, start, p)
+    if joist.distance > p.max_start_distance + 1e-9:
+        raise c.refuse(f"joist {joist.distance:.3f} m ahead is too far to start climbing "
+                       f"(at most {p.max_start_distance:.3f} m): walk closer first")
+    _expect_sides(c, beyond=())
+    reason = c.body_to(c.plan.body[0], 0.0, c.height)
+    if reason is not None:
+        raise c.refuse(f"cannot raise the body to {c.height:.3f} m: {reason}")
+    c.crawl_until(FRONT, may_cross=FRONT)
+    c.recentre()
+    return c.finish()
+
+
+def climb_middle(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
+                 params: ClimbParams | None = None) -> Motion:
+    """Stage 2: from the end of climb_front, crawl on and bring the middle legs over.
+
+    Expects the front feet past the far face and the others before the near face, so the
+    near face is behind the front feet: ``joist.distance`` within stage_distance_range
+    (about 0.10-0.15 m after the default climb_front). Ends standing with front and middle
+    feet past the joist, body level at the climb height."""
+    p = params or ClimbParams()
+    c = _Crawl(robot, "middle", joist, start, p)
+    _expect_sides(c, beyond=FRONT)
+    c.recentre()
+    c.crawl_until(MIDDLE, may_cross=FRONT + MIDDLE)
+    c.recentre()
+    return c.finish()
+
+
+def climb_back(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
+               params: ClimbParams | None = None) -> Motion:
+    """Stage 3: from the end of climb_middle, bring the back legs over, walk the body clear
+    of the joist and reset to the stand pose (body at the robot file's stand height).
+
+    Expects front and middle feet past the far face, back feet before the near face:
+    ``joist.distance`` within stage_distance_range (the near face is under or behind the
+    body centre, about -0.05-0.05 m after the default climb_middle)."""
+    p = params or ClimbParams()
+    c = _Crawl(robot, "back", joist, start, p)
+    _expect_sides(c, beyond=FRONT + MIDDLE)
+    c.recentre()
+    c.crawl_until(BACK, may_cross=FRONT + MIDDLE + BACK)
+    # clear the joist with the whole body and the back feet on their nominal footholds
+    need = c.land_x - float(c.nominal[BACK[0], 0])
+    for _ in range(p.max_cycles):
+        if c.plan.body[0] >= need - 1e-9:
+            break
+        c.cycle(FRONT + MIDDLE + BACK)
+    if c.plan.body[0] < need - 1e-9:
+        raise c.refuse("could not move the body clear of the joist")
+    b = c.plan.body[0]
+    for leg in STEP_ORDER:
+        target = c.nominal[leg, :2] + np.array([b, 0.0])
+        if np.linalg.norm(target - c.plan.feet[leg][:2]) > 1e-6:
+            reason = c.step(leg, target, cross=False)
+            if reason:
+                raise c.refuse(f"cannot reset {LEG_NAMES[leg]}: {reason}")
+    reason = c.body_to(b, 0.0, robot.stance.height)
+    if reason is not None:
+        raise c.refuse(f"cannot lower the body to the stand height: {reason}")
+    return c.finish()
+
+
+def climb(robot: RobotModel, joist: JoistGeometry, start: np.ndarray | None = None,
+          params: ClimbParams | None = None) -> list[Motion]:
+    """The three stages for a scripted run, each stage's distance taken from the commanded
+    displacement of the ones before (what the tree would re-measure)."""
+    first = climb_front(robot, joist, start, params)
+    moved = first.displacement(first.duration).x
+    second = climb_middle(robot, JoistGeometry(joist.distance - moved, joist.height,
+                                               joist.width), first.end, params)
+    moved += second.displacement(second.duration).x
+    third = climb_back(robot, JoistGeometry(joist.distance - moved, joist.height, joist.width),
+                       second.end, params)
+    return [first, second, third]
+
+
+def stage_function(stage: str):
+    """climb_front / climb_middle / climb_back by stage name."""
+    if stage not in STAGES:
+        raise ValueError(f"stage: expected one of {', '.join(STAGES)}, found '{stage}'")
+    return {"front": climb_front, "middle": climb_middle, "back": climb_back}[stage]
+
+
+__all__ = ["ClimbParams", "ClimbRefused", "JoistGeometry", "climb", "climb_back",
+           "climb_body_height", "climb_front", "climb_middle", "stage_distance_range",
+           "stage_function"]
