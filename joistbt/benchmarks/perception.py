@@ -30,6 +30,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenes", type=int, default=40, help="scenes in the accuracy sweep")
     p.add_argument("--seed", type=int, default=1, help="seed of the accuracy sweep")
     p.add_argument("--forward", type=float, default=1.0, help="crop length ahead (m)")
+    p.add_argument("--camera", default="640x480", metavar="WxH",
+                   help="depth image size of the accuracy sweep (the simulator's is 320x240)")
 
 
 _MINIMA: dict[int, float] = {}
@@ -132,16 +134,31 @@ def _top_extent(filled: np.ndarray, spec, box) -> float | None:
     return float(np.median(extents)) if extents else None
 
 
-def accuracy(scenes: int, seed: int, forward: float) -> None:
+def _camera(text: str) -> tuple[int, int]:
+    from joistbt.errors import JoistbtError
+
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise JoistbtError(f"--camera: expected WIDTHxHEIGHT such as 640x480, found {text!r}") \
+            from None
+    if w < 16 or h < 16:
+        raise JoistbtError(f"--camera: expected at least 16x16 pixels, found {text!r}")
+    return w, h
+
+
+def accuracy(scenes: int, seed: int, forward: float, camera: tuple[int, int] = (640, 480)) -> None:
     from joistbt.perception import DetectorConfig, JoistDetector, depth_to_points
+    from joistbt.perception.camera import CameraIntrinsics
     from joistbt.perception.scenes import Scene, crossing_scene, render_depth
 
     rng = np.random.default_rng(seed)
     boxes = [crossing_scene(rng) for _ in range(scenes)]
-    clouds = [depth_to_points(render_depth(Scene([b]), seed=seed * 1000 + i))
+    intr = CameraIntrinsics.from_fov(*camera)
+    clouds = [depth_to_points(render_depth(Scene([b]), intrinsics=intr, seed=seed * 1000 + i))
               for i, b in enumerate(boxes)]
-    print(f"accuracy over {scenes} ray-cast scenes (seed {seed}, 640x480, noise 2-5 mm, "
-          f"2 % dropout, reflections), crop forward {forward} m")
+    print(f"accuracy over {scenes} ray-cast scenes (seed {seed}, {camera[0]}x{camera[1]}, "
+          f"noise 2-5 mm, 2 % dropout, reflections), crop forward {forward} m")
     for fill in ("occlusion", "telea"):
         det = JoistDetector(DetectorConfig(fill=fill, forward=forward))
         errs, widths, extents, missed = [], [], [], 0
@@ -186,8 +203,9 @@ def accuracy(scenes: int, seed: int, forward: float) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    camera = _camera(args.camera)
     speed(max(1, args.repeat), args.forward)
     if args.accuracy:
         print()
-        accuracy(max(1, args.scenes), args.seed, args.forward)
+        accuracy(max(1, args.scenes), args.seed, args.forward, camera)
     return 0
