@@ -5,6 +5,16 @@ the front legs over this joist" into a Motion, and MotionRunner plays it on a Ba
 """
 
 from joistbt.locomotion.body import body_move
+from joistbt.locomotion.climb import (
+    ClimbParams,
+    ClimbRefused,
+    JoistGeometry,
+    climb,
+    climb_back,
+    climb_front,
+    climb_middle,
+    stage_distance_range,
+)
 from joistbt.locomotion.gait import sidestep, turn, walk
 from joistbt.locomotion.geometry import RobotModel, load_robot
 from joistbt.locomotion.ik import BodyPose, KinematicsError, body_fk, body_ik, leg_fk, leg_ik
@@ -15,7 +25,34 @@ from joistbt.locomotion.runner import MotionRunner
 from joistbt.locomotion.stance import sit_down, sit_pose, stand_pose, stand_up
 
 __all__ = [
-    "BodyPose", "DeadReckoner", "GaitParams", "KinematicsError", "Motion", "MotionRunner",
-    "PoseParams", "RobotModel", "body_fk", "body_ik", "body_move", "concat", "leg_fk", "leg_ik",
-    "load_robot", "sidestep", "sit_down", "sit_pose", "stand_pose", "stand_up", "turn", "walk",
+    "BodyPose",
+    "ClimbParams",
+    "ClimbRefused",
+    "DeadReckoner",
+    "GaitParams",
+    "JoistGeometry",
+    "KinematicsError",
+    "Motion",
+    "MotionRunner",
+    "PoseParams",
+    "RobotModel",
+    "body_fk",
+    "body_ik",
+    "body_move",
+    "climb",
+    "climb_back",
+    "climb_front",
+    "climb_middle",
+    "concat",
+    "leg_fk",
+    "leg_ik",
+    "load_robot",
+    "sidestep",
+    "sit_down",
+    "sit_pose",
+    "stage_distance_range",
+    "stand_pose",
+    "stand_up",
+    "turn",
+    "walk",
 ]
