@@ -42,6 +42,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="also run the attic worlds with trees/traverse_attic.yaml")
     p.add_argument("--out", type=Path, default=Path("out/bench-mission"),
                    help="where the result JSON of each run goes")
+    p.add_argument("--from", dest="source", type=Path, metavar="DIR",
+                   help="do not run: render --docs from result files already in DIR (as the "
+                   "mission-run tests leave them with JOISTBT_RESULTS_DIR=DIR)")
     p.add_argument("--docs", type=Path, metavar="MD",
                    help="write the results page (e.g. docs/results.md) and its figures")
 
@@ -69,6 +72,19 @@ def faulty_world(name: str) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     from joistbt.session import run_mission
+
+    if args.source is not None:
+        rows = load_rows(args.source, args.worlds)
+        attics = [(p.stem, json.loads(p.read_text()))
+                  for p in sorted(args.source.glob("attic-*.json"))]
+        if not rows and not attics:
+            print(f"no result files in {args.source}")
+            return 1
+        if args.docs:
+            write_results_page(args.docs, rows, f"joistbt bench mission --from {args.source} "
+                               f"--docs {args.docs}", attics)
+            print(f"wrote {args.docs} from {len(rows) + len(attics)} results")
+        return 0
 
     rows: list[tuple[str, dict[str, Any]]] = []
     variants = [("", False)] + ([("-faults", True)] if args.faults else [])

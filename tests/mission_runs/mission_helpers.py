@@ -4,6 +4,7 @@ returns its result JSON, and the fault settings of issue 6 applied to any world.
 from __future__ import annotations
 
 import dataclasses
+import os
 from pathlib import Path
 
 from joistbt.session import RunSettings, run_mission
@@ -37,10 +38,14 @@ def detector_for(world: str) -> dict:
     return {"forward": 3.0} if world == "paper-test-7" else {}
 
 
-def run(world: str | World, mission: Path = CROSS_JOIST, **kw) -> dict:
+def run(world: str | World, mission: Path = CROSS_JOIST, tag: str = "", **kw) -> dict:
+    """Run a mission; with JOISTBT_RESULTS_DIR set, its result JSON is kept there as
+    ``<world><tag>.json`` (``joistbt bench mission --from DIR --docs ...`` renders them)."""
     name = world if isinstance(world, str) else world.name
+    keep = os.environ.get("JOISTBT_RESULTS_DIR")
     settings = RunSettings(mission=mission, world=world, detector=detector_for(name),
-                           record_gif=False, **kw)
+                           record_gif=False,
+                           result_path=Path(keep) / f"{name}{tag}.json" if keep else None, **kw)
     return run_mission(settings).result
 
 

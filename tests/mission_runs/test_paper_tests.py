@@ -59,11 +59,11 @@ def test_paper_test_sidesteps(world):
 
 @pytest.mark.parametrize("world", CLIMB_TESTS)
 def test_paper_test_climbs_with_faults(world):
-    r = run(faulty(world))
+    r = run(faulty(world), tag="-faults")
     assert r["perception"]["frames"] > 0
     assert_climbed(r)
 
 
 @pytest.mark.parametrize("world", SIDESTEP_TESTS)
 def test_paper_test_sidesteps_with_faults(world):
-    assert_sidestepped(run(faulty(world)))
+    assert_sidestepped(run(faulty(world), tag="-faults"))
