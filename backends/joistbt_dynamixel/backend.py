@@ -117,7 +117,11 @@ class DynamixelBackend:
             camera = RealSenseCamera(clock=self.now, warn=self.warn)
             camera.start()  # a missing extra or camera stops here, before anything moves
             self._camera = camera
-        self.bus.open()
+        try:
+            self.bus.open()
+        except BaseException:
+            self.close()  # the camera, if it started
+            raise
         try:
             self._startup()
         except KeyboardInterrupt:
@@ -542,11 +546,18 @@ class DynamixelBackend:
         sends.append((sent, goal, units))
         del sends[:-8]  # enough to cover the oldest read of a round-robin cycle
 
-    def _watchdog_trip(self, silent: float) -> None:
-        """From the watchdog thread: the tree stopped ticking while a move was under way."""
+    def _watchdog_trip(self, silent: float) -> bool:
+        """From the watchdog thread: the tree stopped ticking. If any servo is still on its
+        way to a goal, hold everything and raise a ``watchdog`` fault; else nothing moves."""
         with self.bus.lock:
+            now = self.now()
+            moving = [sid for sid in self.ids if sid in self.readings
+                      and abs(self._estimate(sid, now) - self._goal_counts.get(sid, 0)) > 1.0]
+            if not moving or self._faults:
+                return False
             self._add_fault_robot("watchdog", f"no control tick for {silent:.2f} s")
             self._halt()
+            return True
 
     def _add_fault_robot(self, kind: str, detail: str) -> None:
         self._faults.append(Fault(self.now(), kind, None, None, detail))

@@ -3,7 +3,8 @@
 The control loop calls ``kick()`` on every tick; ``arm()`` when it starts a move and
 ``disarm()`` when the robot is still by design. If an armed watchdog is not kicked
 for ``timeout`` seconds (a hang, a crash in a leaf, a blocked thread), it calls
-``on_trip`` once, from its own thread.
+``on_trip(silence)`` from its own thread; that returns True when it had to stop
+motion (the watchdog then stays tripped) and False when nothing was moving.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from collections.abc import Callable
 
 
 class Watchdog:
-    def __init__(self, timeout: float, on_trip: Callable[[float], None],
+    def __init__(self, timeout: float, on_trip: Callable[[float], bool],
                  poll: float = 0.02) -> None:
         self.timeout = timeout
         self.poll = poll
@@ -27,6 +28,7 @@ class Watchdog:
 
     def start(self) -> None:
         if self._thread is None:
+            self._stop.clear()
             self._thread = threading.Thread(target=self._run, name="joistbt-watchdog",
                                             daemon=True)
             self._thread.start()
@@ -55,6 +57,5 @@ class Watchdog:
         while not self._stop.wait(self.poll):
             silent = time.monotonic() - self._last
             if self._armed and not self.tripped and silent > self.timeout:
-                self.tripped = True
                 self._armed = False
-                self.on_trip(silent)
+                self.tripped = self.on_trip(silent)

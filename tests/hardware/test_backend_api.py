@@ -70,6 +70,10 @@ def test_watchdog_holds_when_advance_stops(virtual_bus):
     bus = virtual_bus()
     with DynamixelBackend(port=bus.port, stand_on_open=False) as backend:
         start = backend.joint_state().positions
+        backend.command(JointTargets(start))  # a target where the legs already are
+        backend.advance(0.04)
+        time.sleep(0.6)  # no ticks, but nothing is moving: nothing to stop, no fault
+        assert backend.faults() == []
         goal = start + np.where(np.arange(18) % 3 == 1, 0.5, 0.0)  # femurs up 0.5 rad
         backend.command(JointTargets(goal, np.full(18, 0.3)))  # ~1.7 s of motion
         backend.advance(0.04)
@@ -85,7 +89,8 @@ def test_watchdog_holds_when_advance_stops(virtual_bus):
     syncs = [e for e in bus.events("rx")
              if e["inst"] == ct.INST_SYNC_WRITE and e["params"][:2] == [30, 4]]
     bus.settled()
-    # goal = present before torque on, the far goal, the watchdog's hold; nothing after the trip
-    assert len(syncs) == 3
-    still = [e for e in bus.events("still") if e["t"] > syncs[1]["t"]]
-    assert 0.3 < still[0]["at"] - syncs[1]["t"] <= 0.5
+    # goal = present before torque on, the idle target, the far goal, the watchdog's hold;
+    # nothing after the trip
+    assert len(syncs) == 4
+    still = [e for e in bus.events("still") if e["t"] > syncs[2]["t"]]
+    assert 0.3 < still[0]["at"] - syncs[2]["t"] <= 0.5
