@@ -35,7 +35,7 @@ from joistbt_dynamixel.watchdog import Watchdog
 # Error bits that stop the robot (checksum is a transmission problem: it is retried).
 FAULT_BITS = (ct.ERROR_INPUT_VOLTAGE | ct.ERROR_ANGLE_LIMIT | ct.ERROR_OVERHEATING
               | ct.ERROR_RANGE | ct.ERROR_OVERLOAD | ct.ERROR_INSTRUCTION)
-IGNORED_OPTIONS = ("world", "gui", "record")  # simulator options a mission runner may pass
+IGNORED_OPTIONS = ("world", "gui", "record", "seed")  # simulator options a runner may pass
 
 
 @dataclass
