@@ -38,6 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--time-limit", type=float, default=400.0, metavar="S",
                         help="stop after this much backend time (default 400 s)")
     parser.add_argument("--port", help="serial port (hardware backends)")
+    parser.add_argument("--camera", help="camera of a hardware backend (e.g. realsense)")
     parser.set_defaults(func=main)
 
 
@@ -117,7 +118,7 @@ def main(args: argparse.Namespace) -> int:
     mission = Path(args.mission)
     if not mission.exists():
         raise JoistbtError(f"no mission file '{args.mission}'")
-    options = {"port": args.port} if args.port else {}
+    options = {k: v for k, v in (("port", args.port), ("camera", args.camera)) if v}
     settings = RunSettings(mission=mission, world=args.world, backend=args.backend,
                            gui=args.gui, overrides=overrides(args), seed=args.seed,
                            time_limit_s=args.time_limit, record_dir=args.record,
