@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
+import sys
 import tempfile
 import time
 from collections import deque
@@ -112,9 +114,18 @@ class PyBulletBackend:
         """Build the world, spawn the robot standing on its feet, and let it settle."""
         if self.client is not None:
             return
-        with quiet_stdout():
-            self.client = bullet_client.BulletClient(
-                connection_mode=p.GUI if self.gui else p.DIRECT)
+        if self.gui and sys.platform.startswith("linux") and not (
+                os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            # PyBullet would print "cannot connect to X server" and exit the process
+            raise JoistbtError("pybullet backend: --gui needs a display (DISPLAY is not set); "
+                               "run headless without --gui")
+        try:
+            with quiet_stdout():
+                self.client = bullet_client.BulletClient(
+                    connection_mode=p.GUI if self.gui else p.DIRECT)
+        except p.error as exc:
+            where = "open the PyBullet window (is there a display?)" if self.gui else "start"
+            raise JoistbtError(f"pybullet backend: cannot {where}: {exc}") from None
         c = self.client
         c.resetSimulation()
         c.setGravity(0, 0, -9.81)

@@ -23,6 +23,7 @@ from joistbt.perception.camera import (
 from joistbt.world import CameraSettings, Joist
 from joistbt_pybullet.noise import DepthNoise, reflection_ranges
 
+REFLECTION_REACH = 0.3  # m: floor this far around a joist's footprint may mirror it
 NEAR = 0.02  # m: clip planes of the render (the L515 itself sees 0.25-9 m)
 FAR = 12.0
 GL_FROM_OPTICAL = np.diag([1.0, -1.0, -1.0, 1.0])  # OpenGL camera axes from OpenCV's
@@ -113,6 +114,7 @@ class SimulatedL515:
         """Extra range of each floor pixel's mirror bounce into a joist (NaN: none)."""
         floor = self._floor
         on_floor = np.isfinite(floor) & (clean >= floor - 1e-6)
+        on_floor &= self._reflection_window(world_from_optical)
         extra = np.full(clean.shape, np.nan)
         idx = np.flatnonzero(on_floor)
         if idx.size == 0:
@@ -122,3 +124,26 @@ class SimulatedL515:
         ranges = floor.reshape(-1)[idx] / self.ray_cos.reshape(-1)[idx]
         extra.reshape(-1)[idx] = reflection_ranges(origin, dirs, ranges, self.joists)
         return extra
+
+    def _reflection_window(self, world_from_optical: np.ndarray) -> np.ndarray:
+        """Pixels whose floor point may lie within REFLECTION_REACH of a joist's footprint:
+        the image bounding box of each grown footprint (everything if a corner is behind)."""
+        k = self.intrinsics
+        window = np.zeros((k.height, k.width), dtype=bool)
+        optical_from_world = np.linalg.inv(world_from_optical)
+        for j in self.joists:
+            (ax, ay), (lx, ly) = j.axes()
+            hw, hl = j.width / 2 + REFLECTION_REACH, j.length / 2 + REFLECTION_REACH
+            corners = np.array([[j.x + su * hw * ax + sv * hl * lx,
+                                 j.y + su * hw * ay + sv * hl * ly, 0.0, 1.0]
+                                for su in (-1, 1) for sv in (-1, 1)])
+            cam = corners @ optical_from_world.T
+            if np.any(cam[:, 2] <= 1e-3):
+                return np.ones_like(window)
+            u = k.fx * cam[:, 0] / cam[:, 2] + k.cx
+            v = k.fy * cam[:, 1] / cam[:, 2] + k.cy
+            u0, u1 = max(int(np.floor(u.min())), 0), min(int(np.ceil(u.max())) + 1, k.width)
+            v0, v1 = max(int(np.floor(v.min())), 0), min(int(np.ceil(v.max())) + 1, k.height)
+            if u0 < u1 and v0 < v1:
+                window[v0:v1, u0:u1] = True
+        return window

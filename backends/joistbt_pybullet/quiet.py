@@ -16,21 +16,30 @@ def _flush_c_stdout() -> None:
 
 
 @contextlib.contextmanager
-def quiet_stdout() -> Iterator[None]:
-    """Redirect file descriptor 1 to /dev/null for the block (no-op if that is impossible)."""
+def _quiet_fd(fd: int) -> Iterator[None]:
     try:
-        sys.stdout.flush()
-        saved = os.dup(1)
-    except (OSError, ValueError, AttributeError):
+        saved = os.dup(fd)
+    except OSError:
         yield
         return
     try:
         with open(os.devnull, "wb") as null:
-            os.dup2(null.fileno(), 1)
+            os.dup2(null.fileno(), fd)
             try:
                 yield
             finally:
-                _flush_c_stdout()  # C's stdout buffer goes to /dev/null, not to the terminal later
-                os.dup2(saved, 1)
+                _flush_c_stdout()  # C's buffers go to /dev/null, not to the terminal later
+                os.dup2(saved, fd)
     finally:
         os.close(saved)
+
+
+@contextlib.contextmanager
+def quiet_stdout() -> Iterator[None]:
+    """Send file descriptors 1 and 2 to /dev/null for the block (Python's own streams are
+    flushed first); a no-op where descriptors cannot be duplicated."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            stream.flush()
+    with _quiet_fd(1), _quiet_fd(2):
+        yield

@@ -39,6 +39,8 @@ class SimServos:
         self._kp = [POSITION_GAIN] * n
         self._kd = [VELOCITY_GAIN] * n
         self._zeros = [0.0] * n
+        self._inv_max_speed = 1.0 / model.max_speed
+        self._stall = np.where(self.torque_on, model.stall_torque, 0.0)
 
     def set_goal(self, positions: np.ndarray, speeds: np.ndarray | None) -> None:
         """New goal positions (rad) and Moving Speeds (rad/s; None = full speed)."""
@@ -52,18 +54,20 @@ class SimServos:
 
     def step(self, dt: float, velocity: np.ndarray) -> None:
         """Advance the setpoints by one physics step and hand them to the joint motors."""
-        error = self.goal - self.setpoint
-        move = np.clip(error, -self.speed * dt, self.speed * dt)
+        limit = self.speed * dt
+        move = np.minimum(np.maximum(self.goal - self.setpoint, -limit), limit)
         self.setpoint = self.setpoint + move
-        forces = np.where(self.torque_on, self.model.torque_limit(velocity), 0.0)
+        share = np.maximum(1.0 - np.abs(velocity) * self._inv_max_speed, 0.05)
+        forces = np.minimum(share, 1.0) * self._stall
         self.client.setJointMotorControlArray(  # type: ignore[attr-defined]
-            self.body, self.joints, p.POSITION_CONTROL, targetPositions=self.setpoint.tolist(),
-            targetVelocities=self._zeros, forces=forces.tolist(),
-            positionGains=self._kp, velocityGains=self._kd)
+            self.body, self.joints, p.POSITION_CONTROL, targetPositions=self.setpoint,
+            targetVelocities=self._zeros, forces=forces, positionGains=self._kp,
+            velocityGains=self._kd)
 
     def watch(self, stamp: float, torques: np.ndarray) -> list[int]:
         """Feed measured torques; joints that just overloaded lose torque and are returned."""
         tripped = self.monitor.update(stamp, torques)
         for i in tripped:
             self.torque_on[i] = False
+        self._stall = np.where(self.torque_on, self.model.stall_torque, 0.0)
         return tripped
