@@ -54,3 +54,37 @@ def describe(result: dict) -> str:
     keys = ("status", "outcome", "reason", "sim_time_s", "wall_time_s", "joists", "fell",
             "final_pose", "outcomes")
     return ", ".join(f"{k}={result.get(k)!r}" for k in keys)
+
+
+def assert_climbed(r: dict) -> None:
+    why = describe(r)
+    assert r["status"] == "SUCCESS" and r["outcome"] == "climbed", why
+    joist = r["joists"][0]
+    assert joist["crossed"], why
+    assert not joist["touched_by_body"], why
+    assert r["fell"] is False, why
+
+
+def assert_sidestepped(r: dict) -> None:
+    why = describe(r)
+    assert r["status"] == "SUCCESS" and r["outcome"] == "sidestepped", why
+    joist = r["joists"][0]
+    assert not joist["crossed"] and not joist["touched_by_body"], why
+    assert r["fell"] is False, why
+    assert abs(r["final_pose"]["y"]) >= 0.3, why  # the world starts the robot at y = 0
+
+
+def assert_estimates_match_truth(r: dict, height: float) -> None:
+    """The estimates the decision rests on (walking up to the approach distance, 0.80 m from
+    base_footprint): height within 2 cm, distance within 5 cm of the truth at that moment.
+    (Beyond 1 m heights read low, see docs/results.md: only the decision range is held.)"""
+    est = []
+    for e in r["estimates"]:
+        if e.get("truth") and e["truth"]["distance"] <= 1.0:
+            est.append(e)
+        if e["distance"] <= 0.80:
+            break
+    assert est, describe(r)
+    for e in est:
+        assert abs(e["height"] - height) <= 0.02, e
+        assert abs(e["distance"] - e["truth"]["distance"]) <= 0.05, e
