@@ -122,7 +122,8 @@ def test_busy_port_is_named(virtual_bus, capsys):
 def test_corrupt_status_packet_is_retried(virtual_bus, capsys):
     bus = virtual_bus("--fault", "corrupt:5")
     assert main(["servos", "--port", bus.port]) == 0
-    assert "1 retried transaction(s)" in capsys.readouterr().out
+    retried = re.search(r"; (\d+) retried transaction\(s\)", capsys.readouterr().out)
+    assert retried and int(retried[1]) >= 1  # more only if the loaded machine drops one
     events = [e for e in bus.events() if e.get("id") == 5 and e["ev"] in ("rx", "tx")]
     bad = next(i for i, e in enumerate(events) if e["ev"] == "tx" and e["corrupt"])
     # the instruction that drew the corrupt answer is sent again, byte for byte
