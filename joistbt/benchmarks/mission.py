@@ -231,6 +231,27 @@ def write_results_page(path: Path, rows: list[tuple[str, dict[str, Any]]], comma
                          f"{r['sim_time_s']:.1f} | {r['wall_time_s']:.1f} |")
         failing = [(n, r) for n, r in attic_rows if r["status"] != "SUCCESS"]
         lines += [f"- {n}: {r['reason']}" for n, r in failing]
+    lines += ["", "## How the runs are set up and judged", "",
+              "- World files `joistbt/worlds/paper-test-N.yaml` (the simulation's reading of Table "
+              "2.5: near face 1.0 / 1.5 / 2.7 m ahead along the heading), the L515 at 320x240 and "
+              "5 Hz with depth noise, dropouts and floor reflections, 0.35 s perception latency, "
+              "odometry at 5 Hz with 2 % scale error and 1 deg/m heading drift.",
+              "- Faults (rows marked so): 30 % of frames dropped, 2 s perception latency (the "
+              "report's grid-map delay), 2 % odometry drift. The tree must still do what the "
+              "report's robot did, or stop safely; the body must never touch the joist.",
+              "- Perception runs on every frame (`JoistDetector`, the report's 1.0 x 1.2 x 0.4 m "
+              "crop; Test 7 with its 3.0 m crop); the estimate handed to the tree is moved by the "
+              "odometry travelled since the frame was captured. A joist that has come too close "
+              "for the camera to see (its near edge inside the blind zone under the camera, about "
+              "0.71 m ahead of the body centre) stays the closest joist until the climb is over.",
+              "- Yawed joists (Tests 4-6): `AlignYaw` turns by the estimated yaw and turns again "
+              "by what is left once odometry has caught up (the feet slip: 74.8 deg commanded "
+              "came out 67.6 deg); the paper worlds put the joist's middle on the heading line, "
+              "so once square to it the robot stands off its end and `ApproachJoist` first steps "
+              "sideways in front of the part it has seen, then walks up to it.",
+              "- Ground truth is the simulator's: `crossed` when the body centre and all six feet "
+              "are past the far face, `touched_by_body` any contact of torso, camera or coxa "
+              "brackets with the joist, `shin_contacts` contact episodes of femur or tibia."]
     lines += ["", "## Figures", "",
               "Per run: left, the path seen from above (ground truth solid, odometry dashed, "
               "joists as boxes, each estimate's near edge drawn where the robot believed it); "
