@@ -179,6 +179,8 @@ class DynamixelBackend:
         """One control tick: send the pending goals, read states and health, keep the rate."""
         if dt <= 0:
             raise ValueError(f"advance: dt must be positive, found {dt}")
+        if not self._opened:
+            raise JoistbtError("dynamixel backend: not open (use it as a context manager)")
         start = time.monotonic()
         self.watchdog.kick()
         if not self._faults and self._pending is not None:

@@ -20,6 +20,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from joistbt_dynamixel import control_table as ct
     from joistbt_dynamixel.bus import DynamixelBus
+    from joistbt_dynamixel.port import latency_timer_warning
 
     robot = load_robot(args.robot)
     spec = robot.servo
@@ -65,6 +66,9 @@ def run(args: argparse.Namespace) -> int:
     answered = sum(1 for r in rows if r[2] != "-")
     print(f"{answered}/{len(rows)} servos answered on {args.port} at {args.baud} baud; "
           f"{bus.stats.retries} retried transaction(s)")
+    warning = latency_timer_warning(args.port)
+    if warning:
+        print(f"warning: {warning}")
     if answered == 0:
         print("no servo answered: check the servo power (the U2D2 does not power them), "
               "the baud rate (--baud) and the cable")

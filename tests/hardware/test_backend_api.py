@@ -94,3 +94,13 @@ def test_watchdog_holds_when_advance_stops(virtual_bus):
     assert len(syncs) == 4
     still = [e for e in bus.events("still") if e["t"] > syncs[2]["t"]]
     assert 0.3 < still[0]["at"] - syncs[2]["t"] <= 0.5
+
+
+def test_a_closed_backend_says_so():
+    backend = DynamixelBackend(port="/dev/ttyUSB97")
+    with pytest.raises(JoistbtError, match="not open"):
+        backend.advance(0.04)
+    with pytest.raises(JoistbtError, match="port /dev/ttyUSB97 does not exist"):
+        backend.open()
+    backend.close()  # safe to call twice, and on a backend that never opened
+    backend.close()

@@ -162,6 +162,10 @@ def test_stand_then_sit(virtual_bus, capsys):
     assert all(abs(got[i] - want[i]) <= 2 for i in want), (got, want)
     last = [e for e in bus.events("rx") if e["inst"] == SYNC][-1]["params"]
     assert last[:2] == [24, 1] and last[3::2] == [0] * 18  # torque off on all after sitting
+    # Return Delay Time is EEPROM: written once, not again by the second start-up
+    delay_writes = [e for e in bus.events("rx")
+                    if e["inst"] == ct.INST_WRITE and e["params"] == [5, 0]]
+    assert len(delay_writes) == 18
 
 
 def test_missing_servo_is_refused_by_name(virtual_bus, capsys):
