@@ -79,7 +79,11 @@ def _table_rows(ctx: Context) -> tuple[list[list[str]], dict[str, float]]:
                      fmt(back, 1), f"{rep[2]:.3f}", fmt(height, 3), f"{len(got)}/{n}"])
         errs_yaw += [abs(s.yaw_err_deg) for s in got]
         errs_h += [abs(s.height_err) for s in got]
-    head = {"table_max_yaw_err_deg": max(errs_yaw) if errs_yaw else math.nan,
+    backs = [s for k, (yaw, h) in enumerate(keys) if h > 0.14
+             for s in scores[k * n:(k + 1) * n] if isinstance(s, Score) and s.matched]
+    head = {"table_back_seen_high": (sum(not math.isnan(s.yaw_back_deg) for s in backs)
+                                     / len(backs)) if backs else math.nan,
+            "table_max_yaw_err_deg": max(errs_yaw) if errs_yaw else math.nan,
             "table_max_height_err_m": max(errs_h) if errs_h else math.nan,
             "table_detected": sum(isinstance(s, Score) and s.matched for s in scores) / len(scores)}
     return rows, head
@@ -128,6 +132,11 @@ def run(ctx: Context) -> Section:
     for d in sorted({c.ahead for c, _ in sweep}):
         at = [(c, s) for c, s in ok if c.ahead == d]
         m = [s for _, s in at if s.matched]
+        key = f"{d:g}".replace(".", "p")
+        headline[f"sweep_{key}_m_matched"] = len(m) / len(at) if at else math.nan
+        headline[f"sweep_{key}_m_p90_yaw_err_deg"] = _p90([s.yaw_err_deg for s in m])
+        headline[f"sweep_{key}_m_p90_height_err_m"] = _p90([s.height_err for s in m])
+        headline[f"sweep_{key}_m_p90_distance_err_m"] = _p90([s.distance_err for s in m])
         by_d.append([f"{d:g}", f"{len(m)}/{len(at)}", fmt(_p90([s.yaw_err_deg for s in m]), 1),
                      fmt(_p90([s.height_err for s in m]), 3),
                      fmt(_p90([s.distance_err for s in m]), 3)])
@@ -148,27 +157,49 @@ def run(ctx: Context) -> Section:
         reading=_reading(headline), headline=headline,
         verdict=(f"better than the report in simulation: yaw within "
                  f"{headline['table_max_yaw_err_deg']:.1f} deg and height within "
-                 f"{headline['table_max_height_err_m'] * 100:.1f} cm in its six setups (report: "
-                 "3-8 deg, 1-2 cm); not measured on real attic wood, and the 18 cm joist's back "
-                 "edge is never seen from the robot."))
+                 f"{_mm(headline['table_max_height_err_m'])} in its six setups (report: "
+                 "3-8 deg, 1-2 cm); not measured on real attic wood, and from 2 m on a single "
+                 "frame reads tall joists low (see the sweep)."))
+
+
+def _mm(metres: float) -> str:
+    return f"{metres * 1000:.0f} mm" if metres >= 0.0095 else f"{metres * 1000:.1f} mm"
 
 
 def _reading(h: dict[str, float]) -> list[str]:
-    return [
+    back = h["table_back_seen_high"]
+    text = [
         f"In the report's six setups our yaw is within {h['table_max_yaw_err_deg']:.1f} deg and "
-        f"the height within {h['table_max_height_err_m'] * 100:.1f} cm of the truth, against the "
+        f"the height within {_mm(h['table_max_height_err_m'])} of the truth, against the "
         "report's 3-8 deg and 1-2 cm; the simulated floor is flat and the poses exact, so this "
         "is the method's floor of error, not a claim about a real attic.",
-        "The back edge of the 18 cm joist is never seen from the robot's camera (its shadow "
-        "covers the floor behind it), so only the front yaw is available for it; the report's "
-        "back-edge yaws for 18 cm came from its fused SLAM map.",
-        f"Over the sweep, {h['sweep_detect_rate'] * 100:.0f} % of the joists 1 m or more ahead "
-        f"are found, with p90 errors {h['sweep_p90_yaw_err_deg']:.1f} deg, "
-        f"{h['sweep_p90_height_err_m'] * 100:.1f} cm and "
-        f"{h['sweep_p90_distance_err_m'] * 100:.1f} cm. A joist 0.5 m ahead is below the "
-        "camera's view at 75 deg (the floor is seen from 0.63 m), which is why the mission "
-        "keeps a fused map instead of single frames.",
+        "" if math.isnan(back) else
+        (f"The back edge of the 18 cm joist was found in {back * 100:.0f} % of the frames"
+         + (", as the report's was." if back >= 0.9 else
+            ": its shadow hides the floor behind it until the robot is close, so from afar "
+            "only the front yaw is known.")),
     ]
+    dists = sorted(float(k.split("_")[1].replace("p", ".")) for k in h
+                   if k.startswith("sweep_") and k.endswith("_m_matched"))
+    if dists:
+        def at(d: float, what: str) -> float:
+            return h[f"sweep_{f'{d:g}'.replace('.', 'p')}_m_{what}"]
+
+        parts = [f"{d:g} m: {at(d, 'matched') * 100:.0f} % found, p90 "
+                 f"{at(d, 'p90_yaw_err_deg'):.1f} deg / {_mm(at(d, 'p90_height_err_m'))} / "
+                 f"{_mm(at(d, 'p90_distance_err_m'))}" for d in dists]
+        text.append("Over the sweep (yaw, height, distance errors): " + "; ".join(parts) + ".")
+        far = [d for d in dists if d >= 2.0]
+        if far and max(at(d, "p90_height_err_m") for d in far) > 0.02:
+            text.append("Height is the weak spot at 2 m and beyond: a single frame puts few "
+                        "points on a 4 cm top that far out and the fill takes the floor behind "
+                        "it, so tall joists read low; the mission decides at 0.55 m from the "
+                        "camera, where the errors are millimetres.")
+        if 0.5 in dists:
+            text.append("Near 0.5 m the near face sits at the lower edge of the view (the floor "
+                        "is seen from 0.63 m at 75 deg), so fewer joists are found and distance "
+                        "errors grow.")
+    return [t for t in text if t]
 
 
 def _plot(ctx: Context, sweep: list[tuple[Case, Score | TaskError]]):

@@ -182,8 +182,9 @@ def run(ctx: Context) -> Section:
                 "final map measured per column, for pitch 90, 75 and 60 deg."),
         tables=[table], figures=[_plot(ctx, results, grids)],
         reading=_reading(results), headline=headline,
-        verdict=(f"the shadow behind the joist matches the report's trend "
-                 f"({'/'.join(f'{r.nan_width:.2f}' for r in results)} m against 0.20/0.15/0.13 m); "
+        verdict=(f"the shadow behind the joist shrinks with pitch as in the report (ours "
+                 f"{'/'.join(f'{r.nan_width:.2f}' for r in results)} m, the report "
+                 "0.20/0.15/0.13 m at 90/75/60 deg); "
                  "Telea widens the 4 cm joist to "
                  f"{'/'.join(f'{r.width_telea:.2f}' for r in results)} m as the report's did, "
                  "the occlusion-aware fill (joistbt's default) keeps it at "
@@ -198,7 +199,9 @@ def _reading(results: list[ShadowResult]) -> list[str]:
     return [
         f"The shadow shrinks as the camera looks down, as the report found ({nan} m at 90/75/60 "
         "deg against 0.20/0.15/0.13 m): the fused map keeps the view of the floor behind the "
-        "joist from the closest distance the lower edge of the view allowed.",
+        "joist from the closest distance the lower edge of the view allowed. Ours is narrower "
+        "at 75 and 60 deg; our guess is that the report's SLAM map kept less of the late, close "
+        "views.",
         f"Telea inpainting widens the joist into its shadow ({tel} m against the true 0.04 m), "
         "which is the report's w' effect; the occlusion-aware fill, which fills each unknown "
         "run along the camera ray with the lower of its two known neighbours, keeps the width "

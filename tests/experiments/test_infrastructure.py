@@ -83,3 +83,40 @@ def test_page_has_command_versions_tables_and_figures(tmp_path, capsys):
     png = tmp_path / "img" / "experiments" / "camera_view.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size < 200_000
     assert f"wrote {tmp_path / 'experiments.md'}" in capsys.readouterr().out
+
+
+class _FakeRay:
+    """Just enough of Ray's API (init, remote, wait, get) to drive run_tasks' Ray path."""
+
+    def __init__(self) -> None:
+        self.address = None
+
+    def init(self, address=None, **_kw):
+        self.address = address
+
+    def remote(self, fn):
+        class _Remote:
+            @staticmethod
+            def remote(*args):
+                return ("ref", fn(*args))
+
+        return _Remote
+
+    @staticmethod
+    def wait(pending, num_returns=1):
+        return pending[:num_returns], pending[num_returns:]
+
+    @staticmethod
+    def get(ref):
+        return ref[1]
+
+
+def test_ray_path_keeps_order_and_errors(monkeypatch):
+    import sys
+
+    fake = _FakeRay()
+    monkeypatch.setitem(sys.modules, "ray", fake)
+    got = run_tasks(math.sqrt, [1.0, -1.0, 16.0], ray_address="ray://head:10001",
+                    progress=False)
+    assert fake.address == "ray://head:10001"
+    assert got[0] == 1.0 and got[2] == 4.0 and isinstance(got[1], TaskError)
