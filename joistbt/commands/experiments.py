@@ -36,7 +36,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--worlds", type=int, default=None, metavar="N",
                         help="random worlds in the robustness study (default: 16, quick: 2)")
     parser.add_argument("--ray-address", metavar="ADDR", default=None,
-                        help="run the robustness sweep on a Ray cluster (needs 'ray' installed)")
+                        help="run the line-accuracy sweep and the robustness worlds on a Ray "
+                             "cluster (needs the optional 'ray' package)")
     parser.add_argument("--list", action="store_true", help="list the experiments and exit")
     parser.add_argument("--no-progress", action="store_true", help="no progress output")
     parser.set_defaults(func=run)

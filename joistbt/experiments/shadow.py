@@ -142,16 +142,20 @@ def run_pitch(pitch_deg: float, seed: int = 0, quick: bool = False
     return res, grid, filled
 
 
-def run(ctx: Context) -> Section:
-    from joistbt.experiments.progress import Progress
+def _pitch_task(task: tuple[float, int, bool]):
+    return run_pitch(*task)
 
-    results, grids = [], []
-    with Progress("shadow: pitches", len(PITCHES_DEG), tty=None if ctx.progress else False) as bar:
-        for p in PITCHES_DEG:
-            r, g, f = run_pitch(p, ctx.seed, ctx.quick)
-            results.append(r)
-            grids.append((g, f))
-            bar.advance()
+
+def run(ctx: Context) -> Section:
+    from joistbt.experiments.parallel import TaskError, run_tasks
+
+    out = run_tasks(_pitch_task, [(p, ctx.seed, ctx.quick) for p in PITCHES_DEG],
+                    workers=ctx.workers, label="shadow: pitches", progress=ctx.progress)
+    bad = [o for o in out if isinstance(o, TaskError)]
+    if bad:
+        raise RuntimeError(f"shadow approach failed: {bad[0]}")
+    results = [o[0] for o in out]
+    grids = [(o[1], o[2]) for o in out]
     rows = []
     headline: dict[str, float] = {}
     for r in results:
