@@ -216,8 +216,9 @@ def climb_params(pairs: list[str]) -> Any:
     return replace(ClimbParams(), **changes)
 
 
-def print_run(run: ClimbRun, out: Any = sys.stdout) -> None:
+def print_run(run: ClimbRun, out: Any = None) -> None:
     """The run as a person reads it: one line a move, then the verdict."""
+    out = out or sys.stdout
     print(f"world {run.world}", file=out)
     for s in run.stages:
         print(f"  {s.name:<34} {s.duration:5.1f} s  ->  x {s.x:+.3f} y {s.y:+.3f} m "
