@@ -143,3 +143,22 @@ def test_latency_delays_delivery_not_the_stamp(quiet):
         assert frame is not None and frame.stamp < 0.01  # the first capture, at the first step
         b.advance(1.0)  # now 1.55 s: the frame captured at 1.0 s arrived at 1.5 s
         assert b.depth_frame().stamp == pytest.approx(1.0, abs=1e-6)
+
+
+@pytest.mark.parametrize(("world", "distance", "yaw_deg", "height"), [
+    ("paper-test-1", 1.0, 0.0, 0.10),
+    ("paper-test-4", 1.0 * math.cos(math.radians(45)), 45.0, 0.10),  # perpendicular distance
+    ("paper-test-3", 1.0, 0.0, 0.18),
+])
+def test_the_detector_measures_the_paper_joists_from_a_simulated_frame(world, distance, yaw_deg,
+                                                                      height):
+    from joistbt.perception import DetectorConfig, JoistDetector, depth_to_points
+
+    with PyBulletBackend(world, settle_s=0.5) as b:  # the world's own noise and reflections
+        b.advance(0.5)
+        frame = b.depth_frame()
+    est = JoistDetector(DetectorConfig()).detect(depth_to_points(frame))
+    assert est is not None
+    assert est.distance == pytest.approx(distance, abs=0.02)
+    assert est.yaw_deg == pytest.approx(yaw_deg, abs=2.0)
+    assert est.height == pytest.approx(height, abs=0.015)
