@@ -73,7 +73,7 @@ def speed(repeat: int, forward: float) -> None:
     image = height_image(filled, cfg.max_height)
     raw = det.edges.detect(image)
     segs = merge_duplicates(raw, cfg.merge_angle_deg, cfg.merge_offset_cells)
-    seen = ~np.isnan(grid.heights)
+    seen = grid.heights  # the raw grid: NaN = not observed
     lines = tuple(det._measure(filled, segs, seen))
 
     stages = [

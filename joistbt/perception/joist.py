@@ -204,15 +204,15 @@ class JoistDetector:
         trips = self.edges.guard_trips
         raw = self.edges.detect(image)
         segs = merge_duplicates(raw, cfg.merge_angle_deg, cfg.merge_offset_cells)
-        lines = tuple(self._measure(filled, segs, ~np.isnan(grid.heights)))
+        lines = tuple(self._measure(filled, segs, grid.heights))
         estimate = self._closest(lines, stamp)
         return DetectionResult(grid, filled, image, segs, lines, estimate,
                                self.edges.guard_trips > trips)
 
-    def _measure(self, filled: np.ndarray, segs: np.ndarray, seen: np.ndarray) -> list[EdgeLine]:
+    def _measure(self, filled: np.ndarray, segs: np.ndarray, raw: np.ndarray) -> list[EdgeLine]:
         cfg, spec = self.config, self.spec
         out = []
-        profiles = cross_profiles(filled, segs, cfg.stripe_cells, seen)
+        profiles = cross_profiles(filled, segs, cfg.stripe_cells, raw)
         for s, prof in zip(segs, profiles, strict=True):
             n_px = np.array(prof.normal)
             a = s[:2] + prof.shift * n_px

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-_OFFSETS = np.arange(-4.0, 4.01, 0.5)  # cells across the line where the profile is sampled
+_OFFSETS = np.arange(-8.0, 8.01, 0.5)  # cells across the line where the profile is sampled
+_TOP_REACH = 8.0  # cells behind an edge searched for the top (width + the face's noise ramp)
 
 
 @dataclass(frozen=True)
@@ -187,10 +188,12 @@ class CrossProfile:
     ``shift`` moves the line along its normal (``normal``, pixels (col, row))
     onto the half-height crossing; ``minus``/``plus`` are the mean heights of
     the stripe of 2 cells on each side of the shifted line; ``plus_near`` the
-    median, along the line, of the highest cell 0.5-3 cells on the plus side
-    (the top just behind an edge, clear of the cell the face falls in),
-    ``minus_near`` the same on the minus side; ``*_seen`` the fraction of
-    that side's stripe that was observed rather than filled.
+    median, along the line, of the highest cell 0.5-8 cells on the plus side
+    (the top just behind an edge, clear of the cells the face's points fall in:
+    depth noise along a grazing ray spreads a vertical face over 3-4 cells),
+    ``minus_near`` the same on the minus side (observed cells only, when there
+    are any); ``*_seen`` the fraction of that side's stripe that was observed
+    rather than filled.
     """
 
     shift: float
@@ -207,8 +210,8 @@ _ALONG = 24  # samples along every line, whatever its length
 
 
 def cross_profiles(heights: np.ndarray, segs: np.ndarray, stripe: int = 2,
-                   seen: np.ndarray | None = None) -> list[CrossProfile]:
-    """Sample the filled ``heights`` (and the ``seen`` mask) across each segment (K, 4 pixels).
+                   raw: np.ndarray | None = None) -> list[CrossProfile]:
+    """Sample the filled ``heights`` (and the ``raw`` grid, NaN = unseen) across segments (K, 4).
 
     Every line gets the same grid of samples (``_ALONG`` along it, ``_OFFSETS``
     across), so all lines are measured together in array operations.
@@ -236,12 +239,13 @@ def cross_profiles(heights: np.ndarray, segs: np.ndarray, stripe: int = 2,
     shape = (k, _ALONG, len(_OFFSETS))
     v = cv2.remap(h, mx, my, cv2.INTER_LINEAR,
                   borderMode=cv2.BORDER_REPLICATE).ravel()[:flat.shape[0] - pad].reshape(shape)
-    if seen is None:
-        sv = np.ones(shape[::2], np.float32)
+    if raw is None:
+        rv = v
     else:
-        sv = cv2.remap(np.asarray(seen, dtype=np.float32), mx, my, cv2.INTER_NEAREST,
-                       borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
-        sv = sv.ravel()[:flat.shape[0] - pad].reshape(shape).mean(axis=1)
+        rv = cv2.remap(np.asarray(raw, dtype=np.float32), mx, my, cv2.INTER_NEAREST,
+                       borderMode=cv2.BORDER_CONSTANT, borderValue=float("nan"))
+        rv = rv.ravel()[:flat.shape[0] - pad].reshape(shape)
+    sv = (~np.isnan(rv)).mean(axis=1)
     prof = v.mean(axis=1)  # (K, offsets)
     level = (_interp_rows(prof, np.full((k, 1), -2.0)) + _interp_rows(prof, np.full((k, 1), 2.0)))
     shift = _crossings(prof, level[:, 0] / 2.0)
@@ -249,8 +253,8 @@ def cross_profiles(heights: np.ndarray, segs: np.ndarray, stripe: int = 2,
     plus = _interp_rows(prof, at).mean(axis=1)
     minus = _interp_rows(prof, shift[:, None] - (at - shift[:, None])).mean(axis=1)
     rel = _OFFSETS[None, :] - shift[:, None]  # (K, offsets)
-    plus_near = _near_top(v, (rel >= 0.5) & (rel <= 3.0))
-    minus_near = _near_top(v, (rel <= -0.5) & (rel >= -3.0))
+    plus_near = _near_top(v, rv, (rel >= 0.5) & (rel <= _TOP_REACH))
+    minus_near = _near_top(v, rv, (rel <= -0.5) & (rel >= -_TOP_REACH))
     side = (np.abs(rel) >= 1.0) & (np.abs(rel) <= stripe + 0.5)
     plus_seen = _masked_mean(sv, side & (rel > 0))
     minus_seen = _masked_mean(sv, side & (rel < 0))
@@ -282,10 +286,23 @@ def _crossings(prof: np.ndarray, level: np.ndarray) -> np.ndarray:
     return np.clip(np.where(np.isfinite(best), best, 0.0), -2.0, 2.0)
 
 
-def _near_top(v: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """Median along each line of its highest sample inside ``mask`` (K, offsets)."""
-    top = np.where(mask[:, None, :], v, -np.inf).max(axis=2)
-    return np.median(top, axis=1)
+def _near_top(v: np.ndarray, rv: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Median along each line of its highest *observed* cell inside ``mask`` (K, offsets).
+
+    Observed cells only: where few points reach a joist's top (far away, low
+    resolution) the fill would put the front face's cell, whose mean is about
+    half the height, into the top's holes. Lines with nothing observed there
+    use the filled samples ``v``.
+    """
+    m = mask[:, None, :]
+    top_raw = np.where(m & ~np.isnan(rv), rv, -np.inf).max(axis=2)  # (K, along)
+    top_filled = np.median(np.where(m, v, -np.inf).max(axis=2), axis=1)
+    out = top_filled.copy()
+    for i, row in enumerate(top_raw):
+        seen = row[np.isfinite(row)]
+        if len(seen):
+            out[i] = np.median(seen)
+    return out
 
 
 def _masked_mean(values: np.ndarray, mask: np.ndarray) -> np.ndarray:

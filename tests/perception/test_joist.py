@@ -144,3 +144,14 @@ def test_config_is_checked():
     with pytest.raises(ValueError, match="forward must be > 0"):
         DetectorConfig(forward=0.0)
     assert DetectorConfig().grid_spec().rows == 100
+
+
+def test_far_tall_joist_height_with_the_long_crop():
+    """2 m away few points reach the top and noise spreads the face over 3-4 cells."""
+    det = JoistDetector(DetectorConfig(forward=3.0))  # the report's Test 7 crop
+    box = Box(1.8, 0.0, math.radians(20.0), 0.18, 0.04)
+    e = det.detect_frame(render_depth(Scene([box]), seed=1))
+    assert e is not None
+    assert abs(e.height - 0.18) < 0.01
+    assert abs(e.distance - box.near_edge_distance()) < 0.02
+    assert abs(e.yaw - box.yaw) < math.radians(2.0)
