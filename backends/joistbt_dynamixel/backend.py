@@ -28,7 +28,7 @@ from joistbt.perception.camera import DepthFrame
 from joistbt.pose import StampedPose
 from joistbt_dynamixel import control_table as ct
 from joistbt_dynamixel.bus import DynamixelBus, Reply
-from joistbt_dynamixel.odometry import OdometrySource, resolve_odometry
+from joistbt_dynamixel.odometry import LegOdometry, OdometrySource, resolve_odometry
 from joistbt_dynamixel.port import latency_timer_warning
 from joistbt_dynamixel.watchdog import Watchdog
 
@@ -84,7 +84,7 @@ class DynamixelBackend:
         self.spec = self.robot.servo
         self.camera_kind = camera
         self._camera: Any = None
-        self._odometry: OdometrySource = resolve_odometry(odometry, self.robot)
+        self._odometry, self._odometry_feed = resolve_odometry(odometry, self.robot)
         self._faults: list[Fault] = []
         self._faulted_ids: set[int] = set()
         self.errors: dict[int, int] = {}  # last error byte per ID
@@ -142,6 +142,9 @@ class DynamixelBackend:
             except BaseException:
                 self.close()
                 raise
+        if isinstance(self._odometry, LegOdometry):
+            # the stand-up from an unknown pose may drag feet: odometry starts standing
+            self._odometry.reset()
 
     def _interrupted_startup(self) -> None:
         """Ctrl-C before the robot stood: nothing carries it yet, so torque off and let go."""
@@ -192,7 +195,8 @@ class DynamixelBackend:
             self._halt()
         elif self._fresh >= set(self.ids):  # a whole round of reads: one consistent state
             self._fresh.clear()
-            self._odometry.update(self.joint_state())
+            if self._odometry_feed == "measured":
+                self._odometry.update(self.joint_state())
         # keep the tick rate: sleep to the deadline, catching up without bursts when late
         deadline = (self._deadline or start) + dt
         if deadline < start:
@@ -413,6 +417,9 @@ class DynamixelBackend:
             self._remember_goal(sid, sent, int.from_bytes(b[:2], "little"),
                                 int.from_bytes(b[2:], "little"))
         self._last_goal_q = q.copy()
+        if self._odometry_feed == "commanded":  # the gait as executed: the goals sent
+            zeros = np.zeros(18)
+            self._odometry.update(JointState(sent, q.copy(), zeros, zeros))
 
     def _read_round(self, until: float) -> None:
         """States round-robin until the I/O budget is spent (at least one), then one health."""

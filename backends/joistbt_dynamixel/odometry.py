@@ -1,11 +1,14 @@
 """Odometry on the real robot: dead reckoning from the executed gait, or a plug-in source.
 
-The default, ``LegOdometry``, runs forward kinematics on the measured joint angles:
-feet on the ground do not slide, so the body's planar motion between two joint
-states is the rigid transform that carries the stance feet back onto themselves.
-The report used SSL-SLAM on the L515 instead; any external source (a SLAM node, a
-motion-capture bridge) plugs in as an object with ``update(state)`` and ``latest()``,
-given as ``odometry=obj`` or ``odometry="package.module:factory"``.
+``LegOdometry`` runs forward kinematics on joint angles: feet on the ground do not
+slide, so the body's planar motion between two joint states is the rigid transform
+that carries the support feet back onto themselves. By default (``"gait"``) it is fed
+the joint goals the backend sent, the gait as executed; ``"measured"`` feeds it the
+joint angles read back, which on AX servos (10-bit counts, reads spread over a tick)
+is coarser. The report used SSL-SLAM on the L515 instead; any external source (a
+SLAM node, a motion-capture bridge) plugs in as an object with ``update(state)`` and
+``latest()``, given as ``odometry=obj`` or ``odometry="package.module:factory"``; it
+is fed the measured states.
 """
 
 from __future__ import annotations
@@ -46,45 +49,66 @@ def rigid_2d(src: np.ndarray, dst: np.ndarray) -> Pose2D:
 class LegOdometry:
     """Planar dead reckoning of ``base_footprint`` from the feet that bear the robot.
 
-    A foot counts as on the ground when it is within ``contact_band`` (m) of the
-    lowest foot and below the belly (else the body rests on the floor and the legs
-    move in the air); at least three such feet, in both states, make a step.
+    The support is the three lowest feet (and any level with them, within 0.1 mm)
+    in both of two successive states, and only feet below the belly (else the body
+    rests on the floor and the legs move in the air). Feet lifted by even a few mm
+    move in the world, so a wider height band would bias the estimate; feet on a
+    joist top sit higher than the floor feet and are left out.
     """
 
-    def __init__(self, robot: RobotModel, contact_band: float = 0.01) -> None:
+    TIE = 1e-4  # m: feet this close to the third lowest count as level with it
+
+    def __init__(self, robot: RobotModel) -> None:
         self.robot = robot
-        self.contact_band = contact_band
         self.belly = -robot.body.thickness / 2.0 - 0.005  # m below base_link
         self.pose = Pose2D()
         self._feet: np.ndarray | None = None
         self._latest: StampedPose | None = None
+        self.steps = 0  # state pairs that moved the estimate
+        self.skipped = 0  # state pairs without three common support feet
 
     def update(self, state: JointState) -> None:
         if state.stamp < 0:
             return
         feet = feet_in_body(self.robot, state.positions)
         if self._feet is not None:
-            down = self._down(feet) & self._down(self._feet)
+            down = self._support(feet) & self._support(self._feet)
             if down.sum() >= 3:
                 # feet fixed in the world: new body-frame points map onto the old ones by
                 # the body's motion expressed in the old body frame
                 step = rigid_2d(feet[down, :2], self._feet[down, :2])
                 self.pose = self.pose.compose(step)
+                self.steps += 1
+            else:
+                self.skipped += 1
         self._feet = feet
         self._latest = StampedPose(state.stamp, self.pose)
 
-    def _down(self, feet: np.ndarray) -> np.ndarray:
+    def reset(self, pose: Pose2D | None = None) -> None:
+        """Start again from ``pose`` (the origin by default) at the next state."""
+        self.pose = pose or Pose2D()
+        self._feet = None
+        self._latest = None
+
+    def _support(self, feet: np.ndarray) -> np.ndarray:
         z = feet[:, 2]
-        return (z <= z.min() + self.contact_band) & (z < self.belly)
+        return (z <= np.sort(z)[2] + self.TIE) & (z < self.belly)
 
     def latest(self) -> StampedPose | None:
         return self._latest
 
 
-def resolve_odometry(source: OdometrySource | str | None, robot: RobotModel) -> OdometrySource:
-    """``None``/"legs" -> LegOdometry; "module:factory" -> factory(robot); objects as given."""
-    if source is None or source == "legs":
-        return LegOdometry(robot)
+def resolve_odometry(source: OdometrySource | str | None, robot: RobotModel
+                     ) -> tuple[OdometrySource, str]:
+    """The source and what it is fed ("commanded" or "measured" joint states).
+
+    ``None``/"gait" -> LegOdometry on the goals sent; "measured" -> LegOdometry on the
+    angles read; "module:factory" -> factory(robot); objects as given (measured).
+    """
+    if source is None or source == "gait":
+        return LegOdometry(robot), "commanded"
+    if source == "measured":
+        return LegOdometry(robot), "measured"
     if isinstance(source, str):
         module, _, attr = source.partition(":")
         try:
@@ -94,4 +118,4 @@ def resolve_odometry(source: OdometrySource | str | None, robot: RobotModel) -> 
         source = factory(robot)
     if not isinstance(source, OdometrySource):
         raise JoistbtError(f"odometry source {source!r} has no update(state)/latest()")
-    return source
+    return source, "measured"

@@ -50,8 +50,8 @@ def test_commands_out_of_range_are_refused_whole(virtual_bus):
             backend.command(JointTargets(np.full(18, np.nan)))
 
 
-def test_stand_through_the_protocol_and_leg_odometry_stays_put(virtual_bus):
-    from joistbt.locomotion import PoseParams
+def test_stand_on_open_then_walk_and_the_gait_odometry_follows(virtual_bus):
+    from joistbt.locomotion import PoseParams, walk
 
     bus = virtual_bus()
     fast = PoseParams(body_speed=0.12, joint_speed=2.4, foot_speed=0.3, step_time=0.15,
@@ -59,11 +59,17 @@ def test_stand_through_the_protocol_and_leg_odometry_stays_put(virtual_bus):
     with DynamixelBackend(port=bus.port, pose_params=fast) as backend:  # stands on open
         q = backend.joint_state().positions
         assert np.allclose(q, stand_pose(ROBOT), atol=ROBOT.servo.rad_per_count)
+        assert backend.odometry() is None  # starts standing, at the origin
+        backend.move_to(walk(ROBOT, 0.10, start=q))  # one tripod cycle, 1 s
         odo = backend.odometry()
-        assert odo is not None
-        # standing up on the spot: the feet that bear the robot did not slide
-        assert math.hypot(odo.pose.x, odo.pose.y) < 0.01 and abs(odo.pose.yaw) < 0.02
+        assert odo is not None and odo.stamp > 0
+        assert odo.pose.x == pytest.approx(0.10, abs=0.002)
+        assert abs(odo.pose.y) < 0.001 and abs(odo.pose.yaw) < 0.005
         assert backend.faults() == []
+    got = bus.settled()
+    want = {ROBOT.servos[n].id: ROBOT.servos[n].to_counts(stand_pose(ROBOT)[i], ROBOT.servo)
+            for i, n in enumerate(ROBOT.joint_names)}
+    assert all(abs(got[i] - want[i]) <= 1 for i in want)  # the walk ends standing
 
 
 def test_watchdog_holds_when_advance_stops(virtual_bus):

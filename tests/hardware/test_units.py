@@ -120,3 +120,20 @@ def test_realsense_missing_extra_or_camera_is_said_plainly():
     # without pyrealsense2: how to install it; with it but no camera plugged in: that
     assert ("pip install 'joistbt[realsense]'" in msg) or msg.startswith(
         "no RealSense camera found")
+
+
+@pytest.mark.parametrize("move, want", [
+    ("walk", (0.20, 0.0, 0.0)), ("turn", (0.0, 0.0, 0.5)), ("sidestep", (0.0, 0.12, 0.0))])
+def test_leg_odometry_reckons_the_gaits_at_the_control_rate(move, want):
+    from joistbt.locomotion import sidestep, stand_pose, turn, walk
+
+    make = {"walk": lambda: walk(ROBOT, 0.20, start=stand_pose(ROBOT)),
+            "turn": lambda: turn(ROBOT, 0.5, start=stand_pose(ROBOT)),
+            "sidestep": lambda: sidestep(ROBOT, 0.12, start=stand_pose(ROBOT))}
+    motion = make[move]()
+    odo = LegOdometry(ROBOT)
+    for t in motion.sample_times(25.0):
+        odo.update(JointState(float(t), motion.joints(t), np.zeros(18), np.zeros(18)))
+    pose = odo.latest().pose
+    assert (pose.x, pose.y, pose.yaw) == pytest.approx(want, abs=5e-4)
+    assert odo.skipped == 0
