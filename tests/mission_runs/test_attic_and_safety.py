@@ -129,3 +129,21 @@ def test_bad_input_exits_2_with_a_message_and_no_traceback(args, message):
     assert proc.returncode == 2, proc.stderr
     assert message in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_record_writes_log_frames_tree_and_gif(tmp_path):
+    settings = RunSettings(mission=CROSS_JOIST, world="paper-test-3", time_limit_s=3.0,
+                           record_dir=tmp_path)
+    r = run_mission(settings).result
+    assert r["status"] == "FAILURE" and r["reason"] == "time limit 3 s reached"
+    log = [json.loads(x) for x in (tmp_path / "ticks.jsonl").read_text().splitlines()]
+    assert log[0]["event"] == "start" and log[-1]["event"] == "end"
+    ticks = [x for x in log if "t" in x]
+    assert len(ticks) >= 3.0 * 25 - 2  # one line per control period (25 Hz)
+    assert any("command" in x and len(x["command"]) == 18 for x in ticks)
+    assert any(x.get("changes", {}).get("WalkStraight") == "RUNNING" for x in ticks)
+    frames = [x for x in log if x.get("event") == "frame"]
+    assert frames and sorted((tmp_path / "frames").glob("frame_*_panel.png"))
+    assert json.loads((tmp_path / "result.json").read_text()) == json.loads(json.dumps(r))
+    assert (tmp_path / "tree.png").stat().st_size > 1000
+    assert (tmp_path / "run.gif").stat().st_size > 1000
