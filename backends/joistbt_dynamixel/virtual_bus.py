@@ -69,6 +69,7 @@ class VirtualBus:
         self.slave = -1
         self.port = ""
         self.stats = {"packets": 0, "status": 0, "dropped": 0}
+        self.parent_pid: int | None = None  # stop when this process is gone
 
     # --- life cycle ---
     def open(self) -> str:
@@ -109,6 +110,8 @@ class VirtualBus:
             ready, _, _ = select.select([self.master], [], [], 0.05)
             if not ready:
                 self._watch_motion()
+                if self.parent_pid is not None and os.getppid() != self.parent_pid:
+                    break  # the test or benchmark that started us is gone
                 continue
             try:
                 chunk = os.read(self.master, 4096)
@@ -270,6 +273,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--log", type=Path, help="JSONL event log")
     parser.add_argument("--seed", type=int, default=0, help="seed of the start positions")
     parser.add_argument("--link", type=Path, help="also make this symlink to the pty")
+    parser.add_argument("--exit-with-parent", action="store_true",
+                        help="stop when the process that started this one exits")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -279,6 +284,8 @@ def run(args: argparse.Namespace) -> int:
     ids = [i for i in parse_ids(args.ids) if i not in missing]
     log = args.log.open("w") if args.log else None
     bus = VirtualBus(ids, baud=args.baud, faults=faults, log=log, seed=args.seed)
+    if args.exit_with_parent:
+        bus.parent_pid = os.getppid()
     port = bus.open()
     if args.link:
         args.link.unlink(missing_ok=True)

@@ -45,7 +45,8 @@ def run(args: argparse.Namespace) -> int:
     if port is None:
         backends = Path(__file__).resolve().parents[2] / "backends"
         env_path = [str(backends), *sys.path]
-        proc = subprocess.Popen([sys.executable, "-m", "joistbt_dynamixel.virtual_bus"],
+        proc = subprocess.Popen([sys.executable, "-m", "joistbt_dynamixel.virtual_bus",
+                                 "--exit-with-parent"],
                                 stdout=subprocess.PIPE, text=True,
                                 env={"PYTHONPATH": ":".join(env_path)})
         assert proc.stdout is not None

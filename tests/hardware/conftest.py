@@ -45,7 +45,7 @@ def _start(tmp_path: Path, *args: str) -> Bus:
     log = tmp_path / f"bus{len(list(tmp_path.glob('bus*.jsonl')))}.jsonl"
     env = {**os.environ, "PYTHONPATH": str(ROOT / "backends")}
     proc = subprocess.Popen([sys.executable, "-m", "joistbt_dynamixel.virtual_bus",
-                             "--log", str(log), *args],
+                             "--exit-with-parent", "--log", str(log), *args],
                             stdout=subprocess.PIPE, text=True, env=env)
     assert proc.stdout is not None
     port = proc.stdout.readline().strip()
