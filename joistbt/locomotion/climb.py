@@ -16,7 +16,7 @@ base_footprint origin to the near face along +X (the robot has aligned its yaw).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -55,9 +55,10 @@ class ClimbRefused(JoistbtError):
 
     exit_code = 1
 
-    def __init__(self, stage: str, reason: str) -> None:
+    def __init__(self, stage: str, reason: str, kind: str = "geometry") -> None:
         self.stage = stage
         self.reason = reason
+        self.kind = kind  # geometry (out of range, too high) or crawl (no way over found)
         super().__init__(f"climb {stage}: {reason}")
 
 
@@ -80,7 +81,7 @@ class ClimbParams:
     """Margins (m), speeds and step sizes of the climb; tune here, not in the planner."""
 
     clearance: float = 0.02  # swinging foot to the joist box
-    leg_clearance: float = 0.01  # every femur and tibia segment to the joist box
+    leg_clearance: float = 0.006  # every femur and tibia surface to the joist box
     body_clearance: float = 0.015  # body box to the joist box
     stability_margin: float = 0.02  # CoM inside the standing feet's polygon
     behind_margin: float = 0.035  # a foot waiting before the joist: centre this far from it
@@ -89,6 +90,7 @@ class ClimbParams:
     floor_lift: float = 0.03  # foot lift of a step on the floor
     min_body_height: float = 0.12  # body height while climbing, at least
     advance: float = 0.05  # body travel per crawl cycle
+    fine_advance: float = 0.03  # ... when the default finds no way over (planned again)
     step_threshold: float = 0.025  # a foot this close to its ideal foothold does not step
     cross_time: float = 1.2  # s of a swing over the joist
     step_time: float = 0.6  # s of a step on the floor
@@ -97,6 +99,7 @@ class ClimbParams:
     max_cycles: int = 14  # crawl cycles per stage before giving up
     max_start_distance: float = 0.45  # climb_front refuses a joist farther than this
     cross_out: tuple[float, ...] = (0.0, 0.03, 0.05, 0.07)  # sideways arcs tried over the top
+    wait_widen: float = 0.04  # m sideways for a front foot waiting to cross
     cross_pitch: tuple[float, ...] = (0.12, 0.22)  # rad of hip-raising pitch tried
     max_static_torque: float = 0.9  # N m: estimated static servo load allowed (half of stall)
 
@@ -315,7 +318,9 @@ class _Crawl:
                     notes.append(f"{LEG_NAMES[leg]} over the joist: {reason}")
                 if done:
                     continue
-            target = np.array([min(want[0], self.wait_x), want[1]])
+            # waiting before the joist: wider, so the body can come further over the foot
+            wide = want[1] + (self.p.wait_widen if leg in FRONT else 0.0) * np.sign(want[1])
+            target = np.array([min(want[0], self.wait_x), wide])
             if np.linalg.norm(target - foot[:2]) > self.p.step_threshold:
                 reason = self.step(leg, target, cross=False)
                 if reason:
@@ -332,8 +337,8 @@ class _Crawl:
         if not all(self.beyond(j) for j in legs):
             which = ", ".join(LEG_NAMES[j] for j in legs if not self.beyond(j))
             last = "; ".join(notes[-3:]) or "no step was possible"
-            raise self.refuse(f"could not bring {which} over the joist in "
-                              f"{self.p.max_cycles} crawl cycles ({last})")
+            raise ClimbRefused(self.stage, f"could not bring {which} over the joist in "
+                               f"{self.p.max_cycles} crawl cycles ({last})", kind="crawl")
 
     def recentre(self) -> None:
         """Reset the body: level, centred in y, at the climb height (or as high as needed)."""
@@ -431,14 +436,9 @@ def stage_distance_range(robot: RobotModel, stage: str, start: np.ndarray | None
     return lo, hi
 
 
-def climb_front(robot: RobotModel, joist: JoistGeometry, start: np.ndarray | None = None,
+def _climb_front(robot: RobotModel, joist: JoistGeometry, start: np.ndarray | None = None,
                 params: ClimbParams | None = None) -> Motion:
-    """Stage 1: raise the body, crawl up to the joist and bring both front legs over it.
-
-    Expects all six feet before the joist: ``joist.distance`` from about 0.24 m (the front
-    feet of the stand pose 0.02 m before the near face) to ``max_start_distance`` (0.45 m;
-    the crawl closes the gap). Ends standing, front feet past the far face, body level at
-    the climb height."""
+    """Plan stage 1 (see climb_front)."""
     p = params or ClimbParams()
     c = _Crawl(robot, "front", joist, start, p)
     if joist.distance > p.max_start_distance + 1e-9:
@@ -453,14 +453,9 @@ def climb_front(robot: RobotModel, joist: JoistGeometry, start: np.ndarray | Non
     return c.finish()
 
 
-def climb_middle(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
+def _climb_middle(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
                  params: ClimbParams | None = None) -> Motion:
-    """Stage 2: from the end of climb_front, crawl on and bring the middle legs over.
-
-    Expects the front feet past the far face and the others before the near face, so the
-    near face is behind the front feet: ``joist.distance`` within stage_distance_range
-    (about 0.10-0.15 m after the default climb_front). Ends standing with front and middle
-    feet past the joist, body level at the climb height."""
+    """Plan stage 2 (see climb_middle)."""
     p = params or ClimbParams()
     c = _Crawl(robot, "middle", joist, start, p)
     _expect_sides(c, beyond=FRONT)
@@ -470,14 +465,9 @@ def climb_middle(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
     return c.finish()
 
 
-def climb_back(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
+def _climb_back(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
                params: ClimbParams | None = None) -> Motion:
-    """Stage 3: from the end of climb_middle, bring the back legs over, walk the body clear
-    of the joist and reset to the stand pose (body at the robot file's stand height).
-
-    Expects front and middle feet past the far face, back feet before the near face:
-    ``joist.distance`` within stage_distance_range (the near face is under or behind the
-    body centre, about -0.05-0.05 m after the default climb_middle)."""
+    """Plan stage 3 (see climb_back)."""
     p = params or ClimbParams()
     c = _Crawl(robot, "back", joist, start, p)
     _expect_sides(c, beyond=FRONT + MIDDLE)
@@ -490,7 +480,7 @@ def climb_back(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
             break
         c.cycle(FRONT + MIDDLE + BACK)
     if c.plan.body[0] < need - 1e-9:
-        raise c.refuse("could not move the body clear of the joist")
+        raise ClimbRefused("back", "could not move the body clear of the joist", kind="crawl")
     b = c.plan.body[0]
     for leg in STEP_ORDER:
         target = c.nominal[leg, :2] + np.array([b, 0.0])
@@ -502,6 +492,54 @@ def climb_back(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
     if reason is not None:
         raise c.refuse(f"cannot lower the body to the stand height: {reason}")
     return c.finish()
+
+
+def _with_finer_steps(plan_stage, robot: RobotModel, joist: JoistGeometry,
+                      start: np.ndarray | None, params: ClimbParams | None) -> Motion:
+    """Plan a stage with the default body advance; if the crawl finds no way over, plan it
+    again with the finer advance (slower, but more body positions to cross from)."""
+    p = params or ClimbParams()
+    try:
+        return plan_stage(robot, joist, start, p)
+    except ClimbRefused as exc:
+        if exc.kind != "crawl" or p.fine_advance >= p.advance:
+            raise
+        return plan_stage(robot, joist, start, replace(p, advance=p.fine_advance))
+
+
+def climb_front(robot: RobotModel, joist: JoistGeometry, start: np.ndarray | None = None,
+                params: ClimbParams | None = None) -> Motion:
+    """Stage 1: raise the body, crawl up to the joist and bring both front legs over it.
+
+    Expects all six feet before the joist: ``joist.distance`` from about 0.232 m (the front
+    feet of the stand pose ``clearance`` before the near face) to ``max_start_distance``
+    (0.45 m; the crawl closes the gap). Ends standing, front feet past the far face, body
+    level at the climb height (joist height + half the body + body_clearance, >= 0.12 m)."""
+    return _with_finer_steps(_climb_front, robot, joist, start, params)
+
+
+def climb_middle(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
+                 params: ClimbParams | None = None) -> Motion:
+    """Stage 2: from the end of climb_front, crawl on and bring the middle legs over.
+
+    Expects the front feet past the far face and the others before the near face, so the
+    near face lies between the middle and the front feet: ``joist.distance`` within
+    ``stage_distance_range(robot, "middle", start, width)`` (about 0.05-0.18 m after the
+    default climb_front; nominally 0.10-0.15 m). Ends standing with front and middle feet
+    past the joist, body level at the climb height."""
+    return _with_finer_steps(_climb_middle, robot, joist, start, params)
+
+
+def climb_back(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
+               params: ClimbParams | None = None) -> Motion:
+    """Stage 3: from the end of climb_middle, bring the back legs over, carry the body clear
+    of the joist and reset to the stand pose (body at the robot file's stand height).
+
+    Expects front and middle feet past the far face and the back feet before the near face:
+    the near face lies between the back and the middle feet, ``joist.distance`` within
+    ``stage_distance_range(robot, "back", start, width)`` (about -0.17..+0.06 m after the
+    default climb_middle: under or behind the body centre; nominally -0.03..0.05 m)."""
+    return _with_finer_steps(_climb_back, robot, joist, start, params)
 
 
 def climb(robot: RobotModel, joist: JoistGeometry, start: np.ndarray | None = None,
