@@ -272,6 +272,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "corrupt; @S = seconds after the first sync write")
     parser.add_argument("--log", type=Path, help="JSONL event log")
     parser.add_argument("--seed", type=int, default=0, help="seed of the start positions")
+    parser.add_argument("--model", action="append", default=[], metavar="ID:NUMBER",
+                        help="give a servo another model number, e.g. 3:12 (an AX-12A)")
     parser.add_argument("--link", type=Path, help="also make this symlink to the pty")
     parser.add_argument("--exit-with-parent", action="store_true",
                         help="stop when the process that started this one exits")
@@ -284,6 +286,11 @@ def run(args: argparse.Namespace) -> int:
     ids = [i for i in parse_ids(args.ids) if i not in missing]
     log = args.log.open("w") if args.log else None
     bus = VirtualBus(ids, baud=args.baud, faults=faults, log=log, seed=args.seed)
+    for spec in args.model:
+        sid, sep, number = spec.partition(":")
+        if not (sep and sid.isdigit() and number.isdigit()) or int(sid) not in bus.servos:
+            raise ValueError(f"--model '{spec}': expected ID:NUMBER for a servo on the bus")
+        bus.servos[int(sid)].set_model(int(number))
     if args.exit_with_parent:
         bus.parent_pid = os.getppid()
     port = bus.open()

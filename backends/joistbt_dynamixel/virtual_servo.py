@@ -88,6 +88,10 @@ class VirtualServo:
         self._put(ct.PUNCH, 32)
         del t
 
+    def set_model(self, number: int) -> None:
+        """Pretend to be another model (e.g. 12, an AX-12A) to exercise the model check."""
+        self._put(ct.MODEL_NUMBER, number)
+
     # --- control table access ---
     def _put(self, reg: ct.Register, value: int) -> None:
         self.table[reg.address:reg.address + reg.size] = int(value).to_bytes(reg.size, "little")

@@ -178,6 +178,16 @@ def test_missing_servo_is_refused_by_name(virtual_bus, capsys):
     assert not [e for e in bus.events("rx") if e["inst"] in (ct.INST_WRITE, SYNC)]  # untouched
 
 
+def test_a_servo_of_another_model_is_refused(virtual_bus, capsys):
+    bus = virtual_bus("--model", "3:12")
+    assert main(["pose", "stand", "--port", bus.port]) == 1
+    assert ("servo 3 (right_front_femur): wrong_model (model number 12, expected 18 (AX-18A))"
+            in capsys.readouterr().err)
+    assert main(["servos", "--port", bus.port]) == 1
+    assert re.search(r"^ 3  right_front_femur\s+model 12 .* wrong model \(expected 18\)$",
+                     capsys.readouterr().out, re.M)
+
+
 def test_overload_mid_move_stops_everything(virtual_bus, capsys):
     bus = virtual_bus("--fault", "overload:7@1.0")
     assert main(["pose", "stand", "--port", bus.port, *FAST]) == 1
