@@ -259,12 +259,19 @@ def _verdict(summaries: dict[tuple[str, str], dict[str, float]], sets: list[str]
         found = {n: summaries[(label, n)]["matched"] for n in DETECTORS}
         top = max(found.values())
         best = [n for n, v in found.items() if v == top]
-        parts.append(f"{label.split(' (')[0]}: " + (" = ".join(best)) + f" best ({top * 100:.0f} %"
-                     f"; Edge Drawing {found['Edge Drawing'] * 100:.0f} %)")
+        where = label.split(" (")[0]
+        if len(best) == len(found):
+            parts.append(f"{where}: all four find {top * 100:.0f} %")
+            continue
+        text = f"{where}: {', '.join(best)} {top * 100:.0f} %"
+        if "Edge Drawing" not in best:
+            text += f", Edge Drawing {found['Edge Drawing'] * 100:.0f} %"
+        parts.append(text)
     ed_best = all(summaries[(lab, "Edge Drawing")]["matched"]
                   >= max(summaries[(lab, n)]["matched"] for n in DETECTORS) for lab in sets)
     return ("the report's claim that Edge Drawing does best "
-            + ("holds" if ed_best else "is not confirmed") + " here: " + "; ".join(parts) + ".")
+            + ("holds" if ed_best else "is not confirmed") + " on our grid maps (joists found: "
+            + "; ".join(parts) + ").")
 
 
 def _plot(ctx: Context, summaries: dict[tuple[str, str], dict[str, float]], sets: list[str]):
