@@ -224,7 +224,8 @@ def run(ctx: Context) -> Section:
                 "0.15 m off the heading line) ray-cast through the L515 model with noise; one "
                 "grid map per scene, and every line finder run on it inside the same "
                 "detector. 'Joist found': an estimate within 10 deg and 0.10 m of the truth; "
-                "'wrong line': an estimate that is not the joist. Times on one core."),
+                "'wrong line': an estimate that is not the joist. Times: medians per map in one "
+                "worker process, all four detectors timed on the same maps side by side."),
         tables=tables, figures=[_plot(ctx, summaries, list(sets))],
         reading=_reading(summaries, list(sets)), headline=headline,
         verdict=_verdict(summaries, list(sets)))

@@ -121,7 +121,7 @@ def cause(d: Draw, r: dict[str, Any] | TaskError) -> str:
     if r.get("fell"):
         return "fell"
     if r.get("faults"):
-        return "servo fault"
+        return "servo fault: " + _fault_kind(str(r["faults"][0]))
     est = r.get("estimates") or []
     if not est:
         return "joist never detected"
@@ -144,6 +144,14 @@ def cause(d: Draw, r: dict[str, Any] | TaskError) -> str:
     if "time" in reason.lower():
         return "time limit"
     return f"{r.get('status')}: {reason[:60]}"
+
+
+def _fault_kind(fault: str) -> str:
+    """'servo 3 (right_front_femur): overload (1.78 N m ...)' -> 'overload, right_front_femur'."""
+    head, _, rest = fault.partition("): ")
+    joint = head.rpartition("(")[2] if "(" in head else ""
+    kind = rest.split(" (")[0] if rest else fault.split(":")[-1].strip()
+    return f"{kind}, {joint}" if joint else kind
 
 
 def unavailable() -> str | None:

@@ -72,7 +72,8 @@ def test_failure_causes():
     assert cause(_draw(0.16), _result(outcome="climbed",
                                       estimates=[{"distance": 0.7, "height": 0.16}])) \
         == "climbed instead of sidestepped"
-    assert cause(_draw(0.10), _result(faults=["servo 7: overload"])) == "servo fault"
+    fault = "servo 3 (right_front_femur): overload (1.78 N m >= 90% of stall for 0.5 s)"
+    assert cause(_draw(0.10), _result(faults=[fault])) == "servo fault: overload, right_front_femur"
 
 
 def test_series_pairs_estimates_with_truth():
