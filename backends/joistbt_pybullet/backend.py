@@ -35,6 +35,7 @@ from joistbt_pybullet.noise import DepthNoise
 from joistbt_pybullet.odometry import SimOdometry
 from joistbt_pybullet.quiet import quiet_stdout
 from joistbt_pybullet.servo import SimServos
+from joistbt_pybullet.threads import limit_blas_threads
 from joistbt_pybullet.truth import RobotLinks, TruthTracker, true_footprint
 from joistbt_pybullet.urdf import FOOT_RADIUS, robot_urdf
 from joistbt_pybullet.world_builder import BuiltWorld, build_world
@@ -78,7 +79,7 @@ class PyBulletBackend:
                  solver_iterations: int = SOLVER_ITERATIONS, camera: bool | None = None,
                  settle_s: float = 0.5, stand: np.ndarray | None = None,
                  overload: OverloadRule | None = None, realtime: bool | None = None,
-                 **_ignored: Any) -> None:
+                 blas_threads: int | None = 1, **_ignored: Any) -> None:
         self.world = load_world(world)
         self.robot = robot if isinstance(robot, RobotModel) else load_robot(robot)
         self.gui = gui
@@ -92,9 +93,12 @@ class PyBulletBackend:
         self.overload_rule = overload or OverloadRule()
         self.realtime = gui if realtime is None else realtime
         self.model = ServoModel(self.robot)
+        self.blas_threads = blas_threads  # numpy's OpenBLAS threads (None: leave as it is)
         self.client: Any = None
         self.body = -1
-        self.timing = {"physics": 0.0, "rendering": 0.0}
+        # wall and CPU (this thread) seconds spent in the physics and in rendering
+        self.timing = {"physics": 0.0, "rendering": 0.0, "physics_cpu": 0.0,
+                       "rendering_cpu": 0.0}
         self._t = 0.0
         self._steps = 0
         self._pending_dt = 0.0
@@ -114,6 +118,8 @@ class PyBulletBackend:
         """Build the world, spawn the robot standing on its feet, and let it settle."""
         if self.client is not None:
             return
+        if self.blas_threads is not None:
+            limit_blas_threads(self.blas_threads)
         if self.gui and sys.platform.startswith("linux") and not (
                 os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
             # PyBullet would print "cannot connect to X server" and exit the process
@@ -224,13 +230,14 @@ class PyBulletBackend:
 
     def _step(self) -> None:
         c = self.client
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         self.servos.step(self.dt, self._velocities)
         c.stepSimulation()
         self._steps += 1
         self._t = self._steps * self.dt
         self._read_state()
         self.timing["physics"] += time.perf_counter() - t0
+        self.timing["physics_cpu"] += time.thread_time() - c0
         if self._steps % TRUTH_EVERY == 0:
             tripped = self.servos.watch(self._t, self._efforts)
             if tripped:
@@ -242,11 +249,12 @@ class PyBulletBackend:
             self.odometry_source.update(self._t, true_footprint(np.asarray(pos), yaw))
         if self.camera_on and self._t + 1e-9 >= self._next_capture:
             self._next_capture += 1.0 / self.world.camera.rate_hz
-            t1 = time.perf_counter()
+            t1, c1 = time.perf_counter(), time.thread_time()
             pos, orn = c.getBasePositionAndOrientation(self.body)
             frame = self.camera.capture(self._t, self._world_from_body(pos, orn),
                                         self._world_from_footprint(pos, orn))
             self.timing["rendering"] += time.perf_counter() - t1
+            self.timing["rendering_cpu"] += time.thread_time() - c1
             if self._drop_rng.random() >= self.world.camera.drop_rate:
                 self._frames.append((self._t + self.world.latency_s, frame))
         while self._frames and self._frames[0][0] <= self._t + 1e-9:

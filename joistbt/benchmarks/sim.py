@@ -26,24 +26,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import cv2
     from joistbt_pybullet import PyBulletBackend
 
     from joistbt.commands.sim_climb import print_run, scripted_climb
     from joistbt.perception import DetectorConfig, JoistDetector, depth_to_points
     from joistbt.world import load_world
 
+    cv2.setNumThreads(1)  # one core: the detector's OpenCV calls run in this thread
     world = load_world(args.world)
     options = {} if args.solver_iterations is None else {"solver_iterations":
                                                          args.solver_iterations}
     detector = JoistDetector(DetectorConfig())
-    perception = {"time": 0.0, "frames": 0, "found": 0}
+    perception = {"time": 0.0, "cpu": 0.0, "frames": 0, "found": 0}
 
     def on_frame(frame: object) -> None:
         if args.no_perception:
             return
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         est = detector.detect(depth_to_points(frame))
         perception["time"] += time.perf_counter() - t0
+        perception["cpu"] += time.thread_time() - c0
         perception["frames"] += 1
         perception["found"] += est is not None
 
@@ -56,16 +59,22 @@ def run(args: argparse.Namespace) -> int:
     print_run(result)
     sim = result.sim_time_s
     t = result.timing
-    parts = {"physics": t.get("physics", 0.0), "rendering": t.get("rendering", 0.0),
-             "perception": perception["time"], "planning": t.get("planning", 0.0)}
-    parts["other"] = max(0.0, wall - sum(parts.values()))
+    wall_parts = {"physics": t.get("physics", 0.0), "rendering": t.get("rendering", 0.0),
+                  "perception": perception["time"], "planning": t.get("planning", 0.0)}
+    cpu_parts = {"physics": t.get("physics_cpu", 0.0), "rendering": t.get("rendering_cpu", 0.0),
+                 "perception": perception["cpu"], "planning": t.get("planning_cpu", 0.0)}
+    wall_parts["other"] = max(0.0, wall - sum(wall_parts.values()))
+    cpu_parts["other"] = max(0.0, cpu - sum(cpu_parts.values()))
     print(f"camera {frames.width}x{frames.height} at {rate:g} Hz; perception on "
           f"{perception['frames']} frames, a joist found in {perception['found']}")
     print(f"simulated {sim:.1f} s in {wall:.1f} s wall ({sim / wall:.1f}x real time), "
           f"{cpu:.1f} s CPU ({sim / cpu:.1f}x per CPU second)")
-    for name, seconds in parts.items():
-        print(f"  {name:<10} {seconds:7.2f} s wall  {100 * seconds / wall:5.1f} %  "
-              f"({sim / seconds if seconds > 0 else float('inf'):.1f}x real time alone)")
-    no_plan = wall - parts["planning"]
-    print(f"without motion planning: {sim / no_plan:.1f}x real time")
+    print(f"  {'part':<10} {'wall s':>7} {'CPU s':>7} {'CPU %':>6}  sim s per CPU s alone")
+    for name, seconds in wall_parts.items():
+        c = cpu_parts[name]
+        alone = f"{sim / c:.1f}x" if c > 0 else "-"
+        print(f"  {name:<10} {seconds:7.2f} {c:7.2f} {100 * c / cpu:6.1f}  {alone}")
+    sim_only = cpu - cpu_parts["planning"] - cpu_parts["perception"]
+    print(f"the simulator alone (physics + rendering + control): {sim / sim_only:.1f}x per CPU "
+          "second")
     return 0

@@ -103,14 +103,15 @@ def scripted_climb(backend: Any, approach: float = APPROACH_DISTANCE, rate_hz: f
     joist = world.joists[0]
     runner = MotionRunner(backend, robot, rate_hz=rate_hz)
     wall0 = time.perf_counter()
-    planning = [0.0]
+    planning = [0.0, 0.0]  # wall, CPU
 
     def plan(fn: Any, *args: Any, **kwargs: Any) -> Any:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         try:
             return fn(*args, **kwargs)
         finally:
             planning[0] += time.perf_counter() - t0
+            planning[1] += time.thread_time() - c0
     last_frame = [None]
 
     def tick() -> None:
@@ -168,7 +169,7 @@ def scripted_climb(backend: Any, approach: float = APPROACH_DISTANCE, rate_hz: f
         run.outcome = "climbed" if ok else "failed"
     run.sim_time_s = backend.now()
     run.wall_time_s = time.perf_counter() - wall0
-    run.timing = dict(backend.timing, planning=planning[0])
+    run.timing = dict(backend.timing, planning=planning[0], planning_cpu=planning[1])
     return run
 
 
