@@ -61,7 +61,8 @@ class DynamixelBackend:
                  rate_hz: float = 25.0, retries: int = 2, watchdog_s: float = 0.35,
                  stand_on_open: bool = True, startup_speed: float = 0.6,
                  io_budget: float = 0.6, odometry: OdometrySource | str | None = None,
-                 pose_params: Any = None,
+                 pose_params: Any = None, warn_voltage: float = 10.5,
+                 warn_temperature_c: int = 65,
                  warn: Callable[[str], None] | None = None, **options: Any) -> None:
         unknown = [k for k in options if k not in IGNORED_OPTIONS]
         if unknown:
@@ -76,6 +77,9 @@ class DynamixelBackend:
         self.startup_speed = startup_speed
         self.io_budget = io_budget
         self.pose_params = pose_params  # PoseParams of the start-up stand and Ctrl-C sit
+        self.warn_voltage = warn_voltage  # V: a 3S LiPo near empty
+        self.warn_temperature_c = warn_temperature_c
+        self._warned: set[tuple[str, int]] = set()
         self.warn = warn or (lambda msg: print(f"warning: {msg}", file=sys.stderr))
         self.bus = DynamixelBus(port, baud, retries=retries, on_status=self._on_status)
         self.names = self.robot.joint_names
@@ -343,8 +347,7 @@ class DynamixelBackend:
     def _startup(self) -> None:
         port_warning = latency_timer_warning(self.port)
         if port_warning:
-            self.warnings.append(port_warning)
-            self.warn(port_warning)
+            self._note(port_warning)
         missing: list[Fault] = []
         for ch in self.channels:
             reply = self.bus.ping(ch.id)
@@ -454,6 +457,25 @@ class DynamixelBackend:
             r = self.readings[sid]
             r.voltage_dv, r.temperature_c = reply.data[0], reply.data[1]
             r.health_stamp = self.now()
+            self._health_warnings(sid, r)
+
+    def _health_warnings(self, sid: int, r: ServoReading) -> None:
+        """Say once per servo when the battery runs low or a servo runs hot, before the
+        servo's own limits (and its alarm shutdown) stop the robot."""
+        joint = self._joint_of(sid)
+        if r.voltage_dv / 10.0 < self.warn_voltage and ("voltage", sid) not in self._warned:
+            self._warned.add(("voltage", sid))
+            self._note(f"servo {sid} ({joint}) reads {r.voltage_dv / 10.0:.1f} V, below "
+                       f"{self.warn_voltage:.1f} V: charge the battery")
+        if r.temperature_c >= self.warn_temperature_c and ("heat", sid) not in self._warned:
+            self._warned.add(("heat", sid))
+            self._note(f"servo {sid} ({joint}) is at {r.temperature_c} C (warning at "
+                       f"{self.warn_temperature_c} C; it shuts down at its limit, 75 C by "
+                       "default): let it cool")
+
+    def _note(self, message: str) -> None:
+        self.warnings.append(message)
+        self.warn(message)
 
     def _checked(self, reply: Reply) -> Reply:
         """Turn a transaction that failed after its retries into a fault."""

@@ -110,3 +110,17 @@ def test_a_closed_backend_says_so():
         backend.open()
     backend.close()  # safe to call twice, and on a backend that never opened
     backend.close()
+
+
+def test_low_battery_and_hot_servos_are_warned_once(virtual_bus):
+    bus = virtual_bus()
+    said: list[str] = []
+    with DynamixelBackend(port=bus.port, stand_on_open=False, warn=said.append,
+                          warn_voltage=12.5, warn_temperature_c=30) as backend:
+        for _ in range(20):  # health is read one servo a tick: 18 ticks cover all
+            backend.advance(0.04)
+    assert said == backend.warnings
+    volts = [w for w in said if "reads 12.0 V, below 12.5 V: charge the battery" in w]
+    heat = [w for w in said if "is at 32 C (warning at 30 C" in w]
+    assert len(volts) == len(heat) == 18  # once per servo, though read twice for some
+    assert "servo 7 (right_back_coxa) reads 12.0 V" in " ".join(volts)
