@@ -109,7 +109,7 @@ class DetectorConfig:
     merge_offset_cells: float = 2.0
     width_parallel_deg: float = 6.0
     max_width: float = 0.15
-    min_seen: float = 0.3
+    min_seen: float = 0.1
     edge_drawing: EdgeDrawingSettings = field(default_factory=EdgeDrawingSettings)
 
     def __post_init__(self) -> None:
@@ -238,7 +238,11 @@ class JoistDetector:
             # An edge needs its top observed, and a near edge its floor side too: lines
             # along the field of view's border, between seen and never-seen cells, are not.
             seen_ok = high_seen >= cfg.min_seen and (not front or low_seen >= cfg.min_seen)
-            kept = seen_ok and high >= cfg.min_line_height and high - low >= cfg.min_step
+            # The raised side's height: its 2-cell stripe (the report's Eq. 2.1, along the
+            # line), or the top behind it where depth noise has spread the face into a ramp
+            # wider than the stripe (joists 2 m and more away).
+            raised = max(high, top)
+            kept = seen_ok and raised >= cfg.min_line_height and raised - low >= cfg.min_step
             out.append(EdgeLine((float(p0[0]), float(p0[1])), (float(p1[0]), float(p1[1])),
                                 low, high, top, front, kept, off,
                                 (float(u[0]), float(u[1]))))

@@ -287,7 +287,7 @@ def _crossings(prof: np.ndarray, level: np.ndarray) -> np.ndarray:
 
 
 def _near_top(v: np.ndarray, rv: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """Median along each line of its highest *observed* cell inside ``mask`` (K, offsets).
+    """95th percentile along each line of its highest *observed* cell in ``mask`` (K, offsets).
 
     Observed cells only: where few points reach a joist's top (far away, low
     resolution) the fill would put the front face's cell, whose mean is about
@@ -301,7 +301,9 @@ def _near_top(v: np.ndarray, rv: np.ndarray, mask: np.ndarray) -> np.ndarray:
     for i, row in enumerate(top_raw):
         seen = row[np.isfinite(row)]
         if len(seen):
-            out[i] = np.median(seen)
+            # Far away only some positions along the line catch a point on the top; the
+            # others see only the face's ramp: a high percentile is the top either way.
+            out[i] = np.percentile(seen, 95)
     return out
 
 

@@ -155,3 +155,14 @@ def test_far_tall_joist_height_with_the_long_crop():
     assert abs(e.height - 0.18) < 0.01
     assert abs(e.distance - box.near_edge_distance()) < 0.02
     assert abs(e.yaw - box.yaw) < math.radians(2.0)
+
+
+@pytest.mark.parametrize("x, height", [(2.0, 0.10), (2.5, 0.14), (2.0, 0.18)])
+def test_far_joists_are_found_with_the_long_crop(x, height):
+    """Past 2 m floor rows are 3 cm apart and the face is a ramp wider than the stripe."""
+    det = JoistDetector(DetectorConfig(forward=3.0))
+    box = Box(x, 0.0, 0.0, height, 0.04)
+    e = det.detect_frame(render_depth(Scene([box]), seed=3))
+    assert e is not None
+    assert abs(e.height - height) < 0.01
+    assert abs(e.distance - box.near_edge_distance()) < 0.02
