@@ -272,6 +272,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "corrupt; @S = seconds after the first sync write")
     parser.add_argument("--log", type=Path, help="JSONL event log")
     parser.add_argument("--seed", type=int, default=0, help="seed of the start positions")
+    parser.add_argument("--start", default="", metavar="ID:COUNTS,...",
+                        help="start positions in counts (default: 512 +- 40, seeded)")
     parser.add_argument("--model", action="append", default=[], metavar="ID:NUMBER",
                         help="give a servo another model number, e.g. 3:12 (an AX-12A)")
     parser.add_argument("--link", type=Path, help="also make this symlink to the pty")
@@ -285,7 +287,14 @@ def run(args: argparse.Namespace) -> int:
     missing = set(parse_ids(args.missing)) if args.missing else set()
     ids = [i for i in parse_ids(args.ids) if i not in missing]
     log = args.log.open("w") if args.log else None
-    bus = VirtualBus(ids, baud=args.baud, faults=faults, log=log, seed=args.seed)
+    start: dict[int, int] = {}
+    for item in filter(None, args.start.split(",")):
+        sid, sep, counts = item.partition(":")
+        if not (sep and sid.isdigit() and counts.isdigit()) or int(counts) > 1023:
+            raise ValueError(f"--start '{item}': expected ID:COUNTS with counts 0..1023")
+        start[int(sid)] = int(counts)
+    bus = VirtualBus(ids, baud=args.baud, faults=faults, log=log, seed=args.seed,
+                     start_counts=start)
     for spec in args.model:
         sid, sep, number = spec.partition(":")
         if not (sep and sid.isdigit() and number.isdigit()) or int(sid) not in bus.servos:

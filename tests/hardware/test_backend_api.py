@@ -27,10 +27,20 @@ def test_entry_point_builds_a_protocol_backend(virtual_bus):
 
 def test_joint_state_is_the_servo_counts_through_the_calibration(virtual_bus):
     bus = virtual_bus("--seed", "4")
-    with DynamixelBackend(port=bus.port, stand_on_open=False) as backend:
+    said: list[str] = []
+    with DynamixelBackend(port=bus.port, stand_on_open=False, warn=said.append,
+                          warn_voltage=12.5, warn_temperature_c=30) as backend:
         state = backend.joint_state()
         assert backend.bulk_read is False
         assert backend.depth_frame() is None and backend.ground_truth() is None
+        for _ in range(19):  # health is read one servo a tick: all 18 again
+            backend.advance(0.04)
+    # a low battery and a hot servo are said once per servo (the thresholds set high here)
+    assert said == backend.warnings
+    volts = [w for w in said if "reads 12.0 V, below 12.5 V: charge the battery" in w]
+    heat = [w for w in said if "is at 32 C (warning at 30 C" in w]
+    assert len(volts) == len(heat) == 18
+    assert "servo 7 (right_back_coxa) reads 12.0 V" in " ".join(volts)
     counts = {e["id"]: e["params"][0] | e["params"][1] << 8
               for e in bus.events("tx") if len(e["params"]) == 6}
     for i, name in enumerate(ROBOT.joint_names):
@@ -53,7 +63,10 @@ def test_commands_out_of_range_are_refused_whole(virtual_bus):
 def test_stand_on_open_then_walk_and_the_gait_odometry_follows(virtual_bus):
     from joistbt.locomotion import PoseParams, walk
 
-    bus = virtual_bus()
+    near_stand = stand_pose(ROBOT) + 0.05  # legs a little off the stand pose
+    start = ",".join(f"{ROBOT.servos[n].id}:{ROBOT.servos[n].to_counts(near_stand[i], ROBOT.servo)}"
+                     for i, n in enumerate(ROBOT.joint_names))
+    bus = virtual_bus("--start", start)
     fast = PoseParams(body_speed=0.12, joint_speed=2.4, foot_speed=0.3, step_time=0.15,
                       min_phase_time=0.08)
     with DynamixelBackend(port=bus.port, pose_params=fast) as backend:  # stands on open
@@ -110,17 +123,3 @@ def test_a_closed_backend_says_so():
         backend.open()
     backend.close()  # safe to call twice, and on a backend that never opened
     backend.close()
-
-
-def test_low_battery_and_hot_servos_are_warned_once(virtual_bus):
-    bus = virtual_bus()
-    said: list[str] = []
-    with DynamixelBackend(port=bus.port, stand_on_open=False, warn=said.append,
-                          warn_voltage=12.5, warn_temperature_c=30) as backend:
-        for _ in range(20):  # health is read one servo a tick: 18 ticks cover all
-            backend.advance(0.04)
-    assert said == backend.warnings
-    volts = [w for w in said if "reads 12.0 V, below 12.5 V: charge the battery" in w]
-    heat = [w for w in said if "is at 32 C (warning at 30 C" in w]
-    assert len(volts) == len(heat) == 18  # once per servo, though read twice for some
-    assert "servo 7 (right_back_coxa) reads 12.0 V" in " ".join(volts)
