@@ -35,6 +35,9 @@ _BAUD_CONSTANTS = {getattr(termios, f"B{b}"): b for b in (
     1152000, 2000000, 2500000, 3000000, 3500000, 4000000) if hasattr(termios, f"B{b}")}
 
 
+PACKET_TIMEOUT_S = 0.005  # a packet whose bytes stop coming for this long is dropped
+
+
 def checksum(body: bytes | Sequence[int]) -> int:
     """Protocol 1.0 checksum: the inverted low byte of the sum of ID .. last parameter."""
     return (~sum(body)) & 0xFF
@@ -60,6 +63,7 @@ class VirtualBus:
                                             faults=[f for f in faults if f.servo_id == sid])
         self._log = log
         self._buf = bytearray()
+        self._last_rx = 0.0
         self._t0 = time.monotonic()
         self.motion_start: float | None = None
         self._was_moving = False
@@ -109,6 +113,9 @@ class VirtualBus:
         while not self._stop.is_set():
             ready, _, _ = select.select([self.master], [], [], 0.05)
             if not ready:
+                if self._buf:  # an incomplete packet times out, as the firmware's does
+                    self._event("incomplete", bytes=list(self._buf))
+                    self._buf.clear()
                 self._watch_motion()
                 if self.parent_pid is not None and os.getppid() != self.parent_pid:
                     break  # the test or benchmark that started us is gone
@@ -123,6 +130,11 @@ class VirtualBus:
                 self._event("garbage", bytes=len(chunk), reason="baud rate mismatch",
                             client_baud=self._client_baud())
                 continue
+            now = time.monotonic()
+            if self._buf and now - self._last_rx > PACKET_TIMEOUT_S:
+                self._event("incomplete", bytes=list(self._buf))  # the firmware gave up on it
+                self._buf.clear()
+            self._last_rx = now
             self._buf.extend(chunk)
             self._parse()
 

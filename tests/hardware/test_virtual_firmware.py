@@ -77,3 +77,18 @@ def test_horn_moves_to_the_goal_at_the_moving_speed(sdk):
     time.sleep(0.5)
     assert ph.read2ByteTxRx(port, 1, ct.PRESENT_POSITION.address)[0] == goal
     assert ph.read1ByteTxRx(port, 1, ct.MOVING.address)[0] == 0
+
+
+def test_a_broken_packet_is_dropped_and_the_bus_recovers(sdk):
+    port, ph, bus = sdk
+    port.writePort(bytes([0xFF, 0xFF, 0x01, 0x40, 0x02]))  # says 64 bytes follow; 1 does
+    time.sleep(0.02)  # longer than the firmware waits for the rest of a packet
+    assert ph.ping(port, 1) == (18, COMM_SUCCESS, 0)
+    assert bus.events("incomplete")[0]["bytes"] == [0xFF, 0xFF, 0x01, 0x40, 0x02]
+    # a bad checksum on an instruction: the servo answers with the checksum error bit
+    _, result, error = ph.txRxPacket(port, [0, 0, 1, 2, ct.INST_PING, 0])
+    assert (result, error) == (COMM_SUCCESS, 0)
+    port.writePort(bytes([0xFF, 0xFF, 0x01, 0x02, 0x01, 0x00]))  # checksum should be 0xFB
+    time.sleep(0.05)
+    reply = port.readPort(6)
+    assert list(reply) == [0xFF, 0xFF, 0x01, 0x02, ct.ERROR_CHECKSUM, (~(1 + 2 + 16)) & 0xFF]
