@@ -37,7 +37,7 @@ from joistbt_pybullet.quiet import quiet_stdout
 from joistbt_pybullet.servo import SimServos
 from joistbt_pybullet.threads import limit_blas_threads
 from joistbt_pybullet.truth import RobotLinks, TruthTracker, true_footprint
-from joistbt_pybullet.urdf import FOOT_RADIUS, robot_urdf
+from joistbt_pybullet.urdf import robot_urdf
 from joistbt_pybullet.world_builder import BuiltWorld, build_world
 
 PHYSICS_HZ = 240
@@ -191,7 +191,7 @@ class PyBulletBackend:
         """Height of base_link when the stand pose's feet touch the floor."""
         q = self.stand.reshape(6, 3)
         z = self.robot.femur * np.sin(q[:, 1]) - self.robot.tibia * np.cos(q[:, 1] + q[:, 2])
-        return float(-z.min()) + FOOT_RADIUS * 0.0
+        return float(-z.min())
 
     def close(self) -> None:
         """Disconnect the physics client; safe to call twice."""

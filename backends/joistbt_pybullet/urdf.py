@@ -18,6 +18,7 @@ else these estimates (2.37 kg), both within the 2-2.5 kg of a PhantomX with an L
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from joistbt.locomotion.geometry import LEG_NAMES, RobotModel
@@ -28,7 +29,8 @@ CAMERA_MASS = 0.100  # kg: Intel RealSense L515 datasheet
 BRACKET_MASS = {"coxa": 0.020, "femur": 0.030, "tibia": 0.030}  # kg, estimates
 FOOT_RADIUS = 0.010  # m
 FOOT_MASS = 0.005  # kg: the rubber foot tip
-SHIN_RADIUS = 0.010  # m: tibia and femur collision cylinders
+SHIN_RADIUS = 0.010  # m: tibia collision cylinder
+FEMUR_RADIUS = 0.017  # m: femur collision cylinder (the tibia servo rides on it)
 CAMERA_BOX = (0.025, 0.14, 0.03)  # m: L515 is a 61 mm disc, 26 mm deep; a box of that size
 
 
@@ -81,6 +83,15 @@ def body_size(robot: RobotModel) -> tuple[float, float, float]:
     return (spec.length, spec.width, spec.thickness) if spec is not None else BODY_SIZE
 
 
+def leg_radii(robot: RobotModel) -> tuple[float, float, float]:
+    """(foot, tibia, femur) collision radii (m): the robot file's ``collision`` section, which
+    the climb planner's clearance checks use too; else this module's defaults."""
+    spec = getattr(robot, "collision", None)
+    if spec is None:
+        return FOOT_RADIUS, SHIN_RADIUS, FEMUR_RADIUS
+    return spec.foot_radius, spec.tibia_radius, spec.femur_radius
+
+
 def masses(robot: RobotModel) -> dict[str, float]:
     """Link masses (kg): from the robot file's ``body`` section when given (the locomotion
     statics use the same numbers), else from the servo mass and the bracket estimates."""
@@ -116,6 +127,7 @@ def _cylinder(r: float, length: float) -> str:
 def robot_urdf(robot: RobotModel, camera_forward: float = 0.25,
                camera_above: float = 0.20) -> str:
     """The URDF text of ``robot``: body, camera mast, and 6 legs of coxa, femur, tibia, foot."""
+    foot_r, shin_r, femur_r = leg_radii(robot)
     lim = robot.limits
     effort = robot.servo.stall_torque_nm
     velocity = robot.servo.max_speed
@@ -159,21 +171,22 @@ def robot_urdf(robot: RobotModel, camera_forward: float = 0.25,
         parts.append(f'<link name="{femur_link}">'
                      + _inertial(m_femur, (robot.femur * 0.7, 0, 0),
                                  _cyl_inertia_x(m_femur, 0.02, robot.femur))
-                     + _both(_box(robot.femur - 0.01, 0.024, 0.03), (robot.femur / 2, 0, 0))
+                     + _both(_cylinder(femur_r, robot.femur - 0.01), (robot.femur / 2, 0, 0),
+                             rpy=f"0 {math.pi / 2:.6f} 0")
                      + "</link>")
         parts.append(_joint(f"{leg_name}_femur", coxa_link, femur_link, (robot.coxa, 0.0, 0.0),
                             "0 0 0", "0 -1 0", lim["femur"], effort, velocity))
         # tibia link: a shin straight down at zero, ending where the foot sphere starts
         m_tibia = m["tibia"]
-        shin = robot.tibia - 2 * FOOT_RADIUS
-        ix, iy, _ = _cyl_inertia_x(m_tibia, SHIN_RADIUS, shin)
+        shin = robot.tibia - 2 * foot_r
+        ix, iy, _ = _cyl_inertia_x(m_tibia, shin_r, shin)
         parts.append(f'<link name="{tibia_link}">'
                      + _inertial(m_tibia, (0, 0, -shin / 2), (iy, iy, ix))
-                     + _both(_cylinder(SHIN_RADIUS, shin), (0, 0, -shin / 2), colour="orange")
+                     + _both(_cylinder(shin_r, shin), (0, 0, -shin / 2), colour="orange")
                      + "</link>")
         parts.append(_joint(f"{leg_name}_tibia", femur_link, tibia_link, (robot.femur, 0.0, 0.0),
                             "0 0 0", "0 -1 0", lim["tibia"], effort, velocity))
-        r = FOOT_RADIUS
+        r = foot_r
         parts.append(f'<link name="{foot_link}">'
                      + _inertial(FOOT_MASS, (0, 0, 0), (2 * FOOT_MASS * r * r / 5,) * 3)
                      + _both(f'<sphere radius="{r}"/>', (0, 0, 0), colour="dark") + "</link>"
@@ -195,5 +208,5 @@ def _joint(name: str, parent: str, child: str, xyz: tuple[float, float, float], 
             f'<dynamics damping="0.0" friction="0.0"/></joint>')
 
 
-__all__ = ["BODY_SIZE", "FOOT_RADIUS", "LinkNames", "body_size", "masses", "robot_urdf",
-           "total_mass"]
+__all__ = ["BODY_SIZE", "FOOT_RADIUS", "LinkNames", "body_size", "leg_radii", "masses",
+           "robot_urdf", "total_mass"]

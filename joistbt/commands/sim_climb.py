@@ -24,6 +24,7 @@ from joistbt.pose import wrap_angle
 from joistbt.world import Joist, load_world
 
 APPROACH_DISTANCE = 0.30  # m from base_footprint to the near face where the climb starts
+ALIGN_TOLERANCE = math.radians(1.0)  # rad: heading error left before walking to the joist
 
 
 @dataclass
@@ -136,7 +137,9 @@ def scripted_climb(backend: Any, approach: float = APPROACH_DISTANCE, rate_hz: f
 
     try:
         d, off = distance_now()
-        if abs(off) > math.radians(2.0):
+        for _ in range(3):  # turn square to the joist, correcting the feet's slip
+            if abs(off) <= ALIGN_TOLERANCE or backend.faults():
+                break
             m = plan(turn, robot, off)
             report(f"turn {math.degrees(off):+.1f} deg", m, play(backend, runner, m, rate_hz, tick))
             d, off = distance_now()
@@ -147,6 +150,7 @@ def scripted_climb(backend: Any, approach: float = APPROACH_DISTANCE, rate_hz: f
             report(f"walk {d - approach:.3f} m", m, play(backend, runner, m, rate_hz, tick))
             d, off = distance_now()
         start = None
+        d = math.nan
         for stage in ("front", "middle", "back"):
             if backend.faults():
                 break
@@ -157,7 +161,7 @@ def scripted_climb(backend: Any, approach: float = APPROACH_DISTANCE, rate_hz: f
                    play(backend, runner, m, rate_hz, tick))
             start = m.end
     except ClimbRefused as exc:
-        run.outcome, run.message = "refused", str(exc)
+        run.outcome, run.message = "refused", f"{exc} [joist {d:.3f} m ahead]"
     backend.advance(0.5)
     g = backend.ground_truth()
     jt = g.joists[0]

@@ -150,3 +150,14 @@ def test_walking_over_a_strip_crosses_it(quiet):
         assert truth.joists[0].crossed == bool(feet_x.min() > 0.22 and truth.pose.x > 0.22)
         assert truth.joists[0].crossed and not truth.fell
         assert not truth.joists[0].touched_by_body
+
+
+def test_two_backends_in_one_process_are_independent(quiet):
+    one = quiet("joists: []")
+    two = quiet("joists:\n  - {x: 0.0, y: 0.0, height: 0.14, width: 0.08, length: 0.1}")
+    with PyBulletBackend(one, camera=False) as a, PyBulletBackend(two, camera=False) as b:
+        assert a.client._client != b.client._client
+        a.advance(0.5)
+        b.advance(0.5)
+        assert len(a.ground_truth().joists) == 0 and b.ground_truth().joists[0].touched_by_body
+        assert not a.ground_truth().fell and b.ground_truth().fell
