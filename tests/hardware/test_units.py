@@ -137,3 +137,23 @@ def test_leg_odometry_reckons_the_gaits_at_the_control_rate(move, want):
     pose = odo.latest().pose
     assert (pose.x, pose.y, pose.yaw) == pytest.approx(want, abs=5e-4)
     assert odo.skipped == 0
+
+
+def test_virtual_servo_overheating_shuts_down_and_low_voltage_does_not():
+    hot = VirtualServo(2, position=500.0, faults=[InjectedFault("overheating", 2, after=0.2)])
+    hot.write(ct.TORQUE_ENABLE.address, b"\x01")
+    hot.write(ct.GOAL_POSITION.address, (700).to_bytes(2, "little") + (100).to_bytes(2, "little"))
+    hot.update(0.0, motion_start=0.0)
+    hot.update(0.1, motion_start=0.0)
+    assert hot.get(ct.TORQUE_LIMIT) == 1023 and hot.read(ct.MOVING.address, 1) == (0, b"\x01")
+    hot.update(0.25, motion_start=0.0)
+    held = hot.position
+    hot.update(0.5, motion_start=0.0)
+    assert hot.position == held and hot.get(ct.TORQUE_LIMIT) == 0  # alarm shutdown
+    assert hot.read(ct.PRESENT_TEMPERATURE.address, 1) == (ct.ERROR_OVERHEATING, bytes([80]))
+    flat = VirtualServo(3, position=500.0, faults=[InjectedFault("low_voltage", 3)])
+    flat.write(ct.TORQUE_ENABLE.address, b"\x01")
+    flat.update(0.1, motion_start=None)
+    # input voltage is not in the default Alarm Shutdown (36): reported, torque stays
+    assert flat.read(ct.PRESENT_VOLTAGE.address, 1) == (ct.ERROR_INPUT_VOLTAGE, bytes([55]))
+    assert flat.get(ct.TORQUE_LIMIT) == 1023
