@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 .PHONY: run test lint setup sysdeps clean
 
 run: $(STAMP)
-	$(BIN)/joistbt perceive --out out/perceive
+	$(BIN)/joistbt run
 
 test: $(STAMP)
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2 --dist loadfile
