@@ -111,19 +111,28 @@ class SimulatedL515:
         return DepthFrame(stamp=stamp, depth=depth, intrinsics=self.intrinsics, camera_pose=pose)
 
     def _reflections(self, world_from_optical: np.ndarray, clean: np.ndarray) -> np.ndarray:
-        """Extra range of each floor pixel's mirror bounce into a joist (NaN: none)."""
+        """Extra range of each floor pixel's mirror bounce into a joist (NaN: none).
+
+        The bounce is traced for every second pixel in both directions and shared with
+        the three neighbours (path lengths vary smoothly; this quarters the cost).
+        """
         floor = self._floor
         on_floor = np.isfinite(floor) & (clean >= floor - 1e-6)
         on_floor &= self._reflection_window(world_from_optical)
+        h, w = clean.shape
+        coarse = on_floor[::2, ::2]
+        vv, uu = np.nonzero(coarse)
         extra = np.full(clean.shape, np.nan)
-        idx = np.flatnonzero(on_floor)
-        if idx.size == 0:
+        if vv.size == 0:
             return extra
+        idx = (2 * vv) * w + 2 * uu
         rot, origin = world_from_optical[:3, :3], world_from_optical[:3, 3]
         dirs = self.unit_rays[idx] @ rot.T
         ranges = floor.reshape(-1)[idx] / self.ray_cos.reshape(-1)[idx]
-        extra.reshape(-1)[idx] = reflection_ranges(origin, dirs, ranges, self.joists)
-        return extra
+        sub = np.full(coarse.shape, np.nan)
+        sub[vv, uu] = reflection_ranges(origin, dirs, ranges, self.joists)
+        full = np.repeat(np.repeat(sub, 2, axis=0), 2, axis=1)[:h, :w]
+        return np.where(on_floor, full, extra)
 
     def _reflection_window(self, world_from_optical: np.ndarray) -> np.ndarray:
         """Pixels whose floor point may lie within REFLECTION_REACH of a joist's footprint:

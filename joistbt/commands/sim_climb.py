@@ -243,6 +243,9 @@ def print_run(run: ClimbRun, out: Any = None) -> None:
 def run(args: argparse.Namespace) -> int:
     from joistbt_pybullet import PyBulletBackend
 
+    if args.gif is not None and args.gif.suffix.lower() not in (".gif", ".mp4"):
+        raise JoistbtError(f"--gif: expected a .gif or .mp4 file name, found '{args.gif}'")
+    params = climb_params(args.climb_param)
     world = load_world(args.world)
     with PyBulletBackend(world, gui=args.gui, seed=args.seed, camera=args.camera) as backend:
         recorder = None
@@ -252,7 +255,7 @@ def run(args: argparse.Namespace) -> int:
             recorder = Recorder(backend, every_s=0.4)
         result = scripted_climb(backend, approach=args.approach,
                                 on_tick=recorder.poll if recorder else None,
-                                params=climb_params(args.climb_param))
+                                params=params)
         print_run(result)
         if recorder is not None:
             path = recorder.save(args.gif, fps=12)
