@@ -90,7 +90,9 @@ class DetectorConfig:
     ``forward`` x ``lateral`` x ``max_height`` (m) on cells of ``resolution``;
     a line is a joist edge when the stripe of ``stripe_cells`` on its higher
     side averages at least ``min_line_height`` and rises ``min_step`` above
-    the other side, and at least ``min_seen`` of the stripe was observed.
+    the other side, and at least ``min_seen`` of its higher stripe was observed;
+    a near edge also needs ``min_seen`` of its lower stripe and ``min_side_seen``
+    of one of the two (lines along the field of view's border have neither).
     ``fill`` is ``"occlusion"`` (default, measured better in docs/perception.md)
     or ``"telea"`` (the report's).
     """
@@ -110,6 +112,7 @@ class DetectorConfig:
     width_parallel_deg: float = 6.0
     max_width: float = 0.15
     min_seen: float = 0.1
+    min_side_seen: float = 0.5
     edge_drawing: EdgeDrawingSettings = field(default_factory=EdgeDrawingSettings)
 
     def __post_init__(self) -> None:
@@ -235,9 +238,11 @@ class JoistDetector:
             high_seen, low_seen = ((prof.plus_seen, prof.minus_seen) if plus_high
                                    else (prof.minus_seen, prof.plus_seen))
             front = plus_away == plus_high
-            # An edge needs its top observed, and a near edge its floor side too: lines
+            # An edge needs its top observed, and a near edge its floor side too, one of them
+            # well (far away the floor rows are 3 cm apart, near the face is dense): lines
             # along the field of view's border, between seen and never-seen cells, are not.
-            seen_ok = high_seen >= cfg.min_seen and (not front or low_seen >= cfg.min_seen)
+            seen_ok = high_seen >= cfg.min_seen and (not front or (
+                low_seen >= cfg.min_seen and max(low_seen, high_seen) >= cfg.min_side_seen))
             # The raised side's height: its 2-cell stripe (the report's Eq. 2.1, along the
             # line), or the top behind it where depth noise has spread the face into a ramp
             # wider than the stripe (joists 2 m and more away).
