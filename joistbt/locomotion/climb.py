@@ -86,6 +86,7 @@ class ClimbParams:
     stability_margin: float = 0.02  # CoM inside the standing feet's polygon
     behind_margin: float = 0.035  # a foot waiting before the joist: centre this far from it
     land_margin: float = 0.035  # a foot landing past the joist: centre this far from it
+    front_land_margin: float = 0.05  # ... front feet land further: the later stages' slack
     apex: float = 0.02  # a crossing swing rises this much above top + clearance
     floor_lift: float = 0.03  # foot lift of a step on the floor
     min_body_height: float = 0.12  # body height while climbing, at least
@@ -100,6 +101,7 @@ class ClimbParams:
     max_start_distance: float = 0.45  # climb_front refuses a joist farther than this
     cross_out: tuple[float, ...] = (0.0, 0.03, 0.05, 0.07)  # sideways arcs tried over the top
     wait_widen: float = 0.04  # m sideways for a front foot waiting to cross
+    cross_window: float = 0.15  # try crossing once the ideal foothold is this near past it
     cross_pitch: tuple[float, ...] = (0.12, 0.22)  # rad of hip-raising pitch tried
     max_static_torque: float = 0.9  # N m: estimated static servo load allowed (half of stall)
 
@@ -142,6 +144,7 @@ class _Crawl:
         self.nominal = stand_feet(robot)
         self.wait_x = joist.distance - params.behind_margin  # furthest foothold before it
         self.land_x = joist.far + params.land_margin  # nearest foothold past it
+        self.front_land_x = joist.far + params.front_land_margin
 
     # --- queries -------------------------------------------------------------------------
     def beyond(self, leg: int) -> bool:
@@ -300,17 +303,18 @@ class _Crawl:
         for leg in STEP_ORDER:
             want = self.ideal(leg, self.p.advance / 2)
             foot = self.plan.feet[leg]
+            land_x = self.front_land_x if leg in FRONT else self.land_x
             if self.beyond(leg):
-                target = np.array([max(want[0], self.land_x), want[1]])
+                target = np.array([max(want[0], land_x), want[1]])
                 if np.linalg.norm(target - foot[:2]) > self.p.step_threshold:
                     reason = self.step(leg, target, cross=False)
                     if reason:
                         notes.append(f"{LEG_NAMES[leg]} step: {reason}")
                 continue
-            if leg in may_cross:
+            if leg in may_cross and want[0] >= land_x - self.p.cross_window:
                 done = False
                 for extra in (0.0, 0.02, 0.04, 0.06):
-                    target = np.array([max(want[0], self.land_x) + extra, want[1]])
+                    target = np.array([max(want[0], land_x) + extra, want[1]])
                     reason = self.step(leg, target, cross=True)
                     if reason is None:
                         done = True
@@ -404,7 +408,7 @@ def _expect_sides(c: _Crawl, beyond: tuple[int, ...]) -> None:
     """Refuse when the feet do not stand where this stage starts (a clear reason)."""
     for leg in range(6):
         x = c.plan.feet[leg][0]
-        d = point_box_distance(c.box, np.array([x, 0.0]))
+        d = point_box_distance(c.box, np.array([x, 0.0])) - c.robot.collision.foot_radius
         if leg in beyond:
             if x <= c.joist.far or d < c.p.clearance - 1e-9:
                 raise c.refuse(
@@ -421,15 +425,17 @@ def _expect_sides(c: _Crawl, beyond: tuple[int, ...]) -> None:
 def stage_distance_range(robot: RobotModel, stage: str, start: np.ndarray | None,
                          width: float, params: ClimbParams | None = None
                          ) -> tuple[float, float]:
-    """Near-face distances (m) the stage accepts from ``start`` by its feet alone: feet that
-    should be past the joist at least ``clearance`` past the far face, the others at least
-    ``clearance`` before the near face (climb_front is also capped at max_start_distance)."""
+    """Near-face distances (m) the stage accepts from ``start`` by its feet alone: foot
+    spheres that should be past the joist at least ``clearance`` past the far face, the
+    others at least ``clearance`` before the near face, so each can lift where it stands
+    (climb_front is also capped at max_start_distance)."""
     p = params or ClimbParams()
     _, feet, _ = infer_stance(robot, resolve_start(robot, start))
     beyond = {"front": (), "middle": FRONT, "back": FRONT + MIDDLE}[stage]
     behind = [j for j in range(6) if j not in beyond]
-    lo = float(max(feet[j][0] for j in behind)) + p.clearance
-    hi = (float(min(feet[j][0] for j in beyond)) - width - p.clearance if beyond
+    gap = p.clearance + robot.collision.foot_radius  # a foot sphere lifting in place
+    lo = float(max(feet[j][0] for j in behind)) + gap
+    hi = (float(min(feet[j][0] for j in beyond)) - width - gap if beyond
           else p.max_start_distance)
     if stage == "front":
         hi = min(hi, p.max_start_distance)

@@ -1,0 +1,164 @@
+"""The three-stage climb, checked on every sample with an independent geometric check:
+lifted feet clear the joist box by the margin, femurs and tibias and the body clear it,
+the CoM stays inside the standing feet, torques stay in budget; out of range and too high
+joists are refused with a reason."""
+
+import numpy as np
+import pytest
+
+from joistbt.locomotion import (
+    ClimbParams,
+    ClimbRefused,
+    JoistGeometry,
+    climb,
+    climb_back,
+    climb_front,
+    climb_middle,
+    stage_distance_range,
+    stand_pose,
+)
+from joistbt.locomotion.stability import centre_of_mass, leg_points_in_plan, margins
+from joistbt.locomotion.statics import static_torques
+
+P = ClimbParams()
+
+
+def _box_distance(x0, x1, h, x, z):
+    dx = np.maximum(np.maximum(x0 - x, x - x1), 0.0)
+    dz = np.maximum(np.maximum(0.0 - z, z - h), 0.0)
+    return np.hypot(dx, dz)
+
+
+def check_stage(robot, m, joist):
+    """Independent check by dense sampling of the side view (no use of the planner's checks)."""
+    x0, x1, h = joist.distance, joist.far, joist.height
+    col = robot.collision
+    pts = leg_points_in_plan(robot, m.body, m.positions)  # (N, 6, 4, 3)
+    sphere = pts[:, :, 3] + [0.0, 0.0, col.foot_radius]
+    lifted = ~m.contact
+    d_foot = _box_distance(x0, x1, h, sphere[..., 0], sphere[..., 2]) - col.foot_radius
+    assert d_foot[lifted].min() >= P.clearance - 1e-6, "a lifted foot comes too close"
+    s = np.linspace(0.0, 1.0, 25)[None, None, :, None]
+    for a, b, radius in ((pts[:, :, 1], pts[:, :, 2], col.femur_radius),
+                         (pts[:, :, 2], sphere, col.tibia_radius)):
+        seg = a[:, :, None, :] + s * (b - a)[:, :, None, :]
+        d = _box_distance(x0, x1, h, seg[..., 0], seg[..., 2]) - radius
+        assert d.min() >= P.leg_clearance - 2e-3, "a leg segment comes too close"
+    # body box: its bottom and front/back faces, sampled
+    bl, bt = robot.body.length / 2, robot.body.thickness / 2
+    u = np.linspace(-1.0, 1.0, 41)
+    z = 0.0 * u
+    outline = np.concatenate([np.stack([u * bl, z - bt], 1), np.stack([u * bl, z + bt], 1),
+                              np.stack([z - bl, u * bt], 1), np.stack([z + bl, u * bt], 1)])
+    c, sn = np.cos(m.body[:, 4]), np.sin(m.body[:, 4])
+    bx = m.body[:, None, 0] + c[:, None] * outline[:, 0] + sn[:, None] * outline[:, 1]
+    bz = m.body[:, None, 2] - sn[:, None] * outline[:, 0] + c[:, None] * outline[:, 1]
+    assert _box_distance(x0, x1, h, bx, bz).min() >= P.body_clearance - 2e-3, "body too close"
+    # standing feet are on the floor, never inside the joist's footprint
+    down = m.contact
+    assert np.all(np.abs(m.feet[..., 2][down]) < 1e-9)
+    fx = m.feet[..., 0][down]
+    assert not np.any((fx > x0 - 0.01) & (fx < x1 + 0.01))
+    # stability on every sample
+    com = centre_of_mass(robot, m.body, m.positions)
+    assert margins(m.feet, m.contact, com[:, :2]).min() >= P.stability_margin - 1e-9
+    # at most one foot in the air at a time (a crawl)
+    assert lifted.sum(axis=1).max() == 1
+    return static_torques(robot, m, stride=10).max()
+
+
+# the corners of the climbable range and the report's joist (0.10 x 0.04)
+JOISTS = [(0.06, 0.03), (0.06, 0.08), (0.10, 0.04), (0.13, 0.03), (0.13, 0.08)]
+
+
+@pytest.mark.parametrize(("height", "width"), JOISTS)
+def test_every_stage_clears_the_joist_and_stays_stable(robot, height, width):
+    stages = climb(robot, JoistGeometry(0.25, height, width))
+    start = stand_pose(robot)
+    distance = 0.25
+    for m in stages:
+        assert np.array_equal(m.joints(0.0), start)  # chains from where the last one ended
+        joist = JoistGeometry(distance, height, width)
+        peak = check_stage(robot, m, joist)
+        assert peak <= P.max_static_torque + 1e-9 < robot.servo.stall_torque_nm
+        distance -= m.displacement(m.duration).x
+        start = m.end
+    # ends standing on the nominal stance, wholly past the joist, body back at stand height
+    assert np.allclose(stages[-1].end, stand_pose(robot), atol=1e-9)
+    # the far face is behind the back feet, which stand land_margin past it
+    assert distance + width <= -(0.212 + P.land_margin) + 1e-3
+
+
+def test_front_stage_accepts_its_whole_distance_range(robot):
+    lo, hi = stage_distance_range(robot, "front", None, 0.04)
+    foot = robot.collision.foot_radius
+    assert lo == pytest.approx(0.212 + P.clearance + foot, abs=1e-3)
+    assert hi == P.max_start_distance
+    for d in (lo + 0.002, hi):
+        m = climb_front(robot, JoistGeometry(d, 0.10, 0.04))
+        check_stage(robot, m, JoistGeometry(d, 0.10, 0.04))
+    with pytest.raises(ClimbRefused, match=r"left_front foot is at x=0\.212 m, expected before"):
+        climb_front(robot, JoistGeometry(lo - 0.01, 0.10, 0.04))
+    with pytest.raises(ClimbRefused, match="too far to start climbing"):
+        climb_front(robot, JoistGeometry(hi + 0.05, 0.10, 0.04))
+
+
+@pytest.fixture(scope="module")
+def after_front(robot):
+    m = climb_front(robot, JoistGeometry(0.25, 0.10, 0.04))
+    return m, 0.25 - m.displacement(m.duration).x
+
+
+# re-measured distances this much nearer / farther than planned must be accepted; farther is
+# limited by the feet that landed past the joist (land margins), nearer by reach
+MIDDLE_WINDOW = (-0.03, 0.02)
+BACK_WINDOW = (-0.03, 0.0)
+
+
+def test_middle_stage_accepts_its_range_and_refuses_outside(robot, after_front):
+    front, nominal = after_front
+    lo, hi = stage_distance_range(robot, "middle", front.end, 0.04)
+    assert lo < nominal + MIDDLE_WINDOW[0] and nominal + MIDDLE_WINDOW[1] <= hi + 1e-9
+    for d in (nominal + MIDDLE_WINDOW[0], nominal + MIDDLE_WINDOW[1]):
+        m = climb_middle(robot, JoistGeometry(d, 0.10, 0.04), front.end)
+        check_stage(robot, m, JoistGeometry(d, 0.10, 0.04))
+    with pytest.raises(ClimbRefused, match="expected past the joist's far face"):
+        climb_middle(robot, JoistGeometry(hi + 0.02, 0.10, 0.04), front.end)
+    with pytest.raises(ClimbRefused, match="expected before the joist's near face"):
+        climb_middle(robot, JoistGeometry(lo - 0.02, 0.10, 0.04), front.end)
+
+
+def test_back_stage_accepts_its_range(robot, after_front):
+    front, d2 = after_front
+    middle = climb_middle(robot, JoistGeometry(d2, 0.10, 0.04), front.end)
+    nominal = d2 - middle.displacement(middle.duration).x
+    lo, hi = stage_distance_range(robot, "back", middle.end, 0.04)
+    assert lo < nominal + BACK_WINDOW[0] and nominal + BACK_WINDOW[1] <= hi + 1e-9
+    for d in (nominal + BACK_WINDOW[0], nominal + BACK_WINDOW[1]):
+        m = climb_back(robot, JoistGeometry(d, 0.10, 0.04), middle.end)
+        check_stage(robot, m, JoistGeometry(d, 0.10, 0.04))
+        assert np.allclose(m.end, stand_pose(robot), atol=1e-9)
+
+
+def test_a_018_m_joist_is_refused_as_too_high(robot):
+    with pytest.raises(ClimbRefused) as err:
+        climb_front(robot, JoistGeometry(0.25, 0.18, 0.04))
+    msg = str(err.value)
+    assert "joist too high: 0.180 m needs the body at 0.215 m" in msg
+    assert "maximum body height 0.180 m" in msg and err.value.stage == "front"
+
+
+def test_halting_a_climb_midway_sets_the_foot_back_clear_of_the_joist(robot, after_front):
+    front, _ = after_front
+    joist = JoistGeometry(0.25, 0.10, 0.04)
+    over = [t for t in front.times if front.lifted_at(t)
+            and front.feet[front._locate(t)[0], :, 0].max() > joist.distance]
+    t = over[len(over) // 2]  # a front foot above the joist
+    h = front.halt(t)
+    assert np.allclose(h.joints(0.0), front.joints(t))
+    assert h.contact[-1].all()
+    # retrace: the halt's foot path, mapped back, stays clear of the joist
+    shift = front.body_at(t)[0]
+    moved = type(h)(h.name, h.times, h.positions, h.body + np.array([shift, 0, 0, 0, 0, 0]),
+                    h.feet + np.array([shift, 0, 0]), h.contact, h.swing_start, h.robot)
+    check_stage(robot, moved, joist)
