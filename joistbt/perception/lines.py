@@ -295,16 +295,16 @@ def _near_top(v: np.ndarray, rv: np.ndarray, mask: np.ndarray) -> np.ndarray:
     use the filled samples ``v``.
     """
     m = mask[:, None, :]
-    top_raw = np.where(m & ~np.isnan(rv), rv, -np.inf).max(axis=2)  # (K, along)
+    with np.errstate(invalid="ignore"):
+        top_raw = np.where(m & ~np.isnan(rv), rv, -np.inf).max(axis=2)  # (K, along)
     top_filled = np.median(np.where(m, v, -np.inf).max(axis=2), axis=1)
-    out = top_filled.copy()
-    for i, row in enumerate(top_raw):
-        seen = row[np.isfinite(row)]
-        if len(seen):
-            # Far away only some positions along the line catch a point on the top; the
-            # others see only the face's ramp: a high percentile is the top either way.
-            out[i] = np.percentile(seen, 95)
-    return out
+    # Far away only some positions along the line catch a point on the top; the others see
+    # only the face's ramp: a high percentile (nearest rank) of the observed ones is the top.
+    srt = np.sort(top_raw, axis=1)  # -inf (nothing observed) first
+    n = np.isfinite(srt).sum(axis=1)
+    rank = srt.shape[1] - n + np.rint(0.95 * np.maximum(n - 1, 0)).astype(int)
+    pick = srt[np.arange(len(srt)), np.minimum(rank, srt.shape[1] - 1)]
+    return np.where(n > 0, pick, top_filled)
 
 
 def _masked_mean(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
