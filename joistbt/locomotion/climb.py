@@ -103,7 +103,8 @@ class ClimbParams:
     wait_widen: float = 0.04  # m sideways for a front foot waiting to cross
     cross_window: float = 0.15  # try crossing once the ideal foothold is this near past it
     cross_pitch: tuple[float, ...] = (0.12, 0.22)  # rad of hip-raising pitch tried
-    max_static_torque: float = 0.9  # N m: estimated static servo load allowed (half of stall)
+    max_static_torque: float = 1.2  # N m: estimated static servo load allowed (2/3 of stall)
+    load_share_factor: float = 2.0  # each standing foot may carry 2x an even share (statics)
 
 
 def climb_body_height(robot: RobotModel, joist: JoistGeometry, params: ClimbParams) -> float:
@@ -396,7 +397,7 @@ def check_sample_set(robot: RobotModel, m: Motion, box: Box2D, p: ClimbParams) -
         up = ", ".join(LEG_NAMES[j] for j in range(6) if not m.contact[i, j]) or "no leg"
         return (f"stability margin {marg[i]:.3f} m with {up} lifted "
                 f"(needs {p.stability_margin:.3f} m)")
-    tau = static_torques(robot, m, stride=10)
+    tau = static_torques(robot, m, stride=10, share_factor=p.load_share_factor)
     if tau.max() > p.max_static_torque + 1e-9:
         j = int(np.unravel_index(int(np.argmax(tau)), tau.shape)[1])
         return (f"{robot.joint_names[j]} would hold {tau.max():.2f} N m "

@@ -42,15 +42,26 @@ def foot_forces(feet_xy: np.ndarray, contact: np.ndarray, com_xy: np.ndarray,
     return out
 
 
-def static_torques(robot: RobotModel, motion: Motion, stride: int = 1) -> np.ndarray:
+def static_torques(robot: RobotModel, motion: Motion, stride: int = 1,
+                   share_factor: float = 1.0) -> np.ndarray:
     """Absolute static torques (M, 18) N m on every ``stride``-th sample of ``motion``
-    (coxa, femur, tibia per leg in joint-vector order)."""
+    (coxa, femur, tibia per leg in joint-vector order).
+
+    ``share_factor`` > 1 makes the estimate conservative where the stance is statically
+    indeterminate (more than three feet down): each standing foot is taken to carry at
+    least ``share_factor`` times an even share of the weight, as stiff position-controlled
+    legs share load unevenly (a few mm of height error unloads a foot)."""
     idx = np.arange(0, len(motion.times), stride)
     body, q = motion.body[idx], motion.positions[idx]
     pts = leg_points_in_plan(robot, body, q)  # (M, 6, 4, 3): coxa, femur joint, knee, foot
     com = centre_of_mass(robot, body, q)
     mass = robot.body.total_mass
-    forces = foot_forces(pts[:, :, 3, :2], motion.contact[idx], com[:, :2], mass * GRAVITY)
+    contact = motion.contact[idx]
+    forces = foot_forces(pts[:, :, 3, :2], contact, com[:, :2], mass * GRAVITY)
+    if share_factor > 1.0:
+        n = contact.sum(axis=1, keepdims=True)
+        uneven = np.minimum(share_factor * mass * GRAVITY / np.maximum(n, 1), mass * GRAVITY)
+        forces = np.where(contact & (n > 3), np.maximum(forces, uneven), forces)
     # joint axes in the plan frame: coxa = body z; femur and tibia = -Y of the coxa link
     rot = rotations(body[:, 3:6])  # (M, 3, 3)
     psi = np.array([leg.yaw for leg in robot.legs])[None, :] + q.reshape(-1, 6, 3)[:, :, 0]
