@@ -8,7 +8,6 @@ from joistbt.world import World, parse_world
 
 QUIET = """
 noise: {depth_std_at_1m: 0.0, dropout: 0.0, reflections: 0.0, bias: 0.0}
-odometry: {rate_hz: 5}
 """
 
 

@@ -161,3 +161,50 @@ def test_two_backends_in_one_process_are_independent(quiet):
         b.advance(0.5)
         assert len(a.ground_truth().joists) == 0 and b.ground_truth().joists[0].touched_by_body
         assert not a.ground_truth().fell and b.ground_truth().fell
+
+
+def test_hold_stops_a_move_where_it_is(quiet):
+    with PyBulletBackend(quiet(), camera=False) as b:
+        q = b.stand.copy()
+        i = JOINT_NAMES.index("left_middle_coxa")
+        q[i] += 0.4
+        speeds = np.full(18, 0.5)
+        b.command(JointTargets(q, speeds))
+        b.advance(0.4)  # about 0.2 rad of the 0.4 rad move
+        b.hold()
+        held = b.joint_state().positions[i]
+        b.advance(0.5)
+        assert 0.1 < held - b.stand[i] < 0.3
+        assert b.joint_state().positions[i] == pytest.approx(held, abs=0.01)
+
+
+def test_odometry_drifts_as_the_world_says(quiet):
+    world = quiet("joists: []\nodometry: {rate_hz: 5, scale_error: 0.1, yaw_drift_deg_per_m: 0}")
+    with PyBulletBackend(world, camera=False) as b:
+        start = b.ground_truth().pose
+        runner = MotionRunner(b, b.robot, rate_hz=50)
+        runner.submit(walk(b.robot, 0.2))
+        while runner.busy:
+            runner.step()
+            b.advance(0.02)
+        b.advance(0.4)
+        moved = b.ground_truth().pose.relative_to(start)
+        odo = b.odometry()
+        assert b.now() - odo.stamp < 0.2 + 1e-9
+        assert odo.pose.x == pytest.approx(1.1 * moved.x, rel=0.03)
+
+
+def test_dropped_frames_are_never_delivered(quiet):
+    def delivered(drop: float) -> int:
+        world = quiet(f"joists: []\ncamera: {{rate_hz: 10, drop_rate: {drop}}}")
+        stamps = set()
+        with PyBulletBackend(world, camera=True, settle_s=0.0, seed=2) as b:
+            for _ in range(40):
+                b.advance(0.1)
+                if (f := b.depth_frame()) is not None:
+                    stamps.add(round(f.stamp, 3))
+        return len(stamps)
+
+    assert delivered(0.0) == 40
+    assert delivered(1.0) == 0
+    assert 12 <= delivered(0.5) <= 28
