@@ -56,7 +56,7 @@ class LocomotionMoves:
 
     # -- geometry the leaves plan with ------------------------------------------------------
     def _stance_feet(self) -> list[tuple[float, float]]:
-        r = self.robot.stance.foot_radius + self.robot.coxa * 0.0
+        r = self.robot.stance.foot_radius  # coxa joint to foot, along the mount yaw
         return [(leg.x + r * math.cos(leg.yaw), leg.y + r * math.sin(leg.yaw))
                 for leg in self.robot.legs]
 
