@@ -31,7 +31,7 @@ def points_in_footprint(frame) -> np.ndarray:
     return cam @ frame.camera_pose[:3, :3].T + frame.camera_pose[:3, 3]
 
 
-@pytest.mark.parametrize("resolution", [(320, 240), (640, 480)])
+@pytest.mark.parametrize("resolution", [(320, 240), (640, 480), (1024, 768)])
 def test_flat_floor_matches_the_pinhole_model(resolution, quiet):
     w, h = resolution
     world = quiet(f"joists: []\ncamera: {{resolution: [{w}, {h}], rate_hz: 5}}")
