@@ -198,7 +198,8 @@ class _Reader:
         deg = self.number(m, "yaw_deg", where, 0.0)
         node = m.get("yaw_deg")
         if joist and node is not None and not -90.0 < deg <= 90.0:
-            self.fail(node.mark, f"{where}.yaw_deg: expected an angle in (-90, 90], found {node.plain()}")
+            self.fail(node.mark, f"{where}.yaw_deg: expected an angle in (-90, 90], "
+                      f"found {node.plain()}")
         return math.radians(deg)
 
     def sequence(self, node: YNode | None, where: str) -> list[YNode]:
