@@ -39,3 +39,16 @@ def test_sim_climb_on_a_too_high_joist_exits_1_with_the_reason(capsys):
     out = capsys.readouterr().out
     assert "climb front: joist too high: 0.180 m" in out
     assert "outcome refused" in out
+
+
+def test_worlds_checks_files(capsys, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("joists:\n  - {x: 1, heigth: 0.1}\n")
+    assert main(["worlds", "paper-test-1", str(bad)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "paper-test-1: ok, paper-test-1: 1 joist: 0.10 m high at x 1.02 m, " \
+        "0 deg\n"
+    assert captured.err.splitlines() == [
+        f"{bad}:2:5: joists[0]: missing key 'height'",
+        f"{bad}:2:12: joists[0]: unknown key 'heigth'; did you mean 'height'? (expected one of: "
+        "x, y, yaw_deg, height, width, length)"]
