@@ -92,6 +92,7 @@ class ClimbParams:
     min_body_height: float = 0.12  # body height while climbing, at least
     advance: float = 0.05  # body travel per crawl cycle
     fine_advance: float = 0.03  # ... when the default finds no way over (planned again)
+    clear_advance: float = 0.08  # ... once every foot is past the joist (stage 3's walk-off)
     step_threshold: float = 0.025  # a foot this close to its ideal foothold does not step
     cross_time: float = 1.2  # s of a swing over the joist
     step_time: float = 0.6  # s of a step on the floor
@@ -482,10 +483,12 @@ def _climb_back(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
     c.crawl_until(BACK, may_cross=FRONT + MIDDLE + BACK)
     # clear the joist with the whole body and the back feet on their nominal footholds
     need = c.land_x - float(c.nominal[BACK[0], 0])
+    c.p = replace(p, advance=p.clear_advance)  # all feet past the joist: longer cycles
     for _ in range(p.max_cycles):
         if c.plan.body[0] >= need - 1e-9:
             break
         c.cycle(FRONT + MIDDLE + BACK)
+    c.p = p
     if c.plan.body[0] < need - 1e-9:
         raise ClimbRefused("back", "could not move the body clear of the joist", kind="crawl")
     b = c.plan.body[0]

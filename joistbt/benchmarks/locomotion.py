@@ -1,0 +1,78 @@
+"""``joistbt bench locomotion``: the moves' numbers, measured on the planned motions.
+
+Commanded walking speed, turning rate and sidestep speed per gait; for each climb stage
+over the given joists its duration, body height, least margins (foot, leg, body, CoM) and
+peak estimated static joint torque against the AX-18A's 1.8 N m stall and 0.36 N m
+continuous budget; and the CPU time to plan each stage (process time, one thread).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+NAME = "locomotion"
+HELP = "gait speeds, climb stage times, margins, static torques and planning time"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--distance", type=float, default=0.25,
+                        help="near face ahead at the start of the climb, m (default 0.25)")
+    parser.add_argument("--joists", default="0.06x0.03,0.10x0.04,0.13x0.03,0.13x0.08",
+                        help="comma-separated HEIGHTxWIDTH in m")
+
+
+def run(args: argparse.Namespace) -> int:
+    from joistbt.commands.plot_climb import stage_summary
+    from joistbt.errors import JoistbtError
+    from joistbt.locomotion import (
+        ClimbRefused,
+        JoistGeometry,
+        climb_back,
+        climb_front,
+        climb_middle,
+        load_robot,
+        sidestep,
+        turn,
+        walk,
+    )
+    from joistbt.locomotion.statics import static_torques
+
+    robot = load_robot()
+    print("gait      walk m/s  turn deg/s  sidestep m/s  peak static torque walking (N m)")
+    for gait in ("tripod", "ripple", "wave"):
+        w = walk(robot, 1.0, gait=gait)
+        t = turn(robot, math.radians(90.0), gait=gait)
+        s = sidestep(robot, 0.4, gait=gait)
+        tau = static_torques(robot, w, stride=5).max()
+        print(f"{gait:8s}  {1.0 / w.duration:8.3f}  {90.0 / t.duration:10.1f}  "
+              f"{0.4 / s.duration:12.3f}  {tau:6.2f}")
+    print("(over 1.0 m, 90 deg, 0.4 m from standing to standing; speeding up and slowing down"
+          " included)")
+    stall, cont = robot.servo.stall_torque_nm, robot.servo.continuous_torque_nm
+    print(f"\nclimb stages (start {args.distance:.2f} m; torque: even share / 2x share, "
+          f"stall {stall} N m, continuous {cont} N m)")
+    print("joist        stage   time s  plan s  max body m  foot cm  leg cm  CoM cm  torque N m")
+    for spec in args.joists.split(","):
+        try:
+            height, width = (float(v) for v in spec.lower().split("x"))
+        except ValueError:
+            raise JoistbtError(f"--joists: expected HEIGHTxWIDTH in m, found '{spec}'") from None
+        start, distance = None, args.distance
+        for name, fn in (("front", climb_front), ("middle", climb_middle), ("back", climb_back)):
+            joist = JoistGeometry(distance, height, width)
+            t0 = time.process_time()
+            try:
+                m = fn(robot, joist, start)
+            except ClimbRefused as exc:
+                print(f"{spec:11s}  {name:6s}  refused: {exc.reason}")
+                break
+            plan = time.process_time() - t0
+            s = stage_summary(robot, m, joist)
+            print(f"{spec:11s}  {name:6s}  {s['duration']:6.1f}  {plan:6.2f}  "
+                  f"{s['body_height']:10.3f}  {100 * s['foot_clearance']:7.1f}  "
+                  f"{100 * s['leg_clearance']:6.1f}  {100 * s['stability']:6.1f}  "
+                  f"{s['torque']:.2f} / {s['torque_uneven']:.2f}")
+            start, distance = m.end, distance - m.displacement(m.duration).x
+    return 0
