@@ -26,6 +26,7 @@ from pybullet_utils import bullet_client
 from joistbt.backend import Fault, GroundTruth, JointState, JointTargets
 from joistbt.errors import JoistbtError
 from joistbt.locomotion.geometry import JOINT_NAMES, LEG_NAMES, RobotModel, load_robot
+from joistbt.locomotion.stance import stand_pose
 from joistbt.perception.camera import DepthFrame
 from joistbt.pose import Pose2D, StampedPose
 from joistbt.servo import OverloadRule, ServoModel
@@ -44,28 +45,6 @@ PHYSICS_HZ = 240
 SOLVER_ITERATIONS = 50
 TRUTH_EVERY = 4  # physics steps between ground-truth contact samples (60 Hz)
 SHIN_FRICTION = 0.5  # tibia and femur plates are smooth aluminium and plastic
-
-
-def _fallback_stand(robot: RobotModel) -> np.ndarray:
-    """Stand pose from the robot file's stance (body height, foot distance) by leg-plane IK."""
-    stance = getattr(robot, "stance", None)
-    h = stance.height if stance is not None else 0.12
-    radius = stance.foot_radius if stance is not None else 0.13
-    u, z = radius - robot.coxa, -h
-    f, t = robot.femur, robot.tibia
-    c = (u * u + z * z - f * f - t * t) / (2 * f * t)
-    theta2 = -math.acos(max(-1.0, min(1.0, c)))
-    q1 = math.atan2(z, u) - math.atan2(t * math.sin(theta2), f + t * math.cos(theta2))
-    return np.array([0.0, q1, theta2 + math.pi / 2] * 6)
-
-
-def default_stand(robot: RobotModel) -> np.ndarray:
-    """The locomotion package's stand pose when it has one, else the same stance by IK."""
-    try:
-        from joistbt.locomotion.stance import stand_pose
-    except ImportError:
-        return _fallback_stand(robot)
-    return np.asarray(stand_pose(robot), dtype=float)
 
 
 class PyBulletBackend:
@@ -89,7 +68,7 @@ class PyBulletBackend:
         self.solver_iterations = solver_iterations
         self.camera_on = self.world.camera.enabled if camera is None else camera
         self.settle_s = settle_s
-        self.stand = default_stand(self.robot) if stand is None else np.asarray(stand, float)
+        self.stand = stand_pose(self.robot) if stand is None else np.asarray(stand, float)
         self.overload_rule = overload or OverloadRule()
         self.realtime = gui if realtime is None else realtime
         self.model = ServoModel(self.robot)
