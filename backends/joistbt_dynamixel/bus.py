@@ -28,6 +28,7 @@ from joistbt_dynamixel import control_table as ct
 from joistbt_dynamixel.port import OpenPort, open_port
 
 StatusHook = Callable[[int, int], None]
+FLUSH_S = 0.003  # s to let a late reply arrive (and be dropped) before a retry
 MIN_SDK = (4, 0, 5)  # earlier releases did not clear the input buffer after a timeout
 
 
@@ -109,15 +110,30 @@ class DynamixelBus:
         return self._port.handler
 
     # --- transactions ---
-    def _transact(self, servo_id: int, call: Callable[[], tuple[bytes | None, int, int]]) -> Reply:
-        """Run ``call`` (returning data, comm result, error byte) with retries."""
+    def _transact(self, servo_id: int, call: Callable[[], tuple[bytes | None, int, int]],
+                  length: int | None = None) -> Reply:
+        """Run ``call`` (returning data, comm result, error byte) with retries.
+
+        The SDK matches a status packet to its instruction by ID alone, so a reply that
+        comes late after a timeout would be taken for the next one's: before a retry the
+        input is given ``FLUSH_S`` to arrive and is dropped, and a reply whose data is
+        not ``length`` bytes long counts as corrupt.
+        """
         failure = ""
         attempts = 0
         with self.lock:
             for attempt in range(self.retries + 1):
                 attempts = attempt + 1
+                if attempt:
+                    self._flush()
                 self.stats.transactions += 1
-                data, result, error = call()
+                try:
+                    data, result, error = call()
+                except IndexError:  # the SDK indexes a reply too short for its request
+                    data, result, error = None, COMM_RX_CORRUPT, 0
+                if (result == COMM_SUCCESS and length is not None and not error
+                        and len(data or b"") != length):
+                    result = COMM_RX_CORRUPT
                 if result == COMM_SUCCESS:
                     if self.on_status is not None:
                         self.on_status(servo_id, error)
@@ -137,6 +153,11 @@ class DynamixelBus:
                 self._count_retry(servo_id, attempt)
         return Reply(servo_id, None, 0, failure, attempts)
 
+    def _flush(self) -> None:
+        time.sleep(FLUSH_S)
+        self.handler.is_using = False
+        self.handler.clearPort()
+
     def _count_retry(self, servo_id: int, attempt: int) -> None:
         if attempt < self.retries:
             self.stats.retries += 1
@@ -154,7 +175,7 @@ class DynamixelBus:
         def call() -> tuple[bytes | None, int, int]:
             data, result, error = self.packet.readTxRx(self.handler, servo_id, address, length)
             return bytes(data), result, error
-        return self._transact(servo_id, call)
+        return self._transact(servo_id, call, length)
 
     def write(self, servo_id: int, address: int, data: bytes) -> Reply:
         def call() -> tuple[bytes | None, int, int]:

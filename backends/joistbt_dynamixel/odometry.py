@@ -51,7 +51,8 @@ class LegOdometry:
 
     The support is the three lowest feet (and any level with them, within 0.1 mm)
     in both of two successive states, and only feet below the belly (else the body
-    rests on the floor and the legs move in the air). Feet lifted by even a few mm
+    rests on the floor and the legs move in the air); when a late tick spans a change
+    of support and no three are common, the feet of either support. Feet lifted by even a few mm
     move in the world, so a wider height band would bias the estimate; feet on a
     joist top sit higher than the floor feet and are left out.
     """
@@ -65,14 +66,19 @@ class LegOdometry:
         self._feet: np.ndarray | None = None
         self._latest: StampedPose | None = None
         self.steps = 0  # state pairs that moved the estimate
-        self.skipped = 0  # state pairs without three common support feet
+        self.skipped = 0  # state pairs with fewer than three support feet
 
     def update(self, state: JointState) -> None:
         if state.stamp < 0:
             return
         feet = feet_in_body(self.robot, state.positions)
         if self._feet is not None:
-            down = self._support(feet) & self._support(self._feet)
+            new, old = self._support(feet), self._support(self._feet)
+            down = new & old
+            if down.sum() < 3:
+                # a late tick spanned the change of support: the feet lifting and the
+                # feet landing each move mostly up and down there, so fit on them all
+                down = new | old
             if down.sum() >= 3:
                 # feet fixed in the world: new body-frame points map onto the old ones by
                 # the body's motion expressed in the old body frame

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from joistbt_dynamixel import control_table as ct
-from joistbt_dynamixel.virtual_servo import InjectedFault, VirtualServo
+from joistbt_dynamixel.virtual_servo import LATE_S, InjectedFault, VirtualServo
 
 _BAUD_CONSTANTS = {getattr(termios, f"B{b}"): b for b in (
     9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600, 1000000,
@@ -239,12 +239,16 @@ class VirtualBus:
             corrupt.used += 1
             packet = packet[:-1] + bytes([packet[-1] ^ 0x5A])
         delay = servo.get(ct.RETURN_DELAY_TIME) * 2e-6
+        late = servo.active("late", now, self.motion_start)
+        if late is not None:  # the host has given up on it by the time it comes
+            late.used += 1
+            delay = LATE_S
         if delay:
             time.sleep(delay)
         os.write(self.master, packet)
         self.stats["status"] += 1
         self._event("tx", id=servo.servo_id, error=error, params=list(data),
-                    corrupt=corrupt is not None)
+                    corrupt=corrupt is not None, late=late is not None)
 
     def _watch_motion(self) -> None:
         now = self.now()
@@ -281,7 +285,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--baud", type=int, default=ct.DEFAULT_BAUD)
     parser.add_argument("--fault", action="append", default=[], metavar="KIND:ID[@S][xN]",
                         help="inject a fault: silent, overload, overheating, low_voltage, "
-                             "corrupt; @S = seconds after the first sync write")
+                             "corrupt, late; @S = seconds after the first sync write")
     parser.add_argument("--log", type=Path, help="JSONL event log")
     parser.add_argument("--seed", type=int, default=0, help="seed of the start positions")
     parser.add_argument("--start", default="", metavar="ID:COUNTS,...",

@@ -17,14 +17,15 @@ from joistbt_dynamixel import control_table as ct
 COUNTS_PER_DEG = 1023 / 300.0
 SPEED_UNIT_RPM = 0.111
 NO_LOAD_RPM = 97.0
-FAULT_KINDS = ("silent", "overload", "overheating", "low_voltage", "corrupt")
+FAULT_KINDS = ("silent", "overload", "overheating", "low_voltage", "corrupt", "late")
+LATE_S = 0.045  # a "late" status packet comes after the SDK's 34 ms timeout
 
 
 @dataclass
 class InjectedFault:
     """A fault that becomes active ``after`` seconds past the bus's first sync write.
 
-    ``count`` limits ``corrupt`` to that many status packets (0 = every one).
+    ``count`` limits ``corrupt`` and ``late`` to that many status packets (0 = every one).
     """
 
     kind: str
@@ -106,7 +107,7 @@ class VirtualServo:
                 continue
             start = (motion_start if motion_start is not None else math.inf) + f.after
             if f.after == 0.0 or now >= start:
-                if kind == "corrupt" and f.count and f.used >= f.count:
+                if kind in ("corrupt", "late") and f.count and f.used >= f.count:
                     continue
                 return f
         return None

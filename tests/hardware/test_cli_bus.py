@@ -133,6 +133,17 @@ def test_corrupt_status_packet_is_retried(virtual_bus, capsys):
     assert events[bad + 2] == {**events[bad + 2], "ev": "tx", "corrupt": False}
 
 
+def test_late_replies_are_not_taken_for_the_next_instruction(virtual_bus, capsys):
+    # each late status packet comes after the SDK gave up on it, while its retry waits
+    bus = virtual_bus("--fault", "late:3", "--fault", "late:11")
+    assert main(["servos", "--port", bus.port]) == 0
+    out = capsys.readouterr().out
+    rows = [line.split() for line in out.splitlines()[1:19]]
+    assert [int(r[0]) for r in rows] == list(range(1, 19))
+    assert all(r[2] == "AX-18A" and r[6] == "-" for r in rows)
+    assert len([e for e in bus.events("tx") if e["late"]]) == 2
+
+
 def test_stand_then_sit(virtual_bus, capsys):
     bus = virtual_bus()
     assert main(["pose", "stand", "--port", bus.port, *FAST]) == 0

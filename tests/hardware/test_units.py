@@ -157,3 +157,14 @@ def test_virtual_servo_overheating_shuts_down_and_low_voltage_does_not():
     # input voltage is not in the default Alarm Shutdown (36): reported, torque stays
     assert flat.read(ct.PRESENT_VOLTAGE.address, 1) == (ct.ERROR_INPUT_VOLTAGE, bytes([55]))
     assert flat.get(ct.TORQUE_LIMIT) == 1023
+
+
+def test_leg_odometry_keeps_most_of_a_step_across_a_late_tick():
+    from joistbt.locomotion import stand_pose, walk
+
+    motion = walk(ROBOT, 0.20, start=stand_pose(ROBOT))
+    odo = LegOdometry(ROBOT)
+    for t in motion.sample_times(5.0):  # ticks 0.2 s apart span each change of support
+        odo.update(JointState(float(t), motion.joints(t), np.zeros(18), np.zeros(18)))
+    assert odo.latest().pose.x == pytest.approx(0.20, abs=0.01)  # 0.16 without the fallback
+    assert odo.skipped == 0
