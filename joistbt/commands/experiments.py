@@ -34,7 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="small sizes, the CI set (a few minutes)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random draw")
     parser.add_argument("--worlds", type=int, default=None, metavar="N",
-                        help="random worlds in the robustness study (default: 16, quick: 2)")
+                        help="random worlds in the robustness study (default: 32, quick: 2)")
     parser.add_argument("--ray-address", metavar="ADDR", default=None,
                         help="run the line-accuracy sweep and the robustness worlds on a Ray "
                              "cluster (needs the optional 'ray' package)")

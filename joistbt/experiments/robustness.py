@@ -36,7 +36,7 @@ NAME = "robustness"
 TITLE = "Experiment 6: robustness over random worlds (beyond the report)"
 DEFAULT = True
 
-DEFAULT_WORLDS = 16
+DEFAULT_WORLDS = 32
 QUICK_WORLDS = 2
 CLIMB_LIMIT_M = 0.14
 TIME_LIMIT_S = 150.0
