@@ -30,6 +30,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenes", type=int, default=40, help="scenes in the accuracy sweep")
     p.add_argument("--seed", type=int, default=1, help="seed of the accuracy sweep")
     p.add_argument("--forward", type=float, default=1.0, help="crop length ahead (m)")
+    p.add_argument("--ahead", type=float, nargs=2, default=(0.8, 1.3), metavar=("MIN", "MAX"),
+                   help="range of the joist centres ahead of base_footprint (m)")
     p.add_argument("--camera", default="640x480", metavar="WxH",
                    help="depth image size of the accuracy sweep (the simulator's is 320x240)")
 
@@ -147,18 +149,20 @@ def _camera(text: str) -> tuple[int, int]:
     return w, h
 
 
-def accuracy(scenes: int, seed: int, forward: float, camera: tuple[int, int] = (640, 480)) -> None:
+def accuracy(scenes: int, seed: int, forward: float, camera: tuple[int, int] = (640, 480),
+             ahead: tuple[float, float] = (0.8, 1.3)) -> None:
     from joistbt.perception import DetectorConfig, JoistDetector, depth_to_points
     from joistbt.perception.camera import CameraIntrinsics
     from joistbt.perception.scenes import Scene, crossing_scene, render_depth
 
     rng = np.random.default_rng(seed)
-    boxes = [crossing_scene(rng) for _ in range(scenes)]
+    boxes = [crossing_scene(rng, ahead) for _ in range(scenes)]
     intr = CameraIntrinsics.from_fov(*camera)
     clouds = [depth_to_points(render_depth(Scene([b]), intrinsics=intr, seed=seed * 1000 + i))
               for i, b in enumerate(boxes)]
     print(f"accuracy over {scenes} ray-cast scenes (seed {seed}, {camera[0]}x{camera[1]}, "
-          f"noise 2-5 mm, 2 % dropout, reflections), crop forward {forward} m")
+          f"noise 2-5 mm, 2 % dropout, reflections), joists {ahead[0]}-{ahead[1]} m ahead, "
+          f"crop forward {forward} m")
     for fill in ("occlusion", "telea"):
         det = JoistDetector(DetectorConfig(fill=fill, forward=forward))
         errs, widths, extents, missed = [], [], [], 0
@@ -207,5 +211,9 @@ def run(args: argparse.Namespace) -> int:
     speed(max(1, args.repeat), args.forward)
     if args.accuracy:
         print()
-        accuracy(max(1, args.scenes), args.seed, args.forward, camera)
+        lo, hi = sorted(args.ahead)
+        if lo <= 0:
+            from joistbt.errors import JoistbtError
+            raise JoistbtError(f"--ahead: expected distances > 0 m, found {lo} {hi}")
+        accuracy(max(1, args.scenes), args.seed, args.forward, camera, (lo, hi))
     return 0

@@ -174,9 +174,9 @@ def _add_reflections(t: np.ndarray, t_floor: np.ndarray, origin: np.ndarray,
     return out
 
 
-def crossing_scene(rng: np.random.Generator) -> Box:
-    """One joist of the accuracy sweep: crossing the path 0.8-1.3 m ahead, yaw -60..60 deg."""
-    return Box(x=float(rng.uniform(0.8, 1.3)), y=float(rng.uniform(-0.15, 0.15)),
+def crossing_scene(rng: np.random.Generator, ahead: tuple[float, float] = (0.8, 1.3)) -> Box:
+    """One joist of the accuracy sweep: crossing the path ``ahead`` m ahead, yaw -60..60 deg."""
+    return Box(x=float(rng.uniform(*ahead)), y=float(rng.uniform(-0.15, 0.15)),
                yaw=math.radians(float(rng.uniform(-60.0, 60.0))),
                height=float(rng.uniform(0.08, 0.20)), width=float(rng.uniform(0.04, 0.06)),
                length=0.83)
