@@ -144,7 +144,11 @@ class MissionExecutor:
         """Let a safe ending the runner still plays finish, then let the physics come to rest."""
         backend, runner = self.context.backend, self.context.runner
         if backend.faults():
+            # Nothing more is commanded: hold, and let the physics show where the robot rests.
             backend.hold()
+            end = backend.now() + self.settle_s
+            while backend.now() < end:
+                backend.advance(self.dt)
             return
         deadline = backend.now() + 10.0
         while runner.busy and backend.now() < deadline:
