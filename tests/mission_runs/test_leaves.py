@@ -401,12 +401,13 @@ def test_servo_fault_halts_the_tree_and_holds_the_robot():
     runner, backend = FakeRunner(dt=0.04), FakeBackend(fault_at=2.0)
     put(paired_age=0.1)
     root = _walk_tree()
-    report = MissionExecutor(root, context(runner, backend), rate_hz=25).run()
+    report = MissionExecutor(root, context(runner, backend), rate_hz=25, settle_s=0.5).run()
     assert report.status == Status.FAILURE and report.outcome == "stopped"
     assert report.reason == "backend fault: servo 7 (right_back_coxa): overload"
     assert backend.held >= 1 and runner.halts >= 1
     assert all(n.status == Status.INVALID for n in root.iterate())
-    assert report.sim_time_s == pytest.approx(2.0, abs=0.05)
+    assert report.sim_time_s == pytest.approx(2.0 + 0.5, abs=0.05)  # fault, then held 0.5 s
+    assert runner.left == pytest.approx(0.2)  # the runner was not stepped after the fault
 
 
 def test_ctrl_c_stops_the_robot_and_ends_invalid():
