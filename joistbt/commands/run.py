@@ -91,7 +91,8 @@ def summary(result: dict[str, Any]) -> list[str]:
         lines.append(f"reason: {result['reason']}")
     sim, wall = result["sim_time_s"] or 0.0, result["wall_time_s"] or 0.0
     ratio = f", {sim / wall:.1f}x real time" if wall else ""
-    lines.append(f"time: {sim:.1f} s simulated, {wall:.1f} s wall{ratio}")
+    clock = "simulated" if result.get("fell") is not None else "on the backend's clock"
+    lines.append(f"time: {sim:.1f} s {clock}, {wall:.1f} s wall{ratio}")
     est = result.get("estimates") or []
     if est:
         first, last = est[0], est[-1]
