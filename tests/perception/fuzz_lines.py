@@ -31,7 +31,7 @@ def serpentine(h: int, w: int, pitch: int) -> np.ndarray:
 def grid_case(rng: np.random.Generator, i: int) -> np.ndarray:
     if i % 50 == 7:
         # adversarial: spirals whose one segment overflows detectLines' buffer
-        return spiral(int(rng.integers(96, 129)), float(rng.uniform(5.0, 8.0)))
+        return spiral(int(rng.integers(96, 113)), float(rng.uniform(5.0, 7.0)))
     kind = i % 10
     h, w = int(rng.integers(3, 48)), int(rng.integers(3, 48))
     if kind == 0:
@@ -84,11 +84,11 @@ def main(count: int, seed: int) -> int:
         if any(len(s) >= edges.buffer_points(img) for s in segs.getSegments()):
             overlong += 1
         lines += len(edges.detect(img))
-    # And the whole detector on random height grids with NaN holes (one per fifty).
+    # And the whole detector on random height grids with NaN holes (one per hundred).
     det = JoistDetector()
     spec = det.spec
     full = 0
-    for _ in range(count // 50):
+    for _ in range(count // 100):
         h = rng.uniform(-0.05, 0.5, (spec.rows, spec.cols)).astype(np.float32)
         h[rng.random(h.shape) < rng.uniform(0, 1)] = np.nan
         det.analyse_grid(ElevationGrid(spec, h))

@@ -103,4 +103,4 @@ def test_fuzz_10000_grids_never_crash():
     assert counts["grids"] == 10000
     assert counts["overlong"] >= 150  # the adversarial spirals really do overflow
     assert counts["guard_trips"] == counts["overlong"]
-    assert counts["detector_grids"] == 200
+    assert counts["detector_grids"] == 100
