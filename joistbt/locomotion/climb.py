@@ -87,11 +87,13 @@ class ClimbParams:
     behind_margin: float = 0.035  # a foot waiting before the joist: centre this far from it
     land_margin: float = 0.035  # a foot landing past the joist: centre this far from it
     front_land_margin: float = 0.05  # ... front feet land further: the later stages' slack
+    middle_land_margin: float = 0.05  # ... and the middle feet
     apex: float = 0.02  # a crossing swing rises this much above top + clearance
     floor_lift: float = 0.03  # foot lift of a step on the floor
     min_body_height: float = 0.12  # body height while climbing, at least
     advance: float = 0.05  # body travel per crawl cycle
     fine_advance: float = 0.03  # ... when the default finds no way over (planned again)
+    lean_forward: float = 0.03  # body forward at the end of the middle stage (pose 5)
     clear_advance: float = 0.08  # ... once every foot is past the joist (stage 3's walk-off)
     step_threshold: float = 0.025  # a foot this close to its ideal foothold does not step
     cross_time: float = 1.2  # s of a swing over the joist
@@ -147,6 +149,7 @@ class _Crawl:
         self.wait_x = joist.distance - params.behind_margin  # furthest foothold before it
         self.land_x = joist.far + params.land_margin  # nearest foothold past it
         self.front_land_x = joist.far + params.front_land_margin
+        self.middle_land_x = joist.far + params.middle_land_margin
 
     # --- queries -------------------------------------------------------------------------
     def beyond(self, leg: int) -> bool:
@@ -305,7 +308,8 @@ class _Crawl:
         for leg in STEP_ORDER:
             want = self.ideal(leg, self.p.advance / 2)
             foot = self.plan.feet[leg]
-            land_x = self.front_land_x if leg in FRONT else self.land_x
+            land_x = (self.front_land_x if leg in FRONT else
+                      self.middle_land_x if leg in MIDDLE else self.land_x)
             if self.beyond(leg):
                 target = np.array([max(want[0], land_x), want[1]])
                 if np.linalg.norm(target - foot[:2]) > self.p.step_threshold:
@@ -345,6 +349,14 @@ class _Crawl:
             last = "; ".join(notes[-3:]) or "no step was possible"
             raise ClimbRefused(self.stage, f"could not bring {which} over the joist in "
                                f"{self.p.max_cycles} crawl cycles ({last})", kind="crawl")
+
+    def lean_forward(self) -> None:
+        """Move the body forward over planted feet as far as the checks allow (up to
+        ``lean_forward`` m): leg segments past the joist stand clear of its far corner."""
+        b = self.plan.body
+        for ahead in (self.p.lean_forward, self.p.lean_forward * 0.6, self.p.lean_forward * 0.3):
+            if self.body_to(float(b[0]) + ahead, 0.0) is None:
+                return
 
     def recentre(self) -> None:
         """Reset the body: level, centred in y, at the climb height (or as high as needed)."""
@@ -470,6 +482,7 @@ def _climb_middle(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
     c.recentre()
     c.crawl_until(MIDDLE, may_cross=FRONT + MIDDLE)
     c.recentre()
+    c.lean_forward()  # the report's pose 5: middle knees clear of the far corner
     return c.finish()
 
 

@@ -112,7 +112,7 @@ def after_front(robot):
 # re-measured distances this much nearer / farther than planned must be accepted; farther is
 # limited by the feet that landed past the joist (land margins), nearer by reach
 MIDDLE_WINDOW = (-0.03, 0.02)
-BACK_WINDOW = (-0.03, 0.0)
+BACK_WINDOW = (-0.03, 0.01)
 
 
 def test_middle_stage_accepts_its_range_and_refuses_outside(robot, after_front):
