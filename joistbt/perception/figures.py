@@ -3,7 +3,8 @@
 Three views of one run: the raw grid with unknown (NaN) cells in green, the
 filled grid, and the lines on it (all in red, those the height filter kept in
 blue, the chosen near edge thicker). Grey levels use the crop's fixed height,
-as the detector's own image does; the camera is at the bottom middle.
+as the detector's own image does, with the floor shown grey rather than black;
+the camera is at the bottom middle.
 """
 
 from __future__ import annotations
@@ -19,8 +20,13 @@ _SCALE = 4  # screen pixels per cell
 _RED, _BLUE, _GREEN, _WHITE = (0, 0, 255), (255, 80, 0), (0, 200, 0), (255, 255, 255)
 
 
+_FLOOR_GREY = 60  # the floor shows grey and the joist brighter, as in the report's figures
+
+
 def _grey(heights: np.ndarray, max_height: float) -> np.ndarray:
-    img = np.clip(np.nan_to_num(heights, nan=0.0) / max_height * 255.0, 0, 255).astype(np.uint8)
+    """Heights on a fixed scale: the floor (0 m) grey, ``max_height`` white."""
+    rel = np.clip(np.nan_to_num(heights, nan=0.0) / max_height, 0.0, 1.0)
+    img = (_FLOOR_GREY + rel * (255 - _FLOOR_GREY)).astype(np.uint8)
     big = cv2.resize(img, None, fx=_SCALE, fy=_SCALE, interpolation=cv2.INTER_NEAREST)
     return cv2.cvtColor(big, cv2.COLOR_GRAY2BGR)
 
