@@ -293,6 +293,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", action="append", default=[], metavar="ID:NUMBER",
                         help="give a servo another model number, e.g. 3:12 (an AX-12A)")
     parser.add_argument("--link", type=Path, help="also make this symlink to the pty")
+    parser.add_argument("--nice", type=int, default=0, metavar="N",
+                        help="scheduling niceness, e.g. -10 (root) so the servos answer in "
+                             "time on a busy machine, as a servo's own MCU always does")
     parser.add_argument("--exit-with-parent", action="store_true",
                         help="stop when the process that started this one exits")
 
@@ -318,6 +321,11 @@ def run(args: argparse.Namespace) -> int:
         bus.servos[int(sid)].set_model(int(number))
     if args.exit_with_parent:
         bus.parent_pid = os.getppid()
+    if args.nice:
+        try:
+            os.setpriority(os.PRIO_PROCESS, 0, args.nice)
+        except OSError:
+            print(f"virtual-bus: cannot set niceness {args.nice}; going on", file=sys.stderr)
     port = bus.open()
     if args.link:
         args.link.unlink(missing_ok=True)

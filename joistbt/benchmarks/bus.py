@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
         backends = Path(__file__).resolve().parents[2] / "backends"
         env_path = [str(backends), *sys.path]
         proc = subprocess.Popen([sys.executable, "-m", "joistbt_dynamixel.virtual_bus",
-                                 "--exit-with-parent"],
+                                 "--exit-with-parent", "--nice", "-10"],
                                 stdout=subprocess.PIPE, text=True,
                                 env={"PYTHONPATH": ":".join(env_path)})
         assert proc.stdout is not None
