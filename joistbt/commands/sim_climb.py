@@ -3,8 +3,11 @@
 The script knows the world (it reads the joist from the world file and the robot's
 true pose from the simulator's ground truth), turns square to the joist, walks up
 to it and plays the locomotion package's climb stages, re-measuring the distance
-to the near face before each stage as the tree would. Everything physical happens
-in the simulator: the feet push the body over the joist, or they do not.
+to the near face before each stage as the tree would. Before each stage it raises
+the body 2 mm and lowers it back: with stiff servos a walk ends with one tripod
+carrying the robot, and the first lift of a loaded leg then twists the body (4-5 deg
+on the yawed paper tests). Everything physical happens in the simulator: the feet
+push the body over the joist, or they do not.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from joistbt.pose import wrap_angle
 from joistbt.world import Joist, load_world
 
 APPROACH_DISTANCE = 0.30  # m from base_footprint to the near face where the climb starts
+PRESS = 0.002  # m the body rises and falls back before each stage, to share the load on 6 feet
 ALIGN_TOLERANCE = math.radians(1.0)  # rad: heading error left before walking to the joist
 
 
@@ -91,10 +95,11 @@ def play(backend: Any, runner: Any, motion: Any, rate_hz: float, on_tick: Any = 
 
 
 def scripted_climb(backend: Any, approach: float = APPROACH_DISTANCE, rate_hz: float = 50.0,
-                   on_tick: Any = None, on_frame: Any = None, params: Any = None) -> ClimbRun:
+                   on_tick: Any = None, on_frame: Any = None, params: Any = None,
+                   press: float = PRESS) -> ClimbRun:
     """Run the scripted climb on an opened backend; ``on_tick`` is called each control period,
     ``on_frame(frame)`` with every newly delivered depth frame (the bench times perception)."""
-    from joistbt.locomotion import MotionRunner, turn, walk
+    from joistbt.locomotion import MotionRunner, stand_pose, turn, walk
     from joistbt.locomotion.climb import ClimbRefused, JoistGeometry, stage_function
 
     world, robot = backend.world, backend.robot
@@ -130,6 +135,21 @@ def scripted_climb(backend: Any, approach: float = APPROACH_DISTANCE, rate_hz: f
                                       math.degrees(g.pose.yaw), g.body_height, peak,
                                       jt.touched_by_body, jt.shin_contacts, g.fell))
 
+    def press_down(joints: Any, stage: str) -> Any:
+        """Raise the body ``press`` m and lower it back: all six feet share the load again
+        (stiff servos leave the tripod set down last unloaded). Returns the end joints."""
+        from joistbt.locomotion import body_move
+        from joistbt.locomotion.stance import infer_stance
+
+        base = joints if joints is not None else stand_pose(robot)
+        height = float(infer_stance(robot, base)[0][2])
+        up = plan(body_move, robot, height=height + press, start=base)
+        down = plan(body_move, robot, height=height, start=up.end)
+        peak = max(play(backend, runner, up, rate_hz, tick),
+                   play(backend, runner, down, rate_hz, tick))
+        report(f"press {1000 * press:.0f} mm before {stage}", down, peak)
+        return down.end
+
     def distance_now() -> tuple[float, float]:
         g = backend.ground_truth()
         d, heading = joist_frame(joist, g.pose.x, g.pose.y, g.pose.yaw)
@@ -154,6 +174,8 @@ def scripted_climb(backend: Any, approach: float = APPROACH_DISTANCE, rate_hz: f
         for stage in ("front", "middle", "back"):
             if backend.faults():
                 break
+            if press > 0:
+                start = press_down(start if start is not None else runner.last_joints, stage)
             d, _ = distance_now()
             geometry = JoistGeometry(distance=d, height=joist.height, width=joist.width)
             m = plan(stage_function(stage), robot, geometry, start, params)
@@ -192,6 +214,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="render the L515 too (off by default: the script does not need it)")
     parser.add_argument("--approach", type=float, default=APPROACH_DISTANCE,
                         help="distance (m) to the near face where the climb starts")
+    parser.add_argument("--press", type=float, default=PRESS, metavar="M",
+                        help="before each climb stage raise the body M metres and lower it "
+                        f"back, so all six feet share the load (default {PRESS}; 0: off)")
     parser.add_argument("--climb-param", action="append", default=[], metavar="NAME=VALUE",
                         help="override a ClimbParams field (repeatable), e.g. leg_clearance=0.025")
     parser.set_defaults(func=run)
@@ -255,7 +280,7 @@ def run(args: argparse.Namespace) -> int:
             recorder = Recorder(backend, every_s=0.4)
         result = scripted_climb(backend, approach=args.approach,
                                 on_tick=recorder.poll if recorder else None,
-                                params=params)
+                                params=params, press=args.press)
         print_run(result)
         if recorder is not None:
             path = recorder.save(args.gif, fps=12)

@@ -13,8 +13,8 @@ def test_scripted_climb_over_a_10_cm_joist():
     with PyBulletBackend(load_world("paper-test-1"), camera=False) as b:
         run = scripted_climb(b)
         truth = b.ground_truth()
-    stages = [s.name.split(" (")[0] for s in run.stages]
-    assert stages[-3:] == ["climb front", "climb middle", "climb back"]
+    stages = [s.name.split(" (")[0] for s in run.stages if s.name.startswith("climb")]
+    assert stages == ["climb front", "climb middle", "climb back"]
     assert run.outcome == "climbed", run
     assert run.crossed and not run.fell and not run.touched_by_body and run.faults == []
     assert truth.pose.x > 1.04 + 0.2  # the body centre well past the far face
@@ -31,3 +31,13 @@ def test_scripted_climb_refuses_an_18_cm_joist_at_the_planner():
     assert not any(s.name.startswith("climb") for s in run.stages)  # no climbing motion
     assert not truth.fell and not truth.joists[0].touched_by_body
     assert truth.joists[0].shin_contacts == 0 and not truth.joists[0].crossed
+
+
+def test_scripted_climb_over_a_60_deg_joist_turns_square_first():
+    with PyBulletBackend(load_world("paper-test-5"), camera=False) as b:
+        run = scripted_climb(b)
+    assert run.stages[0].name.startswith("turn +60.0 deg")
+    climbs = [s.name.split(" (")[0] for s in run.stages if s.name.startswith("climb")]
+    assert climbs == ["climb front", "climb middle", "climb back"]
+    assert run.outcome == "climbed", run
+    assert run.crossed and not run.fell and not run.touched_by_body and run.faults == []
