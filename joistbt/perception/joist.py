@@ -113,6 +113,8 @@ class DetectorConfig:
     max_width: float = 0.15
     min_seen: float = 0.1
     min_side_seen: float = 0.5
+    chain_angle_deg: float = 15.0
+    chain_gap: float = 0.05
     edge_drawing: EdgeDrawingSettings = field(default_factory=EdgeDrawingSettings)
 
     def __post_init__(self) -> None:
@@ -257,9 +259,105 @@ class JoistDetector:
         fronts = [ln for ln in lines if ln.kept and ln.front]
         if not fronts:
             return None
-        near = min(fronts, key=EdgeLine.segment_distance)
+        near = self._chain(min(fronts, key=EdgeLine.segment_distance), fronts)
+        near = self._align_to_back(near, lines)
         return JoistEstimate.from_edge(np.array(near.p0), np.array(near.p1), near.top,
                                        self._width(near, lines), stamp)
+
+    def _align_to_back(self, near: EdgeLine, lines: tuple[EdgeLine, ...]) -> EdgeLine:
+        """Turn ``near`` to the direction of a longer back edge of the same joist.
+
+        A joist's faces are parallel; when the back edge behind the near piece
+        (within ``chain_angle_deg``, 1-15 cm behind, overlapping) is the longer
+        line, its direction is the better yaw, and the near edge keeps its
+        position (its midpoint).
+        """
+        cfg = self.config
+        a, b = np.array(near.p0), np.array(near.p1)
+        length = float(np.hypot(*(b - a)))
+        d = (b - a) / length
+        mid = (a + b) / 2.0
+        n = np.array(near.normal)
+        cos_max = math.cos(math.radians(cfg.chain_angle_deg))
+        best, best_len = None, length
+        for ln in lines:
+            if not ln.kept or ln.front:
+                continue
+            c, e = np.array(ln.p0), np.array(ln.p1)
+            le = float(np.hypot(*(e - c)))
+            de = (e - c) / max(le, 1e-12)
+            if abs(d @ de) < cos_max or le <= best_len:
+                continue
+            behind = float(((c + e) / 2.0 - mid) @ n)
+            ne = np.array([-de[1], de[0]])
+            off = abs(float((mid - c) @ ne))  # near's midpoint to the back line
+            t = sorted([(c - mid) @ d, (e - mid) @ d])
+            if not (cfg.resolution < off <= cfg.max_width and behind > 0
+                    and t[0] <= length and t[1] >= -length):
+                continue
+            best, best_len = de, le
+        if best is None:
+            return near
+        if best @ d < 0:
+            best = -best
+        p0 = mid + best * ((a - mid) @ best)
+        p1 = mid + best * ((b - mid) @ best)
+        u = np.array([-best[1], best[0]])
+        off = float(u @ p0)
+        if off < 0:
+            u, off = -u, -off
+        return EdgeLine((float(p0[0]), float(p0[1])), (float(p1[0]), float(p1[1])), near.low,
+                        near.high, near.top, True, True, off, (float(u[0]), float(u[1])))
+
+    def _chain(self, near: EdgeLine, fronts: list[EdgeLine]) -> EdgeLine:
+        """``near`` joined with the near-edge pieces that continue it, refitted as one line.
+
+        Far away the face is a noisy ramp and Edge Drawing breaks one edge into
+        short pieces whose angles scatter (4-13 deg); the closest piece alone
+        gives a poor yaw, and a yaw error times the distance from the seen
+        piece to the line's foot is a distance error.
+        """
+        cfg = self.config
+        group = [near]
+        cos_max = math.cos(math.radians(cfg.chain_angle_deg))
+        grew = True
+        while grew:
+            grew = False
+            ends = np.array([p for ln in group for p in (ln.p0, ln.p1)])
+            d0 = np.array(near.p1) - np.array(near.p0)
+            d0 /= np.hypot(*d0)
+            for ln in fronts:
+                if ln in group:
+                    continue
+                d = np.array(ln.p1) - np.array(ln.p0)
+                d /= max(np.hypot(*d), 1e-12)
+                if abs(d @ d0) < cos_max:
+                    continue
+                gap = min(float(np.hypot(*(ends - np.array(p)).T).min()) for p in (ln.p0, ln.p1))
+                if gap <= cfg.chain_gap:
+                    group.append(ln)
+                    grew = True
+        if len(group) == 1:
+            return near
+        pts, weights = [], []
+        for ln in group:
+            a, b = np.array(ln.p0), np.array(ln.p1)
+            t = np.linspace(0.0, 1.0, 9)[:, None]
+            pts.append(a + t * (b - a))
+            weights.append(np.full(9, np.hypot(*(b - a))))
+        pts_a, w = np.vstack(pts), np.concatenate(weights)
+        centre = (pts_a * w[:, None]).sum(axis=0) / w.sum()
+        cov = ((pts_a - centre) * w[:, None]).T @ (pts_a - centre)
+        direction = np.linalg.eigh(cov)[1][:, -1]
+        t = (pts_a - centre) @ direction
+        p0, p1 = centre + direction * t.min(), centre + direction * t.max()
+        u = np.array([-direction[1], direction[0]])
+        off = float(u @ p0)
+        if off < 0:
+            u, off = -u, -off
+        return EdgeLine((float(p0[0]), float(p0[1])), (float(p1[0]), float(p1[1])),
+                        near.low, near.high, max(ln.top for ln in group), True, True, off,
+                        (float(u[0]), float(u[1])))
 
     def _width(self, near: EdgeLine, lines: tuple[EdgeLine, ...]) -> float | None:
         """Distance to the back edge behind ``near``: parallel, facing it, overlapping."""
