@@ -61,7 +61,8 @@ class DynamixelBackend:
                  rate_hz: float = 25.0, retries: int = 2, watchdog_s: float = 0.35,
                  stand_on_open: bool = True, startup_speed: float = 0.6,
                  io_budget: float = 0.6, odometry: OdometrySource | str | None = None,
-                 pose_params: Any = None, warn_voltage: float = 10.5,
+                 pose_params: Any = None, torque_ramp_s: float = 0.5,
+                 warn_voltage: float = 10.5,
                  warn_temperature_c: int = 65,
                  warn: Callable[[str], None] | None = None, **options: Any) -> None:
         unknown = [k for k in options if k not in IGNORED_OPTIONS]
@@ -77,6 +78,7 @@ class DynamixelBackend:
         self.startup_speed = startup_speed
         self.io_budget = io_budget
         self.pose_params = pose_params  # PoseParams of the start-up stand and Ctrl-C sit
+        self.torque_ramp_s = torque_ramp_s  # s from Torque Limit 0 to full at start-up
         self.warn_voltage = warn_voltage  # V: a 3S LiPo near empty
         self.warn_temperature_c = warn_temperature_c
         self._warned: set[tuple[str, int]] = set()
@@ -373,7 +375,7 @@ class DynamixelBackend:
             self._read_state(sid)
             self._read_health(sid)
         self._raise_faults()
-        self._ramp_torque()
+        self._ramp_torque(self.torque_ramp_s)
 
     def _ramp_torque(self, seconds: float = 0.5, steps: int = 10) -> None:
         """Goal = present, Torque Limit 0, torque on, then Torque Limit up to 1023."""

@@ -28,7 +28,8 @@ def test_entry_point_builds_a_protocol_backend(virtual_bus):
 def test_joint_state_is_the_servo_counts_through_the_calibration(virtual_bus):
     bus = virtual_bus("--seed", "4")
     said: list[str] = []
-    with DynamixelBackend(port=bus.port, stand_on_open=False, warn=said.append,
+    with DynamixelBackend(port=bus.port, stand_on_open=False, torque_ramp_s=0.1,
+                          warn=said.append,
                           warn_voltage=12.5, warn_temperature_c=30) as backend:
         state = backend.joint_state()
         assert backend.bulk_read is False
@@ -51,7 +52,7 @@ def test_joint_state_is_the_servo_counts_through_the_calibration(virtual_bus):
 
 def test_commands_out_of_range_are_refused_whole(virtual_bus):
     bus = virtual_bus()
-    with DynamixelBackend(port=bus.port, stand_on_open=False) as backend:
+    with DynamixelBackend(port=bus.port, stand_on_open=False, torque_ramp_s=0.1) as backend:
         q = stand_pose(ROBOT)
         q[1] = math.radians(120.0)  # left_front_femur past its 100 deg limit
         with pytest.raises(JoistbtError, match=r"left_front_femur = 120\.0 deg is outside"):
@@ -69,7 +70,8 @@ def test_stand_on_open_then_walk_and_the_gait_odometry_follows(virtual_bus):
     bus = virtual_bus("--start", start)
     fast = PoseParams(body_speed=0.12, joint_speed=2.4, foot_speed=0.3, step_time=0.15,
                       min_phase_time=0.08)
-    with DynamixelBackend(port=bus.port, pose_params=fast) as backend:  # stands on open
+    backend = DynamixelBackend(port=bus.port, pose_params=fast, torque_ramp_s=0.1)
+    with backend:  # stands on open
         q = backend.joint_state().positions
         assert np.allclose(q, stand_pose(ROBOT), atol=ROBOT.servo.rad_per_count)
         assert backend.odometry() is None  # starts standing, at the origin
@@ -87,7 +89,7 @@ def test_stand_on_open_then_walk_and_the_gait_odometry_follows(virtual_bus):
 
 def test_watchdog_holds_when_advance_stops(virtual_bus):
     bus = virtual_bus()
-    with DynamixelBackend(port=bus.port, stand_on_open=False) as backend:
+    with DynamixelBackend(port=bus.port, stand_on_open=False, torque_ramp_s=0.1) as backend:
         start = backend.joint_state().positions
         backend.command(JointTargets(start))  # a target where the legs already are
         backend.advance(0.04)
