@@ -92,7 +92,8 @@ class ClimbParams:
     floor_lift: float = 0.03  # foot lift of a step on the floor
     min_body_height: float = 0.12  # body height while climbing, at least
     advance: float = 0.05  # body travel per crawl cycle
-    fine_advance: float = 0.03  # ... when the default finds no way over (planned again)
+    retry_advances: tuple[float, ...] = (0.03,)  # ... tried when the default finds no
+    # way over (each a new plan of the stage: more body positions to cross from)
     lean_forward: float = 0.03  # body forward at the end of the middle stage (pose 5)
     clear_advance: float = 0.08  # ... once every foot is past the joist (stage 3's walk-off)
     step_threshold: float = 0.025  # a foot this close to its ideal foothold does not step
@@ -520,14 +521,21 @@ def _climb_back(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
 def _with_finer_steps(plan_stage, robot: RobotModel, joist: JoistGeometry,
                       start: np.ndarray | None, params: ClimbParams | None) -> Motion:
     """Plan a stage with the default body advance; if the crawl finds no way over, plan it
-    again with the finer advance (slower, but more body positions to cross from)."""
+    again with each of ``retry_advances`` (other body positions to cross from)."""
     p = params or ClimbParams()
     try:
         return plan_stage(robot, joist, start, p)
     except ClimbRefused as exc:
-        if exc.kind != "crawl" or p.fine_advance >= p.advance:
+        if exc.kind != "crawl":
             raise
-        return plan_stage(robot, joist, start, replace(p, advance=p.fine_advance))
+        first = exc
+    for advance in p.retry_advances:
+        try:
+            return plan_stage(robot, joist, start, replace(p, advance=advance))
+        except ClimbRefused as exc:
+            if exc.kind != "crawl":
+                raise
+    raise first
 
 
 def climb_front(robot: RobotModel, joist: JoistGeometry, start: np.ndarray | None = None,
@@ -547,9 +555,10 @@ def climb_middle(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
 
     Expects the front feet past the far face and the others before the near face, so the
     near face lies between the middle and the front feet: ``joist.distance`` within
-    ``stage_distance_range(robot, "middle", start, width)`` (about 0.05-0.18 m after the
-    default climb_front; nominally 0.10-0.15 m). Ends standing with front and middle feet
-    past the joist, body level at the climb height."""
+    ``stage_distance_range(robot, "middle", start, width)``: nominally 0.10-0.20 m after
+    climb_front from 0.25 m, accepted from 0.04 m nearer to 0.02 m farther than that. Ends
+    standing with front and middle feet past the joist, body level at the climb height and
+    leaned ``lean_forward`` m forward."""
     return _with_finer_steps(_climb_middle, robot, joist, start, params)
 
 
@@ -560,8 +569,9 @@ def climb_back(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
 
     Expects front and middle feet past the far face and the back feet before the near face:
     the near face lies between the back and the middle feet, ``joist.distance`` within
-    ``stage_distance_range(robot, "back", start, width)`` (about -0.17..+0.06 m after the
-    default climb_middle: under or behind the body centre; nominally -0.03..0.05 m)."""
+    ``stage_distance_range(robot, "back", start, width)``: under or behind the body centre,
+    nominally -0.065..0.02 m after the default climb_middle, accepted from 0.04 m nearer to
+    0.01 m farther than that."""
     return _with_finer_steps(_climb_back, robot, joist, start, params)
 
 
