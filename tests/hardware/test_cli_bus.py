@@ -147,7 +147,7 @@ def test_late_replies_are_not_taken_for_the_next_instruction(virtual_bus, capsys
 
 def test_stand_then_sit(virtual_bus, capsys):
     bus = virtual_bus()
-    assert main(["pose", "stand", "--port", bus.port, *FAST]) == 0
+    assert main(["pose", "stand", "--backend", "dynamixel", "--port", bus.port, *FAST]) == 0
     assert "stand: reached" in capsys.readouterr().out
     want = expected_counts(stand_pose(ROBOT))
     got = final_positions(bus)
@@ -168,7 +168,7 @@ def test_stand_then_sit(virtual_bus, capsys):
     assert len(writes) > 20 and all(len(w) == 18 for _, w in writes)
     assert all(speed > 0 for _, w in writes for _, speed in w.values())  # 0 = "no limit"
 
-    assert main(["pose", "sit", "--port", bus.port, *FAST]) == 0
+    assert main(["pose", "sit", "--backend", "dynamixel", "--port", bus.port, *FAST]) == 0
     want = expected_counts(sit_pose(ROBOT))
     got = final_positions(bus)
     assert all(abs(got[i] - want[i]) <= 2 for i in want), (got, want)
