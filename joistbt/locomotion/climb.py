@@ -94,6 +94,7 @@ class ClimbParams:
     advance: float = 0.05  # body travel per crawl cycle
     retry_advances: tuple[float, ...] = (0.03,)  # ... tried when the default finds no
     # way over (each a new plan of the stage: more body positions to cross from)
+    settle_press: float = 0.002  # m body press at each stage's start (see gait.settle)
     lean_forward: float = 0.03  # body forward at the end of the middle stage (pose 5)
     clear_advance: float = 0.08  # ... once every foot is past the joist (stage 3's walk-off)
     step_threshold: float = 0.025  # a foot this close to its ideal foothold does not step
@@ -351,6 +352,15 @@ class _Crawl:
             raise ClimbRefused(self.stage, f"could not bring {which} over the joist in "
                                f"{self.p.max_cycles} crawl cycles ({last})", kind="crawl")
 
+    def settle(self) -> None:
+        """Press the body up ``settle_press`` and back so all six feet carry it (gait.settle)."""
+        b = self.plan.body
+        if self.p.settle_press > 0:
+            for h in (float(b[2]) + self.p.settle_press, float(b[2])):
+                reason = self.body_to(float(b[0]), float(b[1]), h, float(b[4]))
+                if reason is not None:
+                    raise self.refuse(f"cannot settle the body: {reason}")
+
     def lean_forward(self) -> None:
         """Move the body forward over planted feet as far as the checks allow (up to
         ``lean_forward`` m): leg segments past the joist stand clear of its far corner."""
@@ -466,6 +476,7 @@ def _climb_front(robot: RobotModel, joist: JoistGeometry, start: np.ndarray | No
         raise c.refuse(f"joist {joist.distance:.3f} m ahead is too far to start climbing "
                        f"(at most {p.max_start_distance:.3f} m): walk closer first")
     _expect_sides(c, beyond=())
+    c.settle()
     reason = c.body_to(c.plan.body[0], 0.0, c.height)
     if reason is not None:
         raise c.refuse(f"cannot raise the body to {c.height:.3f} m: {reason}")
@@ -480,6 +491,7 @@ def _climb_middle(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
     p = params or ClimbParams()
     c = _Crawl(robot, "middle", joist, start, p)
     _expect_sides(c, beyond=FRONT)
+    c.settle()
     c.recentre()
     c.crawl_until(MIDDLE, may_cross=FRONT + MIDDLE)
     c.recentre()
@@ -493,6 +505,7 @@ def _climb_back(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
     p = params or ClimbParams()
     c = _Crawl(robot, "back", joist, start, p)
     _expect_sides(c, beyond=FRONT + MIDDLE)
+    c.settle()
     c.recentre()
     c.crawl_until(BACK, may_cross=FRONT + MIDDLE + BACK)
     # clear the joist with the whole body and the back feet on their nominal footholds

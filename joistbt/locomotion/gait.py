@@ -101,7 +101,22 @@ def periodic(robot: RobotModel, name: str, delta: tuple[float, float, float],
         if n_phases == 1:
             profile = "smooth"
         plan.move(phase_t, body=body, swings=swings, body_profile=profile)
+    settle(plan, p.settle_press, p.settle_time)
     return plan.build()
+
+
+def settle(plan: Planner, press: float, duration: float) -> None:
+    """Raise the body ``press`` m over planted feet and lower it back: stiff position servos
+    leave the feet set down last hovering a fraction of a millimetre, so one tripod carries
+    the robot after a walk; the press puts all six feet on the floor again (measured in the
+    simulator: a 2 mm press spreads the load over six legs)."""
+    if press <= 0:
+        return
+    up = plan.body.copy()
+    back = plan.body.copy()
+    up[2] += press
+    plan.move(duration, body=up)
+    plan.move(duration, body=back)
 
 
 def walk(robot: RobotModel, distance: float, start: np.ndarray | None = None,

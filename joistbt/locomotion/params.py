@@ -32,3 +32,5 @@ class GaitParams:
     sidestep_per_cycle: float = 0.06  # m lateral per cycle
     duty_wave: float = 5.0 / 6.0  # fraction of the cycle each leg is down in the wave gait
     duty_ripple: float = 2.0 / 3.0  # fraction of the cycle each leg is down in the ripple gait
+    settle_press: float = 0.002  # m: end by raising the body this much and back (see gait.py)
+    settle_time: float = 0.25  # s for each half of the press

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from joistbt.locomotion import body_move, sidestep, stand_pose, turn, walk
+from joistbt.locomotion import GaitParams, body_move, sidestep, stand_pose, turn, walk
 
 
 @pytest.mark.parametrize("gait", ["tripod", "ripple", "wave"])
@@ -25,8 +25,8 @@ def test_walk_moves_exactly_and_ends_standing(robot, gait, distance):
 
 def test_tripod_defaults_stride_and_lift(robot):
     m = walk(robot, 1.0)
-    # 0.10 m per 1 s cycle at full speed; lift 0.045 m
-    assert m.duration == pytest.approx(10.5, abs=1e-9)
+    # 0.10 m per 1 s cycle at full speed, then the settling press; lift 0.045 m
+    assert m.duration == pytest.approx(10.5 + 2 * GaitParams().settle_time, abs=1e-9)
     assert m.feet[:, :, 2].max() == pytest.approx(0.045, abs=1e-3)
 
 
@@ -43,7 +43,9 @@ def test_walks_chain_from_their_start(robot):
     a = body_move(robot, height=0.12)
     b = walk(robot, 0.2, start=a.end)
     assert np.array_equal(b.joints(0.0), a.end)
-    assert b.body[:, 2] == pytest.approx(0.12)
+    assert b.body[:-60, 2] == pytest.approx(0.12)  # until the settling press at the end
+    assert b.body[:, 2].max() == pytest.approx(0.12 + GaitParams().settle_press)
+    assert b.body[-1, 2] == pytest.approx(0.12)
 
 
 def test_unknown_gait_is_a_clear_error(robot):
