@@ -294,7 +294,10 @@ class ClimbStage(MoveAction):
     STAGE = ""
     PARAMS = (Param("assumed_width_m", float, 0.06,
                     "joist width to plan with when perception gave none (m)", minimum=0.01,
-                    maximum=0.3),)
+                    maximum=0.3),
+              Param("press_m", float, 0.002,
+                    "raise the body this much and lower it back before the stage, so all six "
+                    "feet carry the load (m; 0: no press)", minimum=0.0, maximum=0.01))
 
     def plan(self) -> Any:
         moves = self.context.moves
@@ -305,7 +308,8 @@ class ClimbStage(MoveAction):
         width = target.width if target.width else self.params["assumed_width_m"]
         self.feedback_message = (f"climb {self.STAGE}: joist {distance_along_x(target):.3f} m "
                                  f"ahead, {target.height:.3f} m high, {width:.3f} m wide")
-        return moves.climb(self.STAGE, distance_along_x(target), target.height, width)
+        return moves.climb(self.STAGE, distance_along_x(target), target.height, width,
+                           press=self.params["press_m"])
 
     def finished(self) -> Status:
         if self.STAGE == "back":

@@ -14,10 +14,20 @@ from typing import Any
 
 import numpy as np
 
-from joistbt.locomotion import GaitParams, Motion, sidestep, sit_down, stand_pose, stand_up
+from joistbt.locomotion import (
+    GaitParams,
+    Motion,
+    body_move,
+    concat,
+    sidestep,
+    sit_down,
+    stand_pose,
+    stand_up,
+)
 from joistbt.locomotion import turn as plan_turn
 from joistbt.locomotion import walk as plan_walk
 from joistbt.locomotion.geometry import RobotModel
+from joistbt.locomotion.stance import infer_stance
 from joistbt.pose import Pose2D, StampedPose
 
 
@@ -89,10 +99,25 @@ class LocomotionMoves:
     def forget_climb_target(self) -> None:
         self._target = None
 
-    def climb(self, stage: str, distance: float, height: float, width: float) -> Motion:
-        """One climb stage over a joist ``distance`` m ahead (near face, along +X)."""
+    def climb(self, stage: str, distance: float, height: float, width: float,
+              press: float = 0.0) -> Motion:
+        """One climb stage over a joist ``distance`` m ahead (near face, along +X).
+
+        With ``press`` > 0 the stage starts by raising the body that much and lowering it
+        back: stiff position servos leave the tripod set down last barely touching, and the
+        first lift of a loaded leg then tips or slips the body; the press makes all six
+        feet carry the load again (measured in the simulator, see docs/results.md).
+        """
         from joistbt.locomotion.climb import JoistGeometry, climb_back, climb_front, climb_middle
 
         joist = JoistGeometry(distance=distance, height=height, width=width)
         planner = {"front": climb_front, "middle": climb_middle, "back": climb_back}[stage]
-        return planner(self.robot, joist, self.start())
+        start = self.start()
+        parts: list[Motion] = []
+        if press > 0.0:
+            height_now = float(infer_stance(self.robot, start)[0][2])
+            up = body_move(self.robot, height=height_now + press, start=start)
+            down = body_move(self.robot, height=height_now, start=up.end)
+            parts, start = [up, down], down.end
+        motion = planner(self.robot, joist, start)
+        return concat(motion.name, [*parts, motion]) if parts else motion
