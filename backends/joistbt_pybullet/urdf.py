@@ -31,7 +31,7 @@ FOOT_RADIUS = 0.010  # m
 FOOT_MASS = 0.005  # kg: the rubber foot tip
 SHIN_RADIUS = 0.010  # m: tibia collision cylinder
 FEMUR_RADIUS = 0.017  # m: femur collision cylinder (the tibia servo rides on it)
-CAMERA_BOX = (0.025, 0.14, 0.03)  # m: L515 is a 61 mm disc, 26 mm deep; a box of that size
+CAMERA_BOX = (0.026, 0.061, 0.061)  # m: the L515 is a 61 mm disc, 26 mm deep (datasheet)
 
 
 @dataclass(frozen=True)
@@ -144,7 +144,7 @@ def robot_urdf(robot: RobotModel, camera_forward: float = 0.25,
     cx, cy, cz = CAMERA_BOX
     parts.append('<link name="camera_link">'
                  + _inertial(CAMERA_MASS, (0, 0, 0), _box_inertia(CAMERA_MASS, cx, cy, cz))
-                 + _both(_box(cx, cy, cz), (0, 0, 0), colour="grey")
+                 + _both(_box(cx, cy, cz), (-cx / 2 - 0.001, 0, 0), colour="grey")  # behind lens
                  + _shape("visual", _cylinder(0.006, camera_above),
                           (-0.01, 0, -camera_above / 2), colour="grey")
                  + "</link>"
