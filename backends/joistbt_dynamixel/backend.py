@@ -154,9 +154,7 @@ class DynamixelBackend:
 
     def _interrupted_startup(self) -> None:
         """Ctrl-C before the robot stood: nothing carries it yet, so torque off and let go."""
-        with contextlib.suppress(Exception):
-            self.bus.handler.is_using = False
-            self.bus.handler.clearPort()
+        self._recover_port()
         if self._torque:
             self.torque_off()
         self.close()
@@ -315,20 +313,26 @@ class DynamixelBackend:
 
     def stop_and_sit(self) -> None:
         """Ctrl-C: stop, sit down slowly, torque off. A second Ctrl-C skips to torque off."""
-        # a Ctrl-C inside an SDK transaction leaves its port flagged in use
-        with contextlib.suppress(Exception):
-            self.bus.handler.is_using = False
-            self.bus.handler.clearPort()
+        self._recover_port()
         try:
             self.hold()
             if not self._faults:
                 self.warn("interrupted: sitting down slowly, then torque off")
                 self.move_to(self._sit_motion())
         except (KeyboardInterrupt, BackendFault, JoistbtError):
+            self._recover_port()
             with contextlib.suppress(Exception):
                 self.hold()
         finally:
+            self._recover_port()
             self.torque_off()
+
+    def _recover_port(self) -> None:
+        """A Ctrl-C inside an SDK transaction leaves its port flagged in use (every later
+        packet would be refused as COMM_PORT_BUSY) and maybe half a reply in the buffer."""
+        with contextlib.suppress(Exception):
+            self.bus.handler.is_using = False
+            self.bus.handler.clearPort()
 
     def torque_off(self) -> None:
         """Torque off on every servo (a sitting robot rests on its body)."""

@@ -304,3 +304,25 @@ def test_a_servo_going_silent_mid_move_is_a_timeout_fault(virtual_bus, capsys):
     last_read = reads_12[-1]["t"]
     assert [e for e in bus.events("motion") if e["t"] < reads_12[-3]["t"]]  # mid-move
     assert not [e for e in bus.events("motion") if e["t"] > last_read]
+
+
+def test_a_second_ctrl_c_skips_the_sitting_and_turns_torque_off(virtual_bus):
+    bus = virtual_bus()
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.Popen([sys.executable, "-m", "joistbt", "pose", "stand", "--port",
+                             bus.port, *FAST], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=env)
+    assert proc.stdout is not None and proc.stderr is not None
+    assert proc.stdout.readline().startswith("stand:")
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    assert "sitting down slowly" in proc.stderr.readline()
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130 and "Traceback" not in err
+    syncs = [e for e in bus.events("rx") if e["inst"] == SYNC]
+    assert syncs[-1]["params"][:2] == [24, 1] and syncs[-1]["params"][3::2] == [0] * 18
+    want = expected_counts(sit_pose(ROBOT))
+    got = final_positions(bus)
+    assert max(abs(got[i] - want[i]) for i in want) > 20  # it did not finish sitting
