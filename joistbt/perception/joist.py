@@ -268,9 +268,9 @@ class JoistDetector:
         """Turn ``near`` to the direction of a longer back edge of the same joist.
 
         A joist's faces are parallel; when the back edge behind the near piece
-        (within ``chain_angle_deg``, 1-15 cm behind, overlapping) is the longer
-        line, its direction is the better yaw, and the near edge keeps its
-        position (its midpoint).
+        (within ``chain_angle_deg``, 1-15 cm behind, overlapping) is at least
+        twice as long, its direction is the better yaw, and the near edge keeps
+        its position (its midpoint).
         """
         cfg = self.config
         a, b = np.array(near.p0), np.array(near.p1)
@@ -286,7 +286,7 @@ class JoistDetector:
             c, e = np.array(ln.p0), np.array(ln.p1)
             le = float(np.hypot(*(e - c)))
             de = (e - c) / max(le, 1e-12)
-            if abs(d @ de) < cos_max or le <= best_len:
+            if abs(d @ de) < cos_max or le <= max(best_len, 2.0 * length):
                 continue
             behind = float(((c + e) / 2.0 - mid) @ n)
             ne = np.array([-de[1], de[0]])
