@@ -16,6 +16,7 @@ base_footprint origin to the near face along +X (the robot has aligned its yaw).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -65,15 +66,25 @@ class ClimbRefused(JoistbtError):
 @dataclass(frozen=True)
 class JoistGeometry:
     """A joist ahead: ``distance`` from base_footprint to its near face along +X, its
-    ``height`` (top above the floor) and ``width`` (near to far face), all in m."""
+    ``height`` (top above the floor) and ``width`` (near to far face), all in m; ``yaw``
+    (rad, the detector's sign) is what is left of its angle after the robot squared up.
+
+    With a yaw the planner treats the joist as the box it sweeps across the robot's width
+    (``swept``): conservative, and exact at yaw 0."""
 
     distance: float
     height: float
     width: float = 0.04
+    yaw: float = 0.0
 
     @property
     def far(self) -> float:
         return self.distance + self.width
+
+    def swept(self, half_span: float) -> tuple[float, float]:
+        """Near and far x of the joist over lateral offsets within +/-``half_span`` m."""
+        ext = half_span * abs(math.tan(self.yaw))
+        return self.distance - ext, self.far + ext
 
 
 @dataclass(frozen=True)
@@ -95,6 +106,8 @@ class ClimbParams:
     retry_advances: tuple[float, ...] = (0.03,)  # ... tried when the default finds no
     # way over (each a new plan of the stage: more body positions to cross from)
     settle_press: float = 0.002  # m body press at each stage's start (see gait.settle)
+    max_yaw: float = math.radians(6.0)  # rad of residual joist yaw accepted (swept box)
+    half_span: float = 0.30  # m: lateral reach of feet and legs the swept box must cover
     lean_forward: float = 0.03  # body forward at the end of the middle stage (pose 5)
     clear_advance: float = 0.08  # ... once every foot is past the joist (stage 3's walk-off)
     step_threshold: float = 0.025  # a foot this close to its ideal foothold does not step
@@ -146,16 +159,21 @@ class _Crawl:
         q0 = resolve_start(robot, start)
         body, feet, _ = infer_stance(robot, q0)
         self.plan = Planner(robot, f"climb_{stage}", body, feet, start_joints=q0)
-        self.box = Box2D(joist.distance, joist.far, 0.0, joist.height)
+        if abs(joist.yaw) > params.max_yaw + 1e-12:
+            raise self.refuse(f"joist yaw {math.degrees(joist.yaw):.1f} deg is more than "
+                              f"{math.degrees(params.max_yaw):.1f} deg: turn square to it first")
+        near, far = joist.swept(params.half_span)
+        self.box = Box2D(near, far, 0.0, joist.height)
+        self.near, self.far = near, far
         self.nominal = stand_feet(robot)
-        self.wait_x = joist.distance - params.behind_margin  # furthest foothold before it
-        self.land_x = joist.far + params.land_margin  # nearest foothold past it
-        self.front_land_x = joist.far + params.front_land_margin
-        self.middle_land_x = joist.far + params.middle_land_margin
+        self.wait_x = near - params.behind_margin  # furthest foothold before it
+        self.land_x = far + params.land_margin  # nearest foothold past it
+        self.front_land_x = far + params.front_land_margin
+        self.middle_land_x = far + params.middle_land_margin
 
     # --- queries -------------------------------------------------------------------------
     def beyond(self, leg: int) -> bool:
-        return bool(self.plan.feet[leg][0] > self.joist.far)
+        return bool(self.plan.feet[leg][0] > self.far)
 
     def refuse(self, reason: str) -> ClimbRefused:
         return ClimbRefused(self.stage, reason)
@@ -275,8 +293,8 @@ class _Crawl:
         foot = self.plan.feet[leg]
         top = self.joist.height + self.p.clearance + self.p.apex
         gap = self.p.clearance + self.robot.collision.foot_radius + 0.005
-        x_up = max(foot[0], self.joist.distance - gap)
-        x_down = min(goal[0], self.joist.far + gap)
+        x_up = max(foot[0], self.near - gap)
+        x_down = min(goal[0], self.far + gap)
         side = 1.0 if self.robot.legs[leg].y > 0 else -1.0
 
         def at(x: float) -> np.ndarray:
@@ -435,20 +453,20 @@ def _expect_sides(c: _Crawl, beyond: tuple[int, ...]) -> None:
         x = c.plan.feet[leg][0]
         d = point_box_distance(c.box, np.array([x, 0.0])) - c.robot.collision.foot_radius
         if leg in beyond:
-            if x <= c.joist.far or d < c.p.clearance - 1e-9:
+            if x <= c.far or d < c.p.clearance - 1e-9:
                 raise c.refuse(
                     f"{LEG_NAMES[leg]} foot is at x={x:.3f} m, expected past the joist's far "
-                    f"face at {c.joist.far:.3f} m by {c.p.clearance:.3f} m: joist distance "
+                    f"face at {c.far:.3f} m by {c.p.clearance:.3f} m: joist distance "
                     f"{c.joist.distance:.3f} m is out of range for this stage")
-        elif x >= c.joist.distance or d < c.p.clearance - 1e-9:
+        elif x >= c.near or d < c.p.clearance - 1e-9:
             raise c.refuse(
                 f"{LEG_NAMES[leg]} foot is at x={x:.3f} m, expected before the joist's near "
-                f"face at {c.joist.distance:.3f} m by {c.p.clearance:.3f} m: joist distance "
+                f"face at {c.near:.3f} m by {c.p.clearance:.3f} m: joist distance "
                 f"{c.joist.distance:.3f} m is out of range for this stage")
 
 
 def stage_distance_range(robot: RobotModel, stage: str, start: np.ndarray | None,
-                         width: float, params: ClimbParams | None = None
+                         width: float, params: ClimbParams | None = None, yaw: float = 0.0
                          ) -> tuple[float, float]:
     """Near-face distances (m) the stage accepts from ``start`` by its feet alone: foot
     spheres that should be past the joist at least ``clearance`` past the far face, the
@@ -459,6 +477,7 @@ def stage_distance_range(robot: RobotModel, stage: str, start: np.ndarray | None
     beyond = {"front": (), "middle": FRONT, "back": FRONT + MIDDLE}[stage]
     behind = [j for j in range(6) if j not in beyond]
     gap = p.clearance + robot.collision.foot_radius  # a foot sphere lifting in place
+    gap += p.half_span * abs(math.tan(yaw))  # the swept box grows both ways
     lo = float(max(feet[j][0] for j in behind)) + gap
     hi = (float(min(feet[j][0] for j in beyond)) - width - gap if beyond
           else p.max_start_distance)
@@ -594,11 +613,11 @@ def climb(robot: RobotModel, joist: JoistGeometry, start: np.ndarray | None = No
     displacement of the ones before (what the tree would re-measure)."""
     first = climb_front(robot, joist, start, params)
     moved = first.displacement(first.duration).x
-    second = climb_middle(robot, JoistGeometry(joist.distance - moved, joist.height,
-                                               joist.width), first.end, params)
+    second = climb_middle(robot, replace(joist, distance=joist.distance - moved), first.end,
+                          params)
     moved += second.displacement(second.duration).x
-    third = climb_back(robot, JoistGeometry(joist.distance - moved, joist.height, joist.width),
-                       second.end, params)
+    third = climb_back(robot, replace(joist, distance=joist.distance - moved), second.end,
+                       params)
     return [first, second, third]
 
 

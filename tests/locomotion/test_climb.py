@@ -17,54 +17,66 @@ from joistbt.locomotion import (
     stage_distance_range,
     stand_pose,
 )
+from joistbt.locomotion.plan import rotations
 from joistbt.locomotion.stability import centre_of_mass, leg_points_in_plan, margins
 from joistbt.locomotion.statics import static_torques
 
 P = ClimbParams()
 
 
-def _box_distance(x0, x1, h, x, z):
-    dx = np.maximum(np.maximum(x0 - x, x - x1), 0.0)
+def _box_distance(w, h, s, z):
+    """Distance from points at normal coordinate s (m past the near face) and height z to
+    the joist's cross-section [0, w] x [0, h] (the joist is longer than the robot is wide)."""
+    ds = np.maximum(np.maximum(0.0 - s, s - w), 0.0)
     dz = np.maximum(np.maximum(0.0 - z, z - h), 0.0)
-    return np.hypot(dx, dz)
+    return np.hypot(ds, dz)
+
+
+def _across(joist, p):
+    """Normal coordinate of points p (..., >=2) in the stage's plan frame: the near face is the
+    line through (distance, 0) at the joist's yaw."""
+    c, sn = np.cos(joist.yaw), np.sin(joist.yaw)
+    return p[..., 0] * c + p[..., 1] * sn - joist.distance * c
 
 
 def check_stage(robot, m, joist):
-    """Independent check by dense sampling of the side view (no use of the planner's checks)."""
-    x0, x1, h = joist.distance, joist.far, joist.height
+    """Independent check by dense sampling in 3-D (no use of the planner's checks)."""
+    w, h = joist.width, joist.height
     col = robot.collision
     pts = leg_points_in_plan(robot, m.body, m.positions)  # (N, 6, 4, 3)
     sphere = pts[:, :, 3] + [0.0, 0.0, col.foot_radius]
     lifted = ~m.contact
-    d_foot = _box_distance(x0, x1, h, sphere[..., 0], sphere[..., 2]) - col.foot_radius
+    d_foot = _box_distance(w, h, _across(joist, sphere), sphere[..., 2]) - col.foot_radius
     assert d_foot[lifted].min() >= P.clearance - 1e-6, "a lifted foot comes too close"
-    s = np.linspace(0.0, 1.0, 25)[None, None, :, None]
+    t = np.linspace(0.0, 1.0, 25)[None, None, :, None]
     for a, b, radius in ((pts[:, :, 1], pts[:, :, 2], col.femur_radius),
                          (pts[:, :, 2], sphere, col.tibia_radius)):
-        seg = a[:, :, None, :] + s * (b - a)[:, :, None, :]
-        d = _box_distance(x0, x1, h, seg[..., 0], seg[..., 2]) - radius
+        seg = a[:, :, None, :] + t * (b - a)[:, :, None, :]
+        d = _box_distance(w, h, _across(joist, seg), seg[..., 2]) - radius
         assert d.min() >= P.leg_clearance - 2e-3, "a leg segment comes too close"
-    # body box: its bottom and front/back faces, sampled
-    bl, bt = robot.body.length / 2, robot.body.thickness / 2
-    u = np.linspace(-1.0, 1.0, 41)
-    z = 0.0 * u
-    outline = np.concatenate([np.stack([u * bl, z - bt], 1), np.stack([u * bl, z + bt], 1),
-                              np.stack([z - bl, u * bt], 1), np.stack([z + bl, u * bt], 1)])
-    c, sn = np.cos(m.body[:, 4]), np.sin(m.body[:, 4])
-    bx = m.body[:, None, 0] + c[:, None] * outline[:, 0] + sn[:, None] * outline[:, 1]
-    bz = m.body[:, None, 2] - sn[:, None] * outline[:, 0] + c[:, None] * outline[:, 1]
-    assert _box_distance(x0, x1, h, bx, bz).min() >= P.body_clearance - 2e-3, "body too close"
+    # body box: points on its bottom, top and end faces, placed by the body pose
+    bl, bw, bt = robot.body.length / 2, robot.body.width / 2, robot.body.thickness / 2
+    u, v = np.meshgrid(np.linspace(-1, 1, 21), np.linspace(-1, 1, 5))
+    u, v = u.ravel(), v.ravel()
+    local = np.concatenate([np.stack([u * bl, v * bw, 0 * u - bt], 1),
+                            np.stack([u * bl, v * bw, 0 * u + bt], 1),
+                            np.stack([0 * u - bl, v * bw, u * bt], 1),
+                            np.stack([0 * u + bl, v * bw, u * bt], 1)])
+    rot = rotations(m.body[:, 3:6])
+    world = np.einsum("nij,kj->nki", rot, local) + m.body[:, None, :3]
+    d_body = _box_distance(w, h, _across(joist, world), world[..., 2])
+    assert d_body.min() >= P.body_clearance - 2e-3, "body too close"
     # standing feet are on the floor, never inside the joist's footprint
     down = m.contact
     assert np.all(np.abs(m.feet[..., 2][down]) < 1e-9)
-    fx = m.feet[..., 0][down]
-    assert not np.any((fx > x0 - 0.01) & (fx < x1 + 0.01))
+    fs = _across(joist, m.feet)[down]
+    assert not np.any((fs > -0.01) & (fs < w + 0.01))
     # stability on every sample
     com = centre_of_mass(robot, m.body, m.positions)
     assert margins(m.feet, m.contact, com[:, :2]).min() >= P.stability_margin - 1e-9
     # at most one foot in the air at a time (a crawl)
     assert lifted.sum(axis=1).max() == 1
-    return static_torques(robot, m, stride=10).max()
+    return static_torques(robot, m, stride=10, share_factor=P.load_share_factor).max()
 
 
 # the corners of the climbable range and the report's joist (0.10 x 0.04)
@@ -79,7 +91,7 @@ def test_every_stage_clears_the_joist_and_stays_stable(robot, height, width):
     for m in stages:
         assert np.array_equal(m.joints(0.0), start)  # chains from where the last one ended
         joist = JoistGeometry(distance, height, width)
-        peak = check_stage(robot, m, joist)
+        peak = check_stage(robot, m, joist)  # with the 2x uneven share the planner budgets
         assert peak <= P.max_static_torque + 1e-9 < robot.servo.stall_torque_nm
         distance -= m.displacement(m.duration).x
         start = m.end
@@ -162,3 +174,15 @@ def test_halting_a_climb_midway_sets_the_foot_back_clear_of_the_joist(robot, aft
     moved = type(h)(h.name, h.times, h.positions, h.body + np.array([shift, 0, 0, 0, 0, 0]),
                     h.feet + np.array([shift, 0, 0]), h.contact, h.swing_start, h.robot)
     check_stage(robot, moved, joist)
+
+
+def test_a_residual_yaw_is_climbed_with_the_swept_box(robot):
+    import math
+
+    joist = JoistGeometry(0.27, 0.10, 0.04, yaw=math.radians(4.0))
+    distance = joist.distance
+    for m in climb(robot, joist):
+        check_stage(robot, m, JoistGeometry(distance, joist.height, joist.width, joist.yaw))
+        distance -= m.displacement(m.duration).x
+    with pytest.raises(ClimbRefused, match=r"joist yaw 8\.0 deg is more than 6\.0 deg"):
+        climb_front(robot, JoistGeometry(0.27, 0.10, 0.04, yaw=math.radians(8.0)))
