@@ -131,8 +131,9 @@ def run(ctx: Context) -> Section:
         ["test", "setup (distance, yaw, height)", "should", "report", "ours: outcome",
          "first estimate", "yaw near (deg)", "height near (m)", "crossed (truth)",
          "sim / wall (s)", "as expected"], rows,
-        note=("Ours: distances from base_footprint to the near face (the report's from the "
-              "camera, 0.25 m further ahead); 'near': median over the estimates within 1 m; "
+        note=("Ours: perpendicular distances from base_footprint to the near face's line (the "
+              "report's from the camera, 0.25 m further ahead; for an oriented joist this is the "
+              "distance ahead times cos(yaw)); 'near': median over the estimates within 1 m; "
               "'crossed': the simulator's ground truth (body centre and all six feet beyond "
               "the far face). The mission's own results page with more detail: "
               "[results.md](results.md)."))
@@ -181,6 +182,9 @@ def _table26(sets: dict[str, list[tuple[float, float, float]]],
         headline[f"t7_{key}_max_abs_err_comp_m"] = float(np.abs(ec).max())
         headline[f"t7_{key}_mean_err_uncomp_m"] = float(eu.mean())
         headline[f"t7_{key}_mean_err_comp_m"] = float(ec.mean())
+        far = [u - t for t, _, u in s if t > 1.9]
+        if far:
+            headline[f"t7_{key}_far_mean_err_uncomp_m"] = float(np.mean(far))
     return Table(
         "Table 2.6: estimated against true distance as the robot approaches the Test-7 joist",
         ["report est.", "report truth", "report error", "ours truth", "ours est. (compensated)",
@@ -218,6 +222,11 @@ def _reading(h: dict[str, float], ran: int, passed: int, rows: list[list[str]]) 
             "on since capture), the compensated one "
             f"{h['t7_slow_mean_err_comp_m'] * 100:+.1f} cm: the J - O compensation is what makes "
             "a slow grid map usable.")
+    if "t7_slow_far_mean_err_uncomp_m" in h:
+        text.append(
+            f"Beyond 1.9 m the uncompensated error at that delay is "
+            f"{h['t7_slow_far_mean_err_uncomp_m'] * 100:+.1f} cm, the size of the report's first "
+            "two readings (+16 and +15 cm); those may be readings the compensation missed.")
     return text
 
 

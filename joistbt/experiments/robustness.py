@@ -143,7 +143,18 @@ def cause(d: Draw, r: dict[str, Any] | TaskError) -> str:
     reason = str(r.get("reason") or r.get("status"))
     if "time" in reason.lower():
         return "time limit"
-    return f"{r.get('status')}: {reason[:60]}"
+    if "ClimbRefused" in reason:  # 'ClimbMiddle: ClimbRefused: climb middle: could not ...'
+        stage = reason.split(":")[0].strip()
+        why = reason.split("ClimbRefused:", 1)[1].split(":", 1)[-1].strip()
+        return f"climb refused by the planner in {stage}: {_clip(why, 70)}"
+    return f"{r.get('status')}: {_clip(reason, 90)}"
+
+
+def _clip(text: str, n: int) -> str:
+    """``text`` cut at a word boundary to at most ``n`` characters, marked when cut."""
+    if len(text) <= n:
+        return text
+    return text[:n].rsplit(" ", 1)[0] + " ..."
 
 
 def _fault_kind(fault: str) -> str:
