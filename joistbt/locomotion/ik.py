@@ -132,14 +132,14 @@ def feet_in_body(robot: RobotModel, joints: np.ndarray) -> np.ndarray:
     q = np.asarray(joints, dtype=float).reshape(*np.shape(joints)[:-1], 6, 3)
     pos, rot = leg_frames(robot)
     local = leg_fk(robot, q)  # (..., 6, 3)
-    return np.einsum("lij,...lj->...li", rot, local) + pos
+    return np.matmul(rot, local[..., None])[..., 0] + pos  # per leg: rot @ local
 
 
 def joints_for_feet_in_body(robot: RobotModel, feet_link: np.ndarray) -> np.ndarray:
     """IK of all six legs for foot positions in ``base_link`` (..., 6, 3) -> joints (..., 18)."""
     p = np.asarray(feet_link, dtype=float)
     pos, rot = leg_frames(robot)
-    local = np.einsum("lji,...lj->...li", rot, p - pos)  # rot^T (p - coxa)
+    local = np.matmul(rot.transpose(0, 2, 1), (p - pos)[..., None])[..., 0]  # rot^T (p - coxa)
     out = np.empty((*p.shape[:-2], 6, 3))
     for k, name in enumerate(LEG_NAMES):
         out[..., k, :] = leg_ik(robot, local[..., k, :], name)

@@ -38,13 +38,13 @@ def rotations(rpy: np.ndarray) -> np.ndarray:
 def feet_to_link(body: np.ndarray, feet: np.ndarray) -> np.ndarray:
     """Plan-frame feet (N, 6, 3) seen from base_link at body poses (N, 6)."""
     rot = rotations(body[:, 3:6])
-    return np.einsum("nji,nlj->nli", rot, feet - body[:, None, :3])
+    return (feet - body[:, None, :3]) @ rot  # row vectors: rot^T v
 
 
 def feet_from_link(body: np.ndarray, feet_link: np.ndarray) -> np.ndarray:
     """Inverse of feet_to_link."""
     rot = rotations(body[:, 3:6])
-    return np.einsum("nij,nlj->nli", rot, feet_link) + body[:, None, :3]
+    return feet_link @ rot.transpose(0, 2, 1) + body[:, None, :3]
 
 
 def polyline(points: np.ndarray, s: np.ndarray) -> np.ndarray:

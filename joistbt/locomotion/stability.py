@@ -31,7 +31,7 @@ def leg_points(robot: RobotModel, joints: np.ndarray) -> np.ndarray:
     z = np.stack([np.zeros_like(r1), np.zeros_like(r1), z2, z3], axis=-1)
     local = np.stack([r * np.cos(q0)[..., None], r * np.sin(q0)[..., None], z], axis=-1)
     pos, rot = leg_frames(robot)
-    return np.einsum("lij,...lkj->...lki", rot, local) + pos[:, None, :]
+    return np.matmul(rot[:, None], local[..., None])[..., 0] + pos[:, None, :]
 
 
 def leg_points_in_plan(robot: RobotModel, body: np.ndarray, joints: np.ndarray) -> np.ndarray:

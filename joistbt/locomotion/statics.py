@@ -66,7 +66,7 @@ def static_torques(robot: RobotModel, motion: Motion, stride: int = 1,
     rot = rotations(body[:, 3:6])  # (M, 3, 3)
     psi = np.array([leg.yaw for leg in robot.legs])[None, :] + q.reshape(-1, 6, 3)[:, :, 0]
     axis_link = np.stack([np.sin(psi), -np.cos(psi), np.zeros_like(psi)], axis=-1)
-    axis = np.einsum("mij,mlj->mli", rot, axis_link)  # (M, 6, 3)
+    axis = axis_link @ rot.transpose(0, 2, 1)  # (M, 6, 3)
     z_axis = rot[:, :, 2][:, None, :].repeat(6, axis=1)
     b = robot.body
     up = np.array([0.0, 0.0, 1.0])
