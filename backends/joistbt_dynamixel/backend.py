@@ -10,6 +10,7 @@ and stays until the backend is closed. A watchdog stops motion when ticks stop.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import sys
 import threading
@@ -36,6 +37,7 @@ from joistbt_dynamixel.watchdog import Watchdog
 FAULT_BITS = (ct.ERROR_INPUT_VOLTAGE | ct.ERROR_ANGLE_LIMIT | ct.ERROR_OVERHEATING
               | ct.ERROR_RANGE | ct.ERROR_OVERLOAD | ct.ERROR_INSTRUCTION)
 IGNORED_OPTIONS = ("world", "gui", "record", "seed")  # simulator options a runner may pass
+SIT_FOOTPRINT_TOLERANCE = 1e-6  # m: the Ctrl-C sit puts every foot on the sitting footprint
 
 
 @dataclass
@@ -318,6 +320,7 @@ class DynamixelBackend:
             self.hold()
             if not self._faults:
                 self.warn("interrupted: sitting down slowly, then torque off")
+                self._stop_still()
                 self.move_to(self._sit_motion())
         except (KeyboardInterrupt, BackendFault, JoistbtError):
             self._recover_port()
@@ -345,9 +348,26 @@ class DynamixelBackend:
         from joistbt.locomotion import stand_up
         return stand_up(self.robot, self.present_positions(), params=self.pose_params)
 
+    def _stop_still(self) -> None:
+        """After the hold: tick until the servos are still, then read all 18 afresh, so the
+        sit is planned from where the robot stopped, not from round-robin reads taken while
+        it moved (a mix of moments that would pull some servos back at the sit's start and
+        misplace the feet the sit plans from)."""
+        self.settle()  # a servo that cannot reach its hold goal is sat down from where it is
+        for sid in self.ids:
+            if sid not in self._faulted_ids:
+                self._read_state(sid)
+        if self._faults:
+            raise BackendFault(self.faults())
+
     def _sit_motion(self) -> Any:
-        from joistbt.locomotion import sit_down
-        return sit_down(self.robot, self.present_positions(), params=self.pose_params)
+        """The Ctrl-C sit, ending exactly in the sitting pose the robot rests on at torque
+        off: every foot is placed on the sitting footprint (the default footprint tolerance
+        would leave a foot up to 1 mm off it unmoved, and its joints a few counts off)."""
+        from joistbt.locomotion import PoseParams, sit_down
+        params = dataclasses.replace(self.pose_params or PoseParams(),
+                                     footprint_tolerance=SIT_FOOTPRINT_TOLERANCE)
+        return sit_down(self.robot, self.present_positions(), params=params)
 
     # --- start-up ---
     def _startup(self) -> None:

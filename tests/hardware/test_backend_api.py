@@ -87,6 +87,27 @@ def test_stand_on_open_then_walk_and_the_gait_odometry_follows(virtual_bus):
     assert all(abs(got[i] - want[i]) <= 1 for i in want)  # the walk ends standing
 
 
+def test_ctrl_c_near_the_sitting_pose_sits_exactly_into_it(virtual_bus):
+    from joistbt.locomotion import PoseParams, sit_pose
+
+    # where a Ctrl-C 0.8 s into `pose stand --speed-scale 4` stopped the robot: feet flat,
+    # the left back foot within the planner's 1 mm footprint tolerance of its sitting spot
+    stopped = {1: 512, 2: 512, 3: 687, 4: 332, 5: 464, 6: 565, 7: 513, 8: 512, 9: 693,
+               10: 334, 11: 465, 12: 561, 13: 513, 14: 511, 15: 690, 16: 331, 17: 458, 18: 567}
+    bus = virtual_bus("--start", ",".join(f"{i}:{c}" for i, c in stopped.items()))
+    fast = PoseParams(body_speed=0.12, joint_speed=2.4, foot_speed=0.3, step_time=0.15,
+                      min_phase_time=0.08)
+    backend = DynamixelBackend(port=bus.port, stand_on_open=False, pose_params=fast,
+                               torque_ramp_s=0.1, warn=lambda _: None)
+    with pytest.raises(KeyboardInterrupt), backend:
+        raise KeyboardInterrupt  # Ctrl-C: stop, sit down slowly, torque off
+    want = {ROBOT.servos[n].id: ROBOT.servos[n].to_counts(sit_pose(ROBOT)[i], ROBOT.servo)
+            for i, n in enumerate(ROBOT.joint_names)}
+    assert bus.settled() == want  # the virtual horns reach their goals exactly
+    last = [e for e in bus.events("rx") if e["inst"] == ct.INST_SYNC_WRITE][-1]["params"]
+    assert last[:2] == [24, 1] and last[3::2] == [0] * 18  # torque off once sitting
+
+
 def test_watchdog_holds_when_advance_stops(virtual_bus):
     bus = virtual_bus()
     with DynamixelBackend(port=bus.port, stand_on_open=False, torque_ramp_s=0.1) as backend:

@@ -252,7 +252,7 @@ def test_ctrl_c_stops_sits_and_turns_torque_off(virtual_bus):
     assert "sitting down slowly, then torque off" in err and "Traceback" not in err
     want = expected_counts(sit_pose(ROBOT))
     got = final_positions(bus)
-    assert all(abs(got[i] - want[i]) <= 2 for i in want), (got, want)
+    assert got == want, (got, want)  # exactly the sitting pose, wherever the stand was stopped
     last = [e for e in bus.events("rx") if e["inst"] == SYNC][-1]["params"]
     assert last[:2] == [24, 1] and last[3::2] == [0] * 18
 
