@@ -41,6 +41,9 @@ class ServoModel:
         self.stall_torque = self.spec.stall_torque_nm
         self.max_speed = self.spec.max_speed  # rad/s at no load (97 rpm)
         self.speed_unit = self.spec.speed_unit_rpm * 2.0 * math.pi / 60.0  # rad/s per unit
+        self.stiffness = self.spec.compliance_stiffness
+        self.punch = self.spec.punch_torque
+        self._margin = self.spec.compliance_margin * self.rad_per_count
         kinds = [n.rsplit("_", 1)[1] for n in names]
         self.lower = np.array([robot.limits[k][0] for k in kinds])
         self.upper = np.array([robot.limits[k][1] for k in kinds])
@@ -72,6 +75,12 @@ class ServoModel:
         stall torque at rest to zero at the no-load speed (kept above 5 % so it never lets go)."""
         share = 1.0 - np.abs(np.asarray(velocity, dtype=float)) / self.max_speed
         return self.stall_torque * np.clip(share, 0.05, 1.0)
+
+    def compliance_torque(self, error: np.ndarray) -> np.ndarray:
+        """Torque (N m) the servo's P-controller pushes with at position ``error`` (rad): punch
+        inside the compliance margin, then rising over the compliance slope to the stall."""
+        beyond = np.maximum(np.abs(np.asarray(error, dtype=float)) - self._margin, 0.0)
+        return np.minimum(self.punch + self.stiffness * beyond, self.stall_torque)
 
     def check_limits(self, q: np.ndarray) -> list[int]:
         """Indices of joints whose angle lies outside the robot file's limits."""

@@ -210,7 +210,7 @@ class PyBulletBackend:
     def _step(self) -> None:
         c = self.client
         t0, c0 = time.perf_counter(), time.thread_time()
-        self.servos.step(self.dt, self._velocities)
+        self.servos.step(self.dt, self._velocities, self._true_positions)
         c.stepSimulation()
         self._steps += 1
         self._t = self._steps * self.dt

@@ -3,8 +3,12 @@
 Each physics step the goal (quantised to encoder counts) is approached by a
 setpoint moving at the commanded Moving Speed, as the servo's own profile does,
 and the joint motor may push at most the torque the servo has at its present
-speed (1.8 N m stall). An overload trips as on the real servo: its torque is
-switched off (the AX-18A's default Alarm Shutdown includes overload).
+speed (1.8 N m stall), and at most what its compliance gives at the present
+position error (the servo is a P-controller: punch, then the compliance slope).
+A rigid lock instead lets six stiff legs fight each other over a few mm of foot
+slip, up to stall, which the real servo does not. An overload trips as on the
+real servo: its torque is switched off (the AX-18A's default Alarm Shutdown
+includes overload).
 """
 
 from __future__ import annotations
@@ -52,13 +56,17 @@ class SimServos:
         self.goal = self.model.quantise(present)
         self.setpoint = np.asarray(present, dtype=float).copy()
 
-    def step(self, dt: float, velocity: np.ndarray) -> None:
+    def step(self, dt: float, velocity: np.ndarray, position: np.ndarray | None = None) -> None:
         """Advance the setpoints by one physics step and hand them to the joint motors."""
         limit = self.speed * dt
         move = np.minimum(np.maximum(self.goal - self.setpoint, -limit), limit)
         self.setpoint = self.setpoint + move
         share = np.maximum(1.0 - np.abs(velocity) * self._inv_max_speed, 0.05)
         forces = np.minimum(share, 1.0) * self._stall
+        if position is not None:
+            # the motor may push only what the servo's P-controller would at this error:
+            # compliant like the real servo, yet solved implicitly (stable) by the constraint
+            forces = np.minimum(forces, self.model.compliance_torque(self.setpoint - position))
         self.client.setJointMotorControlArray(  # type: ignore[attr-defined]
             self.body, self.joints, p.POSITION_CONTROL, targetPositions=self.setpoint,
             targetVelocities=self._zeros, forces=forces, positionGains=self._kp,

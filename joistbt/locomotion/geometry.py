@@ -55,6 +55,23 @@ class ServoSpec:
     continuous_torque_nm: float
     speed_unit_rpm: float
     mass_kg: float
+    # Compliance registers (AX-18A control table, factory values): within ``compliance_margin``
+    # counts of the goal the servo pushes with ``punch`` (of 1023 torque units); beyond it the
+    # torque rises linearly to the limit over ``compliance_slope`` counts. The servo is a
+    # P-controller, not a rigid lock, and that is what lets six stiff legs share a load.
+    compliance_margin: int = 1
+    compliance_slope: int = 32
+    punch: int = 32
+
+    @property
+    def compliance_stiffness(self) -> float:
+        """Torque per radian of position error beyond the margin (N m/rad)."""
+        return self.stall_torque_nm / (self.compliance_slope * self.rad_per_count)
+
+    @property
+    def punch_torque(self) -> float:
+        """The least torque (N m) the servo pushes with when off its goal."""
+        return self.stall_torque_nm * self.punch / 1023.0
 
     @property
     def rad_per_count(self) -> float:
@@ -262,8 +279,10 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
                 r.fail(mark, f"limits_deg.{k}: expected [low, high] in degrees with low < high")
                 continue
             limits[k] = (math.radians(v[0]), math.radians(v[1]))
-    servo_keys = tuple(ServoSpec.__dataclass_fields__)
-    s = r.mapping(top.get("servo"), "servo", servo_keys, top.mark)
+    compliance_keys = ("compliance_margin", "compliance_slope", "punch")
+    servo_keys = tuple(k for k in ServoSpec.__dataclass_fields__ if k not in compliance_keys)
+    s = r.mapping(top.get("servo"), "servo", (*servo_keys, *compliance_keys), top.mark,
+                  optional=compliance_keys)
     spec = None
     if s is not None:
         raw = s.plain()
@@ -271,7 +290,11 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
             spec = ServoSpec(model=str(raw["model"]), model_number=int(raw["model_number"]),
                              counts=int(raw["counts"]), range_deg=float(raw["range_deg"]),
                              center=int(raw["center"]),
-                             **{k: float(raw[k]) for k in servo_keys[5:]})
+                             **{k: float(raw[k]) for k in servo_keys[5:]},
+                             **{k: int(raw[k]) for k in compliance_keys if k in raw})
+            if not (0 <= spec.compliance_margin <= 255 and 1 <= spec.compliance_slope <= 254
+                    and 0 <= spec.punch <= 1023):
+                raise ValueError
         except (KeyError, TypeError, ValueError):
             r.fail(s.mark, "servo: expected the servo facts as numbers (see phantomx_ax18.yaml)")
     servos_node = r.mapping(top.get("servos"), "servos", JOINT_NAMES, top.mark)

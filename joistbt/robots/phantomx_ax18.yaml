@@ -32,6 +32,11 @@ servo:
   continuous_torque_nm: 0.36
   speed_unit_rpm: 0.111 # Moving Speed unit; 0 means "no limit", never "stop"
   mass_kg: 0.0545
+  # compliance registers, factory values (AX-18A e-manual, control table 26-29 and 48):
+  # torque rises from punch to the limit over compliance_slope counts beyond the margin
+  compliance_margin: 1
+  compliance_slope: 32
+  punch: 32
 # Servo wiring: which Dynamixel ID drives which joint, the sign of the joint
 # against the servo's counts, and the servo angle (deg) at the joint's zero.
 servos:

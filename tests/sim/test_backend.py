@@ -78,8 +78,10 @@ def test_commands_are_checked(quiet):
 
 
 def test_overload_stops_the_robot_and_names_the_servo(quiet):
-    # a strict rule: a standing femur carries ~0.3-0.6 N m, so 0.1 of stall for 0.2 s trips it
-    with PyBulletBackend(quiet(), camera=False, overload=OverloadRule(0.1, 0.2)) as b:
+    # a strict rule: a standing femur carries ~0.08-0.15 N m (six compliant legs share the
+    # load), so 0.04 of stall (0.072 N m) for 0.2 s trips it
+    with PyBulletBackend(quiet(), camera=False, overload=OverloadRule(0.04, 0.2)) as b:
+        b.advance(1.0)
         faults = b.faults()
         assert faults and all(f.kind == "overload" for f in faults)
         f = faults[0]
