@@ -37,7 +37,7 @@ parameters:
     doc: perception keeps edge lines whose stripe is at least this high (m)
   yaw_tolerance_deg:
     type: number
-    default: 3.0
+    default: 2.0
     minimum: 0.0
     maximum: 45.0
     doc: how square to the joist the robot turns before climbing (deg)

@@ -309,7 +309,7 @@ class ClimbStage(MoveAction):
         self.feedback_message = (f"climb {self.STAGE}: joist {distance_along_x(target):.3f} m "
                                  f"ahead, {target.height:.3f} m high, {width:.3f} m wide")
         return moves.climb(self.STAGE, distance_along_x(target), target.height, width,
-                           press=self.params["press_m"])
+                           press=self.params["press_m"], yaw=target.yaw)
 
     def finished(self) -> Status:
         if self.STAGE == "back":

@@ -100,8 +100,9 @@ class LocomotionMoves:
         self._target = None
 
     def climb(self, stage: str, distance: float, height: float, width: float,
-              press: float = 0.0) -> Motion:
-        """One climb stage over a joist ``distance`` m ahead (near face, along +X).
+              press: float = 0.0, yaw: float = 0.0) -> Motion:
+        """One climb stage over a joist ``distance`` m ahead (near face, along +X) with a
+        residual ``yaw`` (rad) the planner sweeps across the robot's width.
 
         With ``press`` > 0 the stage starts by raising the body that much and lowering it
         back: stiff position servos leave the tripod set down last barely touching, and the
@@ -110,7 +111,7 @@ class LocomotionMoves:
         """
         from joistbt.locomotion.climb import JoistGeometry, climb_back, climb_front, climb_middle
 
-        joist = JoistGeometry(distance=distance, height=height, width=width)
+        joist = JoistGeometry(distance=distance, height=height, width=width, yaw=yaw)
         planner = {"front": climb_front, "middle": climb_middle, "back": climb_back}[stage]
         start = self.start()
         parts: list[Motion] = []

@@ -92,6 +92,9 @@ class ClimbParams:
     """Margins (m), speeds and step sizes of the climb; tune here, not in the planner."""
 
     clearance: float = 0.02  # swinging foot to the joist box
+    # a crossing swing rises and descends this far from the faces: 1 cm more than the check
+    # needs, for the joist estimate's error (about 1 cm near the joist, docs/perception.md)
+    cross_clearance: float = 0.03
     leg_clearance: float = 0.006  # every femur and tibia surface to the joist box
     body_clearance: float = 0.015  # body box to the joist box
     stability_margin: float = 0.02  # CoM inside the standing feet's polygon
@@ -106,7 +109,7 @@ class ClimbParams:
     retry_advances: tuple[float, ...] = (0.03,)  # ... tried when the default finds no
     # way over (each a new plan of the stage: more body positions to cross from)
     settle_press: float = 0.002  # m body press at each stage's start (see gait.settle)
-    max_yaw: float = math.radians(6.0)  # rad of residual joist yaw accepted (swept box)
+    max_yaw: float = math.radians(10.0)  # rad of residual joist yaw accepted (swept box)
     half_span: float = 0.30  # m: lateral reach of feet and legs the swept box must cover
     lean_forward: float = 0.03  # body forward at the end of the middle stage (pose 5)
     clear_advance: float = 0.08  # ... once every foot is past the joist (stage 3's walk-off)
@@ -289,10 +292,10 @@ class _Crawl:
     def _cross_path(self, leg: int, goal: np.ndarray, out: float) -> list[np.ndarray]:
         """Rise while moving up to the near face, across above the top, descend onto the
         foothold; ``out`` m sideways (away from the body) while above the joist. Every point
-        stays ``clearance`` outside the joist box by construction."""
+        stays ``cross_clearance`` outside the joist box by construction."""
         foot = self.plan.feet[leg]
-        top = self.joist.height + self.p.clearance + self.p.apex
-        gap = self.p.clearance + self.robot.collision.foot_radius + 0.005
+        top = self.joist.height + self.p.cross_clearance + self.p.apex
+        gap = self.p.cross_clearance + self.robot.collision.foot_radius + 0.005
         x_up = max(foot[0], self.near - gap)
         x_down = min(goal[0], self.far + gap)
         side = 1.0 if self.robot.legs[leg].y > 0 else -1.0

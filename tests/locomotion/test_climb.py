@@ -184,5 +184,5 @@ def test_a_residual_yaw_is_climbed_with_the_swept_box(robot):
     for m in climb(robot, joist):
         check_stage(robot, m, JoistGeometry(distance, joist.height, joist.width, joist.yaw))
         distance -= m.displacement(m.duration).x
-    with pytest.raises(ClimbRefused, match=r"joist yaw 8\.0 deg is more than 6\.0 deg"):
-        climb_front(robot, JoistGeometry(0.27, 0.10, 0.04, yaw=math.radians(8.0)))
+    with pytest.raises(ClimbRefused, match=r"joist yaw 12\.0 deg is more than 10\.0 deg"):
+        climb_front(robot, JoistGeometry(0.27, 0.10, 0.04, yaw=math.radians(12.0)))

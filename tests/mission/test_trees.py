@@ -38,12 +38,12 @@ def test_cross_joist_carries_the_reports_numbers():
     assert mission.name == "cross_joist"
     p = mission.parameters
     assert (p["approach_distance"], p["max_climb_height"], p["min_line_height"],
-            p["yaw_tolerance_deg"], p["crop_forward"]) == (0.55, 0.14, 0.05, 3.0, 1.0)
+            p["yaw_tolerance_deg"], p["crop_forward"]) == (0.55, 0.14, 0.05, 2.0, 1.0)
     root = mission.build()
     leaves = {b.name: b for b in root.iterate() if not b.children}
     assert leaves["JoistWithin"].params["distance_m"] == 0.55
     assert leaves["JoistClimbable"].params["max_height_m"] == 0.14
-    assert leaves["AlignYaw"].params["tolerance_deg"] == 3.0
+    assert leaves["AlignYaw"].params["tolerance_deg"] == 2.0
     over = load_mission(TREES / "cross_joist.yaml", overrides={"approach_distance": "0.6"})
     near = next(b for b in over.build().iterate() if b.name == "JoistWithin")
     assert near.params["distance_m"] == 0.6
@@ -60,7 +60,7 @@ def test_cross_joist_shape():
     sidestep, climb = (c.children[0] for c in decide.children)
     order = [b.name for b in climb.children]
     assert order == ["JoistClimbable", "AlignYaw", "wait_for_fresh_map (subtree)",
-                     "ApproachJoist", "ClimbFront", "wait_for_fresh_map (subtree)",
+                     "ApproachJoist", "AlignYaw", "ClimbFront", "wait_for_fresh_map (subtree)",
                      "ClimbMiddle", "ClimbBack", "SetOutcome"]
     assert [b.name for b in sidestep.children] == ["Inverter", "SidestepUntilClear",
                                                    "SetOutcome"]

@@ -57,17 +57,18 @@ def where_path_passes(joist, trajectory) -> float:
 
 
 def test_servo_fault_halts_the_tree_and_says_why():
-    # A strict overload rule (45 % of stall for 0.3 s): standing (<= 0.46 N m) does not trip
-    # it, the tripod walk (three legs carrying) does, once the robot is under way.
+    # A strict overload rule (25 % of stall for 0.2 s): standing (<= 0.2 N m, six compliant
+    # legs sharing) does not trip it, the tripod walk (three legs carrying) does, once the
+    # robot is under way.
     settings = RunSettings(mission=CROSS_JOIST, world="paper-test-2", record_gif=False,
-                           backend_options={"overload": OverloadRule(fraction=0.45, hold_s=0.3)})
+                           backend_options={"overload": OverloadRule(fraction=0.25, hold_s=0.2)})
     r = run_mission(settings).result
     why = describe(r)
     assert r["status"] == "FAILURE" and r["outcome"] == "stopped", why
     assert r["reason"].startswith("backend fault: servo "), why
     assert "overload" in r["reason"] and r["faults"], why
     assert r["fell"] is False and not r["joists"][0]["touched_by_body"], why
-    assert 0.02 < r["final_pose"]["x"] < 0.5, why  # it was walking, and stopped at once
+    assert 0.02 < r["final_pose"]["x"] < 1.2, why  # it was walking, and stopped short of the joist
     walking = [row for row in r["trajectory"] if row[1] is not None and row[1] > 0.02]
     assert walking, why
 

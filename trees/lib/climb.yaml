@@ -13,7 +13,7 @@ parameters:
     doc: joists lower than this are climbed, higher ones sidestepped (m)
   yaw_tolerance_deg:
     type: number
-    default: 3.0
+    default: 2.0
     minimum: 0.0
     maximum: 45.0
     doc: how square to the joist the robot turns before climbing (deg)
@@ -42,7 +42,10 @@ subtrees:
         - JoistClimbable: {max_height_m: $max_climb_height}
         - AlignYaw: {tolerance_deg: $yaw_tolerance_deg}
         - subtree: wait_for_fresh_map
-        - ApproachJoist: {stop_distance_m: 0.05}
+        - ApproachJoist: {stop_distance_m: 0.03}
+        # square up again: the approach walk turns the robot a few degrees, and a joist
+        # met askew rotates it further while the middle legs cross
+        - AlignYaw: {tolerance_deg: $yaw_tolerance_deg}
         - ClimbFront
         - subtree: wait_for_fresh_map
         - ClimbMiddle
