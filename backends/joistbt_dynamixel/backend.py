@@ -96,6 +96,7 @@ class DynamixelBackend:
         self._faults: list[Fault] = []
         self._faulted_ids: set[int] = set()
         self.errors: dict[int, int] = {}  # last error byte per ID
+        self._writing = ""  # what the start-up write under way sets, for its fault's detail
         self.readings: dict[int, ServoReading] = {}
         self.bulk_read = False
         self.warnings: list[str] = []
@@ -119,7 +120,8 @@ class DynamixelBackend:
         return time.monotonic() - self._t0
 
     def open(self) -> None:
-        """Start-up: camera, port, ping all, model check, return delay 0, torque ramp, stand."""
+        """Start-up: camera, port, ping all, model check, return delay 0, compliance, torque
+        ramp, stand."""
         if self.camera_kind == "realsense" and self._camera is None:
             from joistbt_dynamixel.realsense import RealSenseCamera
             camera = RealSenseCamera(clock=self.now, warn=self.warn)
@@ -394,12 +396,37 @@ class DynamixelBackend:
         for sid in self.ids:
             delay = self._checked(self.bus.read(sid, ct.RETURN_DELAY_TIME.address, 1))
             if delay.data and delay.data[0] != 0:  # EEPROM: write only when it differs
-                self._checked(self.bus.write_byte(sid, ct.RETURN_DELAY_TIME.address, 0))
+                self._startup_write(sid, ct.RETURN_DELAY_TIME.address, b"\x00",
+                                    "Return Delay Time 0 (address 5)")
+        self._write_compliance()
         for sid in self.ids:
             self._read_state(sid)
             self._read_health(sid)
         self._raise_faults()
         self._ramp_torque(self.torque_ramp_s)
+
+    def _write_compliance(self) -> None:
+        """Compliance margin and slope (CW and CCW alike) and punch from the robot file on
+        every servo, so the servo's P-controller is the one the simulator models
+        (``ServoModel.compliance_torque``). RAM registers: the firmware resets them to the
+        factory values at power-up, so they are written at every start-up."""
+        s = self.spec
+        margin, slope, punch = s.compliance_margin, s.compliance_slope, s.punch
+        block = bytes([margin, margin, slope, slope])  # addresses 26-29, one write
+        for sid in self.ids:
+            self._startup_write(sid, ct.CW_COMPLIANCE_MARGIN.address, block,
+                                f"compliance margin {margin}, slope {slope} (addresses 26-29)")
+            self._startup_write(sid, ct.PUNCH.address, punch.to_bytes(2, "little"),
+                                f"punch {punch} (address 48)")
+
+    def _startup_write(self, sid: int, address: int, data: bytes, what: str) -> Reply:
+        """One checked WRITE: no valid status packet, or an error bit in it (a value out
+        of the servo's range, say), is a fault of that servo saying what was written."""
+        self._writing = what
+        try:
+            return self._checked(self.bus.write(sid, address, data))
+        finally:
+            self._writing = ""
 
     def _ramp_torque(self, seconds: float = 0.5, steps: int = 10) -> None:
         """Goal = present, Torque Limit 0, torque on, then Torque Limit up to 1023."""
@@ -521,6 +548,8 @@ class DynamixelBackend:
         if any(f.servo_id == sid and f.kind == kind for f in self._faults):
             return
         joint = self._joint_of(sid)
+        if self._writing:  # a start-up write: say which
+            detail = f"writing {self._writing}" + (f": {detail}" if detail else "")
         self._faults.append(Fault(self.now(), kind, sid, joint, detail))
         self._faulted_ids.add(sid)
         self.watchdog.disarm()

@@ -210,7 +210,8 @@ class VirtualServo:
         limit = {ct.GOAL_POSITION.address: 1023, ct.MOVING_SPEED.address: 1023,
                  ct.TORQUE_LIMIT.address: 1023, ct.MAX_TORQUE.address: 1023,
                  ct.TORQUE_ENABLE.address: 1, ct.LED.address: 1,
-                 ct.CW_ANGLE_LIMIT.address: 1023, ct.CCW_ANGLE_LIMIT.address: 1023}
+                 ct.CW_ANGLE_LIMIT.address: 1023, ct.CCW_ANGLE_LIMIT.address: 1023,
+                 ct.PUNCH.address: 1023}
         if value > limit.get(reg.address, 255 if reg.size == 1 else 0xFFFF):
             return ct.ERROR_RANGE
         if reg is ct.GOAL_POSITION:

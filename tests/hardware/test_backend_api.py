@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
 import numpy as np
 import pytest
+from dynamixel_sdk import COMM_SUCCESS, PacketHandler, PortHandler
 from joistbt_dynamixel import DynamixelBackend
 from joistbt_dynamixel import control_table as ct
 
-from joistbt.backend import Backend, JointTargets, create_backend
+from joistbt.backend import Backend, BackendFault, JointTargets, create_backend
 from joistbt.errors import JoistbtError
 from joistbt.locomotion import load_robot, stand_pose
 
@@ -106,6 +108,51 @@ def test_ctrl_c_near_the_sitting_pose_sits_exactly_into_it(virtual_bus):
     assert bus.settled() == want  # the virtual horns reach their goals exactly
     last = [e for e in bus.events("rx") if e["inst"] == ct.INST_SYNC_WRITE][-1]["params"]
     assert last[:2] == [24, 1] and last[3::2] == [0] * 18  # torque off once sitting
+
+
+def with_compliance(**values: int):
+    """The robot file's robot with other compliance registers."""
+    return dataclasses.replace(ROBOT, servo=dataclasses.replace(ROBOT.servo, **values))
+
+
+def test_start_up_writes_the_robot_files_compliance_to_every_servo(virtual_bus):
+    bus = virtual_bus()
+    # the factory values are margin 1, slope 32, punch 32
+    robot = with_compliance(compliance_margin=2, compliance_slope=16, punch=40)
+    with DynamixelBackend(port=bus.port, robot=robot, stand_on_open=False, torque_ramp_s=0.1):
+        pass
+    port = PortHandler(bus.port)  # read back with the bare SDK
+    assert port.openPort() and port.setBaudRate(1_000_000)
+    ph = PacketHandler(1.0)
+    try:
+        for sid in range(1, 19):
+            # CW/CCW compliance margin, CW/CCW compliance slope; punch
+            assert ph.readTxRx(port, sid, ct.CW_COMPLIANCE_MARGIN.address, 4) == (
+                [2, 2, 16, 16], COMM_SUCCESS, 0), f"servo {sid}"
+            assert ph.read2ByteTxRx(port, sid, ct.PUNCH.address) == (40, COMM_SUCCESS, 0)
+    finally:
+        port.closePort()
+    # written before the torque goes on, so the servos never push with the factory values
+    rx = bus.events("rx")
+    torque_on = next(e["t"] for e in rx if e["inst"] == ct.INST_SYNC_WRITE
+                     and e["params"][:2] == [ct.TORQUE_ENABLE.address, 1]
+                     and e["params"][3] == 1)
+    writes = [e for e in rx if e["inst"] == ct.INST_WRITE
+              and e["params"][0] in (ct.CW_COMPLIANCE_MARGIN.address, ct.PUNCH.address)]
+    assert len(writes) == 36 and all(e["t"] < torque_on for e in writes)
+
+
+def test_a_compliance_value_the_servo_refuses_stops_start_up_by_name(virtual_bus):
+    bus = virtual_bus()
+    backend = DynamixelBackend(port=bus.port, robot=with_compliance(punch=1100),
+                               stand_on_open=False, torque_ramp_s=0.1)
+    with pytest.raises(BackendFault) as raised:
+        backend.open()
+    faults = raised.value.faults
+    assert sorted(f.servo_id for f in faults) == list(range(1, 19))
+    assert str(faults[0]) == ("servo 2 (left_front_coxa): range "
+                              "(writing punch 1100 (address 48))")
+    assert not any(e["inst"] == ct.INST_SYNC_WRITE for e in bus.events("rx"))  # no torque
 
 
 def test_watchdog_holds_when_advance_stops(virtual_bus):
