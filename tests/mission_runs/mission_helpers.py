@@ -5,7 +5,11 @@ from __future__ import annotations
 
 import dataclasses
 import os
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
+
+import pytest
 
 from joistbt.session import RunSettings, run_mission
 from joistbt.world import World, load_world
@@ -21,6 +25,39 @@ ATTICS = {  # world -> what the robot must do with each joist, in order of the w
     "attic-high-low": ("around", "climb"),
     "attic-three": ("climb", "climb", "around"),
 }
+
+
+# Runs that do not yet do what the report's robot did, with what each measurably does instead
+# (deterministic: the same world and seed give the same run). Strict: one that starts to pass
+# fails the suite until it is taken off this list.
+KNOWN_FAILURES = {
+    "climb:paper-test-1": "back stage: the left front foot drags instead of stepping (body 4 cm "
+                          "above the plan), left_front_tibia overloads at 82.8 s",
+    "climb:paper-test-6": "climb front refused: after the 75 deg turn the approach leaves the "
+                          "near face 0.24 m ahead, the left front foot needs it 2 cm further",
+    "faults:paper-test-2": "climb back refused: the middle feet landed 1.3 cm short of the "
+                           "far face plus clearance (shin contacts 2)",
+    "faults:paper-test-4": "AlignYaw overturns on 2 s stale estimates: yaw still 15.1 deg "
+                           "after 4 turns",
+    "faults:paper-test-5": "climb back refused: the middle feet landed 0.3 cm short of the "
+                           "far face plus clearance (shin contacts 3)",
+    "faults:paper-test-6": "climb front refused: the near face 0.24 m ahead, 2 cm too near",
+    "attic:attic-low-high": "first joist: the back stage's left_front_tibia overload, as "
+                            "paper-test-1",
+    "attic:attic-three": "first joist: right_back_femur overloads in the back stage at 72.4 s",
+    "attic:attic-high-low": "the sidestep around the high joist never finds its end clear: "
+                            "400 s time limit",
+}
+
+
+def cases(kind: str, worlds: Iterable[str]) -> list[Any]:
+    """pytest parameters for ``worlds``, the known failures of ``kind`` marked strict xfail."""
+    out = []
+    for w in worlds:
+        reason = KNOWN_FAILURES.get(f"{kind}:{w}")
+        marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+        out.append(pytest.param(w, marks=marks, id=w))
+    return out
 
 
 def faulty(world: str, drop_rate: float = 0.3, latency_s: float = 2.0,

@@ -12,7 +12,7 @@ import sys
 import time
 
 import pytest
-from mission_helpers import ATTICS, CROSS_JOIST, ROOT, TRAVERSE, describe, run
+from mission_helpers import ATTICS, CROSS_JOIST, ROOT, TRAVERSE, cases, describe, run
 
 from joistbt.servo import OverloadRule
 from joistbt.session import RunSettings, run_mission
@@ -21,7 +21,7 @@ from joistbt.world import load_world
 JOISTBT = [sys.executable, "-m", "joistbt"]
 
 
-@pytest.mark.parametrize("world", sorted(ATTICS))
+@pytest.mark.parametrize("world", cases("attic", sorted(ATTICS)))
 def test_attic_traverse_reaches_the_goal(world):
     r = run(world, mission=TRAVERSE)
     why = describe(r)

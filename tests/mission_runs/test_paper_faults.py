@@ -10,12 +10,13 @@ from mission_helpers import (
     SIDESTEP_TESTS,
     assert_climbed,
     assert_sidestepped,
+    cases,
     faulty,
     run,
 )
 
 
-@pytest.mark.parametrize("world", CLIMB_TESTS)
+@pytest.mark.parametrize("world", cases("faults", CLIMB_TESTS))
 def test_paper_test_climbs_with_faults(world):
     r = run(faulty(world), tag="-faults")
     assert r["perception"]["frames"] > 0

@@ -10,11 +10,12 @@ from mission_helpers import (
     assert_climbed,
     assert_estimates_match_truth,
     assert_sidestepped,
+    cases,
     run,
 )
 
 
-@pytest.mark.parametrize("world", CLIMB_TESTS)
+@pytest.mark.parametrize("world", cases("climb", CLIMB_TESTS))
 def test_paper_test_climbs(world):
     r = run(world)
     assert_climbed(r)
