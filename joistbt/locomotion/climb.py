@@ -99,7 +99,10 @@ class ClimbParams:
     body_clearance: float = 0.015  # body box to the joist box
     stability_margin: float = 0.02  # CoM inside the standing feet's polygon
     behind_margin: float = 0.035  # a foot waiting before the joist: centre this far from it
-    land_margin: float = 0.035  # a foot landing past the joist: centre this far from it
+    land_margin: float = 0.05  # a foot landing past the joist: centre this far from it
+    # (5 cm: a back foot landing 3.5 cm past a joist estimated 1.2 cm short of its true
+    # place stood on the far edge in the simulator and the front legs dragged after it)
+    retry_land_margins: tuple[float, ...] = (0.035,)  # ... tried when that finds no way
     front_land_margin: float = 0.05  # ... front feet land further: the later stages' slack
     middle_land_margin: float = 0.05  # ... and the middle feet
     apex: float = 0.02  # a crossing swing rises this much above top + clearance
@@ -556,7 +559,8 @@ def _climb_back(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
 def _with_finer_steps(plan_stage, robot: RobotModel, joist: JoistGeometry,
                       start: np.ndarray | None, params: ClimbParams | None) -> Motion:
     """Plan a stage with the default body advance; if the crawl finds no way over, plan it
-    again with each of ``retry_advances`` (other body positions to cross from)."""
+    again with each of ``retry_advances`` (other body positions to cross from), then with
+    each of ``retry_land_margins`` (nearer footholds past a wide or high joist)."""
     p = params or ClimbParams()
     try:
         return plan_stage(robot, joist, start, p)
@@ -564,9 +568,12 @@ def _with_finer_steps(plan_stage, robot: RobotModel, joist: JoistGeometry,
         if exc.kind != "crawl":
             raise
         first = exc
-    for advance in p.retry_advances:
+    tries = [replace(p, advance=a) for a in p.retry_advances]
+    for margin in p.retry_land_margins:
+        tries += [replace(p, land_margin=margin, advance=a) for a in (p.advance, *p.retry_advances)]
+    for q in tries:
         try:
-            return plan_stage(robot, joist, start, replace(p, advance=advance))
+            return plan_stage(robot, joist, start, q)
         except ClimbRefused as exc:
             if exc.kind != "crawl":
                 raise

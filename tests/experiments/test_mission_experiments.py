@@ -35,8 +35,6 @@ def test_test7_distance_series_within_the_report_range(integrated):
     assert [r[1] for r in t26.rows] == ["2.30", "2.02", "1.83", "1.61", "1.27", "0.94"]
 
 
-@pytest.mark.xfail(strict=True, reason="Test 1 through the tree: left_front_tibia overloads in "
-                   "the back stage (tests/mission_runs KNOWN_FAILURES)")
 def test_quick_missions_succeed(integrated):
     # The headline: the mission's success rate on the report's setups (stated threshold: all).
     assert integrated.headline["tests_passed"] == integrated.headline["tests_run"], \

@@ -31,8 +31,6 @@ ATTICS = {  # world -> what the robot must do with each joist, in order of the w
 # (deterministic: the same world and seed give the same run). Strict: one that starts to pass
 # fails the suite until it is taken off this list.
 KNOWN_FAILURES = {
-    "climb:paper-test-1": "back stage: the left front foot drags instead of stepping (body 4 cm "
-                          "above the plan), left_front_tibia overloads at 82.8 s",
     "climb:paper-test-6": "climb front refused: after the 75 deg turn the approach leaves the "
                           "near face 0.24 m ahead, the left front foot needs it 2 cm further",
     "faults:paper-test-2": "climb back refused: the middle feet landed 1.3 cm short of the "
