@@ -19,7 +19,10 @@ parameters:
     doc: stop walking when a joist's near edge in the path is this close to the camera (m)
   path_half_width:
     type: number
-    default: 0.40
+    # the feet reach 0.24 m to each side; SidestepUntilClear stops when the joist's end is
+    # 0.15 m past them (0.39 m): narrower here, so a joist gone around is out of the path
+    # and is not taken up again (at 0.40 the two overlapped and the robot stood sidestepping)
+    default: 0.32
     minimum: 0.1
     maximum: 1.5
     doc: a joist is in the path when its near edge crosses |y| <= this ahead (m)
@@ -66,3 +69,5 @@ tree:
                             - GoalReached
                             - subtree: sidestep_past
                             - subtree: climb_over
+                      # squaring up to a yawed joist turned the robot: face the goal again
+                      - TurnToHeading: {heading_deg: 0.0}

@@ -19,6 +19,7 @@ from joistbt.behaviours import keys
 from joistbt.behaviours.base import Param, StatefulAction
 from joistbt.behaviours.pipeline import distance_along_x, in_corridor
 from joistbt.mission.registry import register
+from joistbt.pose import wrap_angle
 
 
 class PlanRefused(Exception):
@@ -205,9 +206,12 @@ class ApproachJoist(MoveAction):
                     "keep the feet this far inside the seen joist's ends (m)", minimum=0.0,
                     maximum=0.5))
 
+    MAX_WALKS = 3  # the first walk and up to two corrections (forward or back)
+
     def plan(self) -> Any:
         est = self.estimate()
-        self._walked = False
+        self._walks = 0
+        self._ended: float | None = None
         shift = lateral_to_centre(est, self.context.moves.half_width()
                                   + self.params["side_margin_m"])
         if abs(shift) > 0.02:
@@ -216,17 +220,25 @@ class ApproachJoist(MoveAction):
         return self._walk(est)
 
     def _walk(self, est: Any) -> Any:
-        self._walked = True
         gap = distance_along_x(est) - self.context.moves.front_reach()
         d = gap - self.params["stop_distance_m"]
         self.feedback_message = f"front feet {gap:.3f} m from the joist; walking {d:.3f} m"
-        if abs(d) < 0.01:
+        if abs(d) < 0.01 or self._walks >= self.MAX_WALKS:
             return Status.SUCCESS
+        self._walks += 1
         return self.context.moves.walk(d, self.params["stride_m"])
 
     def finished(self) -> Status:
-        if self._walked:
-            return Status.SUCCESS
+        # the feet slip, so a walk comes out a little long or short: re-read the compensated
+        # estimate once odometry of the walk's end is in, and correct (the climb's start
+        # window is a few cm wide)
+        now = self.context.now()
+        if self._ended is None:
+            self._ended = now
+        pose = self.read(keys.POSE)
+        if pose is None or pose.stamp < self._ended + 0.05:
+            return Status.RUNNING
+        self._ended = None
         return self.submit(lambda: self._walk(self.estimate()))
 
 
@@ -281,6 +293,54 @@ class AlignYaw(MoveAction):
             return Status.RUNNING  # the odometry of the turn's end is not in yet
         self._ended = None
         return self.submit(lambda: self._turn(self.estimate()))
+
+
+@register
+class TurnToHeading(MoveAction):
+    """Turn in place to an odometry heading (deg; 0 is the heading the run started with).
+
+    For a traverse: squaring up to a yawed joist and climbing it leaves the robot facing
+    across the attic; this turns it back toward the goal. Like AlignYaw it re-reads the
+    odometry after each turn and turns again by what is left, at most max_turns times.
+    """
+
+    PARAMS = (Param("heading_deg", float, 0.0, "heading to face, in the odometry frame (deg)",
+                    minimum=-180.0, maximum=180.0),
+              Param("tolerance_deg", float, 3.0, "accepted heading error (deg)", minimum=0.0,
+                    maximum=90.0),
+              Param("max_turns", int, 3, "turns tried before giving up", minimum=1,
+                    maximum=20))
+    READS = (keys.POSE,)
+
+    def plan(self) -> Any:
+        self._turns = 0
+        self._ended: float | None = None
+        return self._turn()
+
+    def _turn(self) -> Any:
+        pose = self.read(keys.POSE)
+        if pose is None:
+            raise PlanRefused("no odometry to turn by")
+        error = wrap_angle(math.radians(self.params["heading_deg"]) - pose.pose.yaw)
+        if abs(math.degrees(error)) <= self.params["tolerance_deg"]:
+            self.feedback_message = f"facing {math.degrees(pose.pose.yaw):.1f} deg"
+            return Status.SUCCESS
+        if self._turns >= self.params["max_turns"]:
+            raise PlanRefused(f"heading still {math.degrees(error):+.1f} deg off after "
+                              f"{self._turns} turns")
+        self._turns += 1
+        self.feedback_message = f"turning {math.degrees(error):+.1f} deg (turn {self._turns})"
+        return self.context.moves.turn(error)
+
+    def finished(self) -> Status:
+        now = self.context.now()
+        if self._ended is None:
+            self._ended = now
+        pose = self.read(keys.POSE)
+        if pose is None or pose.stamp < self._ended + 0.05:
+            return Status.RUNNING  # the odometry of the turn's end is not in yet
+        self._ended = None
+        return self.submit(self._turn)
 
 
 class ClimbStage(MoveAction):

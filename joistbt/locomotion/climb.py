@@ -104,7 +104,7 @@ class ClimbParams:
     # place stood on the far edge in the simulator and the front legs dragged after it)
     retry_land_margins: tuple[float, ...] = (0.035,)  # ... tried when that finds no way
     front_land_margin: float = 0.05  # ... front feet land further: the later stages' slack
-    middle_land_margin: float = 0.05  # ... and the middle feet
+    middle_land_margin: float = 0.07  # ... and the middle feet (slack for the back stage)
     apex: float = 0.02  # a crossing swing rises this much above top + clearance
     floor_lift: float = 0.03  # foot lift of a step on the floor
     min_body_height: float = 0.12  # body height while climbing, at least
@@ -570,7 +570,9 @@ def _with_finer_steps(plan_stage, robot: RobotModel, joist: JoistGeometry,
         first = exc
     tries = [replace(p, advance=a) for a in p.retry_advances]
     for margin in p.retry_land_margins:
-        tries += [replace(p, land_margin=margin, advance=a) for a in (p.advance, *p.retry_advances)]
+        tries += [replace(p, land_margin=margin, middle_land_margin=min(
+            p.middle_land_margin, p.front_land_margin), advance=a)
+            for a in (p.advance, *p.retry_advances)]
     for q in tries:
         try:
             return plan_stage(robot, joist, start, q)

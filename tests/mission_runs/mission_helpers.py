@@ -31,20 +31,8 @@ ATTICS = {  # world -> what the robot must do with each joist, in order of the w
 # (deterministic: the same world and seed give the same run). Strict: one that starts to pass
 # fails the suite until it is taken off this list.
 KNOWN_FAILURES = {
-    "climb:paper-test-6": "climb front refused: after the 75 deg turn the approach leaves the "
-                          "near face 0.24 m ahead, the left front foot needs it 2 cm further",
-    "faults:paper-test-2": "climb back refused: the middle feet landed 1.3 cm short of the "
-                           "far face plus clearance (shin contacts 2)",
-    "faults:paper-test-4": "AlignYaw overturns on 2 s stale estimates: yaw still 15.1 deg "
-                           "after 4 turns",
-    "faults:paper-test-5": "climb back refused: the middle feet landed 0.3 cm short of the "
-                           "far face plus clearance (shin contacts 3)",
-    "faults:paper-test-6": "climb front refused: the near face 0.24 m ahead, 2 cm too near",
-    "attic:attic-low-high": "first joist: the back stage's left_front_tibia overload, as "
-                            "paper-test-1",
-    "attic:attic-three": "first joist: right_back_femur overloads in the back stage at 72.4 s",
-    "attic:attic-high-low": "the sidestep around the high joist never finds its end clear: "
-                            "400 s time limit",
+    "faults:paper-test-4": "AlignYaw on 2 s stale estimates: yaw still 15.1 deg after 4 "
+                           "turns (the robot turned to 33.9 deg for the 45 deg joist)",
 }
 
 

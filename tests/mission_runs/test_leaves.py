@@ -438,12 +438,12 @@ def test_time_limit_stops_a_mission_that_never_ends():
 
 
 def test_approach_first_steps_in_front_of_a_joist_seen_off_to_one_side():
-    runner = FakeRunner(dt=0.5)
-    ctx = context(runner)
+    runner, backend = FakeRunner(dt=0.5), FakeBackend()
+    ctx = context(runner, backend)
     leaf = ApproachJoist(stop_distance_m=0.05)
     leaf.setup(context=ctx)
     # aligned, 0.5 m ahead, but its seen part spans y -1.2 .. -0.6 (right of the robot)
-    put(joist=Est.line(0.5, half_length=0.3, centre_y=-0.9))
+    put(joist=Est.line(0.5, half_length=0.3, centre_y=-0.9), pose=StampedPose(0.0, Pose2D()))
     leaf.tick_once()
     assert runner.submitted[0].name == "sidestep"
     # the corridor (0.23 + 0.05 m each side) ends up just inside the seen part's left end
@@ -451,9 +451,32 @@ def test_approach_first_steps_in_front_of_a_joist_seen_off_to_one_side():
     put(joist=Est.line(0.5, half_length=0.3))  # after the step it is straight ahead
     for _ in range(4):
         runner.step()
+        backend.advance(0.5)
         leaf.tick_once()
+    assert [m.name for m in runner.submitted] == ["sidestep"]  # odometry of its end not in
+    put(pose=StampedPose(backend.t + 0.1, Pose2D(0.0, -0.88, 0.0)))
+    leaf.tick_once()
     assert [m.name for m in runner.submitted] == ["sidestep", "walk"]
     assert runner.submitted[1].args[0] == pytest.approx(0.5 - 0.212 - 0.05)
+    # the walk came out 0.03 m short (slip): once its odometry is in, one correction
+    put(joist=Est.line(0.212 + 0.05 + 0.03))
+    for _ in range(6):  # the walk plays 2.4 s
+        runner.step()
+        backend.advance(0.5)
+        leaf.tick_once()
+    put(pose=StampedPose(backend.t + 0.1, Pose2D(0.2, -0.88, 0.0)))
+    leaf.tick_once()
+    assert [m.name for m in runner.submitted] == ["sidestep", "walk", "walk"]
+    assert runner.submitted[2].args[0] == pytest.approx(0.03)
+    # now within 1 cm: done
+    put(joist=Est.line(0.212 + 0.05 + 0.004))
+    for _ in range(4):
+        runner.step()
+        backend.advance(0.5)
+        leaf.tick_once()
+    put(pose=StampedPose(backend.t + 0.1, Pose2D(0.23, -0.88, 0.0)))
+    leaf.tick_once()
+    assert leaf.status == Status.SUCCESS and len(runner.submitted) == 3
 
 
 @pytest.mark.parametrize(("centre_y", "half_length", "expected"), [
@@ -492,3 +515,39 @@ def test_align_yaw_turns_again_by_what_is_left_once_odometry_has_caught_up():
     put(joist=Est.line(0.3, 1.1), pose=StampedPose(backend.t + 0.1, Pose2D()))
     leaf.tick_once()
     assert leaf.status == Status.SUCCESS and len(runner.submitted) == 2
+
+
+def test_turn_to_heading_turns_by_the_odometry_error_and_again_by_what_is_left():
+    from joistbt.behaviours.actions import TurnToHeading
+
+    runner, backend = FakeRunner(dt=0.5), FakeBackend()
+    leaf = TurnToHeading(heading_deg=0.0, tolerance_deg=3.0)
+    leaf.setup(context=context(runner, backend))
+    put(pose=StampedPose(0.0, Pose2D(0.0, 0.0, math.radians(-20.0))))
+    leaf.tick_once()
+    assert runner.submitted[0].args[0] == pytest.approx(math.radians(20.0))
+    for _ in range(3):  # the turn plays (1 s) and ends; odometry still from before it
+        runner.step()
+        backend.advance(0.5)
+        leaf.tick_once()
+    assert len(runner.submitted) == 1 and leaf.status == Status.RUNNING
+    put(pose=StampedPose(backend.t + 0.1, Pose2D(0.0, 0.0, math.radians(-5.0))))
+    leaf.tick_once()  # it came out short by 5 deg: turn again
+    assert runner.submitted[1].args[0] == pytest.approx(math.radians(5.0))
+    for _ in range(3):
+        runner.step()
+        backend.advance(0.5)
+        leaf.tick_once()
+    put(pose=StampedPose(backend.t + 0.1, Pose2D(0.0, 0.0, math.radians(1.0))))
+    leaf.tick_once()
+    assert leaf.status == Status.SUCCESS and len(runner.submitted) == 2
+
+
+def test_turn_to_heading_without_odometry_fails_and_says_why():
+    from joistbt.behaviours.actions import TurnToHeading
+
+    runner = FakeRunner()
+    put(pose=None)
+    leaf = TurnToHeading()
+    assert tick(leaf, context(runner)) == Status.FAILURE
+    assert leaf.feedback_message == "no odometry to turn by" and runner.submitted == []

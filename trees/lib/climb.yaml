@@ -42,7 +42,7 @@ subtrees:
         - JoistClimbable: {max_height_m: $max_climb_height}
         - AlignYaw: {tolerance_deg: $yaw_tolerance_deg}
         - subtree: wait_for_fresh_map
-        - ApproachJoist: {stop_distance_m: 0.03}
+        - ApproachJoist: {stop_distance_m: 0.05}
         # square up again: the approach walk turns the robot a few degrees, and a joist
         # met askew rotates it further while the middle legs cross
         - AlignYaw: {tolerance_deg: $yaw_tolerance_deg}
