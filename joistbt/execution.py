@@ -53,6 +53,17 @@ def running_leaf(root: py_trees.behaviour.Behaviour) -> py_trees.behaviour.Behav
     return found
 
 
+def raising_node(exc: BaseException) -> str:
+    """The name of the innermost behaviour whose method was running when ``exc`` was raised."""
+    name, tb = "the tree", exc.__traceback__
+    while tb is not None:
+        owner = tb.tb_frame.f_locals.get("self")
+        if isinstance(owner, py_trees.behaviour.Behaviour):
+            name = owner.name
+        tb = tb.tb_next
+    return name
+
+
 class MissionExecutor:
     """Ticks a mission tree against a backend until it finishes, faults, times out or is stopped.
 
@@ -104,7 +115,13 @@ class MissionExecutor:
                     status, reason = Status.FAILURE, "backend fault: " + "; ".join(faults)
                     break
                 w0 = time.perf_counter()
-                self.root.tick_once()
+                try:
+                    self.root.tick_once()
+                except Exception as exc:  # a leaf's bug: stop the robot, say which leaf
+                    self._halt()
+                    status = Status.FAILURE
+                    reason = f"{raising_node(exc)} raised {type(exc).__name__}: {exc}"
+                    break
                 self.tick_wall_s += time.perf_counter() - w0
                 self.ticks += 1
                 if self.on_tick is not None:

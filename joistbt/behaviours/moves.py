@@ -117,6 +117,8 @@ class LocomotionMoves:
         parts: list[Motion] = []
         if press > 0.0:
             height_now = float(infer_stance(self.robot, start)[0][2])
+            if height_now + press > self.robot.max_body_height:
+                press = -press  # no room above (a high joist's stance): press down instead
             up = body_move(self.robot, height=height_now + press, start=start)
             down = body_move(self.robot, height=height_now, start=up.end)
             parts, start = [up, down], down.end

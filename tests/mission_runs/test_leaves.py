@@ -410,6 +410,34 @@ def test_servo_fault_halts_the_tree_and_holds_the_robot():
     assert runner.left == pytest.approx(0.2)  # the runner was not stepped after the fault
 
 
+class Broken(py_trees.behaviour.Behaviour):
+    """A leaf with a bug: its third tick raises."""
+
+    def __init__(self) -> None:
+        super().__init__("Broken")
+        self.ticks = 0
+
+    def update(self) -> Status:
+        self.ticks += 1
+        if self.ticks == 3:
+            raise ValueError("height: expected 0 < height <= 0.180 m, found 0.182 m")
+        return Status.RUNNING
+
+
+def test_a_leaf_that_raises_stops_the_robot_and_the_reason_names_it():
+    runner, backend = FakeRunner(dt=0.04), FakeBackend()
+    put(paired_age=0.1)
+    root = py_trees.composites.Parallel(
+        "mission", policy=py_trees.common.ParallelPolicy.SuccessOnAll(),
+        children=[WalkStraight(distance_m=5.0), Broken()])
+    report = MissionExecutor(root, context(runner, backend), rate_hz=25, settle_s=0.5).run()
+    assert report.status == Status.FAILURE and report.outcome == "stopped"
+    assert report.reason == ("Broken raised ValueError: height: expected 0 < height <= "
+                             "0.180 m, found 0.182 m")
+    assert backend.held >= 1 and runner.halts >= 1
+    assert all(n.status == Status.INVALID for n in root.iterate())
+
+
 def test_ctrl_c_stops_the_robot_and_ends_invalid():
     runner, backend = FakeRunner(dt=0.04), FakeBackend()
     put(paired_age=0.1)
