@@ -30,6 +30,7 @@ class MoveAction(StatefulAction):
     """A StatefulAction that plays one or more planned motions on the context's runner."""
 
     READS = (keys.JOIST, keys.AGE, keys.PAIRED, keys.POSE)
+    _ended: float | None = None  # when the last motion ended (see odometry_caught_up)
 
     def plan(self) -> Any:
         """A Motion to play, or a Status to return at once; raise PlanRefused to fail."""
@@ -94,6 +95,17 @@ class MoveAction(StatefulAction):
         self.context.runner.submit(motion)
         self.motion_name = motion.name
         return Status.RUNNING
+
+    def odometry_caught_up(self) -> bool:
+        """Whether an odometry sample taken after the motion ended is in: the feet slip, so
+        a turn or walk is measured again before it is corrected. Call once per tick."""
+        if self._ended is None:
+            self._ended = self.context.now()
+        pose = self.read(keys.POSE)
+        if pose is None or pose.stamp < self._ended + 0.05:
+            return False
+        self._ended = None
+        return True
 
     def estimate(self) -> Any:
         est = self.read(keys.JOIST)
@@ -211,7 +223,7 @@ class ApproachJoist(MoveAction):
     def plan(self) -> Any:
         est = self.estimate()
         self._walks = 0
-        self._ended: float | None = None
+        self._ended = None
         shift = lateral_to_centre(est, self.context.moves.half_width()
                                   + self.params["side_margin_m"])
         if abs(shift) > 0.02:
@@ -232,13 +244,8 @@ class ApproachJoist(MoveAction):
         # the feet slip, so a walk comes out a little long or short: re-read the compensated
         # estimate once odometry of the walk's end is in, and correct (the climb's start
         # window is a few cm wide)
-        now = self.context.now()
-        if self._ended is None:
-            self._ended = now
-        pose = self.read(keys.POSE)
-        if pose is None or pose.stamp < self._ended + 0.05:
+        if not self.odometry_caught_up():
             return Status.RUNNING
-        self._ended = None
         return self.submit(lambda: self._walk(self.estimate()))
 
 
@@ -271,7 +278,7 @@ class AlignYaw(MoveAction):
 
     def plan(self) -> Any:
         self._turns = 0
-        self._ended: float | None = None
+        self._ended = None
         return self._turn(self.estimate())
 
     def _turn(self, est: Any) -> Any:
@@ -285,13 +292,8 @@ class AlignYaw(MoveAction):
         return self.context.moves.turn(math.radians(est.yaw_deg))
 
     def finished(self) -> Status:
-        now = self.context.now()
-        if self._ended is None:
-            self._ended = now
-        pose = self.read(keys.POSE)
-        if pose is None or pose.stamp < self._ended + 0.05:
-            return Status.RUNNING  # the odometry of the turn's end is not in yet
-        self._ended = None
+        if not self.odometry_caught_up():
+            return Status.RUNNING
         return self.submit(lambda: self._turn(self.estimate()))
 
 
@@ -314,7 +316,7 @@ class TurnToHeading(MoveAction):
 
     def plan(self) -> Any:
         self._turns = 0
-        self._ended: float | None = None
+        self._ended = None
         return self._turn()
 
     def _turn(self) -> Any:
@@ -333,13 +335,8 @@ class TurnToHeading(MoveAction):
         return self.context.moves.turn(error)
 
     def finished(self) -> Status:
-        now = self.context.now()
-        if self._ended is None:
-            self._ended = now
-        pose = self.read(keys.POSE)
-        if pose is None or pose.stamp < self._ended + 0.05:
-            return Status.RUNNING  # the odometry of the turn's end is not in yet
-        self._ended = None
+        if not self.odometry_caught_up():
+            return Status.RUNNING
         return self.submit(self._turn)
 
 
