@@ -22,6 +22,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="render frames but do not run the detector on them")
     parser.add_argument("--solver-iterations", type=int, default=None,
                         help="PyBullet solver iterations (default: the backend's 50)")
+    parser.add_argument("--physics-hz", type=int, default=None,
+                        help="physics steps per second (default: the backend's 240)")
     parser.add_argument("--seed", type=int, default=0)
 
 
@@ -35,8 +37,11 @@ def run(args: argparse.Namespace) -> int:
 
     cv2.setNumThreads(1)  # one core: the detector's OpenCV calls run in this thread
     world = load_world(args.world)
-    options = {} if args.solver_iterations is None else {"solver_iterations":
-                                                         args.solver_iterations}
+    options: dict[str, int] = {}
+    if args.solver_iterations is not None:
+        options["solver_iterations"] = args.solver_iterations
+    if args.physics_hz is not None:
+        options["physics_hz"] = args.physics_hz
     detector = JoistDetector(DetectorConfig())
     perception = {"time": 0.0, "cpu": 0.0, "frames": 0, "found": 0}
 
