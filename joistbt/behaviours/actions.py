@@ -72,6 +72,7 @@ class MoveAction(StatefulAction):
         self.feedback_message = "halted"
 
     def _begin(self) -> Status:
+        self._ended = None
         return self.submit(self.plan)
 
     def submit(self, planner: Any) -> Status:
@@ -223,7 +224,6 @@ class ApproachJoist(MoveAction):
     def plan(self) -> Any:
         est = self.estimate()
         self._walks = 0
-        self._ended = None
         shift = lateral_to_centre(est, self.context.moves.half_width()
                                   + self.params["side_margin_m"])
         if abs(shift) > 0.02:
@@ -278,7 +278,6 @@ class AlignYaw(MoveAction):
 
     def plan(self) -> Any:
         self._turns = 0
-        self._ended = None
         return self._turn(self.estimate())
 
     def _turn(self, est: Any) -> Any:
@@ -316,7 +315,6 @@ class TurnToHeading(MoveAction):
 
     def plan(self) -> Any:
         self._turns = 0
-        self._ended = None
         return self._turn()
 
     def _turn(self) -> Any:
