@@ -56,19 +56,24 @@ class SimServos:
         self.goal = self.model.quantise(present)
         self.setpoint = np.asarray(present, dtype=float).copy()
 
-    def step(self, dt: float, velocity: np.ndarray, position: np.ndarray | None = None) -> None:
-        """Advance the setpoints by one physics step and hand them to the joint motors."""
+    def step(self, dt: float, velocity: np.ndarray, position: np.ndarray) -> None:
+        """Advance the setpoints by one physics step and hand them to the joint motors
+        (``velocity`` and ``position``: the joints' present state)."""
         limit = self.speed * dt
         move = np.minimum(np.maximum(self.goal - self.setpoint, -limit), limit)
         self.setpoint = self.setpoint + move
         share = np.maximum(1.0 - np.abs(velocity) * self._inv_max_speed, 0.05)
         forces = np.minimum(share, 1.0) * self._stall
-        if position is not None:
-            # the motor may push only what the servo's P-controller would at this error:
-            # compliant like the real servo, yet solved implicitly (stable) by the constraint
-            forces = np.minimum(forces, self.model.compliance_torque(self.setpoint - position))
+        # the motor may push only what the servo's P-controller would at this error: compliant
+        # like the real servo, yet solved implicitly (stable) by the constraint solver
+        error = self.setpoint - position
+        forces = np.minimum(forces, self.model.compliance_torque(error))
+        # and, lagging behind, it catches up no faster than the Moving Speed (the motor's
+        # velocity target is POSITION_GAIN * (target - position) / dt)
+        reach = self.speed * (dt / POSITION_GAIN)
+        target = position + np.minimum(np.maximum(error, -reach), reach)
         self.client.setJointMotorControlArray(  # type: ignore[attr-defined]
-            self.body, self.joints, p.POSITION_CONTROL, targetPositions=self.setpoint,
+            self.body, self.joints, p.POSITION_CONTROL, targetPositions=target,
             targetVelocities=self._zeros, forces=forces, positionGains=self._kp,
             velocityGains=self._kd)
 

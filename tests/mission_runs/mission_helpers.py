@@ -30,10 +30,7 @@ ATTICS = {  # world -> what the robot must do with each joist, in order of the w
 # Runs that do not yet do what the report's robot did, with what each measurably does instead
 # (deterministic: the same world and seed give the same run). Strict: one that starts to pass
 # fails the suite until it is taken off this list.
-KNOWN_FAILURES = {
-    "faults:paper-test-4": "AlignYaw on 2 s stale estimates: yaw still 15.1 deg after 4 "
-                           "turns (the robot turned to 33.9 deg for the 45 deg joist)",
-}
+KNOWN_FAILURES: dict[str, str] = {}
 
 
 def cases(kind: str, worlds: Iterable[str]) -> list[Any]:

@@ -38,7 +38,9 @@ def test_attic_traverse_reaches_the_goal(world):
             assert abs(passed_at) > joist.length / 2 + 0.15, why
             assert truth["shin_contacts"] == 0, why
     assert r["outcomes"].count("climbed") == ATTICS[world].count("climb"), why
-    assert r["outcomes"].count("sidestepped") == ATTICS[world].count("around"), why
+    # going around may take more than one SidestepUntilClear: closer up, the joist's end is
+    # seen better and the robot steps on until it is clear; every high joist needs one
+    assert r["outcomes"].count("sidestepped") >= ATTICS[world].count("around"), why
 
 
 def where_path_passes(joist, trajectory) -> float:

@@ -87,15 +87,40 @@ class Rig:
 
     def run(self, seconds: float) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
         out = []
-        vel = np.zeros(18)
+        pos, vel = self.servos.setpoint.copy(), np.zeros(18)
         for k in range(round(seconds * 240)):
-            self.servos.step(1 / 240, vel)
+            self.servos.step(1 / 240, vel, pos)
             self.c.stepSimulation()
             s = self.c.getJointStates(self.body, self.joints)
             pos, vel, tau = (np.array([x[i] for x in s]) for i in (0, 1, 3))
             out.append((pos, vel, tau))
             self.servos.watch((k + 1) / 240, tau)
         return out
+
+
+def test_compliance_is_punch_then_the_slope_up_to_stall():
+    m = ServoModel(ROBOT)
+    count = math.radians(300) / 1023
+    punch = 1.8 * 32 / 1023  # the factory Punch, 32 of 1023 torque units
+    slope = 1.8 / (32 * count)  # full torque 32 counts (the factory slope) past the margin
+    err = np.array([0.0, 0.5 * count, 1.0 * count, 17.0 * count, -17.0 * count, 40.0 * count])
+    assert m.compliance_torque(err) == pytest.approx(
+        [punch, punch, punch, punch + 16 * count * slope, punch + 16 * count * slope, 1.8])
+
+
+def test_a_blocked_joint_pushes_as_hard_as_its_position_error_says():
+    rig = Rig(obstacle_under="left_middle")
+    i = JOINT_NAMES.index("left_middle_femur")
+    trace = rig.run(0.5)
+    contact = trace[-1][0][i]  # the foot rests on the block
+    goal = trace[-1][0].copy()
+    goal[i] = contact - 0.05  # 0.05 rad (10 counts) further down, into the block
+    rig.servos.set_goal(goal, None)
+    trace = rig.run(1.0)
+    pos, _, tau = trace[-1]
+    expected = rig.model.compliance_torque(rig.servos.setpoint - pos)[i]
+    assert 0.3 < abs(tau[i]) == pytest.approx(expected, rel=0.05)  # a P-controller, not a lock
+    assert abs(tau[i]) < 0.9  # far from the 1.8 N m stall a rigid lock would reach
 
 
 def test_joint_moves_at_the_commanded_speed():
