@@ -105,9 +105,10 @@ class LocomotionMoves:
         residual ``yaw`` (rad) the planner sweeps across the robot's width.
 
         With ``press`` > 0 the stage starts by raising the body that much and lowering it
-        back: stiff position servos leave the tripod set down last barely touching, and the
-        first lift of a loaded leg then tips or slips the body; the press makes all six
-        feet carry the load again (measured in the simulator, see docs/results.md).
+        back (down and up when the body is at its maximum height), so all six feet carry the
+        load before the first lift: introduced when the simulated servos were rigid and the
+        tripod set down last barely touched; kept, as it costs 0.3 s and the real robot's
+        feet also settle unevenly after a walk (docs/simulation.md).
         """
         from joistbt.locomotion.climb import JoistGeometry, climb_back, climb_front, climb_middle
 

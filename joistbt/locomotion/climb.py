@@ -102,7 +102,9 @@ class ClimbParams:
     land_margin: float = 0.05  # a foot landing past the joist: centre this far from it
     # (5 cm: a back foot landing 3.5 cm past a joist estimated 1.2 cm short of its true
     # place stood on the far edge in the simulator and the front legs dragged after it)
-    retry_land_margins: tuple[float, ...] = (0.035,)  # ... tried when that finds no way
+    # (land_margin, middle_land_margin) pairs tried when those find no way over: nearer
+    # footholds past a wide or high joist
+    retry_land_margins: tuple[tuple[float, float], ...] = ((0.035, 0.05),)
     front_land_margin: float = 0.05  # ... front feet land further: the later stages' slack
     middle_land_margin: float = 0.07  # ... and the middle feet (slack for the back stage)
     apex: float = 0.02  # a crossing swing rises this much above top + clearance
@@ -569,10 +571,9 @@ def _with_finer_steps(plan_stage, robot: RobotModel, joist: JoistGeometry,
             raise
         first = exc
     tries = [replace(p, advance=a) for a in p.retry_advances]
-    for margin in p.retry_land_margins:
-        tries += [replace(p, land_margin=margin, middle_land_margin=min(
-            p.middle_land_margin, p.front_land_margin), advance=a)
-            for a in (p.advance, *p.retry_advances)]
+    for land, middle in p.retry_land_margins:
+        tries += [replace(p, land_margin=land, middle_land_margin=middle, advance=a)
+                  for a in (p.advance, *p.retry_advances)]
     for q in tries:
         try:
             return plan_stage(robot, joist, start, q)

@@ -292,11 +292,14 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
                              center=int(raw["center"]),
                              **{k: float(raw[k]) for k in servo_keys[5:]},
                              **{k: int(raw[k]) for k in compliance_keys if k in raw})
-            if not (0 <= spec.compliance_margin <= 255 and 1 <= spec.compliance_slope <= 254
-                    and 0 <= spec.punch <= 1023):
-                raise ValueError
         except (KeyError, TypeError, ValueError):
             r.fail(s.mark, "servo: expected the servo facts as numbers (see phantomx_ax18.yaml)")
+        ranges = {"compliance_margin": (0, 255), "compliance_slope": (1, 254), "punch": (0, 1023)}
+        for key, (lo, hi) in ranges.items():
+            value = getattr(spec, key, lo)
+            if not lo <= value <= hi:
+                r.fail(s.keys[key], f"servo.{key}: expected a register value {lo}..{hi} (the "
+                                    f"AX-18A control table), found {value}")
     servos_node = r.mapping(top.get("servos"), "servos", JOINT_NAMES, top.mark)
     servos: dict[str, ServoChannel] = {}
     seen_ids: dict[int, str] = {}
