@@ -24,7 +24,7 @@ from joistbt.pose import Pose2D
 class GridSpec:
     """Where a grid lies in ``base_footprint``: near edge ``x_near`` (the camera's ground
     projection), ``forward`` x ``lateral`` (m) centred on y = 0, cells of ``resolution`` (m),
-    heights kept in [-``floor_tolerance``, ``max_height``] (m)."""
+    heights kept in [-``floor_tolerance``, ``max_height``) (m)."""
 
     x_near: float = 0.25
     forward: float = 1.0
@@ -75,12 +75,15 @@ class ElevationGrid:
 
 
 _COUNT_UNIT = float(2**20)  # one bincount gives sum and count: each point weighs z + 2**20
+_EXACT_FLOAT32 = 2**24  # bin numbers up to this are exact in float32
 
 
 def grid_from_points(points: np.ndarray, spec: GridSpec) -> ElevationGrid:
     """Mean height per cell of the points inside the crop of ``spec``; NaN where none fell.
 
-    ``points`` is (N, 3) in ``base_footprint``; NaN or inf rows are ignored.
+    ``points`` is (N, 3) in ``base_footprint``; NaN or inf rows are ignored. Row r
+    holds x in (x_far - (r + 1) res, x_far - r res], column c likewise in y from
+    ``y_left``, and a point counts when -``floor_tolerance`` <= z < ``max_height``.
     """
     pts = np.asarray(points)
     if pts.dtype != np.float32 and pts.dtype != np.float64:
@@ -88,33 +91,43 @@ def grid_from_points(points: np.ndarray, spec: GridSpec) -> ElevationGrid:
     rows, cols = spec.rows, spec.cols
     if len(pts) == 0:
         return ElevationGrid(spec, np.full((rows, cols), np.nan, dtype=np.float32))
-    inv = 1.0 / spec.resolution
-    z_lo = -spec.floor_tolerance
-    z_span = spec.max_height - z_lo
-    # One affine pass (cv2.transform) to (row + 1, col + 1, z-bin + 1), one range test
-    # (cv2.inRange; NaN fails it), truncation to cells, and one bincount whose weights carry
-    # both the count (in units of 2**20) and the sum of heights (far below 2**19 per cell).
-    m = np.array([[-inv, 0.0, 0.0, spec.x_far * inv + 1.0],
-                  [0.0, -inv, 0.0, spec.y_left * inv + 1.0],
-                  [0.0, 0.0, 1.0 / z_span, 1.0 - z_lo / z_span]])
-    q = cv2.transform(np.ascontiguousarray(pts).reshape(-1, 1, 3), m.astype(pts.dtype))
-    hi = 1.0 - 1e-4
-    inside = cv2.inRange(q, (1.0, 1.0, 1.0), (rows + hi, cols + hi, 1.0 + hi)).reshape(-1)
-    q = q.reshape(-1, 3)
-    with np.errstate(invalid="ignore"):
-        rc = q.astype(np.int32)  # truncation: the cell + 1 for everything inside
-    cell = rc[:, 0] * cols
-    cell += rc[:, 1]
-    cell -= cols + 1
-    dump = rows * cols
-    cell[inside == 0] = dump
-    weights = pts[:, 2].astype(np.float64)
-    weights += _COUNT_UNIT
-    acc = np.bincount(cell, weights=weights, minlength=dump + 1)[:dump]
+    layer = (rows + 2) * (cols + 2)
+    if pts.dtype == np.float32 and 3 * layer > _EXACT_FLOAT32:
+        pts = pts.astype(np.float64)
+    # One bincount over a padded volume, 3 z-layers (below, inside, above) of the grid with a
+    # one-cell border, so every point, NaN and inf included, has a bin and none needs a mask.
+    # Its weights carry both the count (in units of 2**20) and the sum of heights (far below
+    # 2**19 per cell).
+    weights = np.add(pts[:, 2], _COUNT_UNIT, dtype=np.float64)
+    acc = np.bincount(_bins(pts, spec), weights=weights, minlength=3 * layer)[layer:2 * layer]
+    acc = acc.reshape(rows + 2, cols + 2)[1:-1, 1:-1]
     count = np.rint(acc / _COUNT_UNIT)
     with np.errstate(invalid="ignore", divide="ignore"):
         heights = ((acc - count * _COUNT_UNIT) / count).astype(np.float32)
-    return ElevationGrid(spec, heights.reshape(rows, cols))
+    return ElevationGrid(spec, heights)
+
+
+def _bins(pts: np.ndarray, spec: GridSpec) -> np.ndarray:
+    """Each point's flat bin in the padded (3, rows + 2, cols + 2) volume of ``grid_from_points``.
+
+    Whole-array passes over the interleaved (row + 1, col + 1, z-layer) of one affine
+    ``cv2.transform``: truncated, NaN to 0, clamped per channel to [0, n + 1] (so anything
+    outside the crop lands on the border or in a dropped z-layer), then one more transform
+    folds the three into the flat bin, exact in floating point.
+    """
+    rows, cols = spec.rows, spec.cols
+    inv = 1.0 / spec.resolution
+    z_lo = -spec.floor_tolerance
+    z_span = spec.max_height - z_lo
+    m = np.array([[-inv, 0.0, 0.0, spec.x_far * inv + 1.0],
+                  [0.0, -inv, 0.0, spec.y_left * inv + 1.0],
+                  [0.0, 0.0, 1.0 / z_span, 1.0 - z_lo / z_span]], dtype=pts.dtype)
+    q = cv2.transform(np.ascontiguousarray(pts).reshape(-1, 1, 3), m)
+    np.trunc(q, out=q)
+    np.fmax(q, 0.0, out=q)
+    cv2.min(q, (rows + 1.0, cols + 1.0, 2.0, 0.0), dst=q)
+    fold = np.array([[cols + 2.0, 1.0, (rows + 2.0) * (cols + 2.0)]], dtype=q.dtype)
+    return cv2.transform(q, fold).reshape(-1).astype(np.int64)
 
 
 class ElevationMap:

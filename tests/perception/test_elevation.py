@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from joistbt.perception import ElevationMap, GridSpec, depth_to_points, grid_from_points
 from joistbt.perception.scenes import Box, Scene, SensorNoise, render_depth
@@ -42,6 +43,50 @@ def test_known_points_give_known_cells():
     assert abs(h[0, 0] - 0.15) < 1e-6
     assert abs(h[99, 119] - 0.05) < 1e-6
     assert abs(h[44, 60] + 0.019) < 1e-6
+
+
+# Quarter-metre cells: every bound and every cell edge below is exact in binary floating point.
+COARSE = GridSpec(x_near=0.0, forward=1.0, lateral=1.0, max_height=0.75, resolution=0.25,
+                  floor_tolerance=0.25)  # 4 x 4 cells, x in [0, 1], y in [-0.5, 0.5]
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_points_on_the_crop_border_and_cell_edges(dtype):
+    pts = np.array([
+        [1.0, 0.5, 0.1],  # the far left corner: row 0, col 0
+        [0.75, 0.25, 0.3],  # a cell's far-left corner belongs to the cell: row 1, col 1
+        [0.5, 0.0, -0.25],  # z on the floor tolerance: kept, row 2, col 2
+        [0.5, 0.0, 0.5],  # the same cell: mean 0.125
+        [0.25, 0.0, 0.74],  # just under max_height: row 3, col 2
+        [0.0, 0.0, 0.1],  # x_near is outside (it is the next row's far edge)
+        [0.5, -0.5, 0.1],  # so is the right edge y = -0.5
+        [1.0 + 2**-20, 0.0, 0.1],  # just beyond the far edge
+        [0.5, 0.5 + 2**-20, 0.1],  # just beyond the left edge
+        [0.5, 0.0, 0.75],  # z == max_height: above the crop (else row 2, col 2's mean moves)
+        [0.5, 0.0, -0.25 - 2**-20],  # just below the floor tolerance
+    ], dtype=dtype)
+    h = grid_from_points(pts, COARSE).heights
+    assert h.shape == (4, 4) and h.dtype == np.float32
+    expected = np.full((4, 4), np.nan, np.float32)
+    expected[0, 0], expected[1, 1], expected[2, 2], expected[3, 2] = 0.1, 0.3, 0.125, 0.74
+    np.testing.assert_array_equal(h, expected)
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_nan_inf_and_far_rows_are_ignored_whichever_coordinate(dtype):
+    good = [0.625, 0.125, 0.2]  # row 1, col 1
+    rows = [good]
+    for k in range(3):
+        for bad in (np.nan, np.inf, -np.inf, 1e30, -1e30):
+            p = list(good)
+            p[k] = bad
+            rows.append(p)
+    pts = np.array(rows, dtype=dtype)
+    h = grid_from_points(pts, COARSE).heights
+    expected = np.full((4, 4), np.nan, np.float32)
+    expected[1, 1] = dtype(0.2)
+    np.testing.assert_array_equal(h, expected)
+    assert np.isnan(grid_from_points(pts[1:], COARSE).heights).all()
 
 
 def test_a_box_gives_its_height_inside_and_floor_outside():
