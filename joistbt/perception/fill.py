@@ -56,12 +56,18 @@ class _Rays:
     """The grid resampled along rays from the camera's ground projection (nearest cell).
 
     ``sample_cell`` (R, A) is the flat cell under step r of ray a (``rows * cols`` off
-    the grid), steps first so running operations go along axis 0 over whole rows;
-    ``cell_sample`` the flat (r * A + a) sample each cell reads its fill from.
+    the grid), steps first so the scans go along axis 0 over whole rows of rays. Each
+    cell reads its fill from the flat (r * A + a) sample ``cell_sample``, on ray
+    ``cell_ray``. ``rise`` (R, 1) is r + 1 and ``fall`` R - r: a sample's step counted
+    from either end of its ray, 0 being left for "none", the NaN row padded before or
+    beyond the ray.
     """
 
     sample_cell: np.ndarray
     cell_sample: np.ndarray
+    cell_ray: np.ndarray
+    rise: np.ndarray
+    fall: np.ndarray
 
 
 @lru_cache(maxsize=8)
@@ -81,18 +87,45 @@ def _rays(spec: GridSpec) -> _Rays:
                          indexing="ij")
     a = np.rint(np.arctan2(rc - gr, gc - cc) / math.pi * (n_rays - 1)).astype(np.int64)
     k = np.rint(np.hypot(rc - gr, gc - cc)).astype(np.int64)
-    cell_sample = (np.clip(k, 0, n_steps - 1) * n_rays + np.clip(a, 0, n_rays - 1)).ravel()
-    for arr in (sample_cell, cell_sample):
+    step_type = np.int16 if n_steps < np.iinfo(np.int16).max else np.int32
+    rise = np.arange(1, n_steps + 1, dtype=step_type)[:, None]
+    cell_ray = np.clip(a, 0, n_rays - 1).ravel()
+    cell_sample = np.clip(k, 0, n_steps - 1).ravel() * n_rays + cell_ray
+    out = _Rays(sample_cell, cell_sample, cell_ray, rise, rise[::-1].copy())
+    for arr in (out.sample_cell, out.cell_sample, out.cell_ray, out.rise, out.fall):
         arr.flags.writeable = False
-    return _Rays(sample_cell, cell_sample)
+    return out
+
+
+def _scan(op: np.ufunc, x: np.ndarray, reverse: bool = False) -> np.ndarray:
+    """Running ``op`` (an associative, idempotent ufunc: min, max, fmin) along axis 0.
+
+    Hillis-Steele doubling: log2(len) whole-array passes, each SIMD over all columns,
+    2-3 x faster here than ``op.accumulate(axis=0)``, whose inner loop is scalar.
+    ``reverse`` runs it from the end.
+    """
+    a = np.array(x, copy=True)
+    b = np.empty_like(a)
+    n, s = len(a), 1
+    while s < n:
+        if reverse:
+            b[n - s:] = a[n - s:]
+            op(a[:n - s], a[s:], out=b[:n - s])
+        else:
+            b[:s] = a[:s]
+            op(a[s:], a[:n - s], out=b[s:])
+        a, b = b, a
+        s *= 2
+    return a
 
 
 def fill_occlusion(grid: ElevationGrid) -> np.ndarray:
     """Occlusion-aware min-fill along camera rays (m, float32); see the module docstring.
 
-    Along each ray (one row of the resampled grid) a running minimum from the
-    camera gives the lowest cell seen so far, and a reversed running minimum of
-    sample indices the first known cell beyond; both are one ``accumulate``.
+    Along each ray (one column of the resampled grid) a running minimum from the
+    camera gives the lowest cell seen so far, and running maxima of the known
+    samples' steps, counted from either end, the last known cell before and the
+    first beyond; the three are read only at the step each cell takes its fill from.
     Cells no ray bounds (beside the camera, outside the field of view) take the
     first known cell straight ahead; Telea only if whole columns are unknown.
     """
@@ -103,37 +136,38 @@ def fill_occlusion(grid: ElevationGrid) -> np.ndarray:
     if unknown.all():
         return np.zeros_like(h)
     rays = _rays(grid.spec)
-    vals = np.append(h.ravel(), np.float32(np.nan))
-    v = vals[rays.sample_cell]  # (R, A), NaN where unknown or off the grid
+    n_steps, n_rays = rays.sample_cell.shape
+    padded = np.full((n_steps + 2, n_rays), np.nan, np.float32)  # a NaN row at each end
+    v = padded[1:-1]
+    np.take(np.append(h.ravel(), np.float32(np.nan)), rays.sample_cell, out=v)
     known = ~np.isnan(v)
-    lower = np.minimum.accumulate(np.where(known, v, np.float32(np.inf)), axis=0)
-    n_steps, n_rays = v.shape
-    idx = np.where(known, np.arange(n_steps, dtype=np.int32)[:, None], np.int32(n_steps))
-    nxt = np.minimum.accumulate(idx[::-1], axis=0)[::-1]
-    prev = np.maximum.accumulate(np.where(known, idx, np.int32(-1)), axis=0)
-    v_pad = np.concatenate([v.ravel(), np.full(n_rays, np.nan, np.float32)])
-    ray = np.arange(n_rays, dtype=np.int32)[None, :]
-    far = v_pad[nxt * n_rays + ray]
-    near = np.where(prev >= 0, v_pad[np.maximum(prev, 0) * n_rays + ray], np.float32(np.nan))
-    lower[np.isinf(lower)] = np.nan
-    with np.errstate(invalid="ignore"):
-        # Bounded on both sides: the lower bound (a shadow takes the floor beyond it, a hole
-        # in a joist's top the top). Open beyond: the lowest cell seen on the way out.
-        fill = np.where(np.isnan(far), lower, np.fmin(near, far))
-        fill = fill.ravel()[rays.cell_sample]  # NaN where nothing along the ray is known
+    lower = _scan(np.fmin, v)  # NaN until the first known sample
+    before = _scan(np.maximum, known * rays.rise)  # padded row of the last known, 0 if none
+    beyond = _scan(np.maximum, known * rays.fall, reverse=True)  # n_steps + 1 - padded row
+    at = rays.cell_sample
+    row_before = before.ravel().take(at).astype(np.int64)
+    row_beyond = n_steps + 1 - beyond.ravel().take(at).astype(np.int64)
+    near = padded.ravel().take(row_before * n_rays + rays.cell_ray)
+    far = padded.ravel().take(row_beyond * n_rays + rays.cell_ray)
+    # Bounded on both sides: the lower bound (a shadow takes the floor beyond it, a hole
+    # in a joist's top the top). Open beyond: the lowest cell seen on the way out.
+    fill = np.where(np.isnan(far), lower.ravel().take(at), np.fmin(near, far))
     out = np.where(unknown.ravel(), fill, h.ravel()).reshape(h.shape)
     left = np.isnan(out)
     if left.any():
-        # first known cell straight ahead (smaller row): last known row at or above each cell
-        rows = np.arange(h.shape[0])[:, None]
-        last = np.maximum.accumulate(np.where(~unknown, rows, -1), axis=0)
-        ahead = np.take_along_axis(h, np.maximum(last, 0), axis=0)
-        ahead[last < 0] = np.nan
-        out[left] = ahead[left]
-    out = out.astype(np.float32)
+        out = np.where(left, _ahead(h, unknown), out)
     if np.isnan(out).any():  # whole columns unknown: nothing but diffusion is left
         out = _telea(out, 3.0)
     return out
+
+
+def _ahead(h: np.ndarray, unknown: np.ndarray) -> np.ndarray:
+    """Per cell, the first known cell straight ahead (same column, at or above); NaN if none."""
+    rows, cols = h.shape
+    padded = np.vstack([np.full((1, cols), np.nan, np.float32), h])  # row 0: "none"
+    flat = np.arange(cols, (rows + 1) * cols, dtype=np.int32).reshape(rows, cols)
+    last = _scan(np.maximum, np.where(unknown, np.arange(cols, dtype=np.int32), flat))
+    return padded.ravel().take(last)
 
 
 def fill_nan(grid: ElevationGrid, method: str = "occlusion") -> np.ndarray:

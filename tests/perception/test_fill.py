@@ -83,3 +83,34 @@ def test_occlusion_fill_of_a_hole_in_the_top_takes_the_top():
     h[41:43, 50:55] = np.nan  # sparse rows: no points fell in these top cells
     out = fill_occlusion(ElevationGrid(SPEC, h))
     np.testing.assert_array_equal(out[41:43, 50:55], np.float32(0.10))
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 5, 64, 118])
+def test_scan_is_the_running_min_or_max_either_way(n):
+    from joistbt.perception.fill import _scan
+
+    rng = np.random.default_rng(n)
+    x = rng.integers(-50, 50, (n, 7)).astype(np.float32)
+    x[rng.random(x.shape) < 0.3] = np.nan
+    np.testing.assert_array_equal(_scan(np.fmin, x), np.fmin.accumulate(x, axis=0))
+    np.testing.assert_array_equal(_scan(np.fmin, x, reverse=True),
+                                  np.fmin.accumulate(x[::-1], axis=0)[::-1])
+    k = rng.integers(0, 1000, (n, 7)).astype(np.int16)
+    np.testing.assert_array_equal(_scan(np.maximum, k), np.maximum.accumulate(k, axis=0))
+    np.testing.assert_array_equal(_scan(np.maximum, k, reverse=True),
+                                  np.maximum.accumulate(k[::-1], axis=0)[::-1])
+    before = k.copy()
+    _scan(np.maximum, k, reverse=True)
+    np.testing.assert_array_equal(k, before)  # the input is left alone
+
+
+def test_occlusion_fill_of_a_shadow_on_a_3_m_crop():
+    # Rays are cached per spec: a 300-row crop has its own (longer) rays.
+    spec = GridSpec(forward=3.0)
+    h = np.zeros((spec.rows, spec.cols), np.float32)
+    h[200:204, :] = 0.10
+    h[150:200, :] = np.nan  # the shadow
+    h[:150, :] = 0.0
+    out = fill_occlusion(ElevationGrid(spec, h))
+    np.testing.assert_array_equal(out[150:200, 30:90], 0.0)
+    np.testing.assert_array_equal(out[200:204], np.float32(0.10))
