@@ -215,31 +215,22 @@ class JoistDetector:
                                self.edges.guard_trips > trips)
 
     def _measure(self, filled: np.ndarray, segs: np.ndarray, raw: np.ndarray) -> list[EdgeLine]:
-        cfg, spec = self.config, self.spec
-        out = []
+        cfg = self.config
         profiles = cross_profiles(filled, segs, cfg.stripe_cells, raw)
-        for s, prof in zip(segs, profiles, strict=True):
-            n_px = np.array(prof.normal)
-            a = s[:2] + prof.shift * n_px
-            b = s[2:] + prof.shift * n_px
-            ax, ay = spec.cell_to_xy(a[1], a[0])
-            bx, by = spec.cell_to_xy(b[1], b[0])
-            p0, p1 = np.array([float(ax), float(ay)]), np.array([float(bx), float(by)])
-            d = p1 - p0
-            length = float(np.hypot(*d))
-            if length == 0.0:
+        if not profiles:
+            return []
+        ends, normals = self._edge_ends(np.asarray(segs, dtype=float).reshape(-1, 4), profiles)
+        out = []
+        for (ax, ay, bx, by), (ux, uy, off, plus_away), prof in zip(
+                ends.tolist(), normals.tolist(), profiles, strict=True):
+            if ax == bx and ay == by:
                 continue
-            u = np.array([-d[1], d[0]]) / length
-            off = float(u @ p0)
-            if off < 0:
-                u, off = -u, -off
-            plus_away = float(np.array([-n_px[1], -n_px[0]]) @ u) > 0  # (col, row) -> (x, y)
             plus_high = prof.plus >= prof.minus
             high, low = (prof.plus, prof.minus) if plus_high else (prof.minus, prof.plus)
             top = prof.plus_near if plus_high else prof.minus_near
             high_seen, low_seen = ((prof.plus_seen, prof.minus_seen) if plus_high
                                    else (prof.minus_seen, prof.plus_seen))
-            front = plus_away == plus_high
+            front = (plus_away > 0) == plus_high
             # An edge needs its top observed, and a near edge its floor side too, one of them
             # well (far away the floor rows are 3 cm apart, near the face is dense): lines
             # along the field of view's border, between seen and never-seen cells, are not.
@@ -250,10 +241,32 @@ class JoistDetector:
             # wider than the stripe (joists 2 m and more away).
             raised = max(high, top)
             kept = seen_ok and raised >= cfg.min_line_height and raised - low >= cfg.min_step
-            out.append(EdgeLine((float(p0[0]), float(p0[1])), (float(p1[0]), float(p1[1])),
-                                low, high, top, front, kept, off,
-                                (float(u[0]), float(u[1]))))
+            out.append(EdgeLine((ax, ay), (bx, by), low, high, top, front, kept, off, (ux, uy)))
         return out
+
+    def _edge_ends(self, segs: np.ndarray, profiles: list) -> tuple[np.ndarray, np.ndarray]:
+        """Every segment moved onto its profile's crossing, in ``base_footprint``, at once.
+
+        Returns (K, 4) end points (x0, y0, x1, y1) and (K, 4) rows (ux, uy, offset,
+        plus_away): the unit normal pointing away from the origin, the line's distance
+        from it, and > 0 when the profile's plus side lies away from the robot.
+        """
+        shift = np.array([p.shift for p in profiles])[:, None]
+        n_px = np.array([p.normal for p in profiles])  # (col, row)
+        a = segs[:, :2] + shift * n_px
+        b = segs[:, 2:] + shift * n_px
+        ax, ay = self.spec.cell_to_xy(a[:, 1], a[:, 0])
+        bx, by = self.spec.cell_to_xy(b[:, 1], b[:, 0])
+        dx, dy = bx - ax, by - ay
+        with np.errstate(invalid="ignore", divide="ignore"):  # zero-length: skipped later
+            length = np.hypot(dx, dy)
+            ux, uy = -dy / length, dx / length
+        off = ux * ax + uy * ay
+        flip = off < 0
+        ux, uy, off = np.where(flip, -ux, ux), np.where(flip, -uy, uy), np.where(flip, -off, off)
+        plus_away = -n_px[:, 1] * ux - n_px[:, 0] * uy  # (col, row) -> (x, y)
+        return (np.column_stack([ax, ay, bx, by]),
+                np.column_stack([ux, uy, off, plus_away]))
 
     def _closest(self, lines: tuple[EdgeLine, ...], stamp: float) -> JoistEstimate | None:
         fronts = [ln for ln in lines if ln.kept and ln.front]

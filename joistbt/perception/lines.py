@@ -174,7 +174,8 @@ def merge_duplicates(segs: np.ndarray, max_angle_deg: float = 5.0, max_offset: f
             ts += [(b[:2] - a[:2]) @ d, (b[2:] - a[:2]) @ d]
             offs.append(((b[:2] + b[2:]) / 2 - a[:2]) @ n)
             ws.append(lengths[i])
-        off = float(np.average(offs, weights=ws))
+        w = np.asarray(ws)
+        off = float((np.asarray(offs) * w).sum() / w.sum())  # np.average's sum, without its checks
         p0 = a[:2] + d * min(ts) + n * off
         p1 = a[:2] + d * max(ts) + n * off
         out.append([p0[0], p0[1], p1[0], p1[1]])
@@ -207,6 +208,7 @@ class CrossProfile:
 
 
 _ALONG = 24  # samples along every line, whatever its length
+_FRAC = np.linspace(0.0, 1.0, _ALONG)
 
 
 def cross_profiles(heights: np.ndarray, segs: np.ndarray, stripe: int = 2,
@@ -224,8 +226,7 @@ def cross_profiles(heights: np.ndarray, segs: np.ndarray, stripe: int = 2,
     length = np.hypot(*(p1 - p0).T)
     d = (p1 - p0) / np.maximum(length, 1e-9)[:, None]
     n = np.column_stack([-d[:, 1], d[:, 0]])
-    frac = np.linspace(0.0, 1.0, _ALONG)
-    t = 1.0 + frac[None, :] * np.maximum(length - 2.0, 0.0)[:, None]  # 1 cell in from each end
+    t = 1.0 + _FRAC[None, :] * np.maximum(length - 2.0, 0.0)[:, None]  # 1 cell in from each end
     pts = (p0[:, None, None, :] + t[:, :, None, None] * d[:, None, None, :]
            + _OFFSETS[None, None, :, None] * n[:, None, None, :])  # (K, along, offsets, 2)
     # remap wants maps under SHRT_MAX on a side: fold the samples into rows of 1024.
@@ -247,14 +248,17 @@ def cross_profiles(heights: np.ndarray, segs: np.ndarray, stripe: int = 2,
         rv = rv.ravel()[:flat.shape[0] - pad].reshape(shape)
     sv = (~np.isnan(rv)).mean(axis=1)
     prof = v.mean(axis=1)  # (K, offsets)
-    level = (_interp_rows(prof, np.full((k, 1), -2.0)) + _interp_rows(prof, np.full((k, 1), 2.0)))
-    shift = _crossings(prof, level[:, 0] / 2.0)
+    ends = _interp_rows(prof, np.tile([-2.0, 2.0], (k, 1)))
+    shift = _crossings(prof, (ends[:, 0] + ends[:, 1]) / 2.0)
     at = shift[:, None] + np.arange(1, stripe + 1, dtype=float)[None, :]
-    plus = _interp_rows(prof, at).mean(axis=1)
-    minus = _interp_rows(prof, shift[:, None] - (at - shift[:, None])).mean(axis=1)
+    sides = _interp_rows(prof, np.hstack([at, shift[:, None] - (at - shift[:, None])]))
+    plus, minus = sides[:, :stripe].mean(axis=1), sides[:, stripe:].mean(axis=1)
     rel = _OFFSETS[None, :] - shift[:, None]  # (K, offsets)
-    plus_near = _near_top(v, rv, (rel >= 0.5) & (rel <= _TOP_REACH))
-    minus_near = _near_top(v, rv, (rel <= -0.5) & (rel >= -_TOP_REACH))
+    # both sides' tops in one call: lines 0..K-1 the plus side, K..2K-1 the minus side
+    near = _near_top(np.concatenate([v, v]), np.concatenate([rv, rv]),
+                     np.concatenate([(rel >= 0.5) & (rel <= _TOP_REACH),
+                                     (rel <= -0.5) & (rel >= -_TOP_REACH)]))
+    plus_near, minus_near = near[:k], near[k:]
     side = (np.abs(rel) >= 1.0) & (np.abs(rel) <= stripe + 0.5)
     plus_seen = _masked_mean(sv, side & (rel > 0))
     minus_seen = _masked_mean(sv, side & (rel < 0))
