@@ -1,4 +1,5 @@
-"""``joistbt experiments [NAME...]``: regenerate the report's chapter-2 tables and figures."""
+"""``joistbt experiments [NAME...]``: regenerate the report's chapter-2 tables and figures into
+the results page (docs/results.md)."""
 
 from __future__ import annotations
 
@@ -19,11 +20,14 @@ def _cores() -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     from joistbt.experiments import EXPERIMENTS
+    from joistbt.experiments.base import IMG_SUBDIR
+    from joistbt.experiments.report import PAGE_NAME
+    from joistbt.experiments.robustness import DEFAULT_WORLDS, QUICK_WORLDS
 
     parser = sub.add_parser(
         "experiments", help="regenerate the report's chapter-2 experiments in simulation",
         description="Run the experiments (all of the default set when none is named) and "
-                    "write DIR/experiments.md with its figures under DIR/img/experiments/.")
+                    f"write DIR/{PAGE_NAME} with its figures under DIR/{IMG_SUBDIR}/.")
     parser.add_argument("names", nargs="*", metavar="NAME",
                         help=f"experiments to run: {', '.join(EXPERIMENTS)}")
     parser.add_argument("--out", type=Path, default=Path("docs"), metavar="DIR",
@@ -34,7 +38,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="small sizes, the CI set (a few minutes)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random draw")
     parser.add_argument("--worlds", type=int, default=None, metavar="N",
-                        help="random worlds in the robustness study (default: 32, quick: 2)")
+                        help="random worlds in the robustness study (default: "
+                             f"{DEFAULT_WORLDS}, quick: {QUICK_WORLDS})")
     parser.add_argument("--ray-address", metavar="ADDR", default=None,
                         help="run the line-accuracy sweep and the robustness worlds on a Ray "
                              "cluster (needs the optional 'ray' package)")

@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-IMG_SUBDIR = Path("img") / "experiments"
+IMG_SUBDIR = Path("img") / "results"  # beside the page, results.md
 
 
 @dataclass(frozen=True)

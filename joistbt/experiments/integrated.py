@@ -1,12 +1,15 @@
-"""Experiment 4 (Tables 2.5 and 2.6): the seven integrated tests and the Test-7 distance series.
+"""Experiment 4 (Tables 2.5 and 2.6): the seven integrated tests, each also with faults, and
+the Test-7 distance series.
 
 Each of the report's seven setups (built-in worlds ``paper-test-1`` .. ``-7``)
-runs the report's mission in the physics simulation; the table gives what
-the robot did against what it should do and what the report saw. Test 7
-(3 m crop) gives the series of estimated against true distance as the robot
-closes in, with the odometry compensation (the estimate moved from its
-capture pose to the present) and without it (the distance at capture), once
-at the world's 0.35 s perception delay and once at the report's 1.85 s.
+runs the report's mission in the physics simulation, once as the world file
+has it and once with issue 6's faults (dropped frames, a 2 s perception delay,
+odometry drift); the table gives what the robot did against what it should do
+and what the report saw, judged by the simulator's ground truth. Test 7 (3 m
+crop) gives the series of estimated against true distance as the robot closes
+in, with the odometry compensation (the estimate moved from its capture pose to
+the present) and without it (the distance at capture), once at the world's
+0.35 s perception delay and once at the report's 1.85 s.
 """
 
 from __future__ import annotations
@@ -18,47 +21,58 @@ from typing import Any
 import numpy as np
 
 from joistbt.experiments import missions
-from joistbt.experiments.base import Context, Section, Table, fmt
+from joistbt.experiments.base import Context, Figure, Section, Table, fmt
+from joistbt.experiments.missions import CLIMB_LIMIT_M
+from joistbt.experiments.paper_tests import FAULTS_WORDS, TESTS, PaperTest, faulty_world
 from joistbt.experiments.parallel import TaskError, run_tasks
+from joistbt.experiments.run_summary import error_words, first_words, summarize, truth_words
+from joistbt.world import World, load_world
 
 NAME = "integrated"
-TITLE = "Experiment 4: the integrated tests (Table 2.5) and the Test-7 distance series (Table 2.6)"
+TITLE = ("Experiment 4: the integrated tests (Table 2.5), with and without faults, and the "
+         "Test-7 distance series (Table 2.6)")
 DEFAULT = True
 
 REPORT_LATENCY_S = 1.85  # cloud 0.2 + grid map 1.5-2 + lines 0.15 s (the report's section 2.4)
-# Table 2.5 and what the report's robot did and estimated in each test (its section 2.5.4).
-SETUPS: dict[int, tuple[str, str, str]] = {
-    1: ("1 m, 0 deg, 10 cm", "climb", "climbed; detected at 0.65 m"),
-    2: ("1.5 m, 0 deg, 10 cm", "climb", "climbed; detected at 0.95, 0.56, 0.35 m"),
-    3: ("1 m, 0 deg, 18 cm", "sidestep", "sidestepped; detected at 0.68 m, height 0.15 m"),
-    4: ("1 m, 45 deg, 10 cm", "climb", "climbed; 0.5 m, yaw 41.5 deg"),
-    5: ("1 m, 60 deg, 10 cm", "climb", "climbed; 0.59 m / 41.5 deg, then 0.53 m / 58.9 deg"),
-    6: ("1 m, 75 deg, 10 cm", "climb", "climbed; 0.66 m / 73.9 deg, then 0.46 m / 72.5 deg"),
-    7: ("2.7 m, 0 deg, 18 cm", "sidestep", "moved left after 1.8 m; six distance readings"),
-}
 # Table 2.6: (estimated, ground truth) distance (m).
 REPORT_SERIES = ((2.46, 2.3), (2.17, 2.02), (1.81, 1.83), (1.54, 1.61), (1.33, 1.27), (0.97, 0.94))
 EXPECTED_OUTCOME = {"climb": "climbed", "sidestep": "sidestepped"}
-TEST7_DETECTOR = {"forward": 3.0}  # the report's Test 7 crop
+QUICK_TESTS = (1, 7)  # a climb and the sidestep with the distance series
+QUICK_FAULT_TESTS = (7,)  # the fault path, on the cheapest run
+SLOW_LABEL = "test-7-slow"
+# The Test-7 runs of Table 2.6: (run label, headline key, name on the page).
+SERIES_RUNS = (("test-7", "fast", "0.35 s delay"),
+               (SLOW_LABEL, "slow", f"{REPORT_LATENCY_S} s delay"))
 
 
 def unavailable() -> str | None:
     return missions.unavailable()
 
 
-def _tasks(ctx: Context) -> list[dict[str, Any]]:
-    from joistbt.world import load_world
+def _label(test: PaperTest, faults: bool) -> str:
+    return f"test-{test.number}" + ("-faults" if faults else "")
 
-    tests = (1, 7) if ctx.quick else tuple(SETUPS)
-    tasks: list[dict[str, Any]] = []
-    for n in tests:
-        tasks.append({"label": f"test-{n}", "world": f"paper-test-{n}", "seed": ctx.seed,
-                      "detector": TEST7_DETECTOR if n == 7 else {}})
+
+def _runs(ctx: Context) -> list[tuple[str, PaperTest, bool, World]]:
+    """(label, test, with faults, world) of every run, in table order (plain, then faults)."""
+    plain = [t for t in TESTS if not ctx.quick or t.number in QUICK_TESTS]
+    out = []
+    for t in plain:
+        out.append((_label(t, False), t, False, load_world(t.world)))
+        if not ctx.quick or t.number in QUICK_FAULT_TESTS:
+            out.append((_label(t, True), t, True, faulty_world(t.world)))
+    return out
+
+
+def _tasks(ctx: Context, runs: list[tuple[str, PaperTest, bool, World]]) -> list[dict[str, Any]]:
+    tasks = [{"label": label, "world": world, "seed": ctx.seed, "detector": test.detector}
+             for label, test, _, world in runs]
     if not ctx.quick:
-        slow = dataclasses.replace(load_world("paper-test-7"), latency_s=REPORT_LATENCY_S,
-                                   name=f"paper-test-7 (latency {REPORT_LATENCY_S} s)")
-        tasks.append({"label": "test-7-slow", "world": slow, "seed": ctx.seed,
-                      "detector": TEST7_DETECTOR})
+        t7 = TESTS[-1]
+        slow = dataclasses.replace(load_world(t7.world), latency_s=REPORT_LATENCY_S,
+                                   name=f"{t7.world} (latency {REPORT_LATENCY_S} s)")
+        tasks.append({"label": SLOW_LABEL, "world": slow, "seed": ctx.seed,
+                      "detector": t7.detector})
     return tasks
 
 
@@ -82,16 +96,6 @@ def judge(result: dict[str, Any], expected: str) -> tuple[bool, str]:
     return True, ""
 
 
-def _first(est: list[dict[str, Any]]) -> str:
-    return f"{est[0]['distance']:.2f} m" if est else "—"
-
-
-def _near(est: list[dict[str, Any]], key: str, within: float = 1.0) -> float:
-    """Median of ``key`` over the estimates within ``within`` m (the decision region)."""
-    vals = [e[key] for e in est if e.get(key) is not None and e["distance"] <= within]
-    return float(np.median(vals)) if vals else math.nan
-
-
 def series(result: dict[str, Any]) -> list[tuple[float, float, float]]:
     """(true, compensated, at-capture) distance per estimate that has a ground truth."""
     out = []
@@ -102,66 +106,135 @@ def series(result: dict[str, Any]) -> list[tuple[float, float, float]]:
     return out
 
 
+COLUMNS = ["test", "setup (distance, yaw, height)", "should", "the report's robot",
+           "ours: status / outcome", "ground truth", "first estimate (distance, yaw, height)",
+           "error, mean abs (distance / yaw / height)", "shin contacts", "sim s", "wall s",
+           "as expected"]
+
+
+def _row(test: PaperTest, faults: bool, r: dict[str, Any] | TaskError) -> tuple[list[str], bool]:
+    """The table row of one run and whether it did what the setup asks."""
+    head = [f"{test.number}" + (", faults" if faults else ""), test.setup, test.should,
+            "—" if faults else test.report]
+    if isinstance(r, TaskError):
+        return [*head, "error", "—", "—", "—", "—", "—", "—", f"no ({r})"], False
+    ok, why = judge(r, test.should)
+    s = summarize(r)
+    verdict = ("yes" + (f" ({why})" if why else "")) if ok else f"no ({why})"
+    return [*head, f"{r['status']} / {r['outcome']}", truth_words(r), first_words(s),
+            error_words(s), str(s.shin_contacts), fmt(r["sim_time_s"], 1),
+            fmt(r["wall_time_s"], 1), verdict], ok
+
+
+def _error_headline(results: list[dict[str, Any]], headline: dict[str, float]) -> None:
+    """The worst run's mean absolute yaw, height and distance errors (the --quick asserts)."""
+    sums = [summarize(r) for r in results]
+    for key, attr in (("max_yaw_mae_deg", "yaw_mae_deg"), ("max_height_mae_m", "height_mae"),
+                      ("max_distance_mae_m", "distance_mae")):
+        vals = [getattr(s, attr) for s in sums if not math.isnan(getattr(s, attr))]
+        headline[key] = max(vals) if vals else math.nan
+    headline["shin_contacts"] = float(sum(s.shin_contacts for s in sums))
+
+
 def run(ctx: Context) -> Section:
-    tasks = _tasks(ctx)
+    runs = _runs(ctx)
+    tasks = _tasks(ctx, runs)
     results = run_tasks(missions.run_world, tasks, workers=ctx.workers,
                         label="integrated: missions", progress=ctx.progress)
     by_label = dict(zip([t["label"] for t in tasks], results, strict=True))
-    rows, passed, ran = [], 0, 0
-    for n, (setup, expected, report) in SETUPS.items():
-        r = by_label.get(f"test-{n}")
-        if r is None:
-            continue
-        ran += 1
-        if isinstance(r, TaskError):
-            rows.append([str(n), setup, expected, report, "error", "—", "—", "—", "—", "—",
-                         f"no ({r})"])
-            continue
-        ok, why = judge(r, expected)
-        passed += ok
-        est = r.get("estimates") or []
-        crossed = all(j["crossed"] for j in r.get("joists") or []) if r.get("joists") else False
-        rows.append([str(n), setup, expected, report, f"{r['outcome']}", _first(est),
-                     fmt(_near(est, "yaw_deg"), 1), fmt(_near(est, "height"), 3),
-                     "yes" if crossed else "no",
-                     f"{r['sim_time_s']:.0f} / {r['wall_time_s']:.0f}",
-                     "yes" + (f" ({why})" if why else "") if ok else f"no ({why})"])
+    rows: list[list[str]] = []
+    count = {False: [0, 0], True: [0, 0]}  # faults -> [run, passed]
+    for label, test, faults, _ in runs:
+        row, ok = _row(test, faults, by_label[label])
+        rows.append(row)
+        count[faults][0] += 1
+        count[faults][1] += ok
+    headline: dict[str, float] = {
+        "tests_run": float(count[False][0] + count[True][0]),
+        "tests_passed": float(count[False][1] + count[True][1]),
+        "plain_run": float(count[False][0]), "plain_passed": float(count[False][1]),
+        "faults_run": float(count[True][0]), "faults_passed": float(count[True][1])}
+    _error_headline([by_label[label] for label, *_ in runs
+                     if not isinstance(by_label[label], TaskError)], headline)
     t25 = Table(
-        "Table 2.5: the seven tests, the report's robot and ours",
-        ["test", "setup (distance, yaw, height)", "should", "report", "ours: outcome",
-         "first estimate", "yaw near (deg)", "height near (m)", "crossed (truth)",
-         "sim / wall (s)", "as expected"], rows,
-        note=("Ours: perpendicular distances from base_footprint to the near face's line (the "
-              "report's from the camera, 0.25 m further ahead; for an oriented joist this is the "
-              "distance ahead times cos(yaw)); 'near': median over the estimates within 1 m; "
-              "'crossed': the simulator's ground truth (body centre and all six feet beyond "
-              "the far face). The mission's own results page with more detail: "
-              "[results.md](results.md)."))
-    headline: dict[str, float] = {"tests_run": float(ran), "tests_passed": float(passed)}
+        "Table 2.5: the seven tests, the report's robot and ours (each also with faults)",
+        COLUMNS, rows,
+        note=("Ours: distances from base_footprint to the near face's line (the report's from "
+              "the camera, 0.25 m further ahead; for an oriented joist the perpendicular "
+              "distance, the distance ahead times cos(yaw)). 'error': every estimate against "
+              "the simulator's truth at the same moment. 'ground truth': crossed = body centre "
+              "and all six feet past the far face; body touched = any contact of torso, camera "
+              "or coxa brackets with the joist. 'shin contacts': contact episodes of a femur or "
+              f"tibia with the joist. 'faults': {FAULTS_WORDS}; the report ran no such runs."))
     tables = [t25]
-    figs = []
-    series_sets = {}
-    for label, name in (("test-7", "0.35 s delay"), ("test-7-slow", f"{REPORT_LATENCY_S} s delay")):
+    figs: list[Figure] = []
+    series_sets = {}  # headline key -> (what the panel is called, the series)
+    for label, key, name in SERIES_RUNS:
         r = by_label.get(label)
         if r is not None and not isinstance(r, TaskError):
-            series_sets[name] = series(r)
+            series_sets[key] = (name, series(r))
     if series_sets:
         tables.append(_table26(series_sets, headline))
         figs.append(_plot(ctx, series_sets))
-    return Section(
-        name=NAME, title=TITLE,
-        method=("The report's mission (trees/cross_joist.yaml) in the PyBullet simulation: "
-                "physics-driven gait and climb, simulated L515 at 5 Hz with noise and "
-                "reflections, 0.35 s perception delay, odometry with 2 % scale error and "
-                "1 deg/m heading drift (the worlds' settings). Test 7 uses the 3 m crop."
-                + (" Quick set: tests 1 and 7 only." if ctx.quick else "")),
-        tables=tables, figures=figs, reading=_reading(headline, ran, passed, rows),
-        headline=headline, verdict=_verdict(headline, ran, passed))
+    figs += _test_figures(ctx, runs, by_label)
+    return Section(name=NAME, title=TITLE, method=_method(ctx), tables=tables, figures=figs,
+                   reading=_reading(headline, rows), headline=headline,
+                   verdict=_verdict(headline))
 
 
-def _table26(sets: dict[str, list[tuple[float, float, float]]],
+def _method(ctx: Context) -> str:
+    quick = (f" Quick set: tests {', '.join(map(str, QUICK_TESTS))}, test "
+             f"{', '.join(map(str, QUICK_FAULT_TESTS))} also with faults."
+             if ctx.quick else "")
+    return "\n".join([
+        "The report's mission (`trees/cross_joist.yaml`) in the PyBullet simulation, one run per "
+        "test and one more with faults; what happened is judged by the simulator's ground truth, "
+        "not by the robot's belief." + quick,
+        "",
+        "- World files `joistbt/worlds/paper-test-N.yaml` (the simulation's reading of Table "
+        "2.5: near face 1.0 / 1.5 / 2.7 m ahead along the heading), the L515 at 320x240 and "
+        "5 Hz with depth noise, dropouts and floor reflections, 0.35 s perception delay, "
+        "odometry at 5 Hz with 2 % scale error and 1 deg/m heading drift.",
+        f"- Faults (rows marked so): {FAULTS_WORDS}. The worlds' odometry already has a 2 % "
+        "scale error, so what the faults add is the dropped frames and the delay. The tree "
+        "must still do what the report's robot did, or stop safely.",
+        "- Perception runs on every frame (`JoistDetector`, the report's 1.0 x 1.2 x 0.4 m "
+        "crop; Test 7 with its 3.0 m crop); the estimate handed to the tree is moved by the "
+        "odometry travelled since the frame was captured. A joist that has come too close "
+        "for the camera to see (its near edge inside the blind zone under the camera) stays "
+        "the closest joist until the climb is over.",
+        "- Yawed joists (Tests 4-6): `AlignYaw` turns by the estimated yaw and turns again by "
+        "what is left once odometry has caught up (the feet slip); the paper worlds put the "
+        "joist's middle on the heading line, so once square to it the robot stands off its "
+        "end and `ApproachJoist` first steps sideways in front of the part it has seen.",
+        "- Figures, one per test, a row per run: left, the path seen from above (ground "
+        "truth solid, odometry dashed, joists as boxes, each estimate's near edge drawn where "
+        "the robot believed it); right, estimated and true distance to the near face over "
+        "time."])
+
+
+def _test_figures(ctx: Context, runs: list[tuple[str, PaperTest, bool, World]],
+                  by_label: dict[str, Any]) -> list[Figure]:
+    """One figure per paper test, a row per run that returned a result."""
+    from joistbt.experiments.report import save_figure
+    from joistbt.experiments.run_figure import plot_runs
+
+    figs = []
+    for test in TESTS:
+        rows = [(f"Test {test.number}" + (" with faults" if faults else ""), world,
+                 by_label[label]) for label, t, faults, world in runs
+                if t is test and not isinstance(by_label[label], TaskError)]
+        if rows:
+            fig = plot_runs(rows, CLIMB_LIMIT_M)
+            figs.append(save_figure(fig, ctx, test.world, f"Test {test.number} "
+                                    f"({test.setup}, should {test.should})"
+                                    + (": without, then with faults" if len(rows) > 1 else "")))
+    return figs
+
+
+def _table26(sets: dict[str, tuple[str, list[tuple[float, float, float]]]],
              headline: dict[str, float]) -> Table:
-    first = next(iter(sets.values()))
+    first = next(iter(sets.values()))[1]
     rows = []
     for est_r, true_r in REPORT_SERIES:
         if not first:
@@ -170,7 +243,7 @@ def _table26(sets: dict[str, list[tuple[float, float, float]]],
         rows.append([f"{est_r:.2f}", f"{true_r:.2f}", f"{est_r - true_r:+.2f}", f"{t:.2f}",
                      f"{comp:.2f}", f"{comp - t:+.3f}", f"{cap:.2f}", f"{cap - t:+.3f}"])
     note = []
-    for name, s in sets.items():
+    for key, (name, s) in sets.items():
         if not s:
             continue
         ec = np.array([c - t for t, c, _ in s])
@@ -178,7 +251,6 @@ def _table26(sets: dict[str, list[tuple[float, float, float]]],
         note.append(f"{name}: {len(s)} estimates, error with compensation mean {ec.mean():+.3f} "
                     f"m, max |{np.abs(ec).max():.3f}| m; without, mean {eu.mean():+.3f} m, max "
                     f"|{np.abs(eu).max():.3f}| m")
-        key = "slow" if "1.85" in name else "fast"
         headline[f"t7_{key}_max_abs_err_comp_m"] = float(np.abs(ec).max())
         headline[f"t7_{key}_mean_err_uncomp_m"] = float(eu.mean())
         headline[f"t7_{key}_mean_err_comp_m"] = float(ec.mean())
@@ -193,22 +265,32 @@ def _table26(sets: dict[str, list[tuple[float, float, float]]],
               "each of the report's six. Over the whole approach: " + "; ".join(note) + "."))
 
 
-def _verdict(h: dict[str, float], ran: int, passed: int) -> str:
-    text = (f"{passed} of {ran} of the report's tests did what they should in the physics "
-            "simulation (the report: 7 of 7 on the real robot)")
+def _verdict(h: dict[str, float]) -> str:
+    text = (f"{h['plain_passed']:.0f} of {h['plain_run']:.0f} of the report's tests did what "
+            "they should in the physics simulation (the report: 7 of 7 on the real robot)")
+    if h["faults_run"]:
+        text += (f", {h['faults_passed']:.0f} of {h['faults_run']:.0f} also with dropped frames "
+                 "and a 2 s delay (the report ran none)")
     if "t7_fast_max_abs_err_comp_m" in h:
         text += (f"; Test 7's distance error is within "
                  f"{h['t7_fast_max_abs_err_comp_m'] * 100:.0f} cm (report: -7..+16 cm)")
     return text + "."
 
 
-def _reading(h: dict[str, float], ran: int, passed: int, rows: list[list[str]]) -> list[str]:
-    text = [f"{passed} of {ran} tests did what the setup asks, judged by the simulator's ground "
-            "truth rather than by the robot's belief."]
+def _reading(h: dict[str, float], rows: list[list[str]]) -> list[str]:
+    text = [f"{h['tests_passed']:.0f} of {h['tests_run']:.0f} runs did what the setup asks, "
+            "judged by the simulator's ground truth rather than by the robot's belief."]
     failed = [r for r in rows if r[-1].startswith("no")]
     if failed:
         text.append("Not as expected: " + "; ".join(f"test {r[0]}: {r[-1][4:-1]}"
                                                     for r in failed) + ".")
+    text.append(
+        f"Over every run the estimates' mean absolute errors stay within "
+        f"{h['max_yaw_mae_deg']:.1f} deg of yaw and {h['max_height_mae_m'] * 100:.1f} cm of "
+        "height (the report: 3-8 deg, 1-2 cm); the simulated floor is flat and the camera pose "
+        f"exact, so this is the method's floor of error. Femurs and tibias "
+        f"touched the joists in {h['shin_contacts']:.0f} contact episodes over all runs (the "
+        "report does not count them).")
     if "t7_fast_max_abs_err_comp_m" in h:
         text.append(
             f"Test 7's distance error stays within {h['t7_fast_max_abs_err_comp_m'] * 100:.1f} "
@@ -230,7 +312,7 @@ def _reading(h: dict[str, float], ran: int, passed: int, rows: list[list[str]]) 
     return text
 
 
-def _plot(ctx: Context, sets: dict[str, list[tuple[float, float, float]]]):
+def _plot(ctx: Context, sets: dict[str, tuple[str, list[tuple[float, float, float]]]]) -> Figure:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -239,7 +321,7 @@ def _plot(ctx: Context, sets: dict[str, list[tuple[float, float, float]]]):
     from joistbt.experiments.report import save_figure
 
     fig, axes = plt.subplots(1, len(sets), figsize=(4.2 * len(sets), 3.4), squeeze=False)
-    for ax, (name, s) in zip(axes[0], sets.items(), strict=True):
+    for ax, (name, s) in zip(axes[0], sets.values(), strict=True):
         if s:
             t = np.array([x[0] for x in s])
             ax.plot(t, [x[1] - x[0] for x in s], ".", ms=4, label="compensated")

@@ -8,13 +8,15 @@ uses, so these numbers are what a person running the command would see.
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Any
 
 import joistbt
 
-_KEEP = ("status", "outcome", "reason", "fell", "joists", "sim_time_s", "wall_time_s",
-         "estimates", "final_pose", "faults", "outcomes")
+CLIMB_LIMIT_M = 0.14  # the mission's max_climb_height: lower joists are climbed, higher sidestepped
+_KEEP = ("world", "status", "outcome", "reason", "fell", "joists", "sim_time_s", "wall_time_s",
+         "estimates", "final_pose", "faults", "outcomes", "trajectory")
 
 
 def mission_path() -> Path:
@@ -40,7 +42,8 @@ def unavailable() -> str | None:
 def run_world(task: dict[str, Any]) -> dict[str, Any]:
     """Run the report's mission in one world: ``task`` has ``world`` (name or World),
     optional ``detector`` (DetectorConfig overrides), ``seed`` and ``time_limit_s``;
-    the trimmed result comes back with the task's ``label``."""
+    the trimmed result comes back with the task's ``label`` and ``cpu_time_s``, the CPU
+    seconds the run took (its wall time grows when the machine is shared; this does not)."""
     import cv2
 
     from joistbt.session import RunSettings, run_mission
@@ -51,8 +54,10 @@ def run_world(task: dict[str, Any]) -> dict[str, Any]:
                            detector=dict(task.get("detector", {})),
                            time_limit_s=float(task.get("time_limit_s", 400.0)),
                            record_frames=False, record_gif=False)
+    cpu0 = time.process_time()
     result = run_mission(settings).result
     out = {k: result.get(k) for k in _KEEP}
+    out["cpu_time_s"] = time.process_time() - cpu0  # this process's CPU: a world's cost unshared
     out["label"] = task.get("label", "")
     return out
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from joistbt.experiments import missions
 from joistbt.experiments.base import Context, Section, Table, fmt
+from joistbt.experiments.missions import CLIMB_LIMIT_M
 from joistbt.experiments.parallel import TaskError, run_tasks
 from joistbt.world import (
     CameraSettings,
@@ -36,9 +37,8 @@ NAME = "robustness"
 TITLE = "Experiment 6: robustness over random worlds (beyond the report)"
 DEFAULT = True
 
-DEFAULT_WORLDS = 32
+DEFAULT_WORLDS = 32  # the study's size; its cost per world is on the page ("What a world costs")
 QUICK_WORLDS = 2
-CLIMB_LIMIT_M = 0.14
 TIME_LIMIT_S = 150.0
 
 
@@ -191,18 +191,14 @@ def run(ctx: Context) -> Section:
     factor_rows = _factor_rows(draws, ok)
     t_fac = Table("Success by factor (share of the worlds in each bin that succeeded)",
                   ["factor", "bin", "worlds", "success"], factor_rows)
-    walls = [r["wall_time_s"] for r in results if isinstance(r, dict) and r.get("wall_time_s")]
-    sims = [r["sim_time_s"] for r in results if isinstance(r, dict) and r.get("sim_time_s")]
-    t_sum = Table("Summary", ["worlds", "succeeded", "climb worlds ok", "sidestep worlds ok",
-                              "median sim time (s)", "median wall time (s)"],
+    t_sum = Table("Summary", ["worlds", "succeeded", "climb worlds ok", "sidestep worlds ok"],
                   [[str(n), f"{sum(ok)} ({fmt(rate * 100, 0)} %)",
-                    f"{sum(climb)}/{len(climb)}", f"{sum(side)}/{len(side)}",
-                    fmt(float(np.median(sims)) if sims else math.nan, 0),
-                    fmt(float(np.median(walls)) if walls else math.nan, 0)]])
+                    f"{sum(climb)}/{len(climb)}", f"{sum(side)}/{len(side)}"]])
     headline = {"worlds": float(n), "success_rate": rate,
                 "climb_success": sum(climb) / len(climb) if climb else math.nan,
                 "sidestep_success": sum(side) / len(side) if side else math.nan,
                 "errors": float(sum(isinstance(r, TaskError) for r in results))}
+    t_cost = _cost_table(draws, results, ok, headline)
     return Section(
         name=NAME, title=TITLE,
         method=(f"{n} random worlds (seed {ctx.seed}): joist near face 0.9-1.6 m ahead, up to "
@@ -214,11 +210,50 @@ def run(ctx: Context) -> Section:
                 f"{TIME_LIMIT_S:.0f} s limit; success is the expected outcome confirmed by the "
                 "simulator's ground truth (crossed for a climb, not crossed for a sidestep, "
                 "never fallen)."),
-        tables=[t_sum, t_fail, t_fac], figures=[_plot(ctx, draws, ok)],
+        tables=[t_sum, t_fail, t_fac, t_cost], figures=[_plot(ctx, draws, ok)],
         reading=_reading(headline, counts), headline=headline,
         verdict=(f"{rate * 100:.0f} % of {n} random worlds succeeded; the report has no such "
                  "study" + (f"; the commonest failure: {counts.most_common(1)[0][0]}"
                             if counts else "") + "."))
+
+
+COST_GROUPS = ("climbed", "sidestepped", "failed")
+
+
+def _group(d: Draw, ok: bool) -> str:
+    """Which cost group a world is in: its expected outcome when it succeeded, else failed."""
+    return d.expected if ok else "failed"
+
+
+def _cost_table(draws: list[Draw], results: list[Any], ok: list[bool],
+                headline: dict[str, float]) -> Table:
+    """Simulated, CPU and wall seconds per world by how it ended: what the study's size
+    (``DEFAULT_WORLDS``) is chosen from. Headline ``cost_<group>_<sim|cpu|wall>_s`` (means)
+    and ``cost_cpu_s``, the mean CPU seconds of a world over all of them."""
+    measures = (("sim", "sim_time_s"), ("cpu", "cpu_time_s"), ("wall", "wall_time_s"))
+    rows = []
+    for group in COST_GROUPS:
+        runs = [r for d, r, o in zip(draws, results, ok, strict=True) if _group(d, o) == group]
+        row = [group, str(len(runs))]
+        for short, key in measures:  # a run that raised has no times
+            vals = [float(r[key]) for r in runs if isinstance(r, dict) and r.get(key) is not None]
+            mean = float(np.mean(vals)) if vals else math.nan
+            if runs:
+                headline[f"cost_{group}_{short}_s"] = mean
+            row += [fmt(mean, 1), fmt(max(vals) if vals else math.nan, 1)]
+        rows.append(row)
+    cpus = [float(r["cpu_time_s"]) for r in results
+            if isinstance(r, dict) and r.get("cpu_time_s") is not None]
+    headline["cost_cpu_s"] = float(np.mean(cpus)) if cpus else math.nan
+    cpu_min = len(results) * headline["cost_cpu_s"] / 60.0
+    return Table("What a world costs, by how it ended",
+                 ["ended", "worlds", "sim s, mean", "sim s, max", "CPU s, mean", "CPU s, max",
+                  "wall s, mean", "wall s, max"], rows,
+                 note=("Each world runs in one worker process; its CPU seconds are what it "
+                       "costs on a free core (wall seconds grow when the machine is shared). "
+                       f"At {fmt(headline['cost_cpu_s'], 1)} CPU s a world, these "
+                       f"{len(results)} worlds are {fmt(cpu_min, 1)} CPU-minutes, half that on "
+                       f"two free cores. The time limit is {TIME_LIMIT_S:.0f} s simulated."))
 
 
 def _bins(values: list[float], edges: list[float]) -> list[tuple[str, list[int]]]:

@@ -64,7 +64,7 @@ def test_unknown_experiment_suggests_the_closest(capsys, tmp_path):
     code = main(["experiments", "camera-veiw", "--out", str(tmp_path)])
     assert code == 2
     assert "did you mean 'camera-view'" in capsys.readouterr().err
-    assert not (tmp_path / "experiments.md").exists()
+    assert not (tmp_path / "results.md").exists()
 
 
 def test_bad_worker_count(capsys, tmp_path):
@@ -75,14 +75,15 @@ def test_bad_worker_count(capsys, tmp_path):
 def test_page_has_command_versions_tables_and_figures(tmp_path, capsys):
     code = main(["experiments", "camera-view", "--out", str(tmp_path), "--workers", "1"])
     assert code == 0
-    page = (tmp_path / "experiments.md").read_text()
+    page = (tmp_path / "results.md").read_text()
     assert "- command: `joistbt experiments camera-view --out" in page
     assert "numpy " in page and "opencv-contrib-python-headless " in page
     assert "| 75 | 0.40 | >4 | 0.38 | horizon | 0.38 |" in page
-    assert "](img/experiments/camera_view.png)" in page
-    png = tmp_path / "img" / "experiments" / "camera_view.png"
+    assert page.startswith("# Results: the report's chapter 2, regenerated in simulation\n")
+    assert "](img/results/camera_view.png)" in page
+    png = tmp_path / "img" / "results" / "camera_view.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size < 200_000
-    assert f"wrote {tmp_path / 'experiments.md'}" in capsys.readouterr().out
+    assert f"wrote {tmp_path / 'results.md'}" in capsys.readouterr().out
 
 
 class _FakeRay:

@@ -1,5 +1,6 @@
-"""The mission experiments' own logic, without running a mission: random worlds, judging
-results by ground truth, and putting each failure down to one cause."""
+"""The mission experiments' own logic, without running a mission: random worlds, the paper
+tests and their fault variant, judging and summing up results by ground truth, and putting
+each failure down to one cause."""
 
 from __future__ import annotations
 
@@ -9,10 +10,15 @@ import numpy as np
 import pytest
 
 from joistbt.experiments.integrated import judge, series
+from joistbt.experiments.missions import CLIMB_LIMIT_M, mission_path
+from joistbt.experiments.paper_tests import TESTS, detector_for, faulty_world
 from joistbt.experiments.parallel import TaskError
-from joistbt.experiments.robustness import CLIMB_LIMIT_M, Draw, cause, worlds
+from joistbt.experiments.robustness import Draw, _cost_table, cause, worlds
+from joistbt.experiments.run_summary import error_words, first_words, summarize, truth_words
+from joistbt.mission.loader import load_mission
 from joistbt.pose import Pose2D
 from joistbt.record import true_near_face
+from joistbt.world import load_world
 
 
 def _result(**kw):
@@ -81,3 +87,59 @@ def test_series_pairs_estimates_with_truth():
                             "truth": {"distance": 1.99}},
                            {"distance": 1.5, "distance_at_capture": 1.52}])
     assert series(r) == [(1.99, 2.0, 2.03)]
+
+
+def test_fault_variant_keeps_the_world_and_adds_the_faults():
+    plain = load_world("paper-test-3")
+    w = faulty_world("paper-test-3")
+    assert w.name == plain.name and w.joists == plain.joists  # ground truth and figures match
+    assert (w.camera.drop_rate, w.latency_s, w.odometry.scale_error) == (0.3, 2.0, 0.02)
+    assert w.odometry.yaw_drift_per_m == plain.odometry.yaw_drift_per_m
+    assert [t.world for t in TESTS] == [f"paper-test-{n}" for n in range(1, 8)]
+    assert detector_for("paper-test-7") == {"forward": 3.0}
+    assert detector_for("paper-test-1") == {} and detector_for("attic-1") == {}
+
+
+def test_run_summary_against_ground_truth():
+    r = _result(estimates=[
+        {"t": 0.6, "distance": 1.00, "yaw_deg": 1.0, "height": 0.102,
+         "truth": {"distance": 0.99, "yaw_deg": 0.0, "height": 0.10}},
+        {"t": 1.0, "distance": 0.80, "yaw_deg": -2.0, "height": 0.096,
+         "truth": {"distance": 0.83, "yaw_deg": 0.0, "height": 0.10}},
+        {"t": 1.4, "distance": 0.70, "yaw_deg": 9.0, "height": 0.5}],  # no truth: not counted
+        joists=[{"index": 0, "crossed": False, "touched_by_body": True, "shin_contacts": 2}],
+        final_pose={"x": 0.3, "y": 0.52, "yaw_deg": 0.0})
+    s = summarize(r)
+    assert s.estimates == 3 and s.shin_contacts == 2
+    assert s.distance_mae == pytest.approx(0.02)
+    assert s.yaw_mae_deg == pytest.approx(1.5)
+    assert s.height_mae == pytest.approx(0.003)
+    assert first_words(s) == "1.00 m, +1.0 deg, 0.102 m (t 0.6 s)"
+    assert error_words(s) == "2.0 cm / 1.5 deg / 0.3 cm"
+    assert truth_words(r) == "not crossed, body touched, y +0.52 m"
+    assert truth_words(_result(fell=True)) == "crossed, body clear, FELL"
+    empty = summarize(_result(estimates=[], joists=[]))
+    assert (first_words(empty), error_words(empty), truth_words(_result(joists=[]))) == \
+        ("none", "—", "—")
+
+
+def test_cost_per_world_by_how_it_ended():
+    draws = [_draw(0.10), _draw(0.10), _draw(0.18), _draw(0.10)]
+    results = [{"sim_time_s": 110.0, "cpu_time_s": 20.0, "wall_time_s": 22.0},
+               {"sim_time_s": 100.0, "cpu_time_s": 18.0, "wall_time_s": 30.0},
+               {"sim_time_s": 30.0, "cpu_time_s": 4.0, "wall_time_s": 5.0},
+               TaskError("RuntimeError", "boom")]
+    headline: dict[str, float] = {}
+    table = _cost_table(draws, results, [True, False, True, False], headline)
+    assert table.rows == [
+        ["climbed", "1", "110.0", "110.0", "20.0", "20.0", "22.0", "22.0"],
+        ["sidestepped", "1", "30.0", "30.0", "4.0", "4.0", "5.0", "5.0"],
+        ["failed", "2", "100.0", "100.0", "18.0", "18.0", "30.0", "30.0"]]  # raised: no times
+    assert headline["cost_cpu_s"] == pytest.approx(14.0)
+    assert headline["cost_failed_wall_s"] == 30.0
+    assert "these 4 worlds are 0.9 CPU-minutes" in table.note
+
+
+def test_climb_limit_is_the_missions_own():
+    mission = load_mission(mission_path(), {})
+    assert mission.parameters["max_climb_height"] == CLIMB_LIMIT_M
