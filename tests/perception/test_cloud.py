@@ -57,3 +57,28 @@ def test_shape_mismatch_is_a_value_error():
     intr = CameraIntrinsics.from_fov(8, 6)
     with pytest.raises(ValueError, match="does not match the intrinsics"):
         depth_to_points(DepthFrame(0.0, np.zeros((5, 8), np.float32), intr, np.eye(4)))
+
+
+def test_a_new_camera_pose_every_frame_moves_the_points():
+    # Rays (-1, 0, 1), (0, 0, 1), (1, 0, 1) scaled by depth: optical points known exactly.
+    intr = CameraIntrinsics(3, 1, 1.0, 1.0, 1.0, 0.0)
+    depth = np.array([[1.0, 2.0, 0.5]], np.float32)
+    shifted = np.eye(4)
+    shifted[:3, 3] = (1.0, 2.0, 3.0)
+    turned = np.array([[0.0, -1.0, 0.0, 0.0],  # a quarter turn about z, 0.5 m up
+                       [1.0, 0.0, 0.0, 0.0],
+                       [0.0, 0.0, 1.0, 0.5],
+                       [0.0, 0.0, 0.0, 1.0]])
+    expect_shifted = np.array([[0.0, 2.0, 4.0], [1.0, 2.0, 5.0], [1.5, 2.0, 3.5]], np.float32)
+    expect_turned = np.array([[0.0, -1.0, 1.5], [0.0, 0.0, 2.5], [0.0, 0.5, 1.0]], np.float32)
+    for pose, expected in ((shifted, expect_shifted), (turned, expect_turned),
+                           (shifted, expect_shifted)):
+        pts = depth_to_points(DepthFrame(0.0, depth, intr, pose))
+        assert pts.dtype == np.float32
+        np.testing.assert_array_equal(pts, expected)
+
+
+def test_no_valid_depth_gives_no_points():
+    intr = CameraIntrinsics.from_fov(8, 6)
+    pts = depth_to_points(DepthFrame(0.0, np.zeros((6, 8), np.float32), intr, np.eye(4)))
+    assert pts.shape == (0, 3) and pts.dtype == np.float32
