@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -189,36 +190,53 @@ class ElevationMap:
                 c[:, gone] = 0.0
         self._origin = new
 
-    def _slots(self, xw: np.ndarray, yw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Flat ring-buffer slot of world points and whether each lies inside the window."""
+    def _window(self, pose: Pose2D) -> np.ndarray:
+        """3x4 affine map from ``base_footprint`` at world ``pose`` to (row, col, z) of the
+        window: fractional window indices (global cell minus the window's origin) and z."""
         assert self._origin is not None
-        with np.errstate(invalid="ignore"):
-            gi = np.floor(xw / self.resolution)
-            gj = np.floor(yw / self.resolution)
-            di = gi - self._origin[0]
-            dj = gj - self._origin[1]
-            inside = (di >= 0) & (di < self.n) & (dj >= 0) & (dj < self.n)
-        gi = np.where(inside, gi, 0).astype(np.int64) % self.n
-        gj = np.where(inside, gj, 0).astype(np.int64) % self.n
-        return gi * self.n + gj, inside
+        c, s = math.cos(pose.yaw) / self.resolution, math.sin(pose.yaw) / self.resolution
+        return np.array([[c, -s, 0.0, pose.x / self.resolution - self._origin[0]],
+                         [s, c, 0.0, pose.y / self.resolution - self._origin[1]],
+                         [0.0, 0.0, 1.0, 0.0]])
+
+    def _slots(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Flat ring-buffer slot of window points (N, 3) and whether each lies inside."""
+        assert self._origin is not None
+        n = self.n
+        with np.errstate(invalid="ignore"):  # NaN compares False: outside
+            di = np.floor(q[:, 0])
+            dj = np.floor(q[:, 1])
+            inside = (di >= 0) & (di < n) & (dj >= 0) & (dj < n)
+        # window index -> ring slot: (index + origin) mod n, as a lookup of n entries
+        ring_i = (np.arange(n) + self._origin[0]) % n * n
+        ring_j = (np.arange(n) + self._origin[1]) % n
+        return (ring_i.take(np.where(inside, di, 0).astype(np.intp))
+                + ring_j.take(np.where(inside, dj, 0).astype(np.intp))), inside
 
     def integrate(self, points: np.ndarray, pose: Pose2D) -> None:
-        """Add one cloud (N, 3, ``base_footprint`` at capture) taken at world ``pose``."""
+        """Add one cloud (N, 3, ``base_footprint`` at capture) taken at world ``pose``.
+
+        One ``cv2.transform`` (in double) takes the points into window cells, and the
+        sums and counts grow only at the cells hit (``np.add.at``), never over the
+        whole map, so a frame costs its points, not the map's size.
+        """
+        # float64: a float32 window index (up to n = 400) would move points 0.3 um from
+        # a cell edge into the next cell
         pts = np.asarray(points, dtype=np.float64)
         if pts.ndim != 2 or pts.shape[1] != 3:
             raise ValueError(f"points must be an (N, 3) array, found shape {pts.shape}")
         self._recentre(pose)
-        z = pts[:, 2]
+        q = cv2.transform(np.ascontiguousarray(pts).reshape(-1, 1, 3),
+                          self._window(pose)).reshape(-1, 3)
+        slot, inside = self._slots(q)
+        z = q[:, 2]
         with np.errstate(invalid="ignore"):
-            ok = (z >= -self.floor_tolerance) & (z <= self.max_height)
-        xy = pose.apply(pts[ok, :2])
-        slot, inside = self._slots(xy[:, 0], xy[:, 1])
-        slot, z = slot[inside], z[ok][inside]
-        size = self.n * self.n
-        self._sum += np.bincount(slot, weights=z, minlength=size)
-        self._count += np.bincount(slot, minlength=size)
-        over = self._count > self.max_weight
-        if over.any():
+            inside &= (z >= -self.floor_tolerance) & (z <= self.max_height)
+        slot, z = slot[inside], z[inside]
+        np.add.at(self._sum, slot, z.astype(np.float64))
+        np.add.at(self._count, slot, 1.0)
+        over = slot[self._count.take(slot) > self.max_weight]  # repeats are harmless
+        if len(over):
             self._sum[over] *= self.max_weight / self._count[over]
             self._count[over] = self.max_weight
 
@@ -227,11 +245,19 @@ class ElevationMap:
         rows, cols = spec.rows, spec.cols
         if self._origin is None:
             return ElevationGrid(spec, np.full((rows, cols), np.nan, dtype=np.float32))
-        r, c = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
-        x, y = spec.cell_to_xy(r.ravel(), c.ravel())
-        xy = pose.apply(np.column_stack([x, y]))
-        slot, inside = self._slots(xy[:, 0], xy[:, 1])
-        cnt = np.where(inside, self._count[slot], 0.0)
+        q = cv2.transform(_cell_centres(spec), self._window(pose)).reshape(-1, 3)
+        slot, inside = self._slots(q)
+        cnt = np.where(inside, self._count.take(slot), 0.0)
         with np.errstate(invalid="ignore", divide="ignore"):
-            h = np.where(cnt > 0, self._sum[slot] / cnt, np.nan)
+            h = np.where(cnt > 0, self._sum.take(slot) / cnt, np.nan)
         return ElevationGrid(spec, h.astype(np.float32).reshape(rows, cols))
+
+
+@lru_cache(maxsize=8)
+def _cell_centres(spec: GridSpec) -> np.ndarray:
+    """(rows * cols, 1, 3) ``base_footprint`` centres (x, y, 0) of the cells, row-major."""
+    r, c = np.meshgrid(np.arange(spec.rows), np.arange(spec.cols), indexing="ij")
+    x, y = spec.cell_to_xy(r.ravel(), c.ravel())
+    out = np.column_stack([x, y, np.zeros_like(x)]).reshape(-1, 1, 3)
+    out.flags.writeable = False
+    return out

@@ -142,3 +142,18 @@ def test_map_crop_turns_with_the_robot():
     assert abs(h[round(float(r)), round(float(c))] - 0.1) < 1e-6
     h0 = m.crop(Pose2D(0.0, 0.0, 0.0), SPEC).heights  # facing +X it is beside, not ahead
     assert np.isnan(h0).all()
+
+
+def test_map_drops_bad_rows_and_caps_the_weight():
+    m = ElevationMap(size=2.0, resolution=0.25, floor_tolerance=0.25, max_height=0.75,
+                     max_weight=4.0)
+    spec = COARSE  # crop cell (1, 1) has its centre at (0.625, 0.125): global cell (2, 0)
+    junk = [[np.nan, 0.1, 0.1], [0.6, np.inf, 0.1], [0.6, 0.1, np.nan], [0.6, 0.1, 0.8],
+            [0.6, 0.1, -0.26], [5.0, 0.1, 0.1]]  # NaN, inf, above, below, outside the map
+    m.integrate(np.array([[0.6, 0.1, 0.5]] * 6 + junk), Pose2D(0.0, 0.0, 0.0))
+    expected = np.full((4, 4), np.nan, np.float32)
+    expected[1, 1] = 0.5  # 6 points capped to a weight of 4: the mean is kept
+    np.testing.assert_array_equal(m.crop(Pose2D(0.0, 0.0, 0.0), spec).heights, expected)
+    m.integrate(np.array([[0.6, 0.1, 0.0]] * 4, np.float32), Pose2D(0.0, 0.0, 0.0))
+    expected[1, 1] = 0.25  # weight 4 at 0.5 and 4 new points at 0: capped to 4 at 0.25
+    np.testing.assert_array_equal(m.crop(Pose2D(0.0, 0.0, 0.0), spec).heights, expected)
