@@ -1,7 +1,9 @@
 """``joistbt bench perception``: per-stage speed of the joist detector, and its accuracy sweep.
 
 Speed: median times on one 640x480 ray-cast frame on one core
-(``cv2.setNumThreads(1)``), beside a plain copy of the same cloud. Accuracy
+(``cv2.setNumThreads(1)``), beside a plain copy of the same cloud, and the
+per-frame costs outside ``detect`` at the simulator's 320x240 with a camera pose
+that changes every frame, as on a walk. Accuracy
 (``--accuracy``): seeded random crossing joists (centre 0.8-1.3 m ahead,
 within 0.15 m of the heading line, yaw -60..60 deg, 0.08-0.20 m high,
 0.04-0.06 m wide, 0.83 m long), both NaN fills on the same scenes.
@@ -58,15 +60,48 @@ def _timed(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
     return med, _MINIMA.pop(id(fn))
 
 
+def _walking(frame, n: int = 64) -> tuple[list, list]:
+    """``n`` copies of ``frame`` whose camera pose rolls and bobs a little each (as the body
+    does on a walk), and ``n`` world poses 2 cm and 0.5 deg apart, for the per-frame costs."""
+    from joistbt.perception.camera import DepthFrame
+    from joistbt.pose import Pose2D
+
+    frames, poses = [], []
+    for k in range(n):
+        a = math.radians(0.1 * (k - n / 2))
+        roll = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, math.cos(a), -math.sin(a), 0.0],
+                         [0.0, math.sin(a), math.cos(a), 0.001 * (k % 8)], [0.0, 0.0, 0.0, 1.0]])
+        frames.append(DepthFrame(frame.stamp, frame.depth, frame.intrinsics,
+                                 roll @ frame.camera_pose))
+        poses.append(Pose2D(0.02 * k, 0.0, math.radians(0.5 * k)))
+    return frames, poses
+
+
+def _cycling(fn: Callable[..., object], *args: list) -> Callable[[], object]:
+    """``fn`` on the next of the ``args`` lists' items each call."""
+    k = [0]
+
+    def call() -> object:
+        k[0] = (k[0] + 1) % len(args[0])
+        return fn(*(a[k[0]] for a in args))
+    return call
+
+
 def speed(repeat: int, forward: float) -> None:
-    from joistbt.perception import DetectorConfig, JoistDetector, depth_to_points
+    from joistbt.perception import DetectorConfig, ElevationMap, JoistDetector, depth_to_points
+    from joistbt.perception.camera import CameraIntrinsics
     from joistbt.perception.elevation import grid_from_points
     from joistbt.perception.fill import fill_nan
     from joistbt.perception.lines import height_image, merge_duplicates
     from joistbt.perception.scenes import Box, Scene, render_depth
 
     cv2.setNumThreads(1)
-    frame = render_depth(Scene([Box(1.0, 0.05, math.radians(20.0), 0.10, 0.04)]), seed=0)
+    scene = Scene([Box(1.0, 0.05, math.radians(20.0), 0.10, 0.04)])
+    frame = render_depth(scene, seed=0)
+    sim_frames, world_poses = _walking(render_depth(
+        scene, intrinsics=CameraIntrinsics.from_fov(320, 240), seed=0))
+    sim_clouds = [depth_to_points(f) for f in sim_frames]
+    fused = ElevationMap()
     points = depth_to_points(frame)
     det = JoistDetector(DetectorConfig(forward=forward))
     cfg, spec = det.config, det.spec
@@ -90,6 +125,8 @@ def speed(repeat: int, forward: float) -> None:
              raw, cfg.merge_angle_deg, cfg.merge_offset_cells), seen)), 0.0)),
         ("end to end: JoistDetector.detect", lambda: det.detect(points)),
         ("(depth image -> points, not in detect)", lambda: depth_to_points(frame)),
+        ("(same, 320x240, new camera pose each)", _cycling(depth_to_points, sim_frames)),
+        ("(ElevationMap.integrate, 320x240)", _cycling(fused.integrate, sim_clouds, world_poses)),
     ]
     times = {name: _timed(fn, repeat) for name, fn in stages}
     copy_ms = times["plain copy of the cloud"]

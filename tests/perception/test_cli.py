@@ -47,5 +47,6 @@ def test_perceive_bad_input_exits_2_with_a_message(tmp_path, capsys):
 def test_bench_prints_stage_times(capsys):
     assert main(["bench", "perception", "--repeat", "2"]) == 0
     out = capsys.readouterr().out
-    for stage in ("plain copy of the cloud", "1 grid", "2 fill", "3 lines", "end to end"):
+    for stage in ("plain copy of the cloud", "1 grid", "2 fill", "3 lines", "end to end",
+                  "(same, 320x240, new camera pose each)", "(ElevationMap.integrate, 320x240)"):
         assert stage in out
