@@ -99,12 +99,14 @@ class ClimbParams:
     body_clearance: float = 0.015  # body box to the joist box
     stability_margin: float = 0.02  # CoM inside the standing feet's polygon
     behind_margin: float = 0.035  # a foot waiting before the joist: centre this far from it
-    land_margin: float = 0.05  # a foot landing past the joist: centre this far from it
+    land_margin: float = 0.07  # a foot landing past the joist: centre this far from it
     # (5 cm: a back foot landing 3.5 cm past a joist estimated 1.2 cm short of its true
-    # place stood on the far edge in the simulator and the front legs dragged after it)
+    # place stood on the far edge in the simulator and the front legs dragged after it;
+    # 7 cm since: the servos lag a crossing swing, so its descent cuts the far corner by
+    # 2-4 cm, and at 5 cm a right back foot came down on paper-test-5's joist top)
     # (land_margin, middle_land_margin) pairs tried when those find no way over: nearer
     # footholds past a wide or high joist
-    retry_land_margins: tuple[tuple[float, float], ...] = ((0.035, 0.05),)
+    retry_land_margins: tuple[tuple[float, float], ...] = ((0.05, 0.07), (0.035, 0.05))
     front_land_margin: float = 0.05  # ... front feet land further: the later stages' slack
     middle_land_margin: float = 0.07  # ... and the middle feet (slack for the back stage)
     apex: float = 0.02  # a crossing swing rises this much above top + clearance
@@ -120,8 +122,8 @@ class ClimbParams:
     clear_advance: float = 0.08  # ... once every foot is past the joist (stage 3's walk-off)
     step_threshold: float = 0.025  # a foot this close to its ideal foothold does not step
     cross_time: float = 1.2  # s of a swing over the joist
-    step_time: float = 0.6  # s of a step on the floor
-    body_speed: float = 0.04  # m/s mean of body moves during the climb
+    step_time: float = 0.45  # s of a step on the floor
+    body_speed: float = 0.05  # m/s mean of body moves during the climb
     lean_extra: float = 0.008  # lean this much further than the margin strictly needs
     max_cycles: int = 14  # crawl cycles per stage before giving up
     max_start_distance: float = 0.45  # climb_front refuses a joist farther than this
@@ -245,7 +247,7 @@ class _Crawl:
         for a back leg), as the report's robot leans while a pair of legs is in the air."""
         goal = np.array([target[0], target[1], 0.0])
         if not cross:
-            return self._swing(leg, [self._floor_path(leg, goal)], self.p.step_time)
+            return self._swing(leg, [self._floor_path(leg, goal)], self.p.step_time, stops=False)
         first = None
         sign = -1.0 if leg in FRONT else 1.0 if leg in BACK else 0.0
         for height, pitch in self._postures(sign):
@@ -257,7 +259,8 @@ class _Crawl:
                     first = first or f"posture {height:.3f} m, pitch {pitch:+.2f} rad: {reason}"
                     continue
             reason = self._swing(leg, [self._cross_path(leg, goal, out)
-                                       for out in self.p.cross_out], self.p.cross_time)
+                                       for out in self.p.cross_out], self.p.cross_time,
+                                 stops=True)
             if reason is None:
                 return None
             self.plan.rollback(mark)
@@ -274,14 +277,16 @@ class _Crawl:
                 (self.height, top))]
         return out
 
-    def _swing(self, leg: int, paths: list[list[np.ndarray]], duration: float) -> str | None:
+    def _swing(self, leg: int, paths: list[list[np.ndarray]], duration: float,
+               stops: bool) -> str | None:
         mark = self.plan.checkpoint()
         reason = self.lean_for(leg)
         if reason is not None:
             return reason
         first = None
         for path in paths:
-            reason = self.attempt(lambda path=path: self.plan.move(duration, swings={leg: path}))
+            reason = self.attempt(lambda path=path: self.plan.move(
+                duration, swings={leg: path}, swing_stops=stops))
             if reason is None:
                 return None
             first = first or reason
@@ -295,14 +300,16 @@ class _Crawl:
         return [np.array([a[0], a[1], top]), np.array([b[0], b[1], top]), goal]
 
     def _cross_path(self, leg: int, goal: np.ndarray, out: float) -> list[np.ndarray]:
-        """Rise while moving up to the near face, across above the top, descend onto the
-        foothold; ``out`` m sideways (away from the body) while above the joist. Every point
-        stays ``cross_clearance`` outside the joist box by construction."""
+        """Rise while moving up to the near face, across above the top to straight above the
+        foothold, and down onto it; ``out`` m sideways (away from the body) while above the
+        joist. Every point stays ``cross_clearance`` outside the joist box by construction.
+        The descent is vertical so that a joist that lies a few cm farther than believed
+        (dead reckoning since it was last seen) cannot take the foot on its top."""
         foot = self.plan.feet[leg]
         top = self.joist.height + self.p.cross_clearance + self.p.apex
         gap = self.p.cross_clearance + self.robot.collision.foot_radius + 0.005
         x_up = max(foot[0], self.near - gap)
-        x_down = min(goal[0], self.far + gap)
+        x_down = max(goal[0], x_up)
         side = 1.0 if self.robot.legs[leg].y > 0 else -1.0
 
         def at(x: float) -> np.ndarray:

@@ -57,6 +57,22 @@ def polyline(points: np.ndarray, s: np.ndarray) -> np.ndarray:
     return np.stack([np.interp(s, cum, points[:, k]) for k in range(3)], axis=1)
 
 
+def polyline_stops(points: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """Points at time fractions ``tau`` along ``points`` (K, 3), coming to rest at every
+    waypoint: each segment is a min-jerk move, given time in proportion to its length (so
+    the mean speed is that of ``polyline`` over the whole path)."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    total = float(seg.sum())
+    if total < 1e-12:
+        return np.repeat(points[:1], len(tau), axis=0)
+    cum = np.concatenate([[0.0], np.cumsum(seg)]) / total
+    t = np.clip(tau, 0.0, 1.0)
+    k = np.clip(np.searchsorted(cum, t, side="right") - 1, 0, len(seg) - 1)
+    width = np.maximum(cum[k + 1] - cum[k], 1e-12)
+    s = cum[k] + (cum[k + 1] - cum[k]) * min_jerk((t - cum[k]) / width)
+    return np.stack([np.interp(s, cum, points[:, i]) for i in range(3)], axis=1)
+
+
 _PROFILES = {
     "smooth": min_jerk,  # rest to rest
     "linear": lambda s: s,  # constant speed
@@ -86,11 +102,13 @@ class Planner:
 
     def move(self, duration: float, body: Sequence[float] | np.ndarray | None = None,
              swings: Mapping[int, Sequence[Sequence[float]]] | None = None,
-             body_profile: str = "smooth") -> None:
+             body_profile: str = "smooth", swing_stops: bool = False) -> None:
         """One phase of ``duration`` s: the body goes to ``body`` (6,) (None = stays), each leg
         in ``swings`` lifts and follows the polyline from its foot through the given points,
         landing on the last; the other feet stay where they are. ``body_profile`` is one of
-        smooth, linear, accel, decel (see _PROFILES)."""
+        smooth, linear, accel, decel (see _PROFILES). With ``swing_stops`` a swing comes to
+        rest at each of its points (``polyline_stops``): servos lagging a moving setpoint
+        cut a path's corners, which over a joist means landing on it."""
         if body_profile not in _PROFILES:
             raise ValueError(f"body_profile: expected one of {', '.join(_PROFILES)}")
         n = max(1, math.ceil(duration / SAMPLE_DT - 1e-9))
@@ -103,7 +121,7 @@ class Planner:
         st = np.full((n, 6), -1)
         for leg, pts in (swings or {}).items():
             path = np.vstack([self.feet[leg][None], np.asarray(pts, dtype=float)])
-            f[:, leg] = polyline(path, min_jerk(tau))
+            f[:, leg] = polyline_stops(path, tau) if swing_stops else polyline(path, min_jerk(tau))
             c[:-1, leg] = False
             st[:-1, leg] = self._n - 1
         self._append(tau * duration, b, f, c, st, None)

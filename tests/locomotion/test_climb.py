@@ -97,8 +97,10 @@ def test_every_stage_clears_the_joist_and_stays_stable(robot, height, width):
         start = m.end
     # ends standing on the nominal stance, wholly past the joist, body back at stand height
     assert np.allclose(stages[-1].end, stand_pose(robot), atol=1e-9)
-    # the far face is behind the back feet, which stand land_margin past it
-    assert distance + width <= -(0.212 + P.land_margin) + 1e-3
+    # the far face is behind the back feet, which stand land_margin past it (or the nearest
+    # retry margin, which a wide joist needs)
+    nearest = min(P.land_margin, *(land for land, _ in P.retry_land_margins))
+    assert distance + width <= -(0.212 + nearest) + 1e-3
 
 
 def test_front_stage_accepts_its_whole_distance_range(robot):
