@@ -75,7 +75,7 @@ class CameraSettings:
     pitch: float = math.radians(75.0)
     width: int = 320
     height: int = 240
-    rate_hz: float = 5.0
+    rate_hz: float = 3.0
     hfov_deg: float = L515_HFOV_DEG
     vfov_deg: float = L515_VFOV_DEG
     enabled: bool = True

@@ -41,7 +41,7 @@ from joistbt_pybullet.truth import RobotLinks, TruthTracker, true_footprint
 from joistbt_pybullet.urdf import robot_urdf
 from joistbt_pybullet.world_builder import BuiltWorld, build_world
 
-PHYSICS_HZ = 240
+PHYSICS_HZ = 200
 SOLVER_ITERATIONS = 50
 TRUTH_EVERY = 4  # physics steps between ground-truth contact samples (60 Hz)
 SHIN_FRICTION = 0.5  # tibia and femur plates are smooth aluminium and plastic

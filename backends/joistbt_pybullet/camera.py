@@ -66,9 +66,10 @@ class SimulatedL515:
         self.mount = mount_in_body(settings)
         self._projection = projection_matrix(k).flatten(order="F").tolist()
         u, v = np.meshgrid(np.arange(k.width), np.arange(k.height))
-        self.rays = np.stack([(u - k.cx) / k.fx, (v - k.cy) / k.fy, np.ones_like(u, float)], -1)
-        self.ray_cos = 1.0 / np.linalg.norm(self.rays, axis=-1)  # axial depth / range
-        self.unit_rays = (self.rays * self.ray_cos[..., None]).reshape(-1, 3)
+        rays = np.stack([(u - k.cx) / k.fx, (v - k.cy) / k.fy, np.ones_like(u, float)], -1)
+        self.rays = rays.astype(np.float32)
+        self.ray_cos = (1.0 / np.linalg.norm(rays, axis=-1)).astype(np.float32)  # axial / range
+        self.unit_rays = (rays * self.ray_cos[..., None]).reshape(-1, 3)
 
     def render(self, world_from_optical: np.ndarray) -> np.ndarray:
         """Clean axial depth (m, inf where nothing within FAR) seen from ``world_from_optical``."""
@@ -82,18 +83,20 @@ class SimulatedL515:
                 flags=p.ER_NO_SEGMENTATION_MASK, shadow=0)
         finally:
             c.changeVisualShape(self.floor, -1, rgbaColor=[0.8, 0.75, 0.65, 1.0])  # type: ignore[attr-defined]
-        zbuf = np.asarray(img[3], dtype=np.float64).reshape(k.height, k.width)
-        depth = FAR * NEAR / (FAR - (FAR - NEAR) * zbuf)
-        depth[zbuf >= 1.0 - 1e-7] = np.inf
+        # float32 throughout: the depth buffer itself is float32
+        zbuf = np.asarray(img[3], dtype=np.float32).reshape(k.height, k.width)
+        depth = np.float32(FAR * NEAR) / (np.float32(FAR) - np.float32(FAR - NEAR) * zbuf)
+        depth[zbuf >= np.float32(1.0 - 1e-7)] = np.inf
         self._floor = self.floor_depth(world_from_optical)
         return np.minimum(depth, self._floor)
 
     def floor_depth(self, world_from_optical: np.ndarray) -> np.ndarray:
         """Axial depth of the plane z = 0 for every pixel (inf where the ray misses it)."""
         rot, origin = world_from_optical[:3, :3], world_from_optical[:3, 3]
-        dz = self.rays @ rot[2]
+        dz = self.rays @ rot[2].astype(np.float32)
         with np.errstate(divide="ignore", invalid="ignore"):
-            s = np.where(dz < -1e-9, -origin[2] / dz, np.inf)
+            s = np.float32(-origin[2]) / dz
+        s[dz >= -1e-9] = np.inf
         return s
 
     def capture(self, stamp: float, world_from_body: np.ndarray,

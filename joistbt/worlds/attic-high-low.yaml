@@ -10,7 +10,7 @@ joists:
 clutter:
   - {shape: box, x: 1.6, y: -1.0, yaw_deg: 30, size: [0.2, 0.1, 0.05]}
 goal: {x: 3.4}
-camera: {forward: 0.25, above_body: 0.20, pitch_deg: 75, resolution: [320, 240], rate_hz: 5}
+camera: {forward: 0.25, above_body: 0.20, pitch_deg: 75, resolution: [320, 240], rate_hz: 3}
 noise: {depth_std_at_1m: 0.0025, dropout: 0.005, reflections: 0.2, bias: 0.0}
 latency_s: 0.35
 odometry: {rate_hz: 5, scale_error: 0.02, yaw_drift_deg_per_m: 1.0}

@@ -10,7 +10,7 @@ joists:
 clutter:
   - {shape: cylinder, x: 3.3, y: -0.95, radius: 0.05, height: 0.08}
 goal: {x: 4.9}
-camera: {forward: 0.25, above_body: 0.20, pitch_deg: 75, resolution: [320, 240], rate_hz: 5}
+camera: {forward: 0.25, above_body: 0.20, pitch_deg: 75, resolution: [320, 240], rate_hz: 3}
 noise: {depth_std_at_1m: 0.0025, dropout: 0.005, reflections: 0.2, bias: 0.0}
 latency_s: 0.35
 odometry: {rate_hz: 5, scale_error: 0.02, yaw_drift_deg_per_m: 1.0}

@@ -8,7 +8,7 @@ joists:
   - {x: 1.0773, y: 0.0, yaw_deg: 75, height: 0.10, width: 0.04, length: 0.83}
 goal: {x: 1.78}
 # The L515 as mounted in the report: 0.25 m ahead of and 0.20 m above base_link, pitch 75 deg.
-camera: {forward: 0.25, above_body: 0.20, pitch_deg: 75, resolution: [320, 240], rate_hz: 5}
+camera: {forward: 0.25, above_body: 0.20, pitch_deg: 75, resolution: [320, 240], rate_hz: 3}
 # L515 precision (about 2.5 mm at 1 m), a few dropouts, some floor reflections in front of
 # the joist (the report's Figure 2.7).
 noise: {depth_std_at_1m: 0.0025, dropout: 0.005, reflections: 0.2, bias: 0.0}

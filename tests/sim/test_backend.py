@@ -80,19 +80,23 @@ def test_commands_are_checked(quiet):
 def test_overload_stops_the_robot_and_names_the_servo(quiet):
     # a strict rule: a standing femur carries ~0.08-0.15 N m (six compliant legs share the
     # load), so 0.04 of stall (0.072 N m) for 0.2 s trips it
-    with PyBulletBackend(quiet(), camera=False, overload=OverloadRule(0.04, 0.2)) as b:
-        b.advance(1.0)
-        faults = b.faults()
-        assert faults and all(f.kind == "overload" for f in faults)
-        f = faults[0]
-        assert f.servo_id == b.robot.servos[f.joint].id
-        assert str(f).startswith(f"servo {f.servo_id} ({f.joint}): overload")
-        held = b.joint_state().positions.copy()
-        q = b.stand.copy()
-        q[0] += 0.3
-        b.command(JointTargets(q))  # ignored: a fault stopped the robot
-        b.advance(0.3)
-        assert abs(b.joint_state().positions[0] - held[0]) < 0.02
+    ends = []
+    for commanded in (False, True):
+        with PyBulletBackend(quiet(), camera=False, overload=OverloadRule(0.04, 0.2)) as b:
+            b.advance(1.0)
+            faults = b.faults()
+            assert faults and all(f.kind == "overload" for f in faults)
+            f = faults[0]
+            assert f.servo_id == b.robot.servos[f.joint].id
+            assert str(f).startswith(f"servo {f.servo_id} ({f.joint}): overload")
+            if commanded:
+                q = b.stand.copy()
+                q[0] += 0.3
+                b.command(JointTargets(q))  # ignored: a fault stopped the robot
+            b.advance(0.3)
+            ends.append(b.joint_state().positions.copy())
+    # the same run with and without the command: the command changed nothing
+    assert np.array_equal(ends[0], ends[1])
 
 
 def test_body_on_a_joist_is_touched_and_fell(quiet):

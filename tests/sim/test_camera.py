@@ -49,7 +49,8 @@ def test_flat_floor_matches_the_pinhole_model(resolution, quiet):
 
 
 def test_camera_pose_is_the_mount_on_the_true_body(quiet):
-    with PyBulletBackend(quiet(), settle_s=0.3) as b:
+    # settled past the second frame (3 Hz): the first is taken as the robot is set down
+    with PyBulletBackend(quiet(), settle_s=0.4) as b:
         frame = b.depth_frame()
         truth = b.ground_truth()
         pose = frame.camera_pose
