@@ -37,7 +37,8 @@ NAME = "robustness"
 TITLE = "Experiment 6: robustness over random worlds (beyond the report)"
 DEFAULT = True
 
-DEFAULT_WORLDS = 32  # the study's size; its cost per world is on the page ("What a world costs")
+DEFAULT_WORLDS = 160  # the study's size: at ~7-9 CPU s a world (its table on the page), the
+# default run stays inside 15 minutes on two cores; 200 would not
 QUICK_WORLDS = 2
 TIME_LIMIT_S = 150.0
 
