@@ -37,6 +37,7 @@ class SimServos:
         self.goal = model.quantise(initial)
         self.setpoint = np.asarray(initial, dtype=float).copy()
         self.speed = model.speed_limit(None)
+        self._step_cache: tuple[float, np.ndarray, np.ndarray] | None = None
         self.monitor = OverloadMonitor(model, rule)
         self.torque_on = np.ones(len(joints), dtype=bool)
         n = len(joints)
@@ -50,6 +51,7 @@ class SimServos:
         """New goal positions (rad) and Moving Speeds (rad/s; None = full speed)."""
         self.goal = self.model.quantise(positions)
         self.speed = self.model.speed_limit(speeds)
+        self._step_cache = None
 
     def hold(self, present: np.ndarray) -> None:
         """Stop every joint where it is now."""
@@ -59,7 +61,10 @@ class SimServos:
     def step(self, dt: float, velocity: np.ndarray, position: np.ndarray) -> None:
         """Advance the setpoints by one physics step and hand them to the joint motors
         (``velocity`` and ``position``: the joints' present state)."""
-        limit = self.speed * dt
+        if self._step_cache is None or self._step_cache[0] != dt:
+            # per-step speed limit and catch-up reach: fixed until the next goal
+            self._step_cache = (dt, self.speed * dt, self.speed * (dt / POSITION_GAIN))
+        _, limit, reach = self._step_cache
         move = np.minimum(np.maximum(self.goal - self.setpoint, -limit), limit)
         self.setpoint = self.setpoint + move
         share = np.maximum(1.0 - np.abs(velocity) * self._inv_max_speed, 0.05)
@@ -70,11 +75,11 @@ class SimServos:
         forces = np.minimum(forces, self.model.compliance_torque(error))
         # and, lagging behind, it catches up no faster than the Moving Speed (the motor's
         # velocity target is POSITION_GAIN * (target - position) / dt)
-        reach = self.speed * (dt / POSITION_GAIN)
         target = position + np.minimum(np.maximum(error, -reach), reach)
+        # lists: PyBullet parses them in half the time it takes for numpy arrays
         self.client.setJointMotorControlArray(  # type: ignore[attr-defined]
-            self.body, self.joints, p.POSITION_CONTROL, targetPositions=target,
-            targetVelocities=self._zeros, forces=forces, positionGains=self._kp,
+            self.body, self.joints, p.POSITION_CONTROL, targetPositions=target.tolist(),
+            targetVelocities=self._zeros, forces=forces.tolist(), positionGains=self._kp,
             velocityGains=self._kd)
 
     def watch(self, stamp: float, torques: np.ndarray) -> list[int]:
