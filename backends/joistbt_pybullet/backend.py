@@ -119,6 +119,9 @@ class PyBulletBackend:
                                     deterministicOverlappingPairs=1)
         if self.gui:
             c.configureDebugVisualizer(p.COV_ENABLE_GUI, 0)
+        # bound once: BulletClient builds a new partial on every attribute lookup
+        self._step_simulation = c.stepSimulation
+        self._get_joint_states = c.getJointStates
         self.built: BuiltWorld = build_world(c, self.world)
         self._spawn()
         rng_seed = np.random.SeedSequence(self.seed).spawn(3)
@@ -211,7 +214,7 @@ class PyBulletBackend:
         c = self.client
         t0, c0 = time.perf_counter(), time.thread_time()
         self.servos.step(self.dt, self._velocities, self._true_positions)
-        c.stepSimulation()
+        self._step_simulation()
         self._steps += 1
         self._t = self._steps * self.dt
         self._read_state()
@@ -240,7 +243,7 @@ class PyBulletBackend:
             self._frame = self._frames.popleft()[1]
 
     def _read_state(self) -> None:
-        pos, vel, _, eff = zip(*self.client.getJointStates(self.body, self.joints), strict=True)
+        pos, vel, _, eff = zip(*self._get_joint_states(self.body, self.joints), strict=True)
         self._true_positions = np.array(pos)
         self._velocities = np.array(vel)
         self._efforts = np.array(eff)

@@ -31,6 +31,7 @@ class SimServos:
     def __init__(self, client: object, body: int, joints: list[int], model: ServoModel,
                  initial: np.ndarray, rule: OverloadRule | None = None) -> None:
         self.client = client
+        self._set_motors = client.setJointMotorControlArray  # type: ignore[attr-defined]
         self.body = body
         self.joints = joints
         self.model = model
@@ -77,7 +78,7 @@ class SimServos:
         # velocity target is POSITION_GAIN * (target - position) / dt)
         target = position + np.minimum(np.maximum(error, -reach), reach)
         # lists: PyBullet parses them in half the time it takes for numpy arrays
-        self.client.setJointMotorControlArray(  # type: ignore[attr-defined]
+        self._set_motors(
             self.body, self.joints, p.POSITION_CONTROL, targetPositions=target.tolist(),
             targetVelocities=self._zeros, forces=forces.tolist(), positionGains=self._kp,
             velocityGains=self._kd)
