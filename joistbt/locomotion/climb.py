@@ -106,7 +106,7 @@ class ClimbParams:
     # 2-4 cm, and at 5 cm a right back foot came down on paper-test-5's joist top)
     # (land_margin, middle_land_margin) pairs tried when those find no way over: nearer
     # footholds past a wide or high joist
-    retry_land_margins: tuple[tuple[float, float], ...] = ((0.035, 0.05),)
+    retry_land_margins: tuple[tuple[float, float], ...] = ((0.05, 0.07), (0.035, 0.05))
     front_land_margin: float = 0.05  # ... front feet land further: the later stages' slack
     middle_land_margin: float = 0.07  # ... and the middle feet (slack for the back stage)
     apex: float = 0.02  # a crossing swing rises this much above top + clearance
