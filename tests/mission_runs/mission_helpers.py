@@ -60,7 +60,7 @@ def detector_for(world: str) -> dict:
 
 def run(world: str | World, mission: Path = CROSS_JOIST, tag: str = "", **kw) -> dict:
     """Run a mission; with JOISTBT_RESULTS_DIR set, its result JSON is kept there as
-    ``<world><tag>.json`` (``joistbt bench mission --from DIR --docs ...`` renders them)."""
+    ``<world><tag>.json`` (the contract's result file, to look at a failing run)."""
     name = world if isinstance(world, str) else world.name
     keep = os.environ.get("JOISTBT_RESULTS_DIR")
     settings = RunSettings(mission=mission, world=world, detector=detector_for(name),
