@@ -37,8 +37,8 @@ NAME = "robustness"
 TITLE = "Experiment 6: robustness over random worlds (beyond the report)"
 DEFAULT = True
 
-DEFAULT_WORLDS = 160  # the study's size: at ~7-9 CPU s a world (its table on the page), the
-# default run stays inside 15 minutes on two cores; 200 would not
+DEFAULT_WORLDS = 200  # the study's size: at ~2.9 s wall a world on two workers (the cost
+# table on the page), the default run stays inside 15 minutes on two cores (160: 9.7 min)
 QUICK_WORLDS = 2
 TIME_LIMIT_S = 150.0
 
