@@ -186,15 +186,19 @@ def _method(ctx: Context) -> str:
     quick = (f" Quick set: tests {', '.join(map(str, QUICK_TESTS))}, test "
              f"{', '.join(map(str, QUICK_FAULT_TESTS))} also with faults."
              if ctx.quick else "")
+    w = load_world(TESTS[0].world)  # the seven share camera, noise and odometry settings
+    cam, odo = w.camera, w.odometry
     return "\n".join([
         "The report's mission (`trees/cross_joist.yaml`) in the PyBullet simulation, one run per "
         "test and one more with faults; what happened is judged by the simulator's ground truth, "
         "not by the robot's belief." + quick,
         "",
         "- World files `joistbt/worlds/paper-test-N.yaml` (the simulation's reading of Table "
-        "2.5: near face 1.0 / 1.5 / 2.7 m ahead along the heading), the L515 at 320x240 and "
-        "5 Hz with depth noise, dropouts and floor reflections, 0.35 s perception delay, "
-        "odometry at 5 Hz with 2 % scale error and 1 deg/m heading drift.",
+        f"2.5: near face 1.0 / 1.5 / 2.7 m ahead along the heading), the L515 at "
+        f"{cam.width}x{cam.height} and {cam.rate_hz:g} Hz with depth noise, dropouts and floor "
+        f"reflections, {w.latency_s:g} s perception delay, odometry at {odo.rate_hz:g} Hz with "
+        f"{odo.scale_error * 100:g} % scale error and {math.degrees(odo.yaw_drift_per_m):g} deg/m "
+        "heading drift.",
         f"- Faults (rows marked so): {FAULTS_WORDS}. The worlds' odometry already has a 2 % "
         "scale error, so what the faults add is the dropped frames and the delay. The tree "
         "must still do what the report's robot did, or stop safely.",
