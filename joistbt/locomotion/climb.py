@@ -102,8 +102,9 @@ class ClimbParams:
     land_margin: float = 0.07  # a foot landing past the joist: centre this far from it
     # (5 cm: a back foot landing 3.5 cm past a joist estimated 1.2 cm short of its true
     # place stood on the far edge in the simulator and the front legs dragged after it;
-    # 7 cm since: the servos lag a crossing swing, so its descent cuts the far corner by
-    # 2-4 cm, and at 5 cm a right back foot came down on paper-test-5's joist top)
+    # 7 cm since: the back stage starts on a joist last seen ~1 m of dead reckoning ago,
+    # 2-3 cm off in paper-test-5, where a right back foot came down on the joist top; the
+    # crossing path also drops vertically onto the foothold, see _cross_path)
     # (land_margin, middle_land_margin) pairs tried when those find no way over: nearer
     # footholds past a wide or high joist
     retry_land_margins: tuple[tuple[float, float], ...] = ((0.05, 0.07), (0.035, 0.05))
