@@ -1,9 +1,9 @@
 """Shared helpers for the simulated mission runs: one place that runs a mission and
-returns its result JSON, and the fault settings of issue 6 applied to any world."""
+returns its result JSON. Issue 6's fault variant and Test 7's crop are the library's
+(``joistbt.experiments.paper_tests``), so the tests run what the results page runs."""
 
 from __future__ import annotations
 
-import dataclasses
 import os
 from collections.abc import Iterable
 from pathlib import Path
@@ -11,8 +11,9 @@ from typing import Any
 
 import pytest
 
+from joistbt.experiments.paper_tests import detector_for
 from joistbt.session import RunSettings, run_mission
-from joistbt.world import World, load_world
+from joistbt.world import World
 
 ROOT = Path(__file__).resolve().parents[2]
 CROSS_JOIST = ROOT / "trees" / "cross_joist.yaml"
@@ -41,21 +42,6 @@ def cases(kind: str, worlds: Iterable[str]) -> list[Any]:
         marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
         out.append(pytest.param(w, marks=marks, id=w))
     return out
-
-
-def faulty(world: str, drop_rate: float = 0.3, latency_s: float = 2.0,
-           drift: float = 0.02) -> World:
-    """The world with issue 6's faults: 30 % of frames dropped, 2 s perception latency (the
-    report's grid map), 2 % odometry scale drift."""
-    w = load_world(world)
-    return dataclasses.replace(
-        w, camera=dataclasses.replace(w.camera, drop_rate=drop_rate), latency_s=latency_s,
-        odometry=dataclasses.replace(w.odometry, scale_error=drift))
-
-
-def detector_for(world: str) -> dict:
-    """Test 7 ran with the 3.0 m crop so the joist is seen from its start (the report)."""
-    return {"forward": 3.0} if world == "paper-test-7" else {}
 
 
 def run(world: str | World, mission: Path = CROSS_JOIST, tag: str = "", **kw) -> dict:

@@ -11,18 +11,19 @@ from mission_helpers import (
     assert_climbed,
     assert_sidestepped,
     cases,
-    faulty,
     run,
 )
+
+from joistbt.experiments.paper_tests import faulty_world
 
 
 @pytest.mark.parametrize("world", cases("faults", CLIMB_TESTS))
 def test_paper_test_climbs_with_faults(world):
-    r = run(faulty(world), tag="-faults")
+    r = run(faulty_world(world), tag="-faults")
     assert r["perception"]["frames"] > 0
     assert_climbed(r)
 
 
 @pytest.mark.parametrize("world", SIDESTEP_TESTS)
 def test_paper_test_sidesteps_with_faults(world):
-    assert_sidestepped(run(faulty(world), tag="-faults"))
+    assert_sidestepped(run(faulty_world(world), tag="-faults"))
