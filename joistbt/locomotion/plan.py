@@ -47,13 +47,21 @@ def feet_from_link(body: np.ndarray, feet_link: np.ndarray) -> np.ndarray:
     return feet_link @ rot.transpose(0, 2, 1) + body[:, None, :3]
 
 
-def polyline(points: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Points at arc-length fractions ``s`` (M,) along the polyline ``points`` (K, 3)."""
+def _arc_fractions(points: np.ndarray) -> np.ndarray | None:
+    """Cumulative arc length (K,) at each point of ``points`` as a fraction of the whole
+    polyline, or None when it has no length."""
     seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
     total = float(seg.sum())
     if total < 1e-12:
+        return None
+    return np.concatenate([[0.0], np.cumsum(seg)]) / total
+
+
+def polyline(points: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Points at arc-length fractions ``s`` (M,) along the polyline ``points`` (K, 3)."""
+    cum = _arc_fractions(points)
+    if cum is None:
         return np.repeat(points[:1], len(s), axis=0)
-    cum = np.concatenate([[0.0], np.cumsum(seg)]) / total
     return np.stack([np.interp(s, cum, points[:, k]) for k in range(3)], axis=1)
 
 
@@ -61,16 +69,13 @@ def polyline_stops(points: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """Points at time fractions ``tau`` along ``points`` (K, 3), coming to rest at every
     waypoint: each segment is a min-jerk move, given time in proportion to its length (so
     the mean speed is that of ``polyline`` over the whole path)."""
-    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    total = float(seg.sum())
-    if total < 1e-12:
+    cum = _arc_fractions(points)
+    if cum is None:
         return np.repeat(points[:1], len(tau), axis=0)
-    cum = np.concatenate([[0.0], np.cumsum(seg)]) / total
     t = np.clip(tau, 0.0, 1.0)
-    k = np.clip(np.searchsorted(cum, t, side="right") - 1, 0, len(seg) - 1)
+    k = np.clip(np.searchsorted(cum, t, side="right") - 1, 0, len(cum) - 2)
     width = np.maximum(cum[k + 1] - cum[k], 1e-12)
-    s = cum[k] + (cum[k + 1] - cum[k]) * min_jerk((t - cum[k]) / width)
-    return np.stack([np.interp(s, cum, points[:, i]) for i in range(3)], axis=1)
+    return polyline(points, cum[k] + (cum[k + 1] - cum[k]) * min_jerk((t - cum[k]) / width))
 
 
 _PROFILES = {

@@ -233,7 +233,7 @@ class ElevationMap:
         with np.errstate(invalid="ignore"):
             inside &= (z >= -self.floor_tolerance) & (z <= self.max_height)
         slot, z = slot[inside], z[inside]
-        np.add.at(self._sum, slot, z.astype(np.float64))
+        np.add.at(self._sum, slot, z)  # z is float64: the points were
         np.add.at(self._count, slot, 1.0)
         over = slot[self._count.take(slot) > self.max_weight]  # repeats are harmless
         if len(over):
