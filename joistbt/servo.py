@@ -43,7 +43,7 @@ class ServoModel:
         self.speed_unit = self.spec.speed_unit_rpm * 2.0 * math.pi / 60.0  # rad/s per unit
         self.stiffness = self.spec.compliance_stiffness
         self.punch = self.spec.punch_torque
-        self._margin = self.spec.compliance_margin * self.rad_per_count
+        self.margin = self.spec.compliance_margin * self.rad_per_count  # rad
         kinds = [n.rsplit("_", 1)[1] for n in names]
         self.lower = np.array([robot.limits[k][0] for k in kinds])
         self.upper = np.array([robot.limits[k][1] for k in kinds])
@@ -79,7 +79,7 @@ class ServoModel:
     def compliance_torque(self, error: np.ndarray) -> np.ndarray:
         """Torque (N m) the servo's P-controller pushes with at position ``error`` (rad): punch
         inside the compliance margin, then rising over the compliance slope to the stall."""
-        beyond = np.maximum(np.abs(np.asarray(error, dtype=float)) - self._margin, 0.0)
+        beyond = np.maximum(np.abs(np.asarray(error, dtype=float)) - self.margin, 0.0)
         return np.minimum(self.punch + self.stiffness * beyond, self.stall_torque)
 
     def check_limits(self, q: np.ndarray) -> list[int]:
@@ -97,10 +97,15 @@ class OverloadMonitor:
         self.rule = rule or OverloadRule()
         self._since = np.full(len(model.ids), math.nan)
         self.tripped = np.zeros(len(model.ids), dtype=bool)
+        self._threshold = self.rule.fraction * model.stall_torque
+        self._timing = False  # any joint over the line at the last update
 
     def update(self, stamp: float, torques: np.ndarray) -> list[int]:
         """Feed torques (N m) measured at ``stamp``; returns joints newly overloaded."""
-        over = np.abs(np.asarray(torques)) >= self.rule.fraction * self.model.stall_torque
+        over = np.abs(np.asarray(torques)) >= self._threshold
+        if not self._timing and not over.any():
+            return []  # nothing over the line now or at the last update: nothing to time
+        self._timing = bool(over.any())
         self._since[~over] = math.nan
         starting = over & np.isnan(self._since)
         self._since[starting] = stamp

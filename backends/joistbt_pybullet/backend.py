@@ -43,7 +43,7 @@ from joistbt_pybullet.world_builder import BuiltWorld, build_world
 
 PHYSICS_HZ = 200
 SOLVER_ITERATIONS = 50
-TRUTH_EVERY = 4  # physics steps between ground-truth contact samples (60 Hz)
+TRUTH_EVERY = 4  # physics steps between ground-truth contact samples (50 Hz)
 SHIN_FRICTION = 0.5  # tibia and femur plates are smooth aluminium and plastic
 
 
@@ -196,15 +196,23 @@ class PyBulletBackend:
         return self._t
 
     def advance(self, dt: float) -> None:
-        """Step the physics through ``dt`` seconds (240 Hz), sampling sensors on the way."""
+        """Step the physics through ``dt`` seconds (at physics_hz), sampling sensors on the way."""
         self._require_open()
         if dt < 0 or not math.isfinite(dt):
             raise JoistbtError(f"advance: expected a time step >= 0 s, found {dt}")
         self._pending_dt += dt
         n = int(self._pending_dt * self.physics_hz + 1e-6)
         self._pending_dt -= n * self.dt
+        t0, c0 = time.perf_counter(), time.thread_time()
+        rendering, rendering_cpu = self.timing["rendering"], self.timing["rendering_cpu"]
         for _ in range(n):
             self._step()
+        # physics: everything stepping did but render (timed per call, not per step: the
+        # clock reads would cost 2 % of a step)
+        self.timing["physics"] += (time.perf_counter() - t0
+                                   - (self.timing["rendering"] - rendering))
+        self.timing["physics_cpu"] += (time.thread_time() - c0
+                                       - (self.timing["rendering_cpu"] - rendering_cpu))
         if self.realtime:
             lag = self._t - (time.perf_counter() - self._wall_start)
             if lag > 0:
@@ -212,14 +220,11 @@ class PyBulletBackend:
 
     def _step(self) -> None:
         c = self.client
-        t0, c0 = time.perf_counter(), time.thread_time()
         self.servos.step(self.dt, self._velocities, self._true_positions)
         self._step_simulation()
         self._steps += 1
         self._t = self._steps * self.dt
         self._read_state()
-        self.timing["physics"] += time.perf_counter() - t0
-        self.timing["physics_cpu"] += time.thread_time() - c0
         if self._steps % TRUTH_EVERY == 0:
             tripped = self.servos.watch(self._t, self._efforts)
             if tripped:

@@ -46,6 +46,7 @@ class SimServos:
         self._kd = [VELOCITY_GAIN] * n
         self._zeros = [0.0] * n
         self._inv_max_speed = 1.0 / model.max_speed
+        self._margin, self._punch, self._stiffness = model.margin, model.punch, model.stiffness
         self._stall = np.where(self.torque_on, model.stall_torque, 0.0)
 
     def set_goal(self, positions: np.ndarray, speeds: np.ndarray | None) -> None:
@@ -68,12 +69,15 @@ class SimServos:
         _, limit, reach = self._step_cache
         move = np.minimum(np.maximum(self.goal - self.setpoint, -limit), limit)
         self.setpoint = self.setpoint + move
+        # ServoModel.torque_limit and compliance_torque inlined: this runs every physics step
+        # (the share is <= 1 by construction, and the stall cap is already in _stall)
         share = np.maximum(1.0 - np.abs(velocity) * self._inv_max_speed, 0.05)
-        forces = np.minimum(share, 1.0) * self._stall
+        forces = share * self._stall
         # the motor may push only what the servo's P-controller would at this error: compliant
         # like the real servo, yet solved implicitly (stable) by the constraint solver
         error = self.setpoint - position
-        forces = np.minimum(forces, self.model.compliance_torque(error))
+        beyond = np.maximum(np.abs(error) - self._margin, 0.0)
+        forces = np.minimum(forces, self._punch + self._stiffness * beyond)
         # and, lagging behind, it catches up no faster than the Moving Speed (the motor's
         # velocity target is POSITION_GAIN * (target - position) / dt)
         target = position + np.minimum(np.maximum(error, -reach), reach)
@@ -86,7 +90,7 @@ class SimServos:
     def watch(self, stamp: float, torques: np.ndarray) -> list[int]:
         """Feed measured torques; joints that just overloaded lose torque and are returned."""
         tripped = self.monitor.update(stamp, torques)
-        for i in tripped:
-            self.torque_on[i] = False
-        self._stall = np.where(self.torque_on, self.model.stall_torque, 0.0)
+        if tripped:
+            self.torque_on[tripped] = False
+            self._stall = np.where(self.torque_on, self.model.stall_torque, 0.0)
         return tripped

@@ -70,7 +70,7 @@ class TruthTracker:
         self._resting_since: float | None = None
         self._body = set(links.body)
         self._shins = set(links.shins)
-        self._rest_ids = {floor, *joist_ids}
+        self._by_id = {rec.body_id: rec for rec in self.records}
 
     def update(self, stamp: float) -> None:
         """Sample attitude and contacts at ``stamp``."""
@@ -81,20 +81,20 @@ class TruthTracker:
             tilt = math.degrees(max(abs(roll), abs(pitch)))
             self.fell, self.fall_reason = True, f"tilted {tilt:.0f} deg"
         resting = False
-        for rec in self.records:
-            for cp in c.getContactPoints(bodyA=self.robot, bodyB=rec.body_id):  # type: ignore[attr-defined]
-                link = cp[3]
-                if link in self._body:
-                    rec.touched = True
-                    resting = resting or link == -1
-                elif link in self._shins:
-                    last = rec.last_shin.get(link)
-                    if last is None or stamp - last > EPISODE_GAP_S:
-                        rec.episodes += 1
-                    rec.last_shin[link] = stamp
-        if not resting:
-            resting = any(cp[3] == -1 for cp in c.getContactPoints(  # type: ignore[attr-defined]
-                bodyA=self.robot, bodyB=self.floor))
+        # one query for all of the robot's contacts: per-joist queries cost a call each
+        for cp in c.getContactPoints(bodyA=self.robot):  # type: ignore[attr-defined]
+            other, link = cp[2], cp[3]
+            rec = self._by_id.get(other)
+            if rec is None:
+                resting = resting or (link == -1 and other == self.floor)
+            elif link in self._body:
+                rec.touched = True
+                resting = resting or link == -1
+            elif link in self._shins:
+                last = rec.last_shin.get(link)
+                if last is None or stamp - last > EPISODE_GAP_S:
+                    rec.episodes += 1
+                rec.last_shin[link] = stamp
         if resting:
             if self._resting_since is None:
                 self._resting_since = stamp
