@@ -34,38 +34,30 @@ def segment_box_distance(box: Box2D, a: np.ndarray, b: np.ndarray) -> np.ndarray
     """Distance from segments a-b (..., 2) to the box: 0 when they touch or cross it."""
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
+    ab = b - a
     # sample-free exact: min over the segment's end points and the box corners projected on it,
     # and 0 if the segment crosses the box (Liang-Barsky clip).
     d = np.minimum(point_box_distance(box, a), point_box_distance(box, b))
-    corners = np.array([[box.x0, box.z0], [box.x0, box.z1], [box.x1, box.z0], [box.x1, box.z1]])
-    ab = b - a
-    len2 = np.maximum((ab * ab).sum(axis=-1), 1e-18)
-    for c in corners:
-        t = np.clip(((c - a) * ab).sum(axis=-1) / len2, 0.0, 1.0)
-        near = a + t[..., None] * ab
-        d = np.minimum(d, np.hypot(near[..., 0] - c[0], near[..., 1] - c[1]))
-    crosses = _clips(box, a, ab)
-    return np.where(crosses, 0.0, d)
+    cx = np.array([box.x0, box.x0, box.x1, box.x1])  # the four corners, against a trailing
+    cz = np.array([box.z0, box.z1, box.z0, box.z1])  # axis of the segments
+    ax, az, abx, abz = a[..., 0, None], a[..., 1, None], ab[..., 0, None], ab[..., 1, None]
+    len2 = np.maximum(abx * abx + abz * abz, 1e-18)
+    t = np.clip(((cx - ax) * abx + (cz - az) * abz) / len2, 0.0, 1.0)
+    d = np.minimum(d, np.hypot(ax + t * abx - cx, az + t * abz - cz).min(axis=-1))
+    return np.where(_clips(box, a, ab), 0.0, d)
 
 
 def _clips(box: Box2D, a: np.ndarray, ab: np.ndarray) -> np.ndarray:
     """True where the segment a + t ab, t in [0, 1], meets the box (Liang-Barsky)."""
-    t0 = np.zeros(a.shape[:-1])
-    t1 = np.ones(a.shape[:-1])
-    ok = np.ones(a.shape[:-1], dtype=bool)
-    for k, (lo, hi) in enumerate(((box.x0, box.x1), (box.z0, box.z1))):
-        d = ab[..., k]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ta = (lo - a[..., k]) / d
-            tb = (hi - a[..., k]) / d
-        parallel = np.abs(d) < 1e-15
-        inside = (a[..., k] >= lo) & (a[..., k] <= hi)
-        ok &= ~parallel | inside
-        tmin = np.where(parallel, -np.inf, np.minimum(ta, tb))
-        tmax = np.where(parallel, np.inf, np.maximum(ta, tb))
-        t0 = np.maximum(t0, tmin)
-        t1 = np.minimum(t1, tmax)
-    return ok & (t0 <= t1)
+    lo, hi = np.array([box.x0, box.z0]), np.array([box.x1, box.z1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ta = (lo - a) / ab
+        tb = (hi - a) / ab
+    parallel = np.abs(ab) < 1e-15
+    ok = np.all(~parallel | ((a >= lo) & (a <= hi)), axis=-1)
+    t0 = np.where(parallel, -np.inf, np.minimum(ta, tb)).max(axis=-1)
+    t1 = np.where(parallel, np.inf, np.maximum(ta, tb)).min(axis=-1)
+    return ok & (np.maximum(t0, 0.0) <= np.minimum(t1, 1.0))
 
 
 def box_box_distance(a: Box2D, b: Box2D) -> float:

@@ -34,13 +34,14 @@ from joistbt.locomotion.motion import Motion
 from joistbt.locomotion.plan import Planner
 from joistbt.locomotion.stability import (
     centre_of_mass,
+    centre_of_mass_of_points,
     convex_hull,
     leg_points_in_plan,
     margins,
     polygon_margin,
 )
 from joistbt.locomotion.stance import infer_stance, resolve_start, stand_feet
-from joistbt.locomotion.statics import static_torques
+from joistbt.locomotion.statics import torques_of_points
 
 _L = {name: k for k, name in enumerate(LEG_NAMES)}
 FRONT = (_L["left_front"], _L["right_front"])
@@ -161,8 +162,10 @@ class _Crawl:
     """The climb planner's state: a Planner, the joist box and the rules for footholds."""
 
     def __init__(self, robot: RobotModel, stage: str, joist: JoistGeometry,
-                 start: np.ndarray | None, params: ClimbParams) -> None:
+                 start: np.ndarray | None, params: ClimbParams,
+                 trials: dict | None = None) -> None:
         self.robot = robot
+        self.trials = {} if trials is None else trials  # see attempt
         self.stage = stage
         self.joist = joist
         self.p = params
@@ -193,18 +196,38 @@ class _Crawl:
         """What a trial breaks (clearance, stability, torque), or None when it is acceptable."""
         return check_sample_set(self.robot, m, self.box, self.p)
 
-    def attempt(self, build) -> str | None:
-        """Add phases with ``build()``; keep them if IK and checks pass, else roll back and
-        return the reason."""
+    def attempt(self, duration: float, **move) -> str | None:
+        """Add the phase ``plan.move(duration, **move)``; keep it if IK and checks pass, else
+        roll back and return the reason.
+
+        Outcomes are remembered by the planner's state and the move (the crawl tries the same
+        body moves again for each foothold, and a retried stage starts as the first did)."""
+        key = self._trial_key(duration, move)
+        known = self.trials.get(key)
+        if known is not None:
+            reason, added = known
+            if added is not None:
+                self.plan.redo(added)
+            return reason
         mark = self.plan.checkpoint()
         try:
-            build()
+            self.plan.move(duration, **move)
             reason = self.violation(self.plan.build(since=mark))
         except KinematicsError as exc:
             reason = str(exc)
+        self.trials[key] = (reason, None if reason is not None else self.plan.since(mark))
         if reason is not None:
             self.plan.rollback(mark)
         return reason
+
+    def _trial_key(self, duration: float, move: dict) -> tuple:
+        """Everything a trial's outcome depends on: the planner's state, the move, the rules."""
+        plan, p = self.plan, self.p
+        args = tuple((name, _frozen(value)) for name, value in sorted(move.items()))
+        rules = (p.clearance, p.leg_clearance, p.body_clearance, p.stability_margin,
+                 p.max_static_torque, p.load_share_factor)
+        return (plan.body.tobytes(), plan.feet.tobytes(), plan.time, plan._n, plan.name,
+                self.box, rules, duration, args)
 
     # --- moves ---------------------------------------------------------------------------
     def body_to(self, x: float, y: float = 0.0, h: float | None = None,
@@ -217,7 +240,7 @@ class _Crawl:
         if dist < 1e-6 and tilt < 1e-9:
             return None
         duration = max(0.3, 1.875 * max(dist / self.p.body_speed, tilt / 0.25))
-        return self.attempt(lambda: self.plan.move(duration, body=target))
+        return self.attempt(duration, body=target)
 
     def lean_for(self, leg: int) -> str | None:
         """Shift the body so the CoM is ``stability_margin`` (+ lean_extra) inside the other
@@ -286,8 +309,7 @@ class _Crawl:
             return reason
         first = None
         for path in paths:
-            reason = self.attempt(lambda path=path: self.plan.move(
-                duration, swings={leg: path}, swing_stops=stops))
+            reason = self.attempt(duration, swings={leg: path}, swing_stops=stops)
             if reason is None:
                 return None
             first = first or reason
@@ -423,6 +445,16 @@ class _Crawl:
             raise self.refuse(str(exc)) from None
 
 
+def _frozen(value: object) -> object:
+    """A hashable stand-in for a move argument: arrays and paths by their values' bytes."""
+    if isinstance(value, dict):
+        return tuple((k, _frozen(v)) for k, v in value.items())
+    if isinstance(value, (list, tuple, np.ndarray)):
+        a = np.asarray(value, dtype=float)
+        return a.shape, a.tobytes()
+    return value
+
+
 def check_sample_set(robot: RobotModel, m: Motion, box: Box2D, p: ClimbParams) -> str | None:
     """The first rule a sampled motion breaks near the joist ``box``, or None. Rules: lifted
     foot spheres ``clearance`` from the box, femur and tibia surfaces ``leg_clearance``, the
@@ -451,14 +483,16 @@ def check_sample_set(robot: RobotModel, m: Motion, box: Box2D, p: ClimbParams) -
     d = body_box_distances(robot, box, m.body)
     if d.min() < p.body_clearance - 1e-9:
         return f"body passes {d.min():.3f} m from the joist (needs {p.body_clearance:.3f} m)"
-    com = centre_of_mass(robot, m.body, m.positions)
+    com = centre_of_mass_of_points(robot, m.body, pts)
     marg = margins(m.feet, m.contact, com[:, :2])
     if marg.min() < p.stability_margin - 1e-9:
         i = int(np.argmin(marg))
         up = ", ".join(LEG_NAMES[j] for j in range(6) if not m.contact[i, j]) or "no leg"
         return (f"stability margin {marg[i]:.3f} m with {up} lifted "
                 f"(needs {p.stability_margin:.3f} m)")
-    tau = static_torques(robot, m, stride=10, share_factor=p.load_share_factor)
+    idx = np.arange(0, len(m.times), 10)  # static_torques(robot, m, stride=10, ...)
+    tau = torques_of_points(robot, m.body[idx], m.positions[idx], m.contact[idx], pts[idx],
+                            com[idx], share_factor=p.load_share_factor)
     if tau.max() > p.max_static_torque + 1e-9:
         j = int(np.unravel_index(int(np.argmax(tau)), tau.shape)[1])
         return (f"{robot.joint_names[j]} would hold {tau.max():.2f} N m "
@@ -506,10 +540,10 @@ def stage_distance_range(robot: RobotModel, stage: str, start: np.ndarray | None
 
 
 def _climb_front(robot: RobotModel, joist: JoistGeometry, start: np.ndarray | None = None,
-                params: ClimbParams | None = None) -> Motion:
+                 params: ClimbParams | None = None, trials: dict | None = None) -> Motion:
     """Plan stage 1 (see climb_front)."""
     p = params or ClimbParams()
-    c = _Crawl(robot, "front", joist, start, p)
+    c = _Crawl(robot, "front", joist, start, p, trials)
     if joist.distance > p.max_start_distance + 1e-9:
         raise c.refuse(f"joist {joist.distance:.3f} m ahead is too far to start climbing "
                        f"(at most {p.max_start_distance:.3f} m): walk closer first")
@@ -524,10 +558,10 @@ def _climb_front(robot: RobotModel, joist: JoistGeometry, start: np.ndarray | No
 
 
 def _climb_middle(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
-                 params: ClimbParams | None = None) -> Motion:
+                  params: ClimbParams | None = None, trials: dict | None = None) -> Motion:
     """Plan stage 2 (see climb_middle)."""
     p = params or ClimbParams()
-    c = _Crawl(robot, "middle", joist, start, p)
+    c = _Crawl(robot, "middle", joist, start, p, trials)
     _expect_sides(c, beyond=FRONT)
     c.settle()
     c.recentre()
@@ -538,10 +572,10 @@ def _climb_middle(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
 
 
 def _climb_back(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
-               params: ClimbParams | None = None) -> Motion:
+                params: ClimbParams | None = None, trials: dict | None = None) -> Motion:
     """Plan stage 3 (see climb_back)."""
     p = params or ClimbParams()
-    c = _Crawl(robot, "back", joist, start, p)
+    c = _Crawl(robot, "back", joist, start, p, trials)
     _expect_sides(c, beyond=FRONT + MIDDLE)
     c.settle()
     c.recentre()
@@ -575,8 +609,9 @@ def _with_finer_steps(plan_stage, robot: RobotModel, joist: JoistGeometry,
     again with each of ``retry_advances`` (other body positions to cross from), then with
     each of ``retry_land_margins`` (nearer footholds past a wide or high joist)."""
     p = params or ClimbParams()
+    trials: dict = {}  # shared: each retry starts with the moves the first plan tried
     try:
-        return plan_stage(robot, joist, start, p)
+        return plan_stage(robot, joist, start, p, trials)
     except ClimbRefused as exc:
         if exc.kind != "crawl":
             raise
@@ -587,7 +622,7 @@ def _with_finer_steps(plan_stage, robot: RobotModel, joist: JoistGeometry,
                   for a in (p.advance, *p.retry_advances)]
     for q in tries:
         try:
-            return plan_stage(robot, joist, start, q)
+            return plan_stage(robot, joist, start, q, trials)
         except ClimbRefused as exc:
             if exc.kind != "crawl":
                 raise

@@ -77,6 +77,27 @@ def _first(mask: np.ndarray) -> int:
     return int(np.flatnonzero(np.asarray(mask).ravel())[0])
 
 
+def _solve_legs(robot: RobotModel, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                             np.ndarray]:
+    """Knee-up joints (..., 3) for leg-frame feet ``p`` (..., 3), unchecked, with the planar
+    radius r, the squared femur-joint distance d2 and the knee cosine c the checks read."""
+    x, y, z = p[..., 0], p[..., 1], p[..., 2]
+    r = np.hypot(x, y)
+    q0 = np.arctan2(y, x)
+    u = r - robot.coxa
+    d2 = u * u + z * z
+    f, t = robot.femur, robot.tibia
+    c = (d2 - f * f - t * t) / (2.0 * f * t)
+    theta2 = -np.arccos(np.clip(c, -1.0, 1.0))  # knee up: the tibia bends down from the femur
+    q1 = np.arctan2(z, u) - np.arctan2(t * np.sin(theta2), f + t * np.cos(theta2))
+    q2 = theta2 + math.pi / 2.0
+    return np.stack([q0, q1, q2], axis=-1), r, d2, c
+
+
+def _out_of_reach(c: np.ndarray) -> np.ndarray:
+    return (c > 1.0 + 1e-12) | (c < -1.0 - 1e-12)
+
+
 def leg_ik(robot: RobotModel, foot: np.ndarray, leg: str = "leg") -> np.ndarray:
     """Joint angles (coxa, femur, tibia) putting the foot at ``foot`` in the leg frame.
 
@@ -85,29 +106,27 @@ def leg_ik(robot: RobotModel, foot: np.ndarray, leg: str = "leg") -> np.ndarray:
     ``sample`` is the flat index of the first failing target.
     """
     p = np.asarray(foot, dtype=float)
-    x, y, z = p[..., 0], p[..., 1], p[..., 2]
-    r = np.hypot(x, y)
+    q, r, d2, c = _solve_legs(robot, p)
+    _check_leg(robot, leg, p, q, r, d2, c)
+    return q
+
+
+def _check_leg(robot: RobotModel, leg: str, p: np.ndarray, q: np.ndarray, r: np.ndarray,
+               d2: np.ndarray, c: np.ndarray) -> None:
+    """Raise leg_ik's KinematicsError for the first failing target of ``leg``, if any."""
     flat = p.reshape(-1, 3)
     if np.any(r < _EPS):
         k = _first(r < _EPS)
         raise KinematicsError(leg, "coxa", "foot target on the coxa axis (no defined yaw)", k)
-    q0 = np.arctan2(y, x)
-    u = r - robot.coxa
-    d2 = u * u + z * z
-    f, t = robot.femur, robot.tibia
-    c = (d2 - f * f - t * t) / (2.0 * f * t)
-    bad = (c > 1.0 + 1e-12) | (c < -1.0 - 1e-12)
+    bad = _out_of_reach(c)
     if np.any(bad):
         k = _first(bad)
+        f, t = robot.femur, robot.tibia
         d = float(np.sqrt(np.ravel(d2)[k]))
         pt = flat[k]
         raise KinematicsError(
             leg, "tibia", f"foot target ({pt[0]:.3f}, {pt[1]:.3f}, {pt[2]:.3f}) m is out of reach: "
             f"{d:.3f} m from the femur joint, reach is {abs(f - t):.3f}..{f + t:.3f} m", k)
-    theta2 = -np.arccos(np.clip(c, -1.0, 1.0))  # knee up: the tibia bends down from the femur
-    q1 = np.arctan2(z, u) - np.arctan2(t * np.sin(theta2), f + t * np.cos(theta2))
-    q2 = theta2 + math.pi / 2.0
-    q = np.stack([q0, q1, q2], axis=-1)
     for j, kind in enumerate(JOINT_KINDS):
         lo, hi = robot.limits[kind]
         out = (q[..., j] < lo - 1e-9) | (q[..., j] > hi + 1e-9)
@@ -117,14 +136,44 @@ def leg_ik(robot: RobotModel, foot: np.ndarray, leg: str = "leg") -> np.ndarray:
             raise KinematicsError(
                 leg, kind, f"needs {math.degrees(v):.1f} deg, past its limit "
                 f"[{math.degrees(lo):.0f}, {math.degrees(hi):.0f}] deg", k)
-    return q
+
+
+@dataclass(frozen=True)
+class _LegConstants:
+    """Per-robot arrays the whole-body kinematics reuse on every call."""
+
+    pos: np.ndarray  # (6, 3) coxa positions in base_link
+    rot: np.ndarray  # (6, 3, 3) rotations leg -> base_link
+    lo: np.ndarray  # (3,) lower joint limits less the tolerance (coxa, femur, tibia)
+    hi: np.ndarray  # (3,) upper joint limits plus the tolerance
+
+
+_CONSTANTS: dict[int, tuple[RobotModel, _LegConstants]] = {}
+
+
+def _constants(robot: RobotModel) -> _LegConstants:
+    """The robot's _LegConstants, computed once (the cache holds the robot, so ids stay unique)."""
+    hit = _CONSTANTS.get(id(robot))
+    if hit is not None and hit[0] is robot:
+        return hit[1]
+    pos = np.array([[leg.x, leg.y, 0.0] for leg in robot.legs])
+    rot = np.array([rotation_rpy(0.0, 0.0, leg.yaw) for leg in robot.legs])
+    lo = np.array([robot.limits[kind][0] - 1e-9 for kind in JOINT_KINDS])
+    hi = np.array([robot.limits[kind][1] + 1e-9 for kind in JOINT_KINDS])
+    for a in (pos, rot, lo, hi):
+        a.flags.writeable = False
+    if len(_CONSTANTS) >= 64:
+        _CONSTANTS.clear()
+    consts = _LegConstants(pos, rot, lo, hi)
+    _CONSTANTS[id(robot)] = (robot, consts)
+    return consts
 
 
 def leg_frames(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
-    """Per-leg coxa positions in ``base_link`` (6, 3) and rotations leg->base_link (6, 3, 3)."""
-    pos = np.array([[leg.x, leg.y, 0.0] for leg in robot.legs])
-    rot = np.array([rotation_rpy(0.0, 0.0, leg.yaw) for leg in robot.legs])
-    return pos, rot
+    """Per-leg coxa positions in ``base_link`` (6, 3) and rotations leg->base_link (6, 3, 3)
+    (cached per robot: read-only)."""
+    consts = _constants(robot)
+    return consts.pos, consts.rot
 
 
 def feet_in_body(robot: RobotModel, joints: np.ndarray) -> np.ndarray:
@@ -136,14 +185,21 @@ def feet_in_body(robot: RobotModel, joints: np.ndarray) -> np.ndarray:
 
 
 def joints_for_feet_in_body(robot: RobotModel, feet_link: np.ndarray) -> np.ndarray:
-    """IK of all six legs for foot positions in ``base_link`` (..., 6, 3) -> joints (..., 18)."""
+    """IK of all six legs for foot positions in ``base_link`` (..., 6, 3) -> joints (..., 18).
+
+    Solved for the six legs at once; the error raised is leg_ik's for the first failing leg
+    in LEG_NAMES order, as when solving leg by leg."""
     p = np.asarray(feet_link, dtype=float)
-    pos, rot = leg_frames(robot)
-    local = np.matmul(rot.transpose(0, 2, 1), (p - pos)[..., None])[..., 0]  # rot^T (p - coxa)
-    out = np.empty((*p.shape[:-2], 6, 3))
-    for k, name in enumerate(LEG_NAMES):
-        out[..., k, :] = leg_ik(robot, local[..., k, :], name)
-    return out.reshape(*p.shape[:-2], 18)
+    consts = _constants(robot)
+    rot_t = consts.rot.transpose(0, 2, 1)
+    local = np.matmul(rot_t, (p - consts.pos)[..., None])[..., 0]  # rot^T (p - coxa)
+    q, r, d2, c = _solve_legs(robot, local)
+    bad = (r < _EPS) | _out_of_reach(c) | np.any((q < consts.lo) | (q > consts.hi), axis=-1)
+    if bad.any():
+        for k in np.flatnonzero(bad.reshape(-1, 6).any(axis=0)):  # the first one raises
+            _check_leg(robot, LEG_NAMES[k], local[..., k, :], q[..., k, :], r[..., k],
+                       d2[..., k], c[..., k])
+    return q.reshape(*p.shape[:-2], 18)
 
 
 def body_ik(robot: RobotModel, feet_body: np.ndarray, body_pose: BodyPose) -> np.ndarray:

@@ -171,9 +171,26 @@ class Planner:
     def rollback(self, mark: tuple) -> None:
         """Forget every phase added after ``mark``."""
         k, self._n, self.time, body, feet = mark
-        for lst in (self._t, self._b, self._f, self._c, self._s, self._q):
+        for lst in self._lists():
             del lst[k:]
         self.body, self.feet = body.copy(), feet.copy()
+
+    def since(self, mark: tuple) -> tuple:
+        """What was added after ``mark`` and the state it ends in, for ``redo`` from that same
+        state later (a trial worth keeping for the next time it is tried)."""
+        k = mark[0]
+        added = tuple(tuple(lst[k:]) for lst in self._lists())
+        return added, self._n, self.time, self.body.copy(), self.feet.copy()
+
+    def redo(self, added: tuple) -> None:
+        """Add again what ``since`` recorded; the planner must be in the state it started from."""
+        phases, self._n, self.time, body, feet = added
+        for lst, more in zip(self._lists(), phases, strict=True):
+            lst.extend(more)
+        self.body, self.feet = body.copy(), feet.copy()
+
+    def _lists(self) -> tuple[list, ...]:
+        return self._t, self._b, self._f, self._c, self._s, self._q
 
     def build(self, since: tuple | None = None) -> Motion:
         """Solve IK on every sample and return the Motion; KinematicsError names when and where.

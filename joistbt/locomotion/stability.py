@@ -44,12 +44,19 @@ def leg_points_in_plan(robot: RobotModel, body: np.ndarray, joints: np.ndarray) 
 
 def centre_of_mass(robot: RobotModel, body: np.ndarray, joints: np.ndarray) -> np.ndarray:
     """CoM (N, 3) in the plan frame for body poses (N, 6) and joints (N, 18)."""
+    body = np.atleast_2d(body)
+    return centre_of_mass_of_points(robot, body,
+                                    leg_points_in_plan(robot, body, np.atleast_2d(joints)))
+
+
+def centre_of_mass_of_points(robot: RobotModel, body: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """CoM (N, 3) from body poses (N, 6) and their leg_points_in_plan (N, 6, 4, 3), for callers
+    that already have the points."""
     b = robot.body
-    pts = leg_points_in_plan(robot, np.atleast_2d(body), np.atleast_2d(joints))
     mids = 0.5 * (pts[:, :, 1:] + pts[:, :, :-1])  # (N, 6, 3 links, 3)
     masses = np.array([b.coxa_link_mass, b.femur_link_mass, b.tibia_link_mass])
     legs = np.einsum("k,nlkj->nj", masses, mids)
-    torso = b.mass * np.atleast_2d(body)[:, :3]
+    torso = b.mass * body[:, :3]
     return (legs + torso) / b.total_mass
 
 
