@@ -80,6 +80,8 @@ def body_outline(length: float, thickness: float, body: np.ndarray) -> np.ndarra
 
 def body_box_distances(robot, box: Box2D, body: np.ndarray) -> np.ndarray:
     """Side-view distance (N,) from the body box at poses (N, 6) to the joist box."""
+    if len(body) > 1 and np.all(body[1:] == body[0]):  # the body holds still (a step)
+        return np.repeat(body_box_distances(robot, box, body[:1]), len(body))
     length, thick = robot.body.length, robot.body.thickness
     x, z, pitch = body[:, 0], body[:, 2], body[:, 4]
     c, s = np.cos(pitch), np.sin(pitch)

@@ -166,6 +166,7 @@ class _Crawl:
                  trials: dict | None = None) -> None:
         self.robot = robot
         self.trials = {} if trials is None else trials  # see attempt
+        self.leans: dict = {}  # see lean_for
         self.stage = stage
         self.joist = joist
         self.p = params
@@ -245,13 +246,24 @@ class _Crawl:
     def lean_for(self, leg: int) -> str | None:
         """Shift the body so the CoM is ``stability_margin`` (+ lean_extra) inside the other
         five feet before ``leg`` lifts; nothing if it already is."""
+        q = self.plan.last_joints()
+        key = (leg, self.plan.body.tobytes(), self.plan.feet.tobytes(), q.tobytes(),
+               self.p.stability_margin, self.p.lean_extra)
+        if key not in self.leans:  # remembered like the trials (see attempt)
+            self.leans[key] = self._lean_target(leg, q)
+        target = self.leans[key]
+        if target is None or isinstance(target, str):
+            return target
+        return self.body_to(*target)
+
+    def _lean_target(self, leg: int, q: np.ndarray) -> tuple[float, float, float] | str | None:
+        """lean_for's body (x, y, pitch), None when no lean is needed, or why none works."""
         feet = self.plan.feet
         others = np.array([j for j in range(6) if j != leg])
         hull = convex_hull(feet[others, :2])
         need = self.p.stability_margin + self.p.lean_extra
-        q = self.plan.last_joints()[None]
         body = self.plan.body
-        com = centre_of_mass(self.robot, body[None], q)[0, :2]
+        com = centre_of_mass(self.robot, body[None], q[None])[0, :2]
         if polygon_margin(hull, com) >= need:
             return None
         centre = hull.mean(axis=0)
@@ -259,7 +271,7 @@ class _Crawl:
         for frac in np.linspace(0.1, 1.0, 10):
             xy = body[:2] + frac * (centre - com)
             if polygon_margin(hull, xy + offset) >= need:
-                return self.body_to(float(xy[0]), float(xy[1]), pitch=float(body[4]))
+                return float(xy[0]), float(xy[1]), float(body[4])
         return f"cannot lean far enough to lift {LEG_NAMES[leg]}"
 
     def step(self, leg: int, target: np.ndarray, cross: bool) -> str | None:
@@ -472,9 +484,11 @@ def check_sample_set(robot: RobotModel, m: Motion, box: Box2D, p: ClimbParams) -
             j = int(np.argwhere(lifted)[int(np.argmin(d))][1])
             return (f"{LEG_NAMES[j]} foot passes {d.min():.3f} m from the joist "
                     f"(needs {p.clearance:.3f} m)")
-    knee = pts[:, :, 2][..., [0, 2]]
-    femur = segment_box_distance(box, pts[:, :, 1][..., [0, 2]], knee) - col.femur_radius
-    tibia = segment_box_distance(box, knee, side) - col.tibia_radius
+    # femur (femur joint to knee) and tibia (knee to foot sphere) in one call: (N, 6, 2)
+    ends = np.stack([pts[:, :, 2], sphere], axis=2)[..., [0, 2]]
+    legs = segment_box_distance(box, pts[:, :, 1:3][..., [0, 2]], ends)
+    femur = legs[..., 0] - col.femur_radius
+    tibia = legs[..., 1] - col.tibia_radius
     for name, d in (("femur", femur), ("tibia", tibia)):
         if d.min() < p.leg_clearance - 1e-9:
             j = int(np.unravel_index(int(np.argmin(d)), d.shape)[1])
