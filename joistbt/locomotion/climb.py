@@ -223,12 +223,11 @@ class _Crawl:
 
     def _trial_key(self, duration: float, move: dict) -> tuple:
         """Everything a trial's outcome depends on: the planner's state, the move, the rules."""
-        plan, p = self.plan, self.p
+        p = self.p
         args = tuple((name, _frozen(value)) for name, value in sorted(move.items()))
         rules = (p.clearance, p.leg_clearance, p.body_clearance, p.stability_margin,
                  p.max_static_torque, p.load_share_factor)
-        return (plan.body.tobytes(), plan.feet.tobytes(), plan.time, plan._n, plan.name,
-                self.box, rules, duration, args)
+        return self.plan.state(), self.box, rules, duration, args
 
     # --- moves ---------------------------------------------------------------------------
     def body_to(self, x: float, y: float = 0.0, h: float | None = None,

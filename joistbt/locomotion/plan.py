@@ -175,6 +175,11 @@ class Planner:
             del lst[k:]
         self.body, self.feet = body.copy(), feet.copy()
 
+    def state(self) -> tuple:
+        """A hashable record of everything the next phase depends on: body, feet, time and
+        sample count (equal states plan equal phases from equal commands)."""
+        return self.name, self.body.tobytes(), self.feet.tobytes(), self.time, self._n
+
     def since(self, mark: tuple) -> tuple:
         """What was added after ``mark`` and the state it ends in, for ``redo`` from that same
         state later (a trial worth keeping for the next time it is tried)."""
