@@ -366,7 +366,20 @@ class ClimbStage(MoveAction):
         return moves.climb(self.STAGE, distance_along_x(target), target.height, width,
                            press=self.params["press_m"], yaw=target.yaw)
 
+    # Mid-climb stages end with every foot down; one further than this from its command is
+    # held by something (seen: 74 mm against a joist's near face, against <= 11 mm when all
+    # is well). The front stage is left out: it ends while a front foot still descends.
+    HELD_FOOT_M = 0.03
+
     def finished(self) -> Status:
+        if self.STAGE != "front":
+            held = self.context.moves.held_feet(self.context.backend.joint_state().positions,
+                                                self.HELD_FOOT_M)
+            if held:
+                feet = ", ".join(f"{leg} foot {1000 * d:.0f} mm" for leg, d in held)
+                self.feedback_message = (f"climb {self.STAGE}: {feet} from where it was sent "
+                                         "(held back by the joist?); stopping here")
+                return Status.FAILURE
         if self.STAGE == "back":
             self.context.moves.forget_climb_target()
             self.context.perception.forget()

@@ -26,7 +26,8 @@ from joistbt.locomotion import (
 )
 from joistbt.locomotion import turn as plan_turn
 from joistbt.locomotion import walk as plan_walk
-from joistbt.locomotion.geometry import RobotModel
+from joistbt.locomotion.geometry import LEG_NAMES, RobotModel
+from joistbt.locomotion.ik import feet_in_body
 from joistbt.locomotion.stance import infer_stance
 from joistbt.pose import Pose2D, StampedPose
 
@@ -98,6 +99,17 @@ class LocomotionMoves:
 
     def forget_climb_target(self) -> None:
         self._target = None
+
+    def held_feet(self, measured: np.ndarray, tolerance: float) -> list[tuple[str, float]]:
+        """Feet (leg name, m) that the measured joints put more than ``tolerance`` from where
+        the last command sends them: a foot held back by something it met (a joist's face)."""
+        commanded = getattr(self.runner, "last_joints", None)
+        if commanded is None:
+            return []
+        gap = np.linalg.norm(feet_in_body(self.robot, np.asarray(measured, dtype=float))
+                             - feet_in_body(self.robot, commanded), axis=1)
+        return [(name, float(d)) for name, d in zip(LEG_NAMES, gap, strict=True)
+                if d > tolerance]
 
     def climb(self, stage: str, distance: float, height: float, width: float,
               press: float = 0.0, yaw: float = 0.0) -> Motion:

@@ -87,14 +87,24 @@ def test_stale_perception_stops_the_walk():
 
 
 def _wait_for(path, predicate, timeout_s=120.0):
+    """The log's complete lines once ``predicate`` holds for them (polled every 0.05 s)."""
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
         if path.exists():
-            lines = path.read_text().splitlines()
+            text = path.read_text()
+            lines = text.splitlines()
+            if lines and not text.endswith("\n"):
+                lines.pop()  # a line still being written
             if predicate(lines):
                 return lines
-        time.sleep(0.2)
+        time.sleep(0.05)
     raise AssertionError(f"timed out waiting on {path}")
+
+
+def _sim_time(line: str) -> float:
+    """Sim time of a tick log line: a tick's "t" or a frame's "stamp"."""
+    entry = json.loads(line)
+    return float(entry.get("t", entry.get("stamp", 0.0)))
 
 
 def test_ctrl_c_stops_the_robot_and_writes_an_invalid_result(tmp_path):
@@ -103,9 +113,10 @@ def test_ctrl_c_stops_the_robot_and_writes_an_invalid_result(tmp_path):
                              "--result", str(res)], cwd=ROOT, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     try:
-        # interrupt once the robot is walking (a tick past 3 s of sim time)
-        _wait_for(rec / "ticks.jsonl",
-                  lambda ls: any(json.loads(x).get("t", 0) > 3.0 for x in ls[-3:] if x))
+        # interrupt once the robot is walking (past 3 s of sim time). Frame lines carry the
+        # time too: waiting for a tick's status change among the last lines missed the
+        # moment when a fast run wrote frames in between, and the run finished uninterrupted.
+        _wait_for(rec / "ticks.jsonl", lambda ls: any(_sim_time(x) > 3.0 for x in ls[-3:]))
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=120)
     finally:
