@@ -49,6 +49,10 @@ MIDDLE = (_L["left_middle"], _L["right_middle"])
 BACK = (_L["left_back"], _L["right_back"])
 STEP_ORDER = (_L["right_back"], _L["left_back"], _L["right_middle"], _L["left_middle"],
               _L["right_front"], _L["left_front"])
+# the same back to front, left before right: crawl cycles alternate the two, as a fixed side
+# first turned the body a few degrees one way over a stage
+MIRRORED_ORDER = (_L["left_back"], _L["right_back"], _L["left_middle"], _L["right_middle"],
+                  _L["left_front"], _L["right_front"])
 STAGES = ("front", "middle", "back")
 
 
@@ -167,6 +171,7 @@ class _Crawl:
         self.robot = robot
         self.trials = {} if trials is None else trials  # see attempt
         self.leans: dict = {}  # see lean_for
+        self.cycles = 0  # crawl cycles planned (the step order alternates)
         self.stage = stage
         self.joist = joist
         self.p = params
@@ -374,7 +379,9 @@ class _Crawl:
                 notes.append(f"body forward {adv:.3f} m: {reason}")
             if moved:
                 break
-        for leg in STEP_ORDER:
+        order = STEP_ORDER if self.cycles % 2 == 0 else MIRRORED_ORDER
+        self.cycles += 1
+        for leg in order:
             want = self.ideal(leg, self.p.advance / 2)
             foot = self.plan.feet[leg]
             land_x = (self.front_land_x if leg in FRONT else
