@@ -23,7 +23,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--solver-iterations", type=int, default=None,
                         help="PyBullet solver iterations (default: the backend's 50)")
     parser.add_argument("--physics-hz", type=int, default=None,
-                        help="physics steps per second (default: the backend's 240)")
+                        help="physics steps per second (default: the backend's 200)")
     parser.add_argument("--seed", type=int, default=0)
 
 
