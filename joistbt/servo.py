@@ -103,9 +103,9 @@ class OverloadMonitor:
     def update(self, stamp: float, torques: np.ndarray) -> list[int]:
         """Feed torques (N m) measured at ``stamp``; returns joints newly overloaded."""
         over = np.abs(np.asarray(torques)) >= self._threshold
-        if not self._timing and not over.any():
+        timing, self._timing = self._timing, bool(over.any())
+        if not timing and not self._timing:
             return []  # nothing over the line now or at the last update: nothing to time
-        self._timing = bool(over.any())
         self._since[~over] = math.nan
         starting = over & np.isnan(self._since)
         self._since[starting] = stamp

@@ -46,7 +46,6 @@ class SimServos:
         self._kd = [VELOCITY_GAIN] * n
         self._zeros = [0.0] * n
         self._inv_max_speed = 1.0 / model.max_speed
-        self._margin, self._punch, self._stiffness = model.margin, model.punch, model.stiffness
         self._stall = np.where(self.torque_on, model.stall_torque, 0.0)
 
     def set_goal(self, positions: np.ndarray, speeds: np.ndarray | None) -> None:
@@ -69,15 +68,14 @@ class SimServos:
         _, limit, reach = self._step_cache
         move = np.minimum(np.maximum(self.goal - self.setpoint, -limit), limit)
         self.setpoint = self.setpoint + move
-        # ServoModel.torque_limit and compliance_torque inlined: this runs every physics step
-        # (the share is <= 1 by construction, and the stall cap is already in _stall)
+        # ServoModel.torque_limit inlined (this runs every physics step; the share is <= 1 by
+        # construction, and torque_on is in _stall)
         share = np.maximum(1.0 - np.abs(velocity) * self._inv_max_speed, 0.05)
         forces = share * self._stall
         # the motor may push only what the servo's P-controller would at this error: compliant
         # like the real servo, yet solved implicitly (stable) by the constraint solver
         error = self.setpoint - position
-        beyond = np.maximum(np.abs(error) - self._margin, 0.0)
-        forces = np.minimum(forces, self._punch + self._stiffness * beyond)
+        forces = np.minimum(forces, self.model.compliance_torque(error))
         # and, lagging behind, it catches up no faster than the Moving Speed (the motor's
         # velocity target is POSITION_GAIN * (target - position) / dt)
         target = position + np.minimum(np.maximum(error, -reach), reach)

@@ -29,16 +29,35 @@ def _raise_lstsq(err: str, flag: int) -> None:
     raise np.linalg.LinAlgError("SVD did not converge in Linear Least Squares")
 
 
+def _each_lstsq(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.array([np.linalg.lstsq(ak, b, rcond=None)[0] for ak in a]).reshape(len(a), -1)
+
+
 def _least_norm(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """np.linalg.lstsq(a[k], b)[0] for each of the systems a (K, 3, m), b (3,): the same LAPACK
     solver (numpy's gufunc behind lstsq) on the whole stack at once, so bit for bit the same."""
     if _lstsq is None:
-        return np.array([np.linalg.lstsq(ak, b, rcond=None)[0] for ak in a]).reshape(len(a), -1)
+        return _each_lstsq(a, b)
     rcond = np.finfo(float).eps * max(a.shape[1:])  # lstsq's rcond=None
     rhs = np.broadcast_to(b[:, None], (len(a), len(b), 1))
     with np.errstate(call=_raise_lstsq, invalid="call", over="ignore", divide="ignore",
                      under="ignore"):
         return _lstsq(a, rhs, rcond, signature="ddd->ddid")[0][..., 0]
+
+
+def _private_solver_works() -> bool:
+    """Whether this numpy's private gufunc still takes the call above and agrees with lstsq:
+    it is not public API, so a numpy that changed it gets the per-system loop instead."""
+    a = np.array([[[1.0, 1.0, 1.0, 1.0], [0.1, -0.2, 0.3, -0.1], [0.2, 0.1, -0.3, 0.05]]])
+    b = np.array([20.0, 0.0, 0.0])
+    try:
+        return bool(np.array_equal(_least_norm(a, b), _each_lstsq(a, b)))
+    except Exception:  # any failure of a private API means: do not use it
+        return False
+
+
+if _lstsq is not None and not _private_solver_works():  # pragma: no cover - other numpy
+    _lstsq = None
 
 
 def foot_forces(feet_xy: np.ndarray, contact: np.ndarray, com_xy: np.ndarray,
