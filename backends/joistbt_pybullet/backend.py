@@ -42,7 +42,11 @@ from joistbt_pybullet.urdf import robot_urdf
 from joistbt_pybullet.world_builder import BuiltWorld, build_world
 
 PHYSICS_HZ = 200
-SOLVER_ITERATIONS = 50
+SOLVER_ITERATIONS = 50  # PGS iterations; with the Dantzig solver only its fallback
+# The contact and motor LCP (about 35 rows) solved exactly by Dantzig's pivoting costs a
+# third less than 50 projected Gauss-Seidel sweeps, and is converged where PGS is not.
+SOLVER = "dantzig"
+SOLVERS = {"dantzig": p.CONSTRAINT_SOLVER_LCP_DANTZIG, "pgs": p.CONSTRAINT_SOLVER_LCP_SI}
 TRUTH_EVERY = 4  # physics steps between ground-truth contact samples (50 Hz)
 SHIN_FRICTION = 0.5  # tibia and femur plates are smooth aluminium and plastic
 
@@ -55,7 +59,8 @@ class PyBulletBackend:
     def __init__(self, world: World | str | Path = "paper-test-1",
                  robot: RobotModel | str | Path = "phantomx_ax18", gui: bool = False,
                  seed: int = 0, physics_hz: int = PHYSICS_HZ,
-                 solver_iterations: int = SOLVER_ITERATIONS, camera: bool | None = None,
+                 solver_iterations: int = SOLVER_ITERATIONS, solver: str = SOLVER,
+                 camera: bool | None = None,
                  settle_s: float = 0.5, stand: np.ndarray | None = None,
                  overload: OverloadRule | None = None, realtime: bool | None = None,
                  blas_threads: int | None = 1, **_ignored: Any) -> None:
@@ -66,6 +71,10 @@ class PyBulletBackend:
         self.physics_hz = physics_hz
         self.dt = 1.0 / physics_hz
         self.solver_iterations = solver_iterations
+        if solver not in SOLVERS:
+            raise JoistbtError(f"pybullet backend: unknown solver {solver!r}; expected one of "
+                               f"{', '.join(sorted(SOLVERS))}")
+        self.solver = solver
         self.camera_on = self.world.camera.enabled if camera is None else camera
         self.settle_s = settle_s
         self.stand = stand_pose(self.robot) if stand is None else np.asarray(stand, float)
@@ -114,9 +123,11 @@ class PyBulletBackend:
         c = self.client
         c.resetSimulation()
         c.setGravity(0, 0, -9.81)
-        c.setPhysicsEngineParameter(fixedTimeStep=self.dt,
-                                    numSolverIterations=self.solver_iterations,
-                                    deterministicOverlappingPairs=1)
+        with quiet_stdout():  # switching the solver prints "Constraint Solver: ..."
+            c.setPhysicsEngineParameter(fixedTimeStep=self.dt,
+                                        numSolverIterations=self.solver_iterations,
+                                        constraintSolverType=SOLVERS[self.solver],
+                                        deterministicOverlappingPairs=1)
         if self.gui:
             c.configureDebugVisualizer(p.COV_ENABLE_GUI, 0)
         # bound once: BulletClient builds a new partial on every attribute lookup

@@ -22,6 +22,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="render frames but do not run the detector on them")
     parser.add_argument("--solver-iterations", type=int, default=None,
                         help="PyBullet solver iterations (default: the backend's 50)")
+    parser.add_argument("--solver", choices=("dantzig", "pgs"), default=None,
+                        help="PyBullet constraint solver (default: the backend's dantzig)")
     parser.add_argument("--physics-hz", type=int, default=None,
                         help="physics steps per second (default: the backend's 200)")
     parser.add_argument("--seed", type=int, default=0)
@@ -37,7 +39,9 @@ def run(args: argparse.Namespace) -> int:
 
     cv2.setNumThreads(1)  # one core: the detector's OpenCV calls run in this thread
     world = load_world(args.world)
-    options: dict[str, int] = {}
+    options: dict[str, int | str] = {}
+    if args.solver is not None:
+        options["solver"] = args.solver
     if args.solver_iterations is not None:
         options["solver_iterations"] = args.solver_iterations
     if args.physics_hz is not None:

@@ -91,6 +91,12 @@ class JoistGeometry:
         ext = half_span * abs(math.tan(self.yaw))
         return self.distance - ext, self.far + ext
 
+    def faces_at(self, y: float) -> tuple[float, float]:
+        """Near and far x of the joist at lateral offset ``y`` (m): its faces where a foot
+        standing there meets them (counter-clockwise yaw brings the +y end nearer)."""
+        near = self.distance - y * math.tan(self.yaw)
+        return near, near + self.width
+
 
 @dataclass(frozen=True)
 class ClimbParams:
@@ -113,7 +119,10 @@ class ClimbParams:
     # (land_margin, middle_land_margin) pairs tried when those find no way over: nearer
     # footholds past a wide or high joist
     retry_land_margins: tuple[tuple[float, float], ...] = ((0.05, 0.07), (0.035, 0.05))
-    front_land_margin: float = 0.05  # ... front feet land further: the later stages' slack
+    # the front feet too (5 cm until the Dantzig solver: paper-test-5 starts its climb on a
+    # joist dead-reckoned 2.3 cm nearer and 2 deg off its true place, and front tibias
+    # landing 5 cm past it leaned on its far corner)
+    front_land_margin: float = 0.07
     middle_land_margin: float = 0.07  # ... and the middle feet (slack for the back stage)
     apex: float = 0.02  # a crossing swing rises this much above top + clearance
     floor_lift: float = 0.03  # foot lift of a step on the floor
@@ -521,20 +530,23 @@ def check_sample_set(robot: RobotModel, m: Motion, box: Box2D, p: ClimbParams) -
 
 
 def _expect_sides(c: _Crawl, beyond: tuple[int, ...]) -> None:
-    """Refuse when the feet do not stand where this stage starts (a clear reason)."""
+    """Refuse when the feet do not stand where this stage starts (a clear reason). Each
+    foot is held to the joist's faces at its own lateral offset: the swept box, right for
+    planning swings, would move a yawed joist's far face toward a foot on its near end."""
+    gap = c.p.clearance + c.robot.collision.foot_radius
     for leg in range(6):
-        x = c.plan.feet[leg][0]
-        d = point_box_distance(c.box, np.array([x, 0.0])) - c.robot.collision.foot_radius
+        x, y = float(c.plan.feet[leg][0]), float(c.plan.feet[leg][1])
+        near, far = c.joist.faces_at(y)
         if leg in beyond:
-            if x <= c.far or d < c.p.clearance - 1e-9:
+            if x < far + gap - 1e-9:
                 raise c.refuse(
                     f"{LEG_NAMES[leg]} foot is at x={x:.3f} m, expected past the joist's far "
-                    f"face at {c.far:.3f} m by {c.p.clearance:.3f} m: joist distance "
+                    f"face at {far:.3f} m by {gap:.3f} m: joist distance "
                     f"{c.joist.distance:.3f} m is out of range for this stage")
-        elif x >= c.near or d < c.p.clearance - 1e-9:
+        elif x > near - gap + 1e-9:
             raise c.refuse(
                 f"{LEG_NAMES[leg]} foot is at x={x:.3f} m, expected before the joist's near "
-                f"face at {c.near:.3f} m by {c.p.clearance:.3f} m: joist distance "
+                f"face at {near:.3f} m by {gap:.3f} m: joist distance "
                 f"{c.joist.distance:.3f} m is out of range for this stage")
 
 
@@ -550,9 +562,10 @@ def stage_distance_range(robot: RobotModel, stage: str, start: np.ndarray | None
     beyond = {"front": (), "middle": FRONT, "back": FRONT + MIDDLE}[stage]
     behind = [j for j in range(6) if j not in beyond]
     gap = p.clearance + robot.collision.foot_radius  # a foot sphere lifting in place
-    gap += p.half_span * abs(math.tan(yaw))  # the swept box grows both ways
-    lo = float(max(feet[j][0] for j in behind)) + gap
-    hi = (float(min(feet[j][0] for j in beyond)) - width - gap if beyond
+    # each foot against the joist's faces at its own lateral offset (as _expect_sides)
+    slope = math.tan(yaw)
+    lo = float(max(feet[j][0] + feet[j][1] * slope for j in behind)) + gap
+    hi = (float(min(feet[j][0] + feet[j][1] * slope for j in beyond)) - width - gap if beyond
           else p.max_start_distance)
     if stage == "front":
         hi = min(hi, p.max_start_distance)
