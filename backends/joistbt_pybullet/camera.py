@@ -70,11 +70,16 @@ class SimulatedL515:
         self.rays = rays.astype(np.float32)
         self.ray_cos = (1.0 / np.linalg.norm(rays, axis=-1)).astype(np.float32)  # axial / range
         self.unit_rays = (rays * self.ray_cos[..., None]).reshape(-1, 3)
+        # the pixels _reflections traces (every second one both ways), contiguous
+        self._coarse_rays = self.unit_rays.reshape(k.height, k.width, 3)[::2, ::2].reshape(-1, 3)
+        self._coarse_cos = self.ray_cos[::2, ::2].ravel()
+        self._optical_from_world = np.eye(4)
 
     def render(self, world_from_optical: np.ndarray) -> np.ndarray:
         """Clean axial depth (m, inf where nothing within FAR) seen from ``world_from_optical``."""
         k = self.intrinsics
-        view = (GL_FROM_OPTICAL @ np.linalg.inv(world_from_optical)).flatten(order="F").tolist()
+        self._optical_from_world = np.linalg.inv(world_from_optical)  # _reflection_window's too
+        view = (GL_FROM_OPTICAL @ self._optical_from_world).flatten(order="F").tolist()
         c = self.client
         c.changeVisualShape(self.floor, -1, rgbaColor=[0.8, 0.75, 0.65, 0.0])  # type: ignore[attr-defined]
         try:
@@ -85,10 +90,13 @@ class SimulatedL515:
             c.changeVisualShape(self.floor, -1, rgbaColor=[0.8, 0.75, 0.65, 1.0])  # type: ignore[attr-defined]
         # float32 throughout: the depth buffer itself is float32
         zbuf = np.asarray(img[3], dtype=np.float32).reshape(k.height, k.width)
-        depth = np.float32(FAR * NEAR) / (np.float32(FAR) - np.float32(FAR - NEAR) * zbuf)
+        # in place: FAR * NEAR / (FAR - (FAR - NEAR) * zbuf)
+        depth = np.multiply(zbuf, np.float32(FAR - NEAR))
+        np.subtract(np.float32(FAR), depth, out=depth)
+        np.divide(np.float32(FAR * NEAR), depth, out=depth)
         depth[zbuf >= np.float32(1.0 - 1e-7)] = np.inf
         self._floor = self.floor_depth(world_from_optical)
-        return np.minimum(depth, self._floor)
+        return np.minimum(depth, self._floor, out=depth)
 
     def floor_depth(self, world_from_optical: np.ndarray) -> np.ndarray:
         """Axial depth of the plane z = 0 for every pixel (inf where the ray misses it)."""
@@ -121,28 +129,28 @@ class SimulatedL515:
         """
         floor = self._floor
         on_floor = np.isfinite(floor) & (clean >= floor - 1e-6)
-        on_floor &= self._reflection_window(world_from_optical)
+        on_floor &= self._reflection_window(self._optical_from_world)
         h, w = clean.shape
         coarse = on_floor[::2, ::2]
-        vv, uu = np.nonzero(coarse)
-        extra = np.full(clean.shape, np.nan)
-        if vv.size == 0:
-            return extra
-        idx = (2 * vv) * w + 2 * uu
+        if not coarse.any():
+            return np.full(clean.shape, np.nan)
+        traced = coarse.ravel()
         rot, origin = world_from_optical[:3, :3], world_from_optical[:3, 3]
-        dirs = self.unit_rays[idx] @ rot.T
-        ranges = floor.reshape(-1)[idx] / self.ray_cos.reshape(-1)[idx]
+        # compress: a boolean index of (N, 3) rows costs numpy ten times as much
+        dirs = np.compress(traced, self._coarse_rays, axis=0) @ rot.T
+        ranges = floor[::2, ::2].ravel()[traced] / self._coarse_cos[traced]
         sub = np.full(coarse.shape, np.nan)
-        sub[vv, uu] = reflection_ranges(origin, dirs, ranges, self.joists)
-        full = np.repeat(np.repeat(sub, 2, axis=0), 2, axis=1)[:h, :w]
-        return np.where(on_floor, full, extra)
+        sub[coarse] = reflection_ranges(origin, dirs, ranges, self.joists)
+        # columns first: repeating rows then copies whole rows
+        extra = np.repeat(np.repeat(sub, 2, axis=1), 2, axis=0)[:h, :w]
+        extra[~on_floor] = np.nan
+        return extra
 
-    def _reflection_window(self, world_from_optical: np.ndarray) -> np.ndarray:
+    def _reflection_window(self, optical_from_world: np.ndarray) -> np.ndarray:
         """Pixels whose floor point may lie within REFLECTION_REACH of a joist's footprint:
         the image bounding box of each grown footprint (everything if a corner is behind)."""
         k = self.intrinsics
         window = np.zeros((k.height, k.width), dtype=bool)
-        optical_from_world = np.linalg.inv(world_from_optical)
         for j in self.joists:
             (ax, ay), (lx, ly) = j.axes()
             hw, hl = j.width / 2 + REFLECTION_REACH, j.length / 2 + REFLECTION_REACH

@@ -25,31 +25,32 @@ def reflection_ranges(origin: np.ndarray, dirs: np.ndarray, floor_t: np.ndarray,
     best = np.full(n, np.nan)
     if n == 0:
         return best
-    hit = origin[None, :] + dirs * floor_t[:, None]
-    mirrored = dirs * np.array([1.0, 1.0, -1.0])
-    horizontal = np.hypot(dirs[:, 0], dirs[:, 1])
+    # column by column (an (N, 3) array's rows cost numpy a loop each); the floor hit's
+    # height is never needed, and the mirrored ray is (dx, dy, -dz)
+    dx, dy, dz = dirs[:, 0], dirs[:, 1], dirs[:, 2]
+    hit_x, hit_y = origin[0] + dx * floor_t, origin[1] + dy * floor_t
     for j in joists:
         (ax, ay), (lx, ly) = j.axes()
-        rel = hit - np.array([j.x, j.y, 0.0])
+        rx, ry = hit_x - j.x, hit_y - j.y
         circle = j.length / 2 + j.width / 2 + j.height * 4.0
-        close = np.flatnonzero(rel[:, 0] ** 2 + rel[:, 1] ** 2 <= circle * circle)
+        close = np.flatnonzero(rx ** 2 + ry ** 2 <= circle * circle)
         if close.size == 0:
             continue
-        rel, hz, dz = rel[close], horizontal[close], dirs[close, 2]
+        rx, ry = rx[close], ry[close]
         # the joist frame: u across (width), v along (length), z up
-        pu, pv = rel[:, 0] * ax + rel[:, 1] * ay, rel[:, 0] * lx + rel[:, 1] * ly
+        pu, pv = rx * ax + ry * ay, rx * lx + ry * ly
         # a bounce reaches at most height * horizontal / vertical before rising past the top
         gap = np.hypot(np.maximum(np.abs(pu) - j.width / 2, 0.0),
                        np.maximum(np.abs(pv) - j.length / 2, 0.0))
         with np.errstate(divide="ignore"):
-            reach = j.height * hz / np.abs(dz)
-        near = close[gap <= reach]
+            reach = j.height * np.hypot(dx[close], dy[close]) / np.abs(dz[close])
         sub = gap <= reach
+        near = close[sub]
         pu, pv = pu[sub], pv[sub]
         if near.size == 0:
             continue
-        m = mirrored[near]
-        du, dv = m[:, 0] * ax + m[:, 1] * ay, m[:, 0] * lx + m[:, 1] * ly
+        mx, my, mz = dx[near], dy[near], -dz[near]
+        du, dv = mx * ax + my * ay, mx * lx + my * ly
         k = near.size
         t_lo = np.zeros(k)
         t_hi = np.full(k, np.inf)
@@ -62,7 +63,7 @@ def reflection_ranges(origin: np.ndarray, dirs: np.ndarray, floor_t: np.ndarray,
             hi = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2))
             t_lo, t_hi = np.maximum(t_lo, lo), np.minimum(t_hi, hi)
         with np.errstate(divide="ignore", invalid="ignore"):
-            t_top = np.where(m[:, 2] > 0, j.height / m[:, 2], np.inf)
+            t_top = np.where(mz > 0, j.height / mz, np.inf)
         t_hi = np.minimum(t_hi, t_top)
         ok = (t_lo <= t_hi) & (t_lo > 1e-6) & np.isfinite(t_lo)
         old = best[near]
