@@ -76,11 +76,17 @@ class ServoModel:
         share = 1.0 - np.abs(np.asarray(velocity, dtype=float)) / self.max_speed
         return self.stall_torque * np.clip(share, 0.05, 1.0)
 
-    def compliance_torque(self, error: np.ndarray) -> np.ndarray:
+    def compliance_torque(self, error: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Torque (N m) the servo's P-controller pushes with at position ``error`` (rad): punch
-        inside the compliance margin, then rising over the compliance slope to the stall."""
-        beyond = np.maximum(np.abs(np.asarray(error, dtype=float)) - self.margin, 0.0)
-        return np.minimum(self.punch + self.stiffness * beyond, self.stall_torque)
+        inside the compliance margin, then rising over the compliance slope to the stall.
+        ``out``: a float array of error's shape to write the torques into (none is allocated)."""
+        error = np.asarray(error, dtype=float)
+        torque = np.abs(error, out=np.empty_like(error) if out is None else out)
+        np.subtract(torque, self.margin, out=torque)
+        np.maximum(torque, 0.0, out=torque)  # beyond the margin
+        np.multiply(torque, self.stiffness, out=torque)
+        np.add(torque, self.punch, out=torque)
+        return np.minimum(torque, self.stall_torque, out=torque)
 
     def check_limits(self, q: np.ndarray) -> list[int]:
         """Indices of joints whose angle lies outside the robot file's limits."""

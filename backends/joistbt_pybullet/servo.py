@@ -38,15 +38,20 @@ class SimServos:
         self.goal = model.quantise(initial)
         self.setpoint = np.asarray(initial, dtype=float).copy()
         self.speed = model.speed_limit(None)
-        self._step_cache: tuple[float, np.ndarray, np.ndarray] | None = None
+        self._step_cache: tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
         self.monitor = OverloadMonitor(model, rule)
         self.torque_on = np.ones(len(joints), dtype=bool)
         n = len(joints)
         self._kp = [POSITION_GAIN] * n
         self._kd = [VELOCITY_GAIN] * n
         self._zeros = [0.0] * n
-        self._inv_max_speed = 1.0 / model.max_speed
+        # the torque line's constants as arrays: numpy converts a Python float every call
+        self._inv_max_speed = np.full(n, 1.0 / model.max_speed)
+        self._ones = np.ones(n)
+        self._min_share = np.full(n, 0.05)
         self._stall = np.where(self.torque_on, model.stall_torque, 0.0)
+        # step's scratch arrays, reused every physics step
+        self._move, self._forces, self._error, self._cap, self._target = np.empty((5, n))
 
     def set_goal(self, positions: np.ndarray, speeds: np.ndarray | None) -> None:
         """New goal positions (rad) and Moving Speeds (rad/s; None = full speed)."""
@@ -63,22 +68,33 @@ class SimServos:
         """Advance the setpoints by one physics step and hand them to the joint motors
         (``velocity`` and ``position``: the joints' present state)."""
         if self._step_cache is None or self._step_cache[0] != dt:
-            # per-step speed limit and catch-up reach: fixed until the next goal
-            self._step_cache = (dt, self.speed * dt, self.speed * (dt / POSITION_GAIN))
-        _, limit, reach = self._step_cache
-        move = np.minimum(np.maximum(self.goal - self.setpoint, -limit), limit)
-        self.setpoint = self.setpoint + move
+            # per-step speed limit and catch-up reach, and their negatives: fixed until the
+            # next goal
+            limit, reach = self.speed * dt, self.speed * (dt / POSITION_GAIN)
+            self._step_cache = (dt, -limit, limit, -reach, reach)
+        _, low, limit, back, reach = self._step_cache
+        # in place: no new arrays each physics step
+        move, forces, error, target = self._move, self._forces, self._error, self._target
+        np.subtract(self.goal, self.setpoint, out=move)
+        np.maximum(move, low, out=move)
+        np.minimum(move, limit, out=move)
+        np.add(self.setpoint, move, out=self.setpoint)
         # ServoModel.torque_limit inlined (this runs every physics step; the share is <= 1 by
         # construction, and torque_on is in _stall)
-        share = np.maximum(1.0 - np.abs(velocity) * self._inv_max_speed, 0.05)
-        forces = share * self._stall
+        np.abs(velocity, out=forces)
+        np.multiply(forces, self._inv_max_speed, out=forces)
+        np.subtract(self._ones, forces, out=forces)
+        np.maximum(forces, self._min_share, out=forces)
+        np.multiply(forces, self._stall, out=forces)
         # the motor may push only what the servo's P-controller would at this error: compliant
         # like the real servo, yet solved implicitly (stable) by the constraint solver
-        error = self.setpoint - position
-        forces = np.minimum(forces, self.model.compliance_torque(error))
+        np.subtract(self.setpoint, position, out=error)
+        np.minimum(forces, self.model.compliance_torque(error, out=self._cap), out=forces)
         # and, lagging behind, it catches up no faster than the Moving Speed (the motor's
         # velocity target is POSITION_GAIN * (target - position) / dt)
-        target = position + np.minimum(np.maximum(error, -reach), reach)
+        np.maximum(error, back, out=target)
+        np.minimum(target, reach, out=target)
+        np.add(position, target, out=target)
         # lists: PyBullet parses them in half the time it takes for numpy arrays
         self._set_motors(
             self.body, self.joints, p.POSITION_CONTROL, targetPositions=target.tolist(),
