@@ -41,13 +41,13 @@ from joistbt_pybullet.truth import RobotLinks, TruthTracker, true_footprint
 from joistbt_pybullet.urdf import robot_urdf
 from joistbt_pybullet.world_builder import BuiltWorld, build_world
 
-PHYSICS_HZ = 200
+PHYSICS_HZ = 200  # 150 Hz let a sidestep turn the body 69 deg (docs/simulation.md, session 5)
 SOLVER_ITERATIONS = 50  # PGS iterations; with the Dantzig solver only its fallback
 # The contact and motor LCP (about 35 rows) solved exactly by Dantzig's pivoting costs a
 # third less than 50 projected Gauss-Seidel sweeps, and is converged where PGS is not.
 SOLVER = "dantzig"
 SOLVERS = {"dantzig": p.CONSTRAINT_SOLVER_LCP_DANTZIG, "pgs": p.CONSTRAINT_SOLVER_LCP_SI}
-TRUTH_EVERY = 4  # physics steps between ground-truth contact samples (50 Hz)
+TRUTH_HZ = 50.0  # ground-truth contact and overload samples per second
 SHIN_FRICTION = 0.5  # tibia and femur plates are smooth aluminium and plastic
 
 
@@ -70,6 +70,7 @@ class PyBulletBackend:
         self.seed = seed
         self.physics_hz = physics_hz
         self.dt = 1.0 / physics_hz
+        self._truth_every = max(1, round(physics_hz / TRUTH_HZ))  # physics steps
         self.solver_iterations = solver_iterations
         if solver not in SOLVERS:
             raise JoistbtError(f"pybullet backend: unknown solver {solver!r}; expected one of "
@@ -236,7 +237,7 @@ class PyBulletBackend:
         self._steps += 1
         self._t = self._steps * self.dt
         self._read_state()
-        if self._steps % TRUTH_EVERY == 0:
+        if self._steps % self._truth_every == 0:
             tripped = self.servos.watch(self._t, self._efforts)
             if tripped:
                 self._overload(tripped)

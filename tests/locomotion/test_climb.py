@@ -3,6 +3,8 @@ lifted feet clear the joist box by the margin, femurs and tibias and the body cl
 the CoM stays inside the standing feet, torques stay in budget; out of range and too high
 joists are refused with a reason."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -152,6 +154,33 @@ def test_back_stage_accepts_its_range(robot, after_front):
         m = climb_back(robot, JoistGeometry(d, 0.10, 0.04), middle.end)
         check_stage(robot, m, JoistGeometry(d, 0.10, 0.04))
         assert np.allclose(m.end, stand_pose(robot), atol=1e-9)
+
+
+def test_faces_of_a_yawed_joist_at_a_lateral_offset():
+    j = JoistGeometry(0.30, 0.10, 0.04, yaw=math.atan(0.1))
+    assert j.faces_at(0.0) == pytest.approx((0.30, 0.34), abs=1e-12)
+    # counter-clockwise yaw: the +y end comes nearer, the -y end goes farther
+    assert j.faces_at(0.2) == pytest.approx((0.28, 0.32), abs=1e-12)
+    assert j.faces_at(-0.2) == pytest.approx((0.32, 0.36), abs=1e-12)
+
+
+def test_a_stage_holds_each_foot_to_the_yawed_faces_at_its_own_offset(robot, after_front):
+    front, _ = after_front
+    yaw = math.radians(5.0)
+    lo, hi = stage_distance_range(robot, "middle", front.end, 0.04, yaw=yaw)
+    _, hi0 = stage_distance_range(robot, "middle", front.end, 0.04)
+    # the front foot on the -y side meets the far face first; the feet stand within the
+    # swept box's half span, so the range is wider than the swept box would allow
+    assert hi0 - P.half_span * math.tan(yaw) + 0.005 < hi < hi0
+    with pytest.raises(ClimbRefused, match=r"right_front foot is at .* expected past"):
+        climb_middle(robot, JoistGeometry(hi + 0.001, 0.10, 0.04, yaw), front.end)
+    # just inside: where the feet stand is no reason to refuse
+    try:
+        climb_middle(robot, JoistGeometry(hi - 0.001, 0.10, 0.04, yaw), front.end)
+    except ClimbRefused as err:
+        assert "expected past" not in str(err)
+    with pytest.raises(ClimbRefused, match="expected before the joist's near face"):
+        climb_middle(robot, JoistGeometry(lo - 0.001, 0.10, 0.04, yaw), front.end)
 
 
 def test_a_018_m_joist_is_refused_as_too_high(robot):

@@ -34,6 +34,15 @@ def test_found_by_name_and_speaks_the_protocol(quiet):
     assert b.ground_truth() is None
 
 
+def test_the_solver_is_named_and_checked(quiet):
+    with pytest.raises(JoistbtError, match=r"unknown solver 'lemke'; expected one of dantzig, pgs"):
+        PyBulletBackend(quiet(), solver="lemke")
+    for solver in ("dantzig", "pgs"):  # both stand the robot up the same way
+        with PyBulletBackend(quiet(), camera=False, solver=solver) as b:
+            b.advance(1.0)
+            assert b.ground_truth().body_height == pytest.approx(b._stand_height(), abs=0.01)
+
+
 def test_standing_still_for_10_s_does_not_drift(quiet):
     with PyBulletBackend(quiet(), camera=False) as b:
         start = b.ground_truth()
