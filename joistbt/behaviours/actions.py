@@ -373,8 +373,7 @@ class ClimbStage(MoveAction):
 
     def finished(self) -> Status:
         if self.STAGE != "front":
-            held = self.context.moves.held_feet(self.context.backend.joint_state().positions,
-                                                self.HELD_FOOT_M)
+            held = self.context.moves.held_feet(self.HELD_FOOT_M)
             if held:
                 feet = ", ".join(f"{leg} foot {1000 * d:.0f} mm" for leg, d in held)
                 self.feedback_message = (f"climb {self.STAGE}: {feet} from where it was sent "

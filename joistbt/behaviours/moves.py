@@ -100,12 +100,16 @@ class LocomotionMoves:
     def forget_climb_target(self) -> None:
         self._target = None
 
-    def held_feet(self, measured: np.ndarray, tolerance: float) -> list[tuple[str, float]]:
-        """Feet (leg name, m) that the measured joints put more than ``tolerance`` from where
-        the last command sends them: a foot held back by something it met (a joist's face)."""
+    def held_feet(self, tolerance: float, measured: np.ndarray | None = None
+                  ) -> list[tuple[str, float]]:
+        """Feet (leg name, m) that the measured joints (default: what the servos report now)
+        put more than ``tolerance`` from where the last command sends them: a foot held back
+        by something it met (a joist's face)."""
         commanded = getattr(self.runner, "last_joints", None)
         if commanded is None:
             return []
+        if measured is None:
+            measured = self.runner.measured_joints()
         gap = np.linalg.norm(feet_in_body(self.robot, np.asarray(measured, dtype=float))
                              - feet_in_body(self.robot, commanded), axis=1)
         return [(name, float(d)) for name, d in zip(LEG_NAMES, gap, strict=True)

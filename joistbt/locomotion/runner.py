@@ -95,6 +95,11 @@ class MotionRunner:
         self._last_t = 0.0
         self._reckoner.begin(ending)
 
+    def measured_joints(self) -> np.ndarray:
+        """The 18 joint angles (rad) the servos report now: the feedback the commands are
+        checked against."""
+        return np.asarray(self.backend.joint_state().positions, dtype=float)
+
     def odometry(self) -> StampedPose:
         """Dead-reckoned pose of base_footprint from what has been commanded, stamped now."""
         return self._reckoner.stamp(self.backend.now())

@@ -26,22 +26,18 @@ RIGHT_BACK_FEMUR = JOINT_NAMES.index("right_back_femur")
 class Runner:
     last_joints: np.ndarray | None = field(default_factory=lambda: STAND.copy())
     busy: bool = False
+    measured: np.ndarray = field(default_factory=lambda: STAND.copy())
+
+    def measured_joints(self) -> np.ndarray:
+        return self.measured
 
 
-@dataclass
-class State:
-    positions: np.ndarray
-
-
-@dataclass
 class Backend:
-    measured: np.ndarray
+    """Only a clock: the leaves read joint feedback through the runner (locomotion), never
+    from the backend themselves."""
 
     def now(self) -> float:
         return 0.0
-
-    def joint_state(self) -> State:
-        return State(self.measured)
 
 
 @dataclass
@@ -63,8 +59,8 @@ def gap(q: np.ndarray) -> float:
 
 
 def context(measured: np.ndarray) -> MissionContext:
-    runner = Runner()
-    return MissionContext(backend=Backend(measured), robot=ROBOT, runner=runner,
+    runner = Runner(measured=measured)
+    return MissionContext(backend=Backend(), robot=ROBOT, runner=runner,
                           perception=Perception(), moves=LocomotionMoves(ROBOT, runner))
 
 
@@ -79,10 +75,12 @@ def test_held_feet_names_the_foot_and_its_distance_from_the_command():
     moves = LocomotionMoves(ROBOT, Runner())
     q = lifted(0.3)
     assert gap(q) > 0.03
-    assert moves.held_feet(q, 0.03) == [("right_back", gap(q))]
-    assert moves.held_feet(q, gap(q)) == []  # strictly further than the tolerance
-    assert moves.held_feet(STAND, 0.0) == []
-    assert LocomotionMoves(ROBOT, Runner(last_joints=None)).held_feet(q, 0.03) == []
+    assert moves.held_feet(0.03, q) == [("right_back", gap(q))]
+    assert moves.held_feet(gap(q), q) == []  # strictly further than the tolerance
+    assert moves.held_feet(0.0, STAND) == []
+    assert LocomotionMoves(ROBOT, Runner(last_joints=None)).held_feet(0.03, q) == []
+    # by default the servos' own report, read through the runner
+    assert LocomotionMoves(ROBOT, Runner(measured=q)).held_feet(0.03) == [("right_back", gap(q))]
 
 
 @pytest.mark.parametrize("leaf", [ClimbMiddle, ClimbBack])
