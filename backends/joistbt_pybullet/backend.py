@@ -43,8 +43,8 @@ from joistbt_pybullet.world_builder import BuiltWorld, build_world
 
 PHYSICS_HZ = 200  # 150 Hz let a sidestep turn the body 69 deg (docs/simulation.md, session 5)
 SOLVER_ITERATIONS = 50  # PGS iterations; with the Dantzig solver only its fallback
-# The contact and motor LCP (about 35 rows) solved exactly by Dantzig's pivoting costs a
-# third less than 50 projected Gauss-Seidel sweeps, and is converged where PGS is not.
+# The contact and motor LCP (about 35 rows) solved exactly by Dantzig's pivoting: a physics
+# step about a quarter cheaper than with 50 projected Gauss-Seidel sweeps, and converged.
 SOLVER = "dantzig"
 SOLVERS = {"dantzig": p.CONSTRAINT_SOLVER_LCP_DANTZIG, "pgs": p.CONSTRAINT_SOLVER_LCP_SI}
 TRUTH_HZ = 50.0  # ground-truth contact and overload samples per second
