@@ -249,6 +249,60 @@ class ApproachJoist(MoveAction):
         return self.submit(lambda: self._walk(self.estimate()))
 
 
+@register
+class BackUpToSee(MoveAction):
+    """Walk backwards until the joist is seen again, when it has not been for a while.
+
+    Squaring up to a joist met close (the report's Test 5 starts 0.5 m from a 60 deg one)
+    can leave it under the camera's view (the L515 sees the floor from about 0.63 m ahead):
+    the climb would start on an estimate dead-reckoned through the turn, 2-3 cm and 2 deg
+    off. Backing off until a frame shows it again measures it square, within a cm and a
+    degree. SUCCESS at once when the estimate's frame is at most seen_within_s old; SUCCESS
+    when a newer frame shows it (the robot stops there) or after max_m without one (the
+    dead-reckoned estimate stays); FAILURE when perception goes stale while walking.
+    """
+
+    PARAMS = (Param("max_m", float, 0.3, "farthest to back off (m)", minimum=0.0, maximum=1.0),
+              Param("seen_within_s", float, 3.0,
+                    "an estimate from a frame at most this old counts as seen (s; allow for "
+                    "the perception delay)", minimum=0.0),
+              Param("stride_m", float, 0.05, "body travel per gait cycle (m)", minimum=0.01,
+                    maximum=0.12),
+              Param("perception_timeout_s", float, 4.0,
+                    "stop when no frame paired with odometry is newer than this (s)",
+                    minimum=0.0))
+    READS = (*MoveAction.READS, keys.PAIRED_AGE)
+
+    def plan(self) -> Any:
+        est = self.estimate()
+        now = self.context.now()
+        age = now - est.stamp
+        if age <= self.params["seen_within_s"] or self.params["max_m"] <= 0.0:
+            self.feedback_message = f"joist seen {age:.1f} s ago"
+            return Status.SUCCESS
+        self._since = now
+        self.feedback_message = (f"joist last seen {age:.1f} s ago; backing up to "
+                                 f"{self.params['max_m']:.2f} m to see it again")
+        return self.context.moves.walk(-self.params["max_m"], self.params["stride_m"])
+
+    def watch(self) -> Status | None:
+        est = self.read(keys.JOIST)
+        if est is not None and est.stamp > self._since:
+            self.feedback_message = f"joist seen again at {est.distance:.3f} m"
+            return Status.SUCCESS
+        age = self.read(keys.PAIRED_AGE, math.inf)
+        if age > self.params["perception_timeout_s"]:
+            self.feedback_message = (f"perception stale: no frame paired with odometry for "
+                                     f"{age:.1f} s (limit {self.params['perception_timeout_s']} s)")
+            return Status.FAILURE
+        return None
+
+    def finished(self) -> Status:
+        self.feedback_message = (f"joist not seen again within {self.params['max_m']:.2f} m; "
+                                 "going on with the dead-reckoned estimate")
+        return Status.SUCCESS
+
+
 def lateral_to_centre(est: Any, half_width: float) -> float:
     """Sideways step (m, + left) that puts the corridor |y| <= half_width inside the seen near
     edge's lateral extent, or onto its middle when the seen part is shorter than the corridor."""

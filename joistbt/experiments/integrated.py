@@ -210,7 +210,10 @@ def _method(ctx: Context) -> str:
         "- Yawed joists (Tests 4-6): `AlignYaw` turns by the estimated yaw and turns again by "
         "what is left once odometry has caught up (the feet slip); the paper worlds put the "
         "joist's middle on the heading line, so once square to it the robot stands off its "
-        "end and `ApproachJoist` first steps sideways in front of the part it has seen.",
+        "end and `ApproachJoist` first steps sideways in front of the part it has seen. "
+        "Squared up close, the joist can lie under the camera's view; `BackUpToSee` then "
+        "backs off (at most 0.3 m) until a frame shows it again, so the approach and the "
+        "climb start from a measurement, not from dead reckoning through the turn.",
         "- Figures, one per test, a row per run: left, the path seen from above (ground "
         "truth solid, odometry dashed, joists as boxes, each estimate's near edge drawn where "
         "the robot believed it); right, estimated and true distance to the near face over "

@@ -59,7 +59,7 @@ def test_cross_joist_shape():
     assert [c.name for c in walk.children] == ["JoistWithin", "WalkStraight"]
     sidestep, climb = (c.children[0] for c in decide.children)
     order = [b.name for b in climb.children]
-    assert order == ["JoistClimbable", "AlignYaw", "wait_for_fresh_map (subtree)",
+    assert order == ["JoistClimbable", "AlignYaw", "BackUpToSee", "wait_for_fresh_map (subtree)",
                      "ApproachJoist", "AlignYaw", "ClimbFront", "wait_for_fresh_map (subtree)",
                      "ClimbMiddle", "ClimbBack", "SetOutcome"]
     assert [b.name for b in sidestep.children] == ["Inverter", "SidestepUntilClear",

@@ -14,6 +14,7 @@ from joistbt.behaviours import keys
 from joistbt.behaviours.actions import (
     AlignYaw,
     ApproachJoist,
+    BackUpToSee,
     SetOutcome,
     Sidestep,
     SidestepUntilClear,
@@ -309,6 +310,52 @@ def test_approach_walks_until_front_feet_are_stop_distance_from_the_joist():
     put(joist=Est.line(0.80))
     assert tick(ApproachJoist(stop_distance_m=0.05), context(runner)) == Status.RUNNING
     assert runner.submitted[0].args[0] == pytest.approx(0.80 - 0.212 - 0.05)
+
+
+def test_back_up_to_see_only_when_the_joist_has_not_been_seen_for_a_while():
+    runner, backend = FakeRunner(), FakeBackend(t=10.0)
+    put(joist=Est.line(0.5, stamp=7.5), paired_age=0.3)
+    leaf = BackUpToSee(max_m=0.3, seen_within_s=3.0)
+    assert tick(leaf, context(runner, backend)) == Status.SUCCESS and runner.submitted == []
+    assert leaf.feedback_message == "joist seen 2.5 s ago"
+    # not seen for 3.5 s: back off, and stop as soon as a newer frame shows the joist
+    put(joist=Est.line(0.5, stamp=6.5))
+    leaf = BackUpToSee(max_m=0.3, seen_within_s=3.0, stride_m=0.05)
+    leaf.setup(context=context(runner, backend))
+    leaf.tick_once()
+    assert leaf.status == Status.RUNNING and runner.submitted[0].args == (-0.3, 0.05)
+    runner.step()
+    backend.advance(0.1)
+    put(joist=Est.line(0.62, stamp=6.5))  # compensated as the robot backs, not a new frame
+    leaf.tick_once()
+    assert leaf.status == Status.RUNNING
+    put(joist=Est.line(0.63, stamp=10.05))
+    leaf.tick_once()
+    assert leaf.status == Status.SUCCESS and runner.halts == 1
+    assert leaf.feedback_message == "joist seen again at 0.630 m"
+
+
+def test_back_up_to_see_stops_when_perception_goes_stale_and_gives_up_after_max_m():
+    runner, backend = FakeRunner(), FakeBackend(t=10.0)
+    put(joist=Est.line(0.5, stamp=0.0), paired_age=0.3)
+    leaf = BackUpToSee(max_m=0.3, perception_timeout_s=4.0)
+    leaf.setup(context=context(runner, backend))
+    leaf.tick_once()
+    put(paired_age=4.5)
+    leaf.tick_once()
+    assert leaf.status == Status.FAILURE and runner.halts == 1
+    assert "perception stale" in leaf.feedback_message
+    runner2 = FakeRunner(dt=1.0)
+    put(paired_age=0.3)
+    leaf = BackUpToSee(max_m=0.3)
+    leaf.setup(context=context(runner2, backend))
+    for _ in range(10):
+        leaf.tick_once()
+        if leaf.status != Status.RUNNING:
+            break
+        runner2.step()
+    assert leaf.status == Status.SUCCESS and runner2.halts == 0
+    assert "not seen again within 0.30 m" in leaf.feedback_message
 
 
 def test_align_yaw_turns_by_the_signed_yaw():

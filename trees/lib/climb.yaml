@@ -41,6 +41,8 @@ subtrees:
       children:
         - JoistClimbable: {max_height_m: $max_climb_height}
         - AlignYaw: {tolerance_deg: $yaw_tolerance_deg}
+        # squared up close, the joist may lie under the camera's view: back off and see it
+        - BackUpToSee: {max_m: 0.3}
         - subtree: wait_for_fresh_map
         - ApproachJoist: {stop_distance_m: 0.05}
         # square up again: the approach walk turns the robot a few degrees, and a joist
