@@ -259,7 +259,8 @@ class BackUpToSee(MoveAction):
     off. Backing off until a frame shows it again measures it square, within a cm and a
     degree. SUCCESS at once when the estimate's frame is at most seen_within_s old; SUCCESS
     when a newer frame shows it (the robot stops there) or after max_m without one (the
-    dead-reckoned estimate stays); FAILURE when perception goes stale while walking.
+    dead-reckoned estimate stays); FAILURE when perception goes stale while walking. The
+    camera looks ahead only: the mission must know that max_m of floor behind is clear.
     """
 
     PARAMS = (Param("max_m", float, 0.3, "farthest to back off (m)", minimum=0.0, maximum=1.0),

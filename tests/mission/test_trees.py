@@ -44,6 +44,9 @@ def test_cross_joist_carries_the_reports_numbers():
     assert leaves["JoistWithin"].params["distance_m"] == 0.55
     assert leaves["JoistClimbable"].params["max_height_m"] == 0.14
     assert leaves["AlignYaw"].params["tolerance_deg"] == 2.0
+    assert leaves["BackUpToSee"].params["max_m"] == 0.3
+    never = load_mission(TREES / "cross_joist.yaml", overrides={"back_up_m": "0"})
+    assert next(b for b in never.build().iterate() if b.name == "BackUpToSee").params["max_m"] == 0
     over = load_mission(TREES / "cross_joist.yaml", overrides={"approach_distance": "0.6"})
     near = next(b for b in over.build().iterate() if b.name == "JoistWithin")
     assert near.params["distance_m"] == 0.6

@@ -17,6 +17,14 @@ parameters:
     minimum: 0.0
     maximum: 45.0
     doc: how square to the joist the robot turns before climbing (deg)
+  back_up_m:
+    type: number
+    default: 0.3
+    minimum: 0.0
+    maximum: 1.0
+    doc: farthest the robot backs off to see a joist it squared up to too close (m; 0 never);
+      nothing looks behind, so keep it shorter than the clear floor behind (in an attic, the
+      gap to the joist just crossed)
   fresh_wait_s:
     type: number
     default: 6.0
@@ -42,7 +50,7 @@ subtrees:
         - JoistClimbable: {max_height_m: $max_climb_height}
         - AlignYaw: {tolerance_deg: $yaw_tolerance_deg}
         # squared up close, the joist may lie under the camera's view: back off and see it
-        - BackUpToSee: {max_m: 0.3}
+        - BackUpToSee: {max_m: $back_up_m}
         - subtree: wait_for_fresh_map
         - ApproachJoist: {stop_distance_m: 0.05}
         # square up again: the approach walk turns the robot a few degrees, and a joist
