@@ -52,22 +52,43 @@ def _telea(heights: np.ndarray, radius_cells: float) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class _Rays:
-    """The grid resampled along rays from the camera's ground projection (nearest cell).
+class _Bundle:
+    """Rays of about the same length, resampled from the camera's ground projection.
 
-    ``sample_cell`` (R, A) is the flat cell under step r of ray a (``rows * cols`` off
-    the grid), steps first so the scans go along axis 0 over whole rows of rays. Each
-    cell reads its fill from the flat (r * A + a) sample ``cell_sample``, on ray
-    ``cell_ray``. ``rise`` (R, 1) is r + 1 and ``fall`` R - r: a sample's step counted
-    from either end of its ray, 0 being left for "none", the NaN row padded before or
-    beyond the ray.
+    ``sample_cell`` (R, A) is the flat cell under step r of ray a (``rows * cols`` off the
+    grid), steps first so the scans go along axis 0 over whole rows of rays. ``rise``
+    (R, 1) is r + 1 and ``fall`` R - r: a sample's step counted from either end of its ray,
+    0 being left for "none", the NaN row padded before or beyond the ray. ``offset`` is
+    where its (R, A) samples start in the flat buffers of all bundles, ``padded_offset``
+    where its (R + 2, A) padded samples do.
     """
 
     sample_cell: np.ndarray
-    cell_sample: np.ndarray
-    cell_ray: np.ndarray
     rise: np.ndarray
     fall: np.ndarray
+    offset: int
+    padded_offset: int
+
+
+@dataclass(frozen=True)
+class _Rays:
+    """The grid along rays from the camera's ground projection (nearest cell), in bundles
+    cut to their rays' length (a sideways ray leaves a long grid early: one rectangle of
+    all rays would scan 2.4x the samples on the 3 m crop). Each cell reads its fill from
+    the flat sample ``cell_sample`` of all bundles; its padded samples start at
+    ``cell_padded`` and step by ``cell_stride``, ``cell_steps`` long."""
+
+    bundles: tuple[_Bundle, ...]
+    cell_sample: np.ndarray
+    cell_padded: np.ndarray
+    cell_stride: np.ndarray
+    cell_steps: np.ndarray
+    samples: int
+    padded: int
+
+
+BUNDLES = 4  # rays sorted by length, cut into this many bundles of equal count
+# (when that scans at most 2/3 of the samples one rectangle of all rays would)
 
 
 @lru_cache(maxsize=8)
@@ -87,12 +108,38 @@ def _rays(spec: GridSpec) -> _Rays:
                          indexing="ij")
     a = np.rint(np.arctan2(rc - gr, gc - cc) / math.pi * (n_rays - 1)).astype(np.int64)
     k = np.rint(np.hypot(rc - gr, gc - cc)).astype(np.int64)
-    step_type = np.int16 if n_steps < np.iinfo(np.int16).max else np.int32
-    rise = np.arange(1, n_steps + 1, dtype=step_type)[:, None]
     cell_ray = np.clip(a, 0, n_rays - 1).ravel()
-    cell_sample = np.clip(k, 0, n_steps - 1).ravel() * n_rays + cell_ray
-    out = _Rays(sample_cell, cell_sample, cell_ray, rise, rise[::-1].copy())
-    for arr in (out.sample_cell, out.cell_sample, out.cell_ray, out.rise, out.fall):
+    cell_step = np.clip(k, 0, n_steps - 1).ravel()
+    # a ray's length: past its last sample on the grid and the farthest step a cell reads
+    # (beyond both every sample is off the grid, so cutting it there changes no fill)
+    length = np.where(ok.any(axis=0), n_steps - np.argmax(ok[::-1], axis=0), 1)
+    np.maximum.at(length, cell_ray, cell_step + 1)
+    order = np.argsort(length, kind="stable")
+    split = np.array_split(order, min(BUNDLES, n_rays))
+    if sum(int(length[ids].max()) * len(ids) for ids in split) * 1.5 > n_steps * n_rays:
+        split = [np.arange(n_rays)]  # not worth the bundles' overhead (a short, wide grid)
+    bundles, column = [], np.empty(n_rays, np.int64)
+    bundle_of = np.empty(n_rays, np.int64)
+    samples = padded = 0
+    for b, ids in enumerate(split):
+        steps = int(length[ids].max())
+        column[ids] = np.arange(len(ids))
+        bundle_of[ids] = b
+        step_type = np.int16 if steps < np.iinfo(np.int16).max else np.int32
+        rise = np.arange(1, steps + 1, dtype=step_type)[:, None]
+        bundles.append(_Bundle(np.ascontiguousarray(sample_cell[:steps, ids]), rise,
+                               rise[::-1].copy(), samples, padded))
+        samples += steps * len(ids)
+        padded += (steps + 2) * len(ids)
+    width = np.array([b.sample_cell.shape[1] for b in bundles], np.int64)[bundle_of]
+    steps_of = np.array([b.sample_cell.shape[0] for b in bundles], np.int64)[bundle_of]
+    first = np.array([b.offset for b in bundles], np.int64)[bundle_of]
+    first_padded = np.array([b.padded_offset for b in bundles], np.int64)[bundle_of]
+    stride, col = width[cell_ray], column[cell_ray]
+    out = _Rays(tuple(bundles), first[cell_ray] + cell_step * stride + col,
+                first_padded[cell_ray] + col, stride, steps_of[cell_ray], samples, padded)
+    for arr in (out.cell_sample, out.cell_padded, out.cell_stride, out.cell_steps,
+                *(x for b in bundles for x in (b.sample_cell, b.rise, b.fall))):
         arr.flags.writeable = False
     return out
 
@@ -136,22 +183,29 @@ def fill_occlusion(grid: ElevationGrid) -> np.ndarray:
     if unknown.all():
         return np.zeros_like(h)
     rays = _rays(grid.spec)
-    n_steps, n_rays = rays.sample_cell.shape
-    padded = np.full((n_steps + 2, n_rays), np.nan, np.float32)  # a NaN row at each end
-    v = padded[1:-1]
-    np.take(np.append(h.ravel(), np.float32(np.nan)), rays.sample_cell, out=v)
-    known = ~np.isnan(v)
-    lower = _scan(np.fmin, v)  # NaN until the first known sample
-    before = _scan(np.maximum, known * rays.rise)  # padded row of the last known, 0 if none
-    beyond = _scan(np.maximum, known * rays.fall, reverse=True)  # n_steps + 1 - padded row
+    cells = np.append(h.ravel(), np.float32(np.nan))
+    padded = np.full(rays.padded, np.nan, np.float32)  # a NaN row at each end of each bundle
+    lower, before, beyond = [], [], []
+    for b in rays.bundles:
+        n, m = b.sample_cell.shape
+        v = padded[b.padded_offset:b.padded_offset + (n + 2) * m].reshape(n + 2, m)[1:-1]
+        np.take(cells, b.sample_cell, out=v)
+        known = ~np.isnan(v)
+        lower.append(_scan(np.fmin, v).ravel())  # NaN until the first known sample
+        # the padded row of the last known sample, 0 if none; and n + 1 - the padded row
+        # of the first known beyond
+        before.append(_scan(np.maximum, known * b.rise).ravel())
+        beyond.append(_scan(np.maximum, known * b.fall, reverse=True).ravel())
+    lower, before, beyond = (x[0] if len(x) == 1 else np.concatenate(x)
+                             for x in (lower, before, beyond))
     at = rays.cell_sample
-    row_before = before.ravel().take(at).astype(np.int64)
-    row_beyond = n_steps + 1 - beyond.ravel().take(at).astype(np.int64)
-    near = padded.ravel().take(row_before * n_rays + rays.cell_ray)
-    far = padded.ravel().take(row_beyond * n_rays + rays.cell_ray)
+    row_before = before.take(at).astype(np.int64)
+    row_beyond = rays.cell_steps + 1 - beyond.take(at).astype(np.int64)
+    near = padded.take(rays.cell_padded + row_before * rays.cell_stride)
+    far = padded.take(rays.cell_padded + row_beyond * rays.cell_stride)
     # Bounded on both sides: the lower bound (a shadow takes the floor beyond it, a hole
     # in a joist's top the top). Open beyond: the lowest cell seen on the way out.
-    fill = np.where(np.isnan(far), lower.ravel().take(at), np.fmin(near, far))
+    fill = np.where(np.isnan(far), lower.take(at), np.fmin(near, far))
     out = np.where(unknown.ravel(), fill, h.ravel()).reshape(h.shape)
     left = np.isnan(out)
     if left.any():

@@ -114,3 +114,26 @@ def test_occlusion_fill_of_a_shadow_on_a_3_m_crop():
     out = fill_occlusion(ElevationGrid(spec, h))
     np.testing.assert_array_equal(out[150:200, 30:90], 0.0)
     np.testing.assert_array_equal(out[200:204], np.float32(0.10))
+
+
+def test_bundled_rays_fill_exactly_as_one_rectangle_of_all_rays(monkeypatch):
+    """The 3 m crop's rays are cut into bundles by length; the fill must not change."""
+    from joistbt.perception import DetectorConfig
+    from joistbt.perception import fill as fill_module
+
+    spec = DetectorConfig(forward=3.0).grid_spec()
+    rng = np.random.default_rng(7)
+    grids = []
+    for frac in (0.1, 0.5, 0.95):
+        h = rng.uniform(0.0, 0.2, (spec.rows, spec.cols)).astype(np.float32)
+        h[rng.random(h.shape) < frac] = np.nan
+        grids.append(ElevationGrid(spec, h))
+    fill_module._rays.cache_clear()
+    assert len(fill_module._rays(spec).bundles) == fill_module.BUNDLES
+    bundled = [fill_occlusion(g) for g in grids]
+    monkeypatch.setattr(fill_module, "BUNDLES", 1)
+    fill_module._rays.cache_clear()
+    assert len(fill_module._rays(spec).bundles) == 1
+    for g, out in zip(grids, bundled, strict=True):
+        np.testing.assert_array_equal(out, fill_occlusion(g))
+    fill_module._rays.cache_clear()
