@@ -108,6 +108,15 @@ class MoveAction(StatefulAction):
         self._ended = None
         return True
 
+    def stale(self) -> str | None:
+        """Why perception is too old to move on (a leaf with ``perception_timeout_s`` that
+        reads PAIRED_AGE), or None."""
+        age = self.read(keys.PAIRED_AGE, math.inf)
+        if age > self.params["perception_timeout_s"]:
+            return (f"perception stale: no frame paired with odometry for {age:.1f} s "
+                    f"(limit {self.params['perception_timeout_s']} s)")
+        return None
+
     def estimate(self) -> Any:
         est = self.read(keys.JOIST)
         if est is None:
@@ -165,7 +174,7 @@ class WalkStraight(MoveAction):
         self._left = self.params["distance_m"] or math.inf
         self._since = self.context.now()
         self._walking = False
-        if self._stale():
+        if self.stale():
             self.feedback_message = "waiting for a frame paired with odometry"
             return Status.RUNNING
         return self._next_leg()
@@ -177,15 +186,8 @@ class WalkStraight(MoveAction):
         self.feedback_message = f"walking {leg:.2f} m"
         return self.context.moves.walk(leg, self.params["stride_m"])
 
-    def _stale(self) -> str | None:
-        age = self.read(keys.PAIRED_AGE, math.inf)
-        if age > self.params["perception_timeout_s"]:
-            return (f"perception stale: no frame paired with odometry for {age:.1f} s "
-                    f"(limit {self.params['perception_timeout_s']} s)")
-        return None
-
     def watch(self) -> Status | None:
-        stale = self._stale()
+        stale = self.stale()
         if not self._walking:
             # Not moving yet: wait for perception, but never longer than the timeout.
             if not stale:
@@ -291,10 +293,9 @@ class BackUpToSee(MoveAction):
         if est is not None and est.stamp > self._since:
             self.feedback_message = f"joist seen again at {est.distance:.3f} m"
             return Status.SUCCESS
-        age = self.read(keys.PAIRED_AGE, math.inf)
-        if age > self.params["perception_timeout_s"]:
-            self.feedback_message = (f"perception stale: no frame paired with odometry for "
-                                     f"{age:.1f} s (limit {self.params['perception_timeout_s']} s)")
+        stale = self.stale()
+        if stale:
+            self.feedback_message = stale
             return Status.FAILURE
         return None
 

@@ -83,7 +83,6 @@ class _Rays:
     cell_padded: np.ndarray
     cell_stride: np.ndarray
     cell_steps: np.ndarray
-    samples: int
     padded: int
 
 
@@ -137,7 +136,7 @@ def _rays(spec: GridSpec) -> _Rays:
     first_padded = np.array([b.padded_offset for b in bundles], np.int64)[bundle_of]
     stride, col = width[cell_ray], column[cell_ray]
     out = _Rays(tuple(bundles), first[cell_ray] + cell_step * stride + col,
-                first_padded[cell_ray] + col, stride, steps_of[cell_ray], samples, padded)
+                first_padded[cell_ray] + col, stride, steps_of[cell_ray], padded)
     for arr in (out.cell_sample, out.cell_padded, out.cell_stride, out.cell_steps,
                 *(x for b in bundles for x in (b.sample_cell, b.rise, b.fall))):
         arr.flags.writeable = False
