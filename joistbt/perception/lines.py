@@ -25,6 +25,7 @@ import numpy as np
 
 _OFFSETS = np.arange(-8.0, 8.01, 0.5)  # cells across the line where the profile is sampled
 _TOP_REACH = 8.0  # cells behind an edge searched for the top (width + the face's noise ramp)
+_TOP_BAND = 0.008  # m below the top's high level where its plateau's cells are taken
 
 
 @dataclass(frozen=True)
@@ -189,9 +190,9 @@ class CrossProfile:
     ``shift`` moves the line along its normal (``normal``, pixels (col, row))
     onto the half-height crossing; ``minus``/``plus`` are the mean heights of
     the stripe of 2 cells on each side of the shifted line; ``plus_near`` the
-    median, along the line, of the highest cell 0.5-8 cells on the plus side
-    (the top just behind an edge, clear of the cells the face's points fall in:
-    depth noise along a grazing ray spreads a vertical face over 3-4 cells),
+    height of the top 0.5-8 cells on the plus side (just behind an edge, clear
+    of the cells the face's points fall in: depth noise along a grazing ray
+    spreads a vertical face over 3-4 cells; see ``_near_top``),
     ``minus_near`` the same on the minus side (observed cells only, when there
     are any); ``*_seen`` the fraction of that side's stripe that was observed
     rather than filled.
@@ -291,12 +292,15 @@ def _crossings(prof: np.ndarray, level: np.ndarray) -> np.ndarray:
 
 
 def _near_top(v: np.ndarray, rv: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """95th percentile along each line of its highest *observed* cell in ``mask`` (K, offsets).
+    """The top in ``mask`` (K, offsets) of each line: the median of its observed cells at most
+    ``_TOP_BAND`` below the 95th percentile, along the line, of its highest observed cell.
 
-    Observed cells only: where few points reach a joist's top (far away, low
-    resolution) the fill would put the front face's cell, whose mean is about
-    half the height, into the top's holes. Lines with nothing observed there
-    use the filled samples ``v``.
+    The percentile finds the top's level where few positions catch a point on it (far
+    away); the median of the plateau under that level reads the height without the
+    upward bias of taking maxima of noisy cells (2-3 mm at 320x240). Observed cells only:
+    where few points reach a joist's top (far away, low resolution) the fill would put the
+    front face's cell, whose mean is about half the height, into the top's holes. Lines
+    with nothing observed there use the filled samples ``v``.
     """
     m = mask[:, None, :]
     with np.errstate(invalid="ignore"):
@@ -307,8 +311,18 @@ def _near_top(v: np.ndarray, rv: np.ndarray, mask: np.ndarray) -> np.ndarray:
     srt = np.sort(top_raw, axis=1)  # -inf (nothing observed) first
     n = np.isfinite(srt).sum(axis=1)
     rank = srt.shape[1] - n + np.rint(0.95 * np.maximum(n - 1, 0)).astype(int)
-    pick = srt[np.arange(len(srt)), np.minimum(rank, srt.shape[1] - 1)]
-    return np.where(n > 0, pick, top_filled)
+    level = srt[np.arange(len(srt)), np.minimum(rank, srt.shape[1] - 1)]
+    # a high quantile of maxima of noisy cells lies a few sigma above the top: take the
+    # plateau under it, without the face's ramp
+    with np.errstate(invalid="ignore"):
+        plateau = m & (rv >= (level - _TOP_BAND)[:, None, None])
+    # the median by sorting (np.nanmedian loops over the lines in Python): +inf marks the
+    # cells off the plateau, and every line with a level has its level's own cell on it
+    cells = np.sort(np.where(plateau, rv, np.inf).reshape(len(rv), -1), axis=1)
+    on = np.maximum(np.isfinite(cells).sum(axis=1), 1)
+    rows = np.arange(len(cells))
+    top = 0.5 * (cells[rows, (on - 1) // 2] + cells[rows, on // 2])
+    return np.where(n > 0, top, top_filled)
 
 
 def _masked_mean(values: np.ndarray, mask: np.ndarray) -> np.ndarray:

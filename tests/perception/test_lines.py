@@ -78,6 +78,28 @@ def test_cross_profile_places_the_edge_and_reads_both_sides():
     assert p.minus_seen == 1.0
 
 
+def test_the_top_is_read_without_the_bias_of_noisy_maxima():
+    # a 5 cm wide top at 0.138 m (2 mm of cell noise) behind a face whose points the
+    # depth noise spread over 3 cells in front of it, then the floor
+    rng = np.random.default_rng(7)
+    h = np.zeros((100, 120), np.float32)
+    h[40:45] = 0.138 + rng.normal(0.0, 0.002, (5, 120))
+    h[45:48] = np.array([0.10, 0.06, 0.03])[:, None]  # the face's ramp
+    seg = np.array([[10.0, 47.0, 110.0, 47.0]])
+    (p,) = cross_profiles(h, seg, raw=h)
+    # the highest cell per position is 0.141-0.143; the 95th percentile of those, the old
+    # reading, 0.1425
+    highest = h[40:45, 11:110].max(axis=0)
+    assert np.percentile(highest, 95) > 0.1415
+    assert abs(p.minus_near - 0.138) < 0.0005
+    # far away: a tenth of the positions catch the top, the rest only the ramp
+    sparse = np.full_like(h, np.nan)
+    sparse[45:48] = h[45:48]
+    sparse[:, ::10] = h[:, ::10]
+    (far,) = cross_profiles(h, seg, raw=sparse)
+    assert abs(far.minus_near - 0.138) < 0.002
+
+
 def test_guard_trips_on_a_segment_longer_than_the_buffer():
     sys.path.insert(0, str(HERE))
     try:
