@@ -66,11 +66,13 @@ def result_json(*, mission: str, world: str, backend: str, report: Any, detectio
         "mission": mission, "world": world, "backend": backend,
         "status": report.status.name, "outcome": report.outcome,
         "sim_time_s": _r(report.sim_time_s, 2), "wall_time_s": _r(report.wall_time_s, 2),
-        "estimates": [{"t": _r(d.t, 2), "distance": _r(d.compensated.distance, 3),
+        # 0.1 mm: heights are read to better than a millimetre, and 0.1396 m must not read
+        # as the 0.14 m threshold
+        "estimates": [{"t": _r(d.t, 2), "distance": _r(d.compensated.distance),
                        "yaw_deg": _r(d.compensated.yaw_deg, 1),
-                       "height": _r(d.compensated.height, 3),
-                       "width": _r(d.compensated.width, 3), "stamp": _r(d.stamp, 2),
-                       "distance_at_capture": _r(d.estimate.distance, 3),
+                       "height": _r(d.compensated.height),
+                       "width": _r(d.compensated.width), "stamp": _r(d.stamp, 2),
+                       "distance_at_capture": _r(d.estimate.distance),
                        "p0": [_r(v, 3) for v in d.compensated.p0],
                        "p1": [_r(v, 3) for v in d.compensated.p1],
                        **({"truth": truths[d.stamp]} if d.stamp in truths else {})}
