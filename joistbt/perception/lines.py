@@ -297,7 +297,7 @@ def _near_top(v: np.ndarray, rv: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
     The percentile finds the top's level where few positions catch a point on it (far
     away); the median of the plateau under that level reads the height without the
-    upward bias of taking maxima of noisy cells (2-3 mm at 320x240). Observed cells only:
+    upward bias of taking maxima of noisy cells (1-3 mm at 320x240). Observed cells only:
     where few points reach a joist's top (far away, low resolution) the fill would put the
     front face's cell, whose mean is about half the height, into the top's holes. Lines
     with nothing observed there use the filled samples ``v``.
