@@ -148,25 +148,29 @@ def summary_lines(runs: Sequence[Run]) -> list[str]:
     return lines
 
 
+def _name(world: Any) -> str:
+    return world if isinstance(world, str) else world.name
+
+
 def _settings(world: Any, mission: str, out: Path, tag: str) -> Any:
     from joistbt.session import RunSettings
 
-    name = world if isinstance(world, str) else world.name
+    name = _name(world)
     return RunSettings(mission=mission, world=world, record_gif=False,
                        detector=detector_for(name), result_path=out / f"{name}{tag}.json")
 
 
-def _jobs(args: argparse.Namespace) -> list[tuple[str, Any, str, str]]:
-    """(label, world, mission, tag) of one round."""
+def _jobs(args: argparse.Namespace) -> list[tuple[Any, str, str]]:
+    """(world, mission, tag) of one round; a run's label is the world's name and its tag."""
     jobs = []
     for world in args.worlds:
-        jobs.append((world, world, args.mission, ""))
+        jobs.append((world, args.mission, ""))
         if args.faults:
-            jobs.append((world + "-faults", faulty_world(world), args.mission, "-faults"))
+            jobs.append((faulty_world(world), args.mission, "-faults"))  # the name is kept
     if args.attics:
         from joistbt.world import builtin_worlds
 
-        jobs += [(w, w, "trees/traverse_attic.yaml", "") for w in builtin_worlds()
+        jobs += [(w, "trees/traverse_attic.yaml", "") for w in builtin_worlds()
                  if w.startswith("attic-")]
     return jobs
 
@@ -178,9 +182,9 @@ def run(args: argparse.Namespace) -> int:
     jobs = _jobs(args)
     print(HEADER)
     for index in range(1, args.repeat + 1):
-        for label, world, mission, tag in jobs:
+        for world, mission, tag in jobs:
             result = run_mission(_settings(world, mission, args.out, tag)).result
-            runs.append(Run.from_result(label, result))
+            runs.append(Run.from_result(_name(world) + tag, result))
             print(run_line(runs[-1], index), flush=True)
     print()
     print("\n".join(summary_lines(runs)))
