@@ -1,11 +1,15 @@
 """The Backend protocol every backend implements, and how backends are found by name.
 
-A backend is the robot as the tree sees it: a clock, 18 joint targets and
-states, the latest depth frame, odometry, and faults (DESIGN.md section 6).
-The PyBullet simulator and the Dynamixel robot are interchangeable behind it,
-as hardware interfaces are in ros2_control. Backends are found through the
-``joistbt.backends`` entry-point group, so a third party adds one without
-touching joistbt.
+A backend is the robot as its own sensors and actuators give it: a clock, 18 joint
+targets and the servos' reported states, the latest depth frame, the camera's IMU
+samples, and faults. It offers no pose: where the robot is comes from joistbt's state
+estimator (``joistbt.estimation``), fed only by these observations. A simulator may
+also offer ground truth (``TruthSource``), which only the code that judges and records
+a run reads; the robot-side code is handed a ``RobotPort`` that has no way to it.
+The PyBullet simulator and the Dynamixel robot are interchangeable behind it, as
+hardware interfaces are in ros2_control. Backends are found through the
+``joistbt.backends`` entry-point group, so a third party adds one without touching
+joistbt.
 """
 
 from __future__ import annotations
@@ -19,7 +23,8 @@ import numpy as np
 
 from joistbt.errors import JoistbtError, did_you_mean
 from joistbt.perception.camera import DepthFrame
-from joistbt.pose import Pose2D, StampedPose
+from joistbt.pose import Pose2D
+from joistbt.sensors import ImuSample
 
 ENTRY_POINT_GROUP = "joistbt.backends"
 
@@ -127,8 +132,8 @@ class Backend(Protocol):
     def depth_frame(self) -> DepthFrame | None:
         """The latest depth frame, or None before the first; check its stamp for freshness."""
 
-    def odometry(self) -> StampedPose | None:
-        """The latest odometry sample of ``base_footprint``, or None before the first."""
+    def imu_samples(self) -> list[ImuSample]:
+        """The camera IMU's samples since the previous call, oldest first (empty if none came)."""
 
     def faults(self) -> list[Fault]:
         """Faults raised since the backend opened; a non-empty list means stop."""
@@ -136,8 +141,53 @@ class Backend(Protocol):
     def hold(self) -> None:
         """Stop all motion now: every joint holds its present position."""
 
+
+@runtime_checkable
+class TruthSource(Protocol):
+    """What only a simulator offers: ground truth, to judge and record a run, never to steer it."""
+
     def ground_truth(self) -> GroundTruth | None:
-        """The simulator's ground truth; None on a real robot."""
+        """The simulator's ground truth now."""
+
+
+def ground_truth_of(backend: object) -> GroundTruth | None:
+    """The backend's ground truth if it is a simulator that offers one, else None."""
+    return backend.ground_truth() if isinstance(backend, TruthSource) else None
+
+
+class RobotPort:
+    """The robot as robot-side code (estimation, perception, behaviours, locomotion) sees it.
+
+    It forwards exactly the Backend protocol's sensing and actuation and holds the backend
+    in a name-mangled slot, so ground truth is out of reach of anything given a port.
+    """
+
+    __slots__ = ("__backend", "name")
+
+    def __init__(self, backend: Backend) -> None:
+        self.__backend = backend
+        self.name = backend.name
+
+    def now(self) -> float:
+        return self.__backend.now()
+
+    def command(self, targets: JointTargets) -> None:
+        self.__backend.command(targets)
+
+    def joint_state(self) -> JointState:
+        return self.__backend.joint_state()
+
+    def depth_frame(self) -> DepthFrame | None:
+        return self.__backend.depth_frame()
+
+    def imu_samples(self) -> list[ImuSample]:
+        return self.__backend.imu_samples()
+
+    def faults(self) -> list[Fault]:
+        return self.__backend.faults()
+
+    def hold(self) -> None:
+        self.__backend.hold()
 
 
 def backend_names() -> list[str]:

@@ -69,14 +69,14 @@ class CameraMount:
 
 @dataclass(frozen=True)
 class DepthFrame:
-    """One depth image with everything needed to turn it into points.
+    """One depth image as the camera delivers it.
 
     ``depth`` is metric range along the optical axis (m, float32, 0 or NaN where
-    invalid); ``camera_pose`` the 4x4 optical-frame pose in ``base_footprint``
-    at capture; ``stamp`` the capture time on the backend's clock (s).
+    invalid); ``stamp`` the capture time on the backend's clock (s). The camera's pose
+    is not part of the frame: the sensor does not know it. The state estimator gives it
+    (``joistbt.estimation``), and ``depth_to_points`` takes it as an argument.
     """
 
     stamp: float
     depth: np.ndarray
     intrinsics: CameraIntrinsics
-    camera_pose: np.ndarray
