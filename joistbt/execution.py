@@ -1,7 +1,9 @@
-"""The tick loop: one control period is perception update and tree tick, runner step, advance.
+"""The tick loop: one control period is estimator update, tree tick, runner step, advance.
 
-Safety lives here, outside any leaf: a backend fault (servo overload, overheating)
-halts the tree and holds every joint; the simulated-time limit stops a mission
+Before the first tick the robot stands still for ``calibrate_s`` while the estimator
+learns the gyro's bias. Safety lives here, outside any leaf: a backend fault (servo
+overload, overheating) or a lost sensor (the estimator's problems: IMU stalled or NaN,
+joint positions no longer updating) halts the tree and holds every joint; the simulated-time limit stops a mission
 that never ends; Ctrl-C stops the tree, holds the robot and ends the run INVALID
 with the reason. Knows py_trees only through the tree's root.
 """
@@ -70,13 +72,18 @@ class MissionExecutor:
     ``on_tick(executor)`` is called after every tick (recording, live status).
     """
 
-    def __init__(self, root: py_trees.behaviour.Behaviour, context: Any, rate_hz: float = 25.0,
-                 time_limit_s: float = 600.0, settle_s: float = 1.0,
+    def __init__(self, root: py_trees.behaviour.Behaviour, context: Any, backend: Any,
+                 rate_hz: float = 25.0, time_limit_s: float = 600.0, settle_s: float = 1.0,
+                 calibrate_s: float = 1.0,
                  on_tick: Callable[[MissionExecutor], None] | None = None) -> None:
+        """``backend`` is the Backend itself (the loop owns time: ``advance``); the leaves
+        reach the robot only through ``context``."""
         if rate_hz <= 0:
             raise ValueError(f"control rate must be positive, found {rate_hz}")
         self.root = root
         self.context = context
+        self.backend = backend
+        self.calibrate_s = calibrate_s
         self.dt = 1.0 / rate_hz
         self.time_limit_s = time_limit_s
         self.settle_s = settle_s
@@ -104,15 +111,27 @@ class MissionExecutor:
     def run(self) -> RunReport:
         """Tick until the root finishes; always leaves the robot standing still."""
         self.setup()
-        backend, runner = self.context.backend, self.context.runner
+        backend, runner = self.backend, self.context.runner
+        estimator, port = self.context.estimator, self.context.backend
         t_start, wall_start = backend.now(), time.perf_counter()
         status, reason, faults = Status.INVALID, "", []
         try:
+            end = backend.now() + self.calibrate_s
+            while backend.now() < end - 1e-9:
+                estimator.update(port, moving=False)
+                backend.advance(self.dt)
             while True:
                 faults = [str(f) for f in backend.faults()]
                 if faults:
                     self._halt()
                     status, reason = Status.FAILURE, "backend fault: " + "; ".join(faults)
+                    break
+                estimator.update(port, moving=runner.busy)
+                problems = [str(p) for p in estimator.problems()]
+                if problems:
+                    self._halt()
+                    faults = problems
+                    status, reason = Status.FAILURE, "sensor lost: " + "; ".join(problems)
                     break
                 w0 = time.perf_counter()
                 try:
@@ -155,12 +174,13 @@ class MissionExecutor:
         """Stop the tree (running moves halt) and hold every joint where it is."""
         self.root.stop(Status.INVALID)
         self.context.runner.halt()
-        self.context.backend.hold()
+        self.backend.hold()
 
     def _settle(self) -> None:
-        """Let a safe ending the runner still plays finish, then let the physics come to rest."""
-        backend, runner = self.context.backend, self.context.runner
-        if backend.faults():
+        """Let a safe ending the runner still plays finish, then let the physics come to rest.
+        After a fault or a lost sensor nothing more is commanded: the robot holds."""
+        backend, runner = self.backend, self.context.runner
+        if backend.faults() or self.context.estimator.problems():
             # Nothing more is commanded: hold, and let the physics show where the robot rests.
             backend.hold()
             end = backend.now() + self.settle_s

@@ -1,5 +1,10 @@
 """One mission run end to end: load the mission and world, open the backend, build the
-perception pipeline and the context, tick the tree, and assemble the result.
+state estimator, the perception pipeline and the context, tick the tree, and assemble the
+result.
+
+Robot-side code (estimator, pipeline, leaves, runner) is handed a ``RobotPort``: the
+backend's sensing and actuation, with no way to its ground truth. Only this module and
+the recorder read the truth, to judge and record the run.
 
 ``joistbt run``, the tests and ``joistbt bench mission`` all go through ``run_mission``,
 so what is measured and asserted is exactly what a person runs.
@@ -16,10 +21,11 @@ from typing import Any
 
 import py_trees
 
-from joistbt.backend import create_backend
+from joistbt.backend import RobotPort, create_backend, ground_truth_of
 from joistbt.behaviours.context import MissionContext
 from joistbt.behaviours.moves import LocomotionMoves
 from joistbt.behaviours.pipeline import PerceptionPipeline
+from joistbt.estimation import EstimatorConfig, StateEstimator
 from joistbt.execution import MissionExecutor, RunReport
 from joistbt.locomotion import MotionRunner, load_robot
 from joistbt.mission.loader import load_mission
@@ -35,7 +41,7 @@ DEFAULT_BACKEND = "pybullet"
 
 # Mission parameters the run itself reads (besides those its leaves take through `$name`).
 DETECTOR_PARAMETERS = {"crop_forward": "forward", "min_line_height": "min_line_height"}
-TRAJECTORY_PERIOD_S = 0.25  # result["trajectory"]: [t, true x, y, yaw_deg, odometry x, y, yaw_deg]
+TRAJECTORY_PERIOD_S = 0.25  # result["trajectory"]: [t, true x, y, yaw_deg, estimated x, y, yaw_deg]
 
 
 @dataclass
@@ -56,6 +62,7 @@ class RunSettings:
     record_gif: bool = True
     backend_options: dict[str, Any] = field(default_factory=dict)
     detector: dict[str, Any] = field(default_factory=dict)  # DetectorConfig fields to override
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
 
 
 @dataclass
@@ -93,16 +100,18 @@ def run_mission(settings: RunSettings,
                             pitch=cam.pitch)
         detector = JoistDetector(detector_config(mission.parameters, cam.forward,
                                                    settings.detector))
-        runner = MotionRunner(backend, robot, rate_hz=settings.rate_hz)
+        port = RobotPort(backend)
+        runner = MotionRunner(port, robot, rate_hz=settings.rate_hz)
         recorder = (RunRecorder(settings.record_dir, root, backend,
                                 frames=settings.record_frames, gif=settings.record_gif)
                     if settings.record_dir is not None else None)
         truths: dict[float, Any] = {}
-        pipeline = PerceptionPipeline(backend, detector, mount)
+        estimator = StateEstimator(robot, mount, settings.estimator)
+        pipeline = PerceptionPipeline(port, detector, estimator, mount)
 
         def on_frame(frame: Any, analysis: Any, pose: Any) -> None:
             if analysis is not None and analysis.estimate is not None:
-                gt = backend.ground_truth()
+                gt = ground_truth_of(backend)
                 if gt is not None:
                     truths[frame.stamp] = _matching_truth(world, gt.pose, pipeline)
             if recorder is not None:
@@ -110,9 +119,10 @@ def run_mission(settings: RunSettings,
 
         pipeline.on_frame = on_frame
         start = Pose2D(world.robot.x, world.robot.y, world.robot.yaw)
-        ctx = MissionContext(backend=backend, robot=robot, runner=runner, perception=pipeline,
-                             moves=LocomotionMoves(robot, runner), mount=mount,
-                             goal_x=world.goal_x, start_pose=start, recorder=recorder)
+        ctx = MissionContext(backend=port, robot=robot, runner=runner, perception=pipeline,
+                             estimator=estimator, moves=LocomotionMoves(robot, runner),
+                             mount=mount,
+                             goal_x=world.goal_x, start_pose=start)
 
         trajectory: list[list[Any]] = []
         next_sample = [0.0]
@@ -130,12 +140,12 @@ def run_mission(settings: RunSettings,
         if recorder is not None:
             recorder.start({"mission": mission.name, "world": world.name,
                             "backend": settings.backend, "parameters": dict(mission.parameters)})
-        executor = MissionExecutor(root, ctx, rate_hz=settings.rate_hz,
+        executor = MissionExecutor(root, ctx, backend, rate_hz=settings.rate_hz,
                                    time_limit_s=settings.time_limit_s, on_tick=tick)
         report = executor.run()
         report.wall_time_s = time.perf_counter() - wall0
-        truth = backend.ground_truth()
-        final = truth.pose if truth is not None else ctx.world_pose(backend.odometry())
+        truth = ground_truth_of(backend)
+        final = truth.pose if truth is not None else ctx.world_pose(estimator.latest())
         stats = pipeline.stats
         result = result_json(
             mission=mission.name, world=world.name, backend=settings.backend, report=report,
@@ -144,6 +154,8 @@ def run_mission(settings: RunSettings,
                     "ticks": report.ticks,
                     "tick_overhead_ms": round(report.tick_overhead_s * 1e3, 4),
                     "planning_wall_s": round(report.planning_wall_s, 3),
+                    "estimator": estimator_errors(trajectory),
+                    "sensor_problems": [str(p) for p in estimator.problems()],
                     "perception": {"frames": stats.frames, "unpaired": stats.unpaired,
                                    "detections": stats.detections,
                                    "detect_wall_s": round(stats.detect_time_s, 3)},
@@ -158,10 +170,26 @@ def run_mission(settings: RunSettings,
     return RunResult(report, result)
 
 
+def estimator_errors(trajectory: list[list[Any]]) -> dict[str, float | None]:
+    """The estimate's final and worst position (m) and heading (deg) error against ground
+    truth over the trajectory samples (None without ground truth)."""
+    pos, head = [], []
+    for row in trajectory:
+        if row[1] is None or row[4] is None:
+            continue
+        pos.append(math.hypot(row[4] - row[1], row[5] - row[2]))
+        head.append(abs((row[6] - row[3] + 180.0) % 360.0 - 180.0))
+    if not pos:
+        return {"final_position_m": None, "worst_position_m": None,
+                "final_heading_deg": None, "worst_heading_deg": None}
+    return {"final_position_m": round(pos[-1], 4), "worst_position_m": round(max(pos), 4),
+            "final_heading_deg": round(head[-1], 2), "worst_heading_deg": round(max(head), 2)}
+
+
 def _trajectory_sample(t: float, backend: Any, ctx: MissionContext) -> list[Any]:
-    """[t, true x, true y, true yaw_deg, odometry x, y, yaw_deg] (world frame; None if unknown)."""
-    gt = backend.ground_truth()
-    odo = ctx.world_pose(backend.odometry())
+    """[t, true x, true y, true yaw_deg, estimated x, y, yaw_deg] (world frame; None if unknown)."""
+    gt = ground_truth_of(backend)
+    odo = ctx.world_pose(ctx.estimator.latest())
     row: list[Any] = [round(t, 3)]
     for pose in (gt.pose if gt is not None else None, odo):
         row += ([round(pose.x, 4), round(pose.y, 4), round(pose.yaw_deg, 2)] if pose is not None

@@ -1,9 +1,9 @@
 """The mission context: what every leaf reaches through ``tree.setup(context=...)``.
 
-It holds the backend (clock, robot I/O), the robot model, the motion runner that plays
-locomotion trajectories, the perception pipeline, the camera mount, the goal line and an
-optional recorder. Leaves stay thin: they read the blackboard, ask the context for a
-motion and hand it to the runner.
+It holds the robot's port (clock, sensing and actuation, no ground truth), the robot
+model, the motion runner that plays locomotion trajectories, the state estimator, the
+perception pipeline, the camera mount and the goal line. Leaves stay thin: they read the
+blackboard, ask the context for a motion and hand it to the runner.
 """
 
 from __future__ import annotations
@@ -23,18 +23,18 @@ class MissionContext:
     ``moves`` builds locomotion ``Motion`` objects (walk, turn, sidestep, stand, sit,
     climb stages) from the present joint state; ``runner`` plays them on the backend.
     ``start_pose`` is the robot's start pose in ``world`` (from the world file), used
-    with the first odometry sample to express odometry in the world frame.
+    with the estimator's first pose to express its poses in the world frame.
     """
 
-    backend: Any
+    backend: Any  # a RobotPort
     robot: Any
     runner: Any
     perception: PerceptionPipeline
+    estimator: Any
     moves: Any
     mount: CameraMount = field(default_factory=CameraMount)
     goal_x: float | None = None
     start_pose: Pose2D = field(default_factory=Pose2D)
-    recorder: Any = None
     outcomes: list[str] = field(default_factory=list)
     planning_wall_s: float = 0.0  # wall time leaves spent planning motions (for the bench)
     _odom_origin: Pose2D | None = None
@@ -44,7 +44,7 @@ class MissionContext:
         return float(self.backend.now())
 
     def world_pose(self, sample: StampedPose | None) -> Pose2D | None:
-        """An odometry sample expressed in ``world``: odometry is anchored at the start pose."""
+        """An estimated pose expressed in ``world``: the estimate is anchored at the start pose."""
         if sample is None:
             return None
         if self._odom_origin is None:

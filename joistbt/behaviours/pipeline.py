@@ -1,18 +1,19 @@
-"""The mission's perception pipeline: backend frames and odometry in, a compensated estimate out.
+"""The perception pipeline: depth frames and estimated poses in, a compensated estimate out.
 
-Each control period ``update`` polls the backend. Without a new depth frame it only
-re-expresses the last estimate in the present pose (cheap); with one it pairs the
-frame's capture stamp with the nearest odometry sample (refused beyond 0.2 s, as the
-report's synchroniser does), runs the joist detector on it and keeps the estimate
-with the pose it was seen from. The estimate handed to the tree is always moved by
-the odometry travelled since capture (the report's J - O). Knows nothing of py_trees.
+Each control period ``update`` polls the backend for a depth frame and reads the state
+estimator's pose stream. Without a new frame it only re-expresses the last estimate in
+the present pose (cheap); with one it pairs the frame's capture stamp with the nearest
+estimated pose (refused beyond 0.2 s, as the report's synchroniser does), turns the
+depth into points with the camera pose the estimator gives for that frame, runs the
+joist detector and keeps the estimate with the pose it was seen from. The estimate
+handed to the tree is always moved by the motion estimated since capture (the report's
+J - O). Knows nothing of py_trees.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -30,7 +31,7 @@ class Detection:
     t: float  # backend time when the estimate became available
     stamp: float  # capture stamp of its frame
     estimate: Any  # JoistEstimate in base_footprint at capture
-    pose: StampedPose  # odometry paired with the frame
+    pose: StampedPose  # the estimated pose paired with the frame
     compensated: Any  # the same estimate moved to the pose at ``t``
 
 
@@ -41,9 +42,9 @@ class PerceptionState:
     joist: Any  # JoistEstimate | None, compensated to the present pose
     stamp: float | None  # capture stamp of the latest processed frame
     age_s: float  # now - stamp (inf before the first frame)
-    paired: bool  # the latest frame had odometry within max_pair_gap_s
+    paired: bool  # the latest frame had an estimated pose within max_pair_gap_s
     paired_age_s: float  # now - capture stamp of the latest paired frame (inf before one)
-    pose: StampedPose | None  # latest odometry
+    pose: StampedPose | None  # the latest estimated pose
     new_frame: bool  # this update processed a frame
 
 
@@ -99,10 +100,10 @@ def in_corridor(estimate: Any, half_width: float) -> bool:
 
 
 class PerceptionPipeline:
-    """Turns the backend's frames and odometry into a latency-compensated joist estimate.
+    """Turns depth frames and estimated poses into a latency-compensated joist estimate.
 
     ``hold_s``: a frame in which nothing is detected keeps the previous detection (moved
-    by odometry) if that detection was captured at most ``hold_s`` earlier; the report's
+    by the estimated motion) if that detection was captured at most ``hold_s`` earlier; the report's
     detector also misses the joist in single frames (its Appendix A, frames 3-7). Frames
     that could not have seen the held joist (it lies outside their view) never drop it.
     A held joist whose near edge has come closer than where the view's lower border meets
@@ -112,16 +113,20 @@ class PerceptionPipeline:
     a finished climb calls ``forget``.
     """
 
-    def __init__(self, backend: Any, detector: Any, mount: CameraMount | None = None,
+    def __init__(self, backend: Any, detector: Any, estimator: Any,
+                 mount: CameraMount | None = None,
                  max_pair_gap_s: float = 0.2, hold_s: float = 3.0,
-                 odometry_history_s: float = 30.0, blind_margin_m: float = 0.08,
+                 blind_margin_m: float = 0.08,
                  path_half_width_m: float = 0.35,
                  vfov_deg: float = L515_VFOV_DEG, hfov_deg: float = L515_HFOV_DEG,
                  on_frame: Callable[[DepthFrame, Any, Any], None] | None = None) -> None:
         """``on_frame(frame, analysis, pose)`` sees every processed frame with the detector's
-        DetectionResult (None when the frame could not be paired) and its odometry pose."""
+        DetectionResult (None when the frame could not be paired) and its estimated pose.
+        ``estimator`` is the StateEstimator the control loop updates (``history``,
+        ``latest()``, ``camera_pose(frame)``)."""
         self.backend = backend
         self.detector = detector
+        self.estimator = estimator
         self.mount = mount or CameraMount()
         self.max_pair_gap_s = max_pair_gap_s
         self.hold_s = hold_s
@@ -129,32 +134,19 @@ class PerceptionPipeline:
         self.path_half_width_m = path_half_width_m
         self.vfov_deg = vfov_deg
         self.hfov_deg = hfov_deg
-        self.odometry_history_s = odometry_history_s
         self.on_frame = on_frame
         self.stats = PipelineStats()
-        self._odometry: deque[StampedPose] = deque()
         self._last_frame_stamp: float | None = None
         self._last_paired_stamp: float | None = None
         self._paired = False
         self._held: Detection | None = None
         self._state: PerceptionState | None = None
 
-    # -- odometry ---------------------------------------------------------------------------
-    def _poll_odometry(self) -> StampedPose | None:
-        sample = self.backend.odometry()
-        if sample is None:
-            return self._odometry[-1] if self._odometry else None
-        if not self._odometry or sample.stamp > self._odometry[-1].stamp:
-            self._odometry.append(sample)
-            horizon = sample.stamp - self.odometry_history_s
-            while len(self._odometry) > 2 and self._odometry[0].stamp < horizon:
-                self._odometry.popleft()
-        return self._odometry[-1]
-
+    # -- poses ------------------------------------------------------------------------------
     def _pair(self, stamp: float) -> StampedPose | None:
         from joistbt.perception import pair_with_odometry
 
-        return pair_with_odometry(stamp, list(self._odometry), max_gap=self.max_pair_gap_s)
+        return pair_with_odometry(stamp, self.estimator.history, max_gap=self.max_pair_gap_s)
 
     # -- update -----------------------------------------------------------------------------
     def update(self) -> PerceptionState:
@@ -169,7 +161,7 @@ class PerceptionPipeline:
         from joistbt.perception import compensate, depth_to_points
 
         now = self.backend.now()
-        pose_now = self._poll_odometry()
+        pose_now = self.estimator.latest()
         frame = self.backend.depth_frame()
         new_frame = frame is not None and (self._last_frame_stamp is None
                                            or frame.stamp > self._last_frame_stamp)
@@ -185,7 +177,8 @@ class PerceptionPipeline:
             else:
                 self._last_paired_stamp = frame.stamp
                 t0 = time.perf_counter()
-                analysis = self.detector.analyse(depth_to_points(frame), frame.stamp)
+                points = depth_to_points(frame, self.estimator.camera_pose(frame))
+                analysis = self.detector.analyse(points, frame.stamp)
                 estimate = analysis.estimate
                 self.stats.detect_time_s += time.perf_counter() - t0
                 blind = self._held_is_blind(pose_then)

@@ -1,0 +1,111 @@
+"""Leg odometry: the body's motion from the servos' reported joint positions.
+
+Feet in stance do not move in the world, so between two joint states the body moved by
+the rigid transform that carries the stance feet back onto themselves. Stance is read
+from the kinematics: the three lowest feet (with any level with them) in the gravity-
+levelled body frame, below the belly. Quantised encoder counts make each foot jitter by
+a fraction of a millimetre; within one support phase the jitter telescopes rather than
+accumulates, since each step's fit is against the previous state of the same feet.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from joistbt.locomotion.geometry import RobotModel
+from joistbt.locomotion.ik import feet_in_body
+from joistbt.pose import Pose2D
+
+
+def rigid_2d(src: np.ndarray, dst: np.ndarray) -> Pose2D:
+    """The planar pose T minimising |T(src) - dst| over matched points (N, 2), N >= 2."""
+    cs, cd = src.mean(axis=0), dst.mean(axis=0)
+    a, b = src - cs, dst - cd
+    yaw = math.atan2(float(np.sum(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])),
+                     float(np.sum(a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1])))
+    c, s = math.cos(yaw), math.sin(yaw)
+    t = cd - np.array([c * cs[0] - s * cs[1], s * cs[0] + c * cs[1]])
+    return Pose2D(float(t[0]), float(t[1]), yaw)
+
+
+def tilt_from_support(feet: np.ndarray, support: np.ndarray) -> np.ndarray:
+    """level <- body rotation (roll and pitch only) that makes the support feet's plane level;
+    identity when fewer than three feet support."""
+    pts = feet[support]
+    if len(pts) < 3:
+        return np.eye(3)
+    centred = pts - pts.mean(axis=0)
+    normal = np.linalg.svd(centred)[2][2]
+    if normal[2] < 0:
+        normal = -normal
+    # rotate ``normal`` (body frame) onto +Z
+    axis = np.cross(normal, [0.0, 0.0, 1.0])
+    s, c = float(np.linalg.norm(axis)), float(normal[2])
+    if s < 1e-9:
+        return np.eye(3)
+    k = axis / s
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + s * kx + (1 - c) * (kx @ kx)
+
+
+@dataclass(frozen=True)
+class LegStep:
+    """One state pair's result: the body's planar motion in the previous body frame, the
+    stance feet used, and the body's height above them (m)."""
+
+    motion: Pose2D
+    stance: np.ndarray  # (6,) bool
+    height: float
+
+
+class LegOdometry:
+    """Planar body motion from successive joint states and the body's tilt."""
+
+    TIE = 0.003  # m: feet this close to the third lowest count as level with it
+
+    def __init__(self, robot: RobotModel) -> None:
+        self.robot = robot
+        self.belly = -robot.body.thickness / 2.0 - 0.005  # m below base_link
+        self._feet: np.ndarray | None = None
+        self._stance: np.ndarray | None = None
+        self.steps = 0
+        self.skipped = 0
+
+    def feet(self, joints: np.ndarray, level_from_body: np.ndarray | None = None) -> np.ndarray:
+        """Foot positions (6, 3) in the levelled body frame (base_link rotated level)."""
+        f = feet_in_body(self.robot, joints)
+        return f if level_from_body is None else f @ np.asarray(level_from_body).T
+
+    def stance(self, feet: np.ndarray) -> np.ndarray:
+        """The feet bearing the robot: the three lowest and any level with them."""
+        z = feet[:, 2]
+        return (z <= np.sort(z)[2] + self.TIE) & (z < self.belly)
+
+    def update(self, joints: np.ndarray,
+               level_from_body: np.ndarray | None = None) -> LegStep | None:
+        """Fold in one joint state; the motion since the previous one (None for the first)."""
+        feet = self.feet(joints, level_from_body)
+        stance = self.stance(feet)
+        step = None
+        if self._feet is not None and self._stance is not None:
+            down = stance & self._stance
+            if down.sum() < 3:
+                # the state pair spans a change of support: fit on both supports' feet
+                down = stance | self._stance
+            if down.sum() >= 3:
+                motion = rigid_2d(feet[down, :2], self._feet[down, :2])
+                self.steps += 1
+            else:
+                motion = Pose2D()
+                self.skipped += 1
+            step = LegStep(motion, stance, float(-feet[stance, 2].mean()) if stance.any()
+                           else float("nan"))
+        self._feet, self._stance = feet, stance
+        return step
+
+    def reset(self) -> None:
+        """Forget the previous state: the next one starts afresh."""
+        self._feet = self._stance = None
