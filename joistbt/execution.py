@@ -3,9 +3,9 @@
 Before the first tick the robot stands still for ``calibrate_s`` while the estimator
 learns the gyro's bias. Safety lives here, outside any leaf: a backend fault (servo
 overload, overheating) or a lost sensor (the estimator's problems: IMU stalled or NaN,
-joint positions no longer updating) halts the tree and holds every joint; the simulated-time limit stops a mission
-that never ends; Ctrl-C stops the tree, holds the robot and ends the run INVALID
-with the reason. Knows py_trees only through the tree's root.
+joint positions no longer updating) halts the tree and holds every joint; the
+simulated-time limit stops a mission that never ends; Ctrl-C stops the tree, holds the
+robot and ends the run INVALID with the reason. Knows py_trees only through the tree's root.
 """
 
 from __future__ import annotations
