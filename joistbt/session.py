@@ -63,6 +63,7 @@ class RunSettings:
     backend_options: dict[str, Any] = field(default_factory=dict)
     detector: dict[str, Any] = field(default_factory=dict)  # DetectorConfig fields to override
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    estimator_tap: Callable[[Any], None] | None = None  # sees every period's sensor readings
 
 
 @dataclass
@@ -106,7 +107,7 @@ def run_mission(settings: RunSettings,
                                 frames=settings.record_frames, gif=settings.record_gif)
                     if settings.record_dir is not None else None)
         truths: dict[float, Any] = {}
-        estimator = StateEstimator(robot, mount, settings.estimator)
+        estimator = StateEstimator(robot, mount, settings.estimator, tap=settings.estimator_tap)
         pipeline = PerceptionPipeline(port, detector, estimator, mount)
 
         def on_frame(frame: Any, analysis: Any, pose: Any) -> None:

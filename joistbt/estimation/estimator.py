@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -46,6 +47,32 @@ class Sensors(Protocol):
     def imu_samples(self) -> list[ImuSample]: ...
 
     def joint_state(self) -> JointState: ...
+
+
+@dataclass(frozen=True)
+class SensorReading:
+    """One control period's readings, as ``update`` took them (a sensor log's line)."""
+
+    now: float
+    imu: list[ImuSample]
+    joints: JointState
+    moving: bool
+
+
+class Replay:
+    """Sensors that give back a logged period's readings: feed a log to another estimator."""
+
+    def __init__(self, reading: SensorReading) -> None:
+        self.reading = reading
+
+    def now(self) -> float:
+        return self.reading.now
+
+    def imu_samples(self) -> list[ImuSample]:
+        return self.reading.imu
+
+    def joint_state(self) -> JointState:
+        return self.reading.joints
 
 
 @dataclass(frozen=True)
@@ -105,6 +132,8 @@ class StateEstimator:
     mount: CameraMount = field(default_factory=CameraMount)
     config: EstimatorConfig = field(default_factory=EstimatorConfig)
 
+    tap: Callable[[SensorReading], None] | None = None  # sees every period's readings
+
     def __post_init__(self) -> None:
         self.legs = LegOdometry(self.robot)
         self.attitude = AttitudeFilter()
@@ -149,8 +178,11 @@ class StateEstimator:
             self._still_since = now
         still = (self._still_since is not None
                  and now - self._still_since >= self.config.still_after_s)
-        self._read_imu(sensors.imu_samples(), now, still)
-        self._read_joints(sensors.joint_state(), now, moving)
+        imu, joints = sensors.imu_samples(), sensors.joint_state()
+        if self.tap is not None:
+            self.tap(SensorReading(now, imu, joints, moving))
+        self._read_imu(imu, now, still)
+        self._read_joints(joints, now, moving)
         sample = StampedPose(now, self.pose)
         self.history.append(sample)
         while len(self.history) > 2 and self.history[0].stamp < now - self.config.history_s:
