@@ -68,6 +68,9 @@ class CameraSettings:
     report's fixed 0.25 m ahead, 0.20 m above; at a 0.15 m body height the camera
     is the design's 0.35 m above the floor). ``drop_rate`` loses that fraction of
     frames on the way (a seeded draw per capture), as a stalled pipeline would.
+    ``mount_pitch_error``/``mount_roll_error`` (rad) are how far the camera really sits
+    off its nominal ``pitch`` and off level about its view axis: the simulator renders
+    depth and moves the IMU with them, while the robot knows only the nominal mount.
     """
 
     forward: float = 0.25
@@ -80,30 +83,63 @@ class CameraSettings:
     vfov_deg: float = L515_VFOV_DEG
     enabled: bool = True
     drop_rate: float = 0.0  # fraction of captured frames never delivered (seeded)
+    mount_pitch_error: float = 0.0  # rad, unknown to the robot
+    mount_roll_error: float = 0.0  # rad about the optical axis, unknown to the robot
 
 
 @dataclass(frozen=True)
 class NoiseSettings:
     """Depth noise: std grows linearly with range (L515: about 2.5 mm at 1 m), pixel
     dropouts (fraction), specular reflections on the floor in front of joists
-    (fraction of the floor pixels whose mirror ray hits a joist), constant range bias."""
+    (fraction of the floor pixels whose mirror ray hits a joist), constant range bias, and
+    flying pixels (fraction of the pixels within 2 px of a depth edge that return a range
+    between the two sides, as the L515's beam straddling a joist's edge does)."""
 
     depth_std_at_1m: float = 0.0025
     dropout: float = 0.0
     reflections: float = 0.0
     bias: float = 0.0
+    flying_pixels: float = 0.0
+
+
+# BMI085 datasheet (BST-BMI085-DS001): gyro noise density 0.014 deg/s/sqrt(Hz), accelerometer
+# 160 ug/sqrt(Hz), zero-g offset 20 mg typical. The gyro's zero-rate offset is up to 1 deg/s
+# untrimmed; 0.1 deg/s is what is left after the device's IMU calibration. The datasheet gives
+# no bias instability: the walks are typical of consumer MEMS IMUs (about 2e-5 rad/s^2/sqrt(Hz)
+# and 3e-3 m/s^3/sqrt(Hz), the order visual-inertial calibrations find for such parts).
+MG = 9.80665e-3  # m/s^2 per milli-g
+UG = 9.80665e-6  # m/s^2 per micro-g
 
 
 @dataclass(frozen=True)
-class OdometrySettings:
-    """Odometry rate and drift: a scale error on distance, heading drift per metre
-    travelled, and white noise per sample on position (m) and heading (rad)."""
+class ImuSettings:
+    """The camera IMU (the L515's Bosch BMI085) as simulated, SI units.
 
-    rate_hz: float = 5.0
-    scale_error: float = 0.0
-    yaw_drift_per_m: float = 0.0
-    position_noise: float = 0.0
-    yaw_noise: float = 0.0
+    Noise densities are per sqrt(Hz) (a sample's std is density x sqrt(rate_hz)); the
+    biases are each axis's fixed per-run offset std; the walks are how fast the biases
+    wander, per sqrt(s). ``stall_after``: no samples after this time (s, None = never);
+    ``nan_after``: samples after this time carry NaN (None = never). ``enabled`` false is
+    a robot with no IMU: no samples at all.
+    """
+
+    enabled: bool = True
+    rate_hz: float = 200.0
+    gyro_noise_density: float = math.radians(0.014)  # rad/s/sqrt(Hz)
+    gyro_bias: float = math.radians(0.1)  # rad/s
+    gyro_bias_walk: float = math.radians(0.001)  # rad/s/sqrt(s)
+    accel_noise_density: float = 160.0 * UG  # m/s^2/sqrt(Hz)
+    accel_bias: float = 20.0 * MG  # m/s^2
+    accel_bias_walk: float = 0.3 * MG  # m/s^2/sqrt(s)
+    stall_after: float | None = None
+    nan_after: float | None = None
+
+
+@dataclass(frozen=True)
+class JointSettings:
+    """Joint-feedback faults: after ``stop_updating_after`` (s, None = never) the servos'
+    reported state stops changing, stamp included, as a bus that no longer answers."""
+
+    stop_updating_after: float | None = None
 
 
 @dataclass(frozen=True)
@@ -127,7 +163,8 @@ class World:
     camera: CameraSettings = CameraSettings()
     noise: NoiseSettings = NoiseSettings()
     latency_s: float = 0.0
-    odometry: OdometrySettings = OdometrySettings()
+    imu: ImuSettings = ImuSettings()
+    joints: JointSettings = JointSettings()
     friction: FrictionSettings = FrictionSettings()
     source: str = "<memory>"
     description: str = ""
@@ -145,12 +182,15 @@ class _Reader:
         self.problems.append(Problem(mark, message))
 
     def mapping(self, node: YNode, where: str, allowed: tuple[str, ...],
-                required: tuple[str, ...] = ()) -> YMap | None:
+                required: tuple[str, ...] = (), retired: dict[str, str] | None = None
+                ) -> YMap | None:
         if not isinstance(node, YMap):
             self.fail(node.mark, f"{where}: expected a mapping, found {kind_name(node)}")
             return None
         for key in node:
-            if key not in allowed:
+            if retired and key in retired:
+                self.fail(node.keys[key], retired[key])
+            elif key not in allowed:
                 self.fail(node.keys[key], f"{where}: unknown key '{key}'"
                           f"{did_you_mean(key, allowed)} (expected one of: {', '.join(allowed)})")
         for key in required:
@@ -173,6 +213,14 @@ class _Reader:
         if high is not None and v > high:
             self.fail(node.mark, f"{where}.{key}: expected a number <= {high}, found {v}")
         return float(v)
+
+    def optional_number(self, m: YMap, key: str, where: str, *, low: float | None = None,
+                        high: float | None = None) -> float | None:
+        """A number, or None when the key is absent or null."""
+        node = m.get(key)
+        if node is None or node.plain() is None:
+            return None
+        return self.number(m, key, where, 0.0, low=low, high=high)
 
     def boolean(self, m: YMap, key: str, where: str, default: bool) -> bool:
         node = m.get(key)
@@ -212,7 +260,10 @@ class _Reader:
 
 
 _TOP = ("name", "description", "robot", "joists", "clutter", "goal", "camera", "noise",
-        "latency_s", "odometry", "friction")
+        "latency_s", "imu", "joints", "friction")
+_RETIRED = {"odometry": "'odometry' is no longer a world setting: the robot estimates its own "
+            "motion from its sensors (joistbt.estimation); set sensor imperfections under "
+            "'imu:', 'joints:', 'camera:' (mount_pitch_error_deg) and 'noise:' instead"}
 _JOIST = ("x", "y", "yaw_deg", "height", "width", "length")
 
 
@@ -266,7 +317,8 @@ def _read_clutter(r: _Reader, node: YNode, where: str) -> Clutter | None:
 
 def _read_camera(r: _Reader, node: YNode) -> CameraSettings:
     keys = ("forward", "above_body", "pitch_deg", "resolution", "rate_hz", "hfov_deg",
-            "vfov_deg", "enabled", "drop_rate")
+            "vfov_deg", "enabled", "drop_rate", "mount_pitch_error_deg",
+            "mount_roll_error_deg")
     m = r.mapping(node, "camera", keys)
     d = CameraSettings()
     if m is None:
@@ -291,7 +343,11 @@ def _read_camera(r: _Reader, node: YNode) -> CameraSettings:
         hfov_deg=r.number(m, "hfov_deg", "camera", d.hfov_deg, low=10.0, high=150.0),
         vfov_deg=r.number(m, "vfov_deg", "camera", d.vfov_deg, low=10.0, high=150.0),
         enabled=r.boolean(m, "enabled", "camera", d.enabled),
-        drop_rate=r.number(m, "drop_rate", "camera", d.drop_rate, low=0.0, high=1.0))
+        drop_rate=r.number(m, "drop_rate", "camera", d.drop_rate, low=0.0, high=1.0),
+        mount_pitch_error=math.radians(r.number(m, "mount_pitch_error_deg", "camera", 0.0,
+                                                low=-30.0, high=30.0)),
+        mount_roll_error=math.radians(r.number(m, "mount_roll_error_deg", "camera", 0.0,
+                                               low=-30.0, high=30.0)))
 
 
 def _read_noise(r: _Reader, node: YNode) -> NoiseSettings:
@@ -304,23 +360,48 @@ def _read_noise(r: _Reader, node: YNode) -> NoiseSettings:
                                  low=0.0, high=0.5),
         dropout=r.number(m, "dropout", "noise", d.dropout, low=0.0, high=1.0),
         reflections=r.number(m, "reflections", "noise", d.reflections, low=0.0, high=1.0),
-        bias=r.number(m, "bias", "noise", d.bias, low=-0.5, high=0.5))
+        bias=r.number(m, "bias", "noise", d.bias, low=-0.5, high=0.5),
+        flying_pixels=r.number(m, "flying_pixels", "noise", d.flying_pixels, low=0.0, high=1.0))
 
 
-def _read_odometry(r: _Reader, node: YNode) -> OdometrySettings:
-    m = r.mapping(node, "odometry", ("rate_hz", "scale_error", "yaw_drift_deg_per_m",
-                                     "position_noise", "yaw_noise_deg"))
-    d = OdometrySettings()
+_IMU = ("enabled", "rate_hz", "gyro_noise_density_dps", "gyro_bias_dps", "gyro_bias_walk_dps",
+        "accel_noise_density_ug", "accel_bias_mg", "accel_bias_walk_mg", "stall_after_s",
+        "nan_after_s")
+
+
+def _read_imu(r: _Reader, node: YNode) -> ImuSettings:
+    m = r.mapping(node, "imu", _IMU)
+    d = ImuSettings()
     if m is None:
         return d
-    return OdometrySettings(
-        rate_hz=r.number(m, "rate_hz", "odometry", d.rate_hz, low=0.0, high=240.0, open_low=True),
-        scale_error=r.number(m, "scale_error", "odometry", 0.0, low=-0.5, high=0.5),
-        yaw_drift_per_m=math.radians(r.number(m, "yaw_drift_deg_per_m", "odometry", 0.0,
-                                              low=-90.0, high=90.0)),
-        position_noise=r.number(m, "position_noise", "odometry", 0.0, low=0.0, high=1.0),
-        yaw_noise=math.radians(r.number(m, "yaw_noise_deg", "odometry", 0.0, low=0.0,
-                                        high=90.0)))
+
+    def scaled(key: str, default: float, unit: float, high: float) -> float:
+        """``key`` given in ``unit`` (SI per YAML unit), in SI; ``default`` when absent."""
+        if key not in m:
+            return default
+        return r.number(m, key, "imu", default / unit, low=0.0, high=high) * unit
+
+    def dps(key: str, default: float) -> float:
+        return scaled(key, default, math.pi / 180.0, 100.0)
+
+    return ImuSettings(
+        enabled=r.boolean(m, "enabled", "imu", d.enabled),
+        rate_hz=r.number(m, "rate_hz", "imu", d.rate_hz, low=0.0, high=1000.0, open_low=True),
+        gyro_noise_density=dps("gyro_noise_density_dps", d.gyro_noise_density),
+        gyro_bias=dps("gyro_bias_dps", d.gyro_bias),
+        gyro_bias_walk=dps("gyro_bias_walk_dps", d.gyro_bias_walk),
+        accel_noise_density=scaled("accel_noise_density_ug", d.accel_noise_density, UG, 1e5),
+        accel_bias=scaled("accel_bias_mg", d.accel_bias, MG, 1000.0),
+        accel_bias_walk=scaled("accel_bias_walk_mg", d.accel_bias_walk, MG, 1000.0),
+        stall_after=r.optional_number(m, "stall_after_s", "imu", low=0.0),
+        nan_after=r.optional_number(m, "nan_after_s", "imu", low=0.0))
+
+
+def _read_joints(r: _Reader, node: YNode) -> JointSettings:
+    m = r.mapping(node, "joints", ("stop_updating_after_s",))
+    if m is None:
+        return JointSettings()
+    return JointSettings(r.optional_number(m, "stop_updating_after_s", "joints", low=0.0))
 
 
 def _read_friction(r: _Reader, node: YNode) -> FrictionSettings:
@@ -335,7 +416,7 @@ def _read_friction(r: _Reader, node: YNode) -> FrictionSettings:
 def world_from_yaml(root: YNode, source: str) -> World:
     """Build a World from parsed, located YAML; all problems raise one ``SourceError``."""
     r = _Reader()
-    top = r.mapping(root, "world", _TOP, required=("joists",))
+    top = r.mapping(root, "world", _TOP, required=("joists",), retired=_RETIRED)
     if top is None:
         raise SourceError(r.problems)
     start = RobotStart()
@@ -360,8 +441,10 @@ def world_from_yaml(root: YNode, source: str) -> World:
         extra["camera"] = _read_camera(r, node)
     if (node := top.get("noise")) is not None:
         extra["noise"] = _read_noise(r, node)
-    if (node := top.get("odometry")) is not None:
-        extra["odometry"] = _read_odometry(r, node)
+    if (node := top.get("imu")) is not None:
+        extra["imu"] = _read_imu(r, node)
+    if (node := top.get("joints")) is not None:
+        extra["joints"] = _read_joints(r, node)
     if (node := top.get("friction")) is not None:
         extra["friction"] = _read_friction(r, node)
     latency = r.number(top, "latency_s", "world", 0.0, low=0.0, high=30.0)
@@ -413,7 +496,7 @@ def load_world(name_or_path: str | Path | World) -> World:
 
 
 __all__ = [
-    "CameraSettings", "Clutter", "FrictionSettings", "Joist", "NoiseSettings",
-    "OdometrySettings", "RobotStart", "World", "builtin_worlds", "load_world", "parse_world",
+    "CameraSettings", "Clutter", "FrictionSettings", "ImuSettings", "JointSettings", "Joist",
+    "NoiseSettings", "RobotStart", "World", "builtin_worlds", "load_world", "parse_world",
     "world_from_yaml",
 ]

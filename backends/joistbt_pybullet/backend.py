@@ -4,6 +4,11 @@ The robot moves only because its 18 position-controlled, torque-limited joints
 push its feet against the floor and the joists: the body is a free base, never
 reset, held or filtered out of collisions after spawning. One PyBullet client per
 instance (``BulletClient``), so several backends can live in one process.
+
+The robot senses only what the real one does: servo-reported joint states (whole
+encoder counts), noisy depth frames without a pose, and the camera IMU's samples.
+Ground truth (``ground_truth``, ``true_pose``, ``feet_positions``) is for judging
+and recording a run.
 """
 
 from __future__ import annotations
@@ -28,16 +33,16 @@ from joistbt.errors import JoistbtError
 from joistbt.locomotion.geometry import JOINT_NAMES, LEG_NAMES, RobotModel, load_robot
 from joistbt.locomotion.stance import stand_pose
 from joistbt.perception.camera import DepthFrame
-from joistbt.pose import Pose2D, StampedPose
+from joistbt.sensors import ImuSample
 from joistbt.servo import OverloadRule, ServoModel
 from joistbt.world import World, load_world
-from joistbt_pybullet.camera import SimulatedL515
+from joistbt_pybullet.camera import SimulatedL515, mount_in_body
+from joistbt_pybullet.imu import SimulatedImu
 from joistbt_pybullet.noise import DepthNoise
-from joistbt_pybullet.odometry import SimOdometry
 from joistbt_pybullet.quiet import quiet_stdout
 from joistbt_pybullet.servo import SimServos
 from joistbt_pybullet.threads import limit_blas_threads
-from joistbt_pybullet.truth import RobotLinks, TruthTracker, true_footprint
+from joistbt_pybullet.truth import RobotLinks, TruthTracker
 from joistbt_pybullet.urdf import robot_urdf
 from joistbt_pybullet.world_builder import BuiltWorld, build_world
 
@@ -47,6 +52,7 @@ SOLVER_ITERATIONS = 50  # PGS iterations; with the Dantzig solver only its fallb
 # step about a quarter cheaper than with 50 projected Gauss-Seidel sweeps, and converged.
 SOLVER = "dantzig"
 SOLVERS = {"dantzig": p.CONSTRAINT_SOLVER_LCP_DANTZIG, "pgs": p.CONSTRAINT_SOLVER_LCP_SI}
+GRAVITY = 9.81  # m/s^2, the physics' own
 TRUTH_HZ = 50.0  # ground-truth contact and overload samples per second
 SHIN_FRICTION = 0.5  # tibia and femur plates are smooth aluminium and plastic
 
@@ -100,6 +106,8 @@ class PyBulletBackend:
         self._efforts = np.zeros(18)
         self._true_positions = np.zeros(18)
         self._wall_start = 0.0
+        self.imu: SimulatedImu | None = None
+        self._frozen_joints: JointState | None = None
 
     # -- lifecycle -----------------------------------------------------------------------
 
@@ -123,7 +131,7 @@ class PyBulletBackend:
             raise JoistbtError(f"pybullet backend: cannot {where}: {exc}") from None
         c = self.client
         c.resetSimulation()
-        c.setGravity(0, 0, -9.81)
+        c.setGravity(0, 0, -GRAVITY)
         with quiet_stdout():  # switching the solver prints "Constraint Solver: ..."
             c.setPhysicsEngineParameter(fixedTimeStep=self.dt,
                                         numSolverIterations=self.solver_iterations,
@@ -134,13 +142,21 @@ class PyBulletBackend:
         # bound once: BulletClient builds a new partial on every attribute lookup
         self._step_simulation = c.stepSimulation
         self._get_joint_states = c.getJointStates
+        self._get_base_pose = c.getBasePositionAndOrientation
+        self._get_base_velocity = c.getBaseVelocity
         self.built: BuiltWorld = build_world(c, self.world)
         self._spawn()
         rng_seed = np.random.SeedSequence(self.seed).spawn(3)
         self._drop_rng = np.random.default_rng(rng_seed[2])
         start = self.world.robot
-        self.odometry_source = SimOdometry(self.world.odometry, Pose2D(start.x, start.y, start.yaw),
-                                           int(rng_seed[0].generate_state(1)[0]))
+        self.imu = None
+        if self.world.imu.enabled:
+            self.imu = SimulatedImu(self.world.imu, self.physics_hz,
+                                    mount_in_body(self.world.camera), rng_seed[0],
+                                    gravity=(0.0, 0.0, -GRAVITY))
+            self.imu.start(self._get_base_pose(self.body)[1],
+                           *self._get_base_velocity(self.body))
+        self._frozen_joints = None
         noise = DepthNoise(self.world.noise, int(rng_seed[1].generate_state(1)[0]))
         self.camera = SimulatedL515(c, self.world.camera, noise, self.world.joists,
                                     self.built.floor)
@@ -234,24 +250,26 @@ class PyBulletBackend:
         c = self.client
         self.servos.step(self.dt, self._velocities, self._true_positions)
         self._step_simulation()
+        stop = self.world.joints.stop_updating_after
+        if (stop is not None and self._frozen_joints is None
+                and (self._steps + 1) * self.dt > stop + 1e-9):
+            self._frozen_joints = self.joint_state()  # the last report at or before ``stop``
         self._steps += 1
         self._t = self._steps * self.dt
         self._read_state()
+        if self.imu is not None and self._steps % self.imu.every == 0:
+            self.imu.record(self._t, self._get_base_pose(self.body)[1],
+                            *self._get_base_velocity(self.body))
         if self._steps % self._truth_every == 0:
             tripped = self.servos.watch(self._t, self._efforts)
             if tripped:
                 self._overload(tripped)
             self.truth.update(self._t)
-        if self.odometry_source.due(self._t):
-            pos, orn = c.getBasePositionAndOrientation(self.body)
-            yaw = c.getEulerFromQuaternion(orn)[2]
-            self.odometry_source.update(self._t, true_footprint(np.asarray(pos), yaw))
         if self.camera_on and self._t + 1e-9 >= self._next_capture:
             self._next_capture += 1.0 / self.world.camera.rate_hz
             t1, c1 = time.perf_counter(), time.thread_time()
             pos, orn = c.getBasePositionAndOrientation(self.body)
-            frame = self.camera.capture(self._t, self._world_from_body(pos, orn),
-                                        self._world_from_footprint(pos, orn))
+            frame = self.camera.capture(self._t, self._world_from_body(pos, orn))
             self.timing["rendering"] += time.perf_counter() - t1
             self.timing["rendering_cpu"] += time.thread_time() - c1
             if self._drop_rng.random() >= self.world.camera.drop_rate:
@@ -284,15 +302,6 @@ class PyBulletBackend:
         t[:3, 3] = pos
         return t
 
-    @staticmethod
-    def _world_from_footprint(pos: Any, orn: Any) -> np.ndarray:
-        yaw = p.getEulerFromQuaternion(orn)[2]
-        t = np.eye(4)
-        cy, sy = math.cos(yaw), math.sin(yaw)
-        t[:2, :2] = [[cy, -sy], [sy, cy]]
-        t[:2, 3] = pos[:2]
-        return t
-
     def command(self, targets: JointTargets) -> None:
         """Goal positions (and speeds) for the 18 joints; ignored once a fault has stopped us."""
         self._require_open()
@@ -315,8 +324,11 @@ class PyBulletBackend:
         self.servos.set_goal(q, v)
 
     def joint_state(self) -> JointState:
-        """Positions as the servos report them (whole encoder counts), velocities, torques."""
+        """Positions as the servos report them (whole encoder counts), velocities, torques;
+        after the world's ``joints.stop_updating_after`` the last report, unchanged."""
         self._require_open()
+        if self._frozen_joints is not None:
+            return self._frozen_joints
         if self._state is None:
             self._state = JointState(stamp=self._t,
                                      positions=self.model.quantise(self._true_positions),
@@ -327,8 +339,10 @@ class PyBulletBackend:
     def depth_frame(self) -> DepthFrame | None:
         return self._frame
 
-    def odometry(self) -> StampedPose | None:
-        return self.odometry_source.latest if self.client is not None else None
+    def imu_samples(self) -> list[ImuSample]:
+        """The camera IMU's samples since the previous call, oldest first (none without one)."""
+        self._require_open()
+        return self.imu.drain() if self.imu is not None else []
 
     def faults(self) -> list[Fault]:
         return list(self._faults)

@@ -1,4 +1,4 @@
-"""The simulated RealSense L515: a depth image rendered from the true camera pose.
+"""The simulated RealSense L515: a depth image rendered from the camera's true pose.
 
 Joists, clutter and the robot are rendered with PyBullet's tiny renderer through a
 projection built from ``CameraIntrinsics`` (so the image obeys the pinhole model the
@@ -9,6 +9,8 @@ visual is hidden while rendering and the nearer of the two depths is kept.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pybullet as p
@@ -43,9 +45,12 @@ def projection_matrix(k: CameraIntrinsics, near: float = NEAR, far: float = FAR)
 
 
 def mount_in_body(settings: CameraSettings) -> np.ndarray:
-    """4x4 pose of the optical frame in ``base_link``."""
+    """4x4 pose of the true optical frame in ``base_link``: the nominal mount turned by the
+    mount errors (pitch added to the nominal pitch, roll about the optical axis)."""
+    c, s = math.cos(settings.mount_roll_error), math.sin(settings.mount_roll_error)
+    roll = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     t = np.eye(4)
-    t[:3, :3] = CameraMount(pitch=settings.pitch).rotation()
+    t[:3, :3] = CameraMount(pitch=settings.pitch + settings.mount_pitch_error).rotation() @ roll
     t[:3, 3] = (settings.forward, 0.0, settings.above_body)
     return t
 
@@ -107,9 +112,9 @@ class SimulatedL515:
         s[dz >= -1e-9] = np.inf
         return s
 
-    def capture(self, stamp: float, world_from_body: np.ndarray,
-                world_from_footprint: np.ndarray) -> DepthFrame:
-        """One noisy depth frame at ``stamp``, posed in ``base_footprint`` at capture."""
+    def capture(self, stamp: float, world_from_body: np.ndarray) -> DepthFrame:
+        """One noisy depth frame at ``stamp`` seen from the body's true pose; the frame itself
+        carries no pose (the robot estimates it)."""
         world_from_optical = world_from_body @ self.mount
         clean = self.render(world_from_optical)
         extra = None
@@ -118,8 +123,7 @@ class SimulatedL515:
         rng = clean / self.ray_cos
         valid = np.isfinite(clean) & (rng >= L515_MIN_RANGE_M) & (rng <= L515_MAX_RANGE_M)
         depth = self.noise.apply(np.where(valid, clean, 0.0), extra, self.ray_cos)
-        pose = np.linalg.inv(world_from_footprint) @ world_from_optical
-        return DepthFrame(stamp=stamp, depth=depth, intrinsics=self.intrinsics, camera_pose=pose)
+        return DepthFrame(stamp=stamp, depth=depth, intrinsics=self.intrinsics)
 
     def _reflections(self, world_from_optical: np.ndarray, clean: np.ndarray) -> np.ndarray:
         """Extra range of each floor pixel's mirror bounce into a joist (NaN: none).

@@ -4,7 +4,9 @@ Range noise grows with distance (Gaussian, ``depth_std_at_1m`` x range; the L515
 gives about 2.5 mm at 1 m), a constant range bias, random dropouts (0 = no data,
 as the RealSense SDK reports them), and specular reflections: floor pixels whose
 mirrored ray hits a joist return the longer path, so their points appear below
-the floor as the joist's mirror image (the report's Figure 2.7).
+the floor as the joist's mirror image (the report's Figure 2.7), and flying pixels:
+where the beam straddles a depth edge (a joist's top against the floor behind it) the
+L515 returns a range between the two surfaces.
 """
 
 from __future__ import annotations
@@ -14,6 +16,60 @@ import numpy as np
 from joistbt.world import Joist, NoiseSettings
 
 DEPTH_UNIT = 0.00025  # m: the L515's depth unit (0.25 mm)
+# A depth edge: neighbouring pixels whose depths differ by more than EDGE_RATIO of the nearer
+# and EDGE_MIN_JUMP. The floor's own per-pixel change stays under 11 % out to the L515's 9 m
+# (0.23 deg a pixel at 320x240, 2.2 deg below the horizon); a joist of height h against the
+# floor behind it jumps h / (camera height - h), 21 % for a 6 cm joist under a 0.35 m camera.
+EDGE_RATIO = 0.15
+EDGE_MIN_JUMP = 0.03  # m
+FLYING_REACH = 2  # px: pixels this close to an edge may fly; their sides come from this far
+
+
+def depth_edges(depth: np.ndarray) -> np.ndarray:
+    """Pixels (bool, same shape) on either side of a depth edge between valid (> 0) pixels."""
+    edge = np.zeros(depth.shape, dtype=bool)
+    for axis in (0, 1):
+        a = depth[:-1] if axis == 0 else depth[:, :-1]
+        b = depth[1:] if axis == 0 else depth[:, 1:]
+        near, far = np.minimum(a, b), np.maximum(a, b)
+        jump = (near > 0) & (far - near > np.maximum(EDGE_RATIO * near, EDGE_MIN_JUMP))
+        if axis == 0:
+            edge[:-1] |= jump
+            edge[1:] |= jump
+        else:
+            edge[:, :-1] |= jump
+            edge[:, 1:] |= jump
+    return edge
+
+
+def flying_pixels(depth: np.ndarray, fraction: float, rng: np.random.Generator) -> np.ndarray:
+    """Flat indices of the pixels made to fly, changed in place in ``depth`` (0 = invalid).
+
+    Each valid pixel within FLYING_REACH of a depth edge flies with probability
+    ``fraction``: its depth becomes a uniform mix of the nearest and farthest valid depth
+    within FLYING_REACH of it, the two sides of the edge.
+    """
+    edge = depth_edges(depth)
+    band = edge.copy()  # grown by one pixel: within 2 px of the edge itself
+    band[1:] |= edge[:-1]
+    band[:-1] |= edge[1:]
+    band[:, 1:] |= edge[:, :-1]
+    band[:, :-1] |= edge[:, 1:]
+    band &= depth > 0
+    candidates = np.flatnonzero(band)
+    chosen = candidates[rng.random(candidates.size) < fraction]
+    if chosen.size == 0:
+        return chosen
+    h, w = depth.shape
+    rows, cols = np.divmod(chosen, w)
+    reach = range(-FLYING_REACH, FLYING_REACH + 1)
+    sides = np.stack([depth[np.clip(rows + dy, 0, h - 1), np.clip(cols + dx, 0, w - 1)]
+                      for dy in reach for dx in reach])
+    sides = np.where(sides > 0, sides, np.nan)
+    near, far = np.fmin.reduce(sides, axis=0), np.fmax.reduce(sides, axis=0)
+    mix = rng.random(chosen.size, dtype=np.float32)
+    depth.reshape(-1)[chosen] = near + mix * (far - near)
+    return chosen
 
 
 def reflection_ranges(origin: np.ndarray, dirs: np.ndarray, floor_t: np.ndarray,
@@ -90,6 +146,8 @@ class DepthNoise:
         s = self.settings
         out = np.array(depth, dtype=np.float32)  # float32 resolves 0.25 mm units to 9 m
         valid = out > 0
+        if s.flying_pixels > 0:
+            flying_pixels(out, s.flying_pixels, self.rng)
         if reflected_extra is not None and s.reflections > 0 and ray_cos is not None:
             candidates = np.flatnonzero(np.isfinite(reflected_extra) & valid)
             glossy = candidates[self.rng.random(candidates.size) < s.reflections]

@@ -4,12 +4,13 @@ the Test-7 distance series.
 Each of the report's seven setups (built-in worlds ``paper-test-1`` .. ``-7``)
 runs the report's mission in the physics simulation, once as the world file
 has it and once with issue 6's faults (dropped frames, a 2 s perception delay,
-odometry drift); the table gives what the robot did against what it should do
-and what the report saw, judged by the simulator's ground truth. Test 7 (3 m
-crop) gives the series of estimated against true distance as the robot closes
-in, with the odometry compensation (the estimate moved from its capture pose to
-the present) and without it (the distance at capture), once at the world's
-0.35 s perception delay and once at the report's 1.85 s.
+a camera mount error and a gyro offset the robot does not know); the table gives
+what the robot did against what it should do and what the report saw, judged by
+the simulator's ground truth. Test 7 (3 m crop) gives the series of estimated
+against true distance as the robot closes in, with the motion compensation (the
+estimate moved from its capture pose to the present by the robot's own motion
+estimate) and without it (the distance at capture), once at the world's 0.35 s
+perception delay and once at the report's 1.85 s.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from joistbt.experiments.missions import CLIMB_LIMIT_M
 from joistbt.experiments.paper_tests import FAULTS_WORDS, TESTS, PaperTest, faulty_world
 from joistbt.experiments.parallel import TaskError, run_tasks
 from joistbt.experiments.run_summary import error_words, first_words, summarize, truth_words
-from joistbt.world import World, load_world
+from joistbt.world import MG, World, load_world
 
 NAME = "integrated"
 TITLE = ("Experiment 4: the integrated tests (Table 2.5), with and without faults, and the "
@@ -186,8 +187,8 @@ def _method(ctx: Context) -> str:
     quick = (f" Quick set: tests {', '.join(map(str, QUICK_TESTS))}, test "
              f"{', '.join(map(str, QUICK_FAULT_TESTS))} also with faults."
              if ctx.quick else "")
-    w = load_world(TESTS[0].world)  # the seven share camera, noise and odometry settings
-    cam, odo = w.camera, w.odometry
+    w = load_world(TESTS[0].world)  # the seven share camera, noise and IMU settings
+    cam, imu = w.camera, w.imu
     return "\n".join([
         "The report's mission (`trees/cross_joist.yaml`) in the PyBullet simulation, one run per "
         "test and one more with faults; what happened is judged by the simulator's ground truth, "
@@ -196,28 +197,30 @@ def _method(ctx: Context) -> str:
         "- World files `joistbt/worlds/paper-test-N.yaml` (the simulation's reading of Table "
         f"2.5: near face 1.0 / 1.5 / 2.7 m ahead along the heading), the L515 at "
         f"{cam.width}x{cam.height} and {cam.rate_hz:g} Hz with depth noise, dropouts and floor "
-        f"reflections, {w.latency_s:g} s perception delay, odometry at {odo.rate_hz:g} Hz with "
-        f"{odo.scale_error * 100:g} % scale error and {math.degrees(odo.yaw_drift_per_m):g} deg/m "
-        "heading drift.",
-        f"- Faults (rows marked so): {FAULTS_WORDS}. The worlds' odometry already has a 2 % "
-        "scale error, so what the faults add is the dropped frames and the delay. The tree "
-        "must still do what the report's robot did, or stop safely.",
+        f"reflections, {w.latency_s:g} s perception delay, and the camera's IMU (BMI085) at "
+        f"{imu.rate_hz:g} Hz with the datasheet's noise and per-run offsets "
+        f"({math.degrees(imu.gyro_bias):g} deg/s gyro, {imu.accel_bias / MG:g} mg "
+        "accelerometer, std). The robot is given no pose: it estimates its motion and the "
+        "camera's pose from the IMU, its joints and the depth frames (`joistbt.estimation`).",
+        f"- Faults (rows marked so): {FAULTS_WORDS}. The tree must still do what the report's "
+        "robot did, or stop safely.",
         "- Perception runs on every frame (`JoistDetector`, the report's 1.0 x 1.2 x 0.4 m "
         "crop; Test 7 with its 3.0 m crop); the estimate handed to the tree is moved by the "
-        "odometry travelled since the frame was captured. A joist that has come too close "
+        "robot's estimated motion since the frame was captured. A joist that has come too close "
         "for the camera to see (its near edge inside the blind zone under the camera) stays "
         "the closest joist until the climb is over.",
         "- Yawed joists (Tests 4-6): `AlignYaw` turns by the estimated yaw and turns again by "
-        "what is left once odometry has caught up (the feet slip); the paper worlds put the "
-        "joist's middle on the heading line, so once square to it the robot stands off its "
-        "end and `ApproachJoist` first steps sideways in front of the part it has seen. "
+        "what is left once the motion estimate has caught up (the feet slip); the paper "
+        "worlds put the joist's middle on the heading line, so once square to it the robot "
+        "stands off its end and `ApproachJoist` first steps sideways in front of the part it "
+        "has seen. "
         "Squared up close, the joist can lie under the camera's view; `BackUpToSee` then "
         "backs off (at most 0.3 m) until a frame shows it again, so the approach and the "
         "climb start from a measurement, not from dead reckoning through the turn.",
         "- Figures, one per test, a row per run: left, the path seen from above (ground "
-        "truth solid, odometry dashed, joists as boxes, each estimate's near edge drawn where "
-        "the robot believed it); right, estimated and true distance to the near face over "
-        "time."])
+        "truth solid, the robot's own estimate dashed, joists as boxes, each estimate's near "
+        "edge drawn where the robot believed it); right, estimated and true distance to the "
+        "near face over time."])
 
 
 def _test_figures(ctx: Context, runs: list[tuple[str, PaperTest, bool, World]],
@@ -294,16 +297,16 @@ def _reading(h: dict[str, float], rows: list[list[str]]) -> list[str]:
     text.append(
         f"Over every run the estimates' mean absolute errors stay within "
         f"{h['max_yaw_mae_deg']:.1f} deg of yaw and {h['max_height_mae_m'] * 100:.1f} cm of "
-        "height (the report: 3-8 deg, 1-2 cm); the simulated floor is flat and the camera pose "
-        f"exact, so this is the method's floor of error. Femurs and tibias "
+        "height (the report: 3-8 deg, 1-2 cm); the simulated floor is flat, so what is left is "
+        "the method's error and that of the robot's own camera pose estimate. Femurs and tibias "
         f"touched the joists in {h['shin_contacts']:.0f} contact episodes over all runs (the "
         "report does not count them).")
     if "t7_fast_max_abs_err_comp_m" in h:
         text.append(
             f"Test 7's distance error stays within {h['t7_fast_max_abs_err_comp_m'] * 100:.1f} "
-            "cm over the approach against the report's -7..+16 cm: the simulated odometry and "
-            "the exact camera pose take away most of what the report blamed (sync delay, sparse "
-            "far clouds, logging delay).")
+            "cm over the approach against the report's -7..+16 cm, with the robot's own motion "
+            "and camera pose estimates (the report blamed sync delay, sparse far clouds and "
+            "logging delay).")
     if "t7_slow_mean_err_uncomp_m" in h:
         text.append(
             f"At the report's {REPORT_LATENCY_S} s delay the uncompensated distance runs "
@@ -344,5 +347,5 @@ def _plot(ctx: Context, sets: dict[str, tuple[str, list[tuple[float, float, floa
         ax.legend(fontsize=7)
     fig.tight_layout()
     return save_figure(fig, ctx, "test7_series", "Test 7: distance error as the robot closes "
-                       "in, with and without the odometry compensation, beside the report's "
+                       "in, with and without the motion compensation, beside the report's "
                        "six readings.")

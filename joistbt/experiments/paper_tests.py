@@ -3,13 +3,15 @@
 One place for what each test is (the built-in world ``paper-test-N``, its setup,
 what the robot should do and what the report's robot did, its detector crop)
 and for the fault variant of issue 6 (30 % of frames dropped, 2 s perception
-delay, 2 % odometry drift), so ``joistbt experiments`` (the results page) and
+delay, a camera mounted 2 deg off its nominal pitch and a larger gyro offset, neither
+known to the robot), so ``joistbt experiments`` (the results page) and
 ``joistbt bench mission`` (the throughput benchmark) run exactly the same worlds.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -17,12 +19,17 @@ from joistbt.world import World, load_world
 
 WIDE_CROP = {"forward": 3.0}  # Test 7: the report's 3 m x 1.2 m x 0.4 m crop
 
-# Issue 6's faults: a stalled pipeline, the report's grid-map delay, a worse odometry.
+# Issue 6's faults: a stalled pipeline, the report's grid-map delay, and sensors worse than
+# the robot believes: the camera knocked 2 deg off its nominal pitch, and a gyro offset five
+# times the calibrated residual the worlds give.
 FAULT_DROP_RATE = 0.3
 FAULT_LATENCY_S = 2.0
-FAULT_ODOMETRY_SCALE_ERROR = 0.02
+FAULT_MOUNT_PITCH_ERROR_DEG = 2.0
+FAULT_GYRO_BIAS_DPS = 0.5
 FAULTS_WORDS = (f"{FAULT_DROP_RATE * 100:.0f} % of frames dropped, {FAULT_LATENCY_S:g} s "
-                f"perception delay, {FAULT_ODOMETRY_SCALE_ERROR * 100:.0f} % odometry drift")
+                f"perception delay, the camera mounted {FAULT_MOUNT_PITCH_ERROR_DEG:g} deg off "
+                f"its nominal pitch and a {FAULT_GYRO_BIAS_DPS:g} deg/s gyro offset (std), "
+                "neither known to the robot")
 
 
 @dataclass(frozen=True)
@@ -78,6 +85,7 @@ def faulty_world(world: str | World) -> World:
     the same joists."""
     w = load_world(world)
     return dataclasses.replace(
-        w, camera=dataclasses.replace(w.camera, drop_rate=FAULT_DROP_RATE),
+        w, camera=dataclasses.replace(w.camera, drop_rate=FAULT_DROP_RATE,
+                                      mount_pitch_error=math.radians(FAULT_MOUNT_PITCH_ERROR_DEG)),
         latency_s=FAULT_LATENCY_S,
-        odometry=dataclasses.replace(w.odometry, scale_error=FAULT_ODOMETRY_SCALE_ERROR))
+        imu=dataclasses.replace(w.imu, gyro_bias=math.radians(FAULT_GYRO_BIAS_DPS)))

@@ -2,11 +2,12 @@
 
 Each world has one joist at a random distance, offset, yaw, height (half of
 them within 2 cm of the 0.14 m climb threshold), width, some clutter beside
-the path, and random depth noise, dropout, reflections, perception delay and
-odometry drift. The mission should climb a joist under 0.14 m and sidestep
-one above; the simulator's ground truth judges it, and every failure is put
-down to one cause. ``--workers`` runs worlds in parallel processes;
-``--ray-address`` sends the same tasks to a Ray cluster when Ray is installed.
+the path, and random depth noise, dropout, reflections, perception delay, a camera
+mount pitch error and a gyro offset, neither known to the robot. The mission should
+climb a joist under 0.14 m and sidestep one above; the simulator's ground truth
+judges it, and every failure is put down to one cause. ``--workers`` runs worlds in
+parallel processes; ``--ray-address`` sends the same tasks to a Ray cluster when Ray
+is installed.
 """
 
 from __future__ import annotations
@@ -26,9 +27,9 @@ from joistbt.experiments.parallel import TaskError, run_tasks
 from joistbt.world import (
     CameraSettings,
     Clutter,
+    ImuSettings,
     Joist,
     NoiseSettings,
-    OdometrySettings,
     RobotStart,
     World,
 )
@@ -45,7 +46,8 @@ TIME_LIMIT_S = 150.0
 
 @dataclass(frozen=True)
 class Draw:
-    """The random factors of one world (SI units; ``yaw_deg`` and drift in degrees)."""
+    """The random factors of one world (SI units; ``yaw_deg``, the mount error in degrees,
+    the gyro offset's std in deg/s)."""
 
     index: int
     ahead: float
@@ -58,8 +60,8 @@ class Draw:
     dropout: float
     reflections: float
     latency_s: float
-    scale_error: float
-    drift_deg_per_m: float
+    mount_pitch_error_deg: float
+    gyro_bias_dps: float
 
     @property
     def expected(self) -> str:
@@ -75,8 +77,9 @@ def draw(rng: np.random.Generator, index: int) -> Draw:
                 height=float(height), width=float(rng.uniform(0.03, 0.08)),
                 clutter=int(rng.integers(0, 3)), depth_std=float(rng.uniform(0.001, 0.006)),
                 dropout=float(rng.uniform(0.0, 0.05)), reflections=float(rng.uniform(0.0, 0.4)),
-                latency_s=float(rng.uniform(0.2, 2.0)), scale_error=float(rng.uniform(-0.05, 0.05)),
-                drift_deg_per_m=float(rng.uniform(-2.0, 2.0)))
+                latency_s=float(rng.uniform(0.2, 2.0)),
+                mount_pitch_error_deg=float(rng.uniform(-2.0, 2.0)),
+                gyro_bias_dps=float(rng.uniform(0.05, 0.5)))
 
 
 def world_of(d: Draw, rng: np.random.Generator) -> World:
@@ -97,12 +100,11 @@ def world_of(d: Draw, rng: np.random.Generator) -> World:
                                    height=float(rng.uniform(0.03, 0.10))))
     return World(
         name=f"random-{d.index:04d}", joists=(joist,), robot=RobotStart(),
-        clutter=tuple(clutter), goal_x=cx + 0.7, camera=CameraSettings(),
+        clutter=tuple(clutter), goal_x=cx + 0.7,
+        camera=CameraSettings(mount_pitch_error=math.radians(d.mount_pitch_error_deg)),
         noise=NoiseSettings(depth_std_at_1m=d.depth_std, dropout=d.dropout,
                             reflections=d.reflections),
-        latency_s=d.latency_s,
-        odometry=OdometrySettings(scale_error=d.scale_error,
-                                  yaw_drift_per_m=math.radians(d.drift_deg_per_m)),
+        latency_s=d.latency_s, imu=ImuSettings(gyro_bias=math.radians(d.gyro_bias_dps)),
         description="robustness sweep")
 
 
@@ -206,8 +208,9 @@ def run(ctx: Context) -> Section:
                 "0.10 m off the heading, yaw -60..60 deg, height 0.06-0.20 m (half of the "
                 "worlds within 2 cm of the 0.14 m threshold), width 0.03-0.08 m, 0-2 low "
                 "obstacles beside the path; depth noise 1-6 mm at 1 m, dropout 0-5 %, "
-                "reflections 0-40 %, perception delay 0.2-2.0 s, odometry scale error +/-5 % "
-                f"and heading drift +/-2 deg/m. Each run is the report's mission with a "
+                "reflections 0-40 %, perception delay 0.2-2.0 s, camera mount pitch error "
+                "+/-2 deg and gyro offset std 0.05-0.5 deg/s (neither known to the robot). "
+                f"Each run is the report's mission with a "
                 f"{TIME_LIMIT_S:.0f} s limit; success is the expected outcome confirmed by the "
                 "simulator's ground truth (crossed for a climb, not crossed for a sidestep, "
                 "never fallen)."),
@@ -270,15 +273,16 @@ FACTORS: tuple[tuple[str, str, list[float]], ...] = (
     ("yaw, absolute (deg)", "abs_yaw", [0.0, 20.0, 40.0, 60.1]),
     ("delay (s)", "latency_s", [0.2, 0.8, 1.4, 2.01]),
     ("distance (m)", "ahead", [0.9, 1.25, 1.61]),
-    ("heading drift, absolute (deg/m)", "abs_drift", [0.0, 1.0, 2.01]),
+    ("mount pitch error, absolute (deg)", "abs_mount", [0.0, 1.0, 2.01]),
+    ("gyro offset std (deg/s)", "gyro_bias_dps", [0.05, 0.2, 0.35, 0.501]),
 )
 
 
 def _factor(d: Draw, key: str) -> float:
     if key == "abs_yaw":
         return abs(d.yaw_deg)
-    if key == "abs_drift":
-        return abs(d.drift_deg_per_m)
+    if key == "abs_mount":
+        return abs(d.mount_pitch_error_deg)
     return float(getattr(d, key))
 
 

@@ -14,4 +14,7 @@ camera: {forward: 0.25, above_body: 0.20, pitch_deg: 75, resolution: [320, 240],
 noise: {depth_std_at_1m: 0.0025, dropout: 0.005, reflections: 0.2, bias: 0.0}
 # Depth-to-cloud (0.2 s) and line detection (0.15 s) delays; set 1.85 for the report's grid map.
 latency_s: 0.35
-odometry: {rate_hz: 5, scale_error: 0.02, yaw_drift_deg_per_m: 1.0}
+# The L515's IMU (Bosch BMI085) at 200 Hz: datasheet noise densities, a per-run gyro offset
+# left after calibration and the datasheet's typical accelerometer zero-g offset.
+imu: {rate_hz: 200, gyro_noise_density_dps: 0.014, gyro_bias_dps: 0.1, accel_noise_density_ug: 160,
+      accel_bias_mg: 20}
