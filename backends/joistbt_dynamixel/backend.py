@@ -5,6 +5,8 @@ all 18 (address 30, 4 bytes), then present position/speed/load reads round-robin
 within the tick's I/O budget and one slow health read (voltage, temperature).
 Every status packet's error byte is checked; a fault stops all motion at once
 and stays until the backend is closed. A watchdog stops motion when ticks stop.
+The camera (``camera="realsense"`` or any ``CameraSource``) gives depth frames and
+its IMU's samples on the backend clock; the backend reckons no pose of its own.
 """
 
 from __future__ import annotations
@@ -26,10 +28,10 @@ from joistbt.backend import BackendFault, Fault, GroundTruth, JointState, JointT
 from joistbt.errors import JoistbtError
 from joistbt.locomotion.geometry import DEFAULT_ROBOT, RobotModel, load_robot
 from joistbt.perception.camera import DepthFrame
-from joistbt.pose import StampedPose
+from joistbt.sensors import ImuSample
 from joistbt_dynamixel import control_table as ct
 from joistbt_dynamixel.bus import DynamixelBus, Reply
-from joistbt_dynamixel.odometry import LegOdometry, OdometrySource, resolve_odometry
+from joistbt_dynamixel.camera import CameraSource
 from joistbt_dynamixel.port import latency_timer_warning
 from joistbt_dynamixel.watchdog import Watchdog
 
@@ -59,10 +61,11 @@ class DynamixelBackend:
     name = "dynamixel"
 
     def __init__(self, port: str = "/dev/ttyUSB0", baud: int = ct.DEFAULT_BAUD,
-                 robot: str | RobotModel = DEFAULT_ROBOT, camera: str | None = None,
+                 robot: str | RobotModel = DEFAULT_ROBOT,
+                 camera: str | CameraSource | None = None,
                  rate_hz: float = 25.0, retries: int = 2, watchdog_s: float = 0.35,
                  stand_on_open: bool = True, startup_speed: float = 0.6,
-                 io_budget: float = 0.6, odometry: OdometrySource | str | None = None,
+                 io_budget: float = 0.6,
                  pose_params: Any = None, torque_ramp_s: float = 0.5,
                  warn_voltage: float = 10.5,
                  warn_temperature_c: int = 65,
@@ -70,9 +73,10 @@ class DynamixelBackend:
         unknown = [k for k in options if k not in IGNORED_OPTIONS]
         if unknown:
             raise JoistbtError(f"dynamixel backend: unknown option(s) {', '.join(unknown)}")
-        if camera not in (None, "realsense"):
-            raise JoistbtError(f"dynamixel backend: unknown camera '{camera}' "
-                               "(expected none or 'realsense')")
+        if (camera is not None and not isinstance(camera, CameraSource)
+                and camera != "realsense"):
+            raise JoistbtError(f"dynamixel backend: unknown camera '{camera}' (expected none, "
+                               "'realsense' or an object with start/stop/latest/imu_samples)")
         self.robot = robot if isinstance(robot, RobotModel) else load_robot(robot)
         self.port = port
         self.rate_hz = rate_hz
@@ -90,9 +94,9 @@ class DynamixelBackend:
         self.channels = [self.robot.servos[n] for n in self.names]
         self.ids = [c.id for c in self.channels]
         self.spec = self.robot.servo
-        self.camera_kind = camera
-        self._camera: Any = None
-        self._odometry, self._odometry_feed = resolve_odometry(odometry, self.robot)
+        self.camera_kind = camera if isinstance(camera, str) or camera is None else "source"
+        self._camera_source = None if isinstance(camera, str) else camera
+        self._camera: CameraSource | None = None
         self._faults: list[Fault] = []
         self._faulted_ids: set[int] = set()
         self.errors: dict[int, int] = {}  # last error byte per ID
@@ -105,7 +109,6 @@ class DynamixelBackend:
         self._pending: JointTargets | None = None
         self._last_goal_q: np.ndarray | None = None
         self._cursor = 0
-        self._fresh: set[int] = set()  # IDs read since the last odometry update
         self._health_cursor = 0
         self._t0 = time.monotonic()
         self._deadline: float | None = None
@@ -122,10 +125,12 @@ class DynamixelBackend:
     def open(self) -> None:
         """Start-up: camera, port, ping all, model check, return delay 0, compliance, torque
         ramp, stand."""
-        if self.camera_kind == "realsense" and self._camera is None:
-            from joistbt_dynamixel.realsense import RealSenseCamera
-            camera = RealSenseCamera(clock=self.now, warn=self.warn)
-            camera.start()  # a missing extra or camera stops here, before anything moves
+        if self.camera_kind is not None and self._camera is None:
+            camera = self._camera_source
+            if camera is None:
+                from joistbt_dynamixel.realsense import RealSenseCamera
+                camera = RealSenseCamera(warn=self.warn)
+            camera.start(self.now)  # a missing extra or camera stops here, before anything moves
             self._camera = camera
         try:
             self.bus.open()
@@ -152,9 +157,6 @@ class DynamixelBackend:
             except BaseException:
                 self.close()
                 raise
-        if isinstance(self._odometry, LegOdometry):
-            # the stand-up from an unknown pose may drag feet: odometry starts standing
-            self._odometry.reset()
 
     def _interrupted_startup(self) -> None:
         """Ctrl-C before the robot stood: nothing carries it yet, so torque off and let go."""
@@ -201,10 +203,6 @@ class DynamixelBackend:
             self._read_round(start + self.io_budget * dt)
         if self._faults:
             self._halt()
-        elif self._fresh >= set(self.ids):  # a whole round of reads: one consistent state
-            self._fresh.clear()
-            if self._odometry_feed == "measured":
-                self._odometry.update(self.joint_state())
         # keep the tick rate: sleep to the deadline, catching up without bursts when late
         deadline = (self._deadline or start) + dt
         if deadline < start:
@@ -251,8 +249,9 @@ class DynamixelBackend:
     def depth_frame(self) -> DepthFrame | None:
         return self._camera.latest() if self._camera is not None else None
 
-    def odometry(self) -> StampedPose | None:
-        return self._odometry.latest()
+    def imu_samples(self) -> list[ImuSample]:
+        """The camera IMU's samples since the previous call, oldest first, on this clock."""
+        return self._camera.imu_samples() if self._camera is not None else []
 
     def faults(self) -> list[Fault]:
         return list(self._faults)
@@ -473,9 +472,6 @@ class DynamixelBackend:
             self._remember_goal(sid, sent, int.from_bytes(b[:2], "little"),
                                 int.from_bytes(b[2:], "little"))
         self._last_goal_q = q.copy()
-        if self._odometry_feed == "commanded":  # the gait as executed: the goals sent
-            zeros = np.zeros(18)
-            self._odometry.update(JointState(sent, q.copy(), zeros, zeros))
 
     def _read_round(self, until: float) -> None:
         """States round-robin until the I/O budget is spent (at least one), then one health."""
@@ -502,7 +498,6 @@ class DynamixelBackend:
             r.speed = ct.decode_speed(reply.word(2))
             r.load = ct.decode_speed(reply.word(4))
             r.stamp = 0.5 * (asked + self.now())  # the servo sampled between ask and answer
-            self._fresh.add(sid)
 
     def _read_health(self, sid: int) -> None:
         reply = self._checked(self.bus.read(sid, *ct.HEALTH_BLOCK))

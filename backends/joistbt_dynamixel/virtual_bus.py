@@ -6,6 +6,8 @@ answers PING, READ, WRITE, REG_WRITE and ACTION with status packets, applies
 SYNC_WRITE silently, stays silent on BULK_READ and SYNC_READ as AX firmware
 does, and hears nothing when the port's baud rate is not the bus's.
 Events go to a JSONL log (one object a line, flushed) so tests can time them.
+The servos are ``VirtualServo`` (kinematic horns) unless others are given with a
+``BusModel`` hook, as ``joistbt_dynamixel.cosim`` gives a physics simulation's joints.
 
 Run it alone: ``python -m joistbt_dynamixel.virtual_bus`` or ``joistbt virtual-bus``.
 """
@@ -23,9 +25,9 @@ import termios
 import threading
 import time
 import tty
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, Protocol
 
 from joistbt_dynamixel import control_table as ct
 from joistbt_dynamixel.virtual_servo import LATE_S, InjectedFault, VirtualServo
@@ -48,16 +50,36 @@ def status_packet(servo_id: int, error: int, params: bytes = b"") -> bytes:
     return b"\xff\xff" + body + bytes([checksum(body)])
 
 
+class BusModel(Protocol):
+    """What drives the servos' state besides their own firmware (a physics simulation)."""
+
+    def refresh(self, now: float) -> None:
+        """Bring every servo's present state up to ``now`` (bus clock, s) before it answers."""
+
+    def applied(self, now: float) -> None:
+        """After each instruction packet: act on what it wrote (goals, torque)."""
+
+
 class VirtualBus:
-    """Servos with the given IDs behind a pty; ``start()`` returns the port path."""
+    """Servos with the given IDs behind a pty; ``start()`` returns the port path.
+
+    ``servos`` (with ``model``) replaces the kinematic servos: their IDs are the bus's.
+    """
 
     def __init__(self, servo_ids: Iterable[int] = range(1, 19), baud: int = ct.DEFAULT_BAUD,
                  faults: Sequence[InjectedFault] = (), log: IO[str] | None = None,
-                 seed: int = 0, start_counts: dict[int, int] | None = None) -> None:
+                 seed: int = 0, start_counts: dict[int, int] | None = None,
+                 servos: Mapping[int, VirtualServo] | None = None,
+                 model: BusModel | None = None) -> None:
         rng = random.Random(seed)
         self.baud = baud
+        self.model = model
         self.servos: dict[int, VirtualServo] = {}
-        for sid in servo_ids:
+        if servos is not None:
+            self.servos = dict(servos)
+            for sid, servo in self.servos.items():
+                servo.faults.extend(f for f in faults if f.servo_id == sid)
+        for sid in servo_ids if servos is None else ():
             counts = (start_counts or {}).get(sid, 512 + rng.randint(-40, 40))
             self.servos[sid] = VirtualServo(sid, position=float(counts),
                                             faults=[f for f in faults if f.servo_id == sid])
@@ -175,24 +197,31 @@ class VirtualBus:
         sid, inst, params = packet[2], packet[4], packet[5:-1]
         good = checksum(packet[2:-1]) == packet[-1]
         self._event("rx", id=sid, inst=inst, params=list(params), ok=good)
+        self._update(now)
+        try:
+            if sid == ct.BROADCAST_ID:
+                if good:
+                    self._broadcast(inst, params, now)
+                return
+            servo = self.servos.get(sid)
+            if servo is None or servo.active("silent", now, self.motion_start):
+                return
+            if not good:
+                self._reply(servo, servo.error_bits() | ct.ERROR_CHECKSUM, b"", now)
+                return
+            error, data = self._unicast(servo, inst, params)
+            if error is not None:
+                self._reply(servo, error, data, now)
+        finally:
+            if self.model is not None:
+                self.model.applied(now)
+            self._watch_motion()
+
+    def _update(self, now: float) -> None:
+        if self.model is not None:
+            self.model.refresh(now)
         for servo in self.servos.values():
             servo.update(now, self.motion_start)
-        if sid == ct.BROADCAST_ID:
-            if good:
-                self._broadcast(inst, params, now)
-            self._watch_motion()
-            return
-        servo = self.servos.get(sid)
-        if servo is None or servo.active("silent", now, self.motion_start):
-            self._watch_motion()
-            return
-        if not good:
-            self._reply(servo, servo.error_bits() | ct.ERROR_CHECKSUM, b"", now)
-            return
-        error, data = self._unicast(servo, inst, params)
-        if error is not None:
-            self._reply(servo, error, data, now)
-        self._watch_motion()
 
     def _broadcast(self, inst: int, params: bytes, now: float) -> None:
         if inst == ct.INST_SYNC_WRITE and len(params) >= 2:
@@ -252,8 +281,7 @@ class VirtualBus:
 
     def _watch_motion(self) -> None:
         now = self.now()
-        for servo in self.servos.values():
-            servo.update(now, self.motion_start)
+        self._update(now)
         moving = any(s.moving for s in self.servos.values())
         if moving != self._was_moving:
             self._was_moving = moving

@@ -3,7 +3,9 @@
 The model follows the e-manual: Goal Position is approached at Moving Speed
 (0 = the no-load maximum), only with torque on and a Torque Limit above 0;
 overload and overheating raise their error bit and, when set in Alarm Shutdown,
-drop Torque Limit to 0 so the horn stops where it is.
+drop Torque Limit to 0 so the horn stops where it is. Subclasses replace the
+motion (``update``) and the load (``present_load``): ``joistbt_dynamixel.cosim``'s
+servos are a physics simulation's joints.
 """
 
 from __future__ import annotations
@@ -117,17 +119,9 @@ class VirtualServo:
         """Move the horn toward the goal for the time since the last update."""
         dt = max(0.0, now - self.last_update)
         self.last_update = now
-        if self.active("overload", now, motion_start) and not self.overloaded:
-            self.overloaded = True
-            self._alarm()
-        if self.active("overheating", now, motion_start):
-            self.temperature_c = 80
-        if self.active("low_voltage", now, motion_start):
-            self.voltage_dv = 55
-        if self.temperature_c > self.get(ct.TEMPERATURE_LIMIT):
-            self._alarm()
+        self.apply_injected(now, motion_start)
         goal = self.get(ct.GOAL_POSITION)
-        driving = self.get(ct.TORQUE_ENABLE) and self.get(ct.TORQUE_LIMIT) > 0
+        driving = self.driving
         if not driving or dt == 0.0:
             if not driving and self.speed_units:
                 self.speed_units = 0
@@ -144,6 +138,24 @@ class VirtualServo:
         moving = abs(goal - self.position) > 1e-9
         self.speed_units = round(math.copysign(rpm / SPEED_UNIT_RPM, error)) if moving else 0
 
+    def apply_injected(self, now: float, motion_start: float | None) -> None:
+        """Raise the injected overload, overheating and low-voltage faults due at ``now``,
+        and the alarm shutdown they call for."""
+        if self.active("overload", now, motion_start) and not self.overloaded:
+            self.overloaded = True
+            self._alarm()
+        if self.active("overheating", now, motion_start):
+            self.temperature_c = 80
+        if self.active("low_voltage", now, motion_start):
+            self.voltage_dv = 55
+        if self.temperature_c > self.get(ct.TEMPERATURE_LIMIT):
+            self._alarm()
+
+    @property
+    def driving(self) -> bool:
+        """Torque on with a Torque Limit above 0: the horn is pushed toward its goal."""
+        return bool(self.get(ct.TORQUE_ENABLE)) and self.get(ct.TORQUE_LIMIT) > 0
+
     def _alarm(self) -> None:
         """Alarm shutdown: Torque Limit to 0 when the error is in Alarm Shutdown."""
         bits = self.error_bits()
@@ -154,8 +166,7 @@ class VirtualServo:
 
     @property
     def moving(self) -> bool:
-        driving = self.get(ct.TORQUE_ENABLE) and self.get(ct.TORQUE_LIMIT) > 0
-        return bool(driving) and abs(self.get(ct.GOAL_POSITION) - self.position) > 1e-9
+        return self.driving and abs(self.get(ct.GOAL_POSITION) - self.position) > 1e-9
 
     def error_bits(self) -> int:
         """Standing conditions reported in every status packet."""
@@ -169,11 +180,14 @@ class VirtualServo:
             bits |= ct.ERROR_INPUT_VOLTAGE
         return bits
 
+    def present_load(self) -> int:
+        """Signed Present Load units: kinematic, so a share of the speed (full when overloaded)."""
+        return 1023 if self.overloaded else min(1023, abs(self.speed_units) // 8)
+
     def _refresh_present(self) -> None:
         self._put(ct.PRESENT_POSITION, max(0, min(1023, round(self.position))))
         self._put(ct.PRESENT_SPEED, ct.encode_speed(self.speed_units))
-        load = 1023 if self.overloaded else min(1023, abs(self.speed_units) // 8)
-        self._put(ct.PRESENT_LOAD, ct.encode_speed(load))
+        self._put(ct.PRESENT_LOAD, ct.encode_speed(self.present_load()))
         self._put(ct.PRESENT_VOLTAGE, self.voltage_dv)
         self._put(ct.PRESENT_TEMPERATURE, self.temperature_c)
         self._put(ct.REGISTERED, 1 if self.registered else 0)

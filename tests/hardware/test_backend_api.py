@@ -15,6 +15,8 @@ from joistbt_dynamixel import control_table as ct
 from joistbt.backend import Backend, BackendFault, JointTargets, create_backend
 from joistbt.errors import JoistbtError
 from joistbt.locomotion import load_robot, stand_pose
+from joistbt.perception.camera import CameraIntrinsics, DepthFrame
+from joistbt.sensors import ImuSample
 
 ROBOT = load_robot()
 
@@ -63,7 +65,7 @@ def test_commands_out_of_range_are_refused_whole(virtual_bus):
             backend.command(JointTargets(np.full(18, np.nan)))
 
 
-def test_stand_on_open_then_walk_and_the_gait_odometry_follows(virtual_bus):
+def test_stand_on_open_then_walk_ends_standing(virtual_bus):
     from joistbt.locomotion import PoseParams, walk
 
     near_stand = stand_pose(ROBOT) + 0.05  # legs a little off the stand pose
@@ -76,17 +78,60 @@ def test_stand_on_open_then_walk_and_the_gait_odometry_follows(virtual_bus):
     with backend:  # stands on open
         q = backend.joint_state().positions
         assert np.allclose(q, stand_pose(ROBOT), atol=ROBOT.servo.rad_per_count)
-        assert backend.odometry() is None  # starts standing, at the origin
+        assert not hasattr(backend, "odometry")  # the pose is the state estimator's
+        assert backend.imu_samples() == []  # no camera, no IMU
         backend.move_to(walk(ROBOT, 0.10, start=q))  # one tripod cycle, 1 s
-        odo = backend.odometry()
-        assert odo is not None and odo.stamp > 0
-        assert odo.pose.x == pytest.approx(0.10, abs=0.002)
-        assert abs(odo.pose.y) < 0.001 and abs(odo.pose.yaw) < 0.005
         assert backend.faults() == []
     got = bus.settled()
     want = {ROBOT.servos[n].id: ROBOT.servos[n].to_counts(stand_pose(ROBOT)[i], ROBOT.servo)
             for i, n in enumerate(ROBOT.joint_names)}
     assert all(abs(got[i] - want[i]) <= 1 for i in want)  # the walk ends standing
+
+
+class FakeCamera:
+    """A CameraSource: one frame and IMU samples stamped on the clock it is started with."""
+
+    def __init__(self) -> None:
+        self.clock = None
+        self.stopped = 0
+        self.pending: list[ImuSample] = []
+
+    def start(self, clock):
+        self.clock = clock
+
+    def stop(self):
+        self.stopped += 1
+
+    def latest(self):
+        return DepthFrame(self.clock(), np.ones((2, 2), np.float32),
+                          CameraIntrinsics(2, 2, 1.0, 1.0, 0.5, 0.5))
+
+    def imu_samples(self):
+        out, self.pending = self.pending, []
+        return out
+
+
+def test_a_camera_source_gives_frames_and_drained_imu_samples_on_the_backend_clock(
+        virtual_bus):
+    bus = virtual_bus()
+    camera = FakeCamera()
+    backend = DynamixelBackend(port=bus.port, camera=camera, stand_on_open=False,
+                               torque_ramp_s=0.1)
+    with backend:
+        assert camera.clock == backend.now  # started with the backend's clock
+        frame = backend.depth_frame()
+        assert frame is not None and 0 < frame.stamp <= backend.now()
+        assert not hasattr(frame, "camera_pose")
+        up = np.array([0.0, -9.81, 0.0])
+        camera.pending = [ImuSample(backend.now(), up, np.zeros(3)) for _ in range(3)]
+        got = backend.imu_samples()
+        assert len(got) == 3 and np.allclose(got[0].accel, up)
+        assert backend.imu_samples() == []  # drained
+    assert camera.stopped == 1
+    with pytest.raises(JoistbtError, match="unknown camera"):
+        DynamixelBackend(port=bus.port, camera=object())
+    with pytest.raises(JoistbtError, match=r"unknown option\(s\) odometry"):
+        DynamixelBackend(port=bus.port, odometry="gait")  # the pose is the estimator's
 
 
 def test_ctrl_c_near_the_sitting_pose_sits_exactly_into_it(virtual_bus):
@@ -139,7 +184,9 @@ def test_start_up_writes_the_robot_files_compliance_to_every_servo(virtual_bus):
                      and e["params"][3] == 1)
     writes = [e for e in rx if e["inst"] == ct.INST_WRITE
               and e["params"][0] in (ct.CW_COMPLIANCE_MARGIN.address, ct.PUNCH.address)]
-    assert len(writes) == 36 and all(e["t"] < torque_on for e in writes)
+    # each servo's two writes (a retry on a loaded machine repeats one, byte for byte)
+    assert len({(e["id"], e["params"][0]) for e in writes}) == 36
+    assert all(e["t"] < torque_on for e in writes)
 
 
 def test_a_compliance_value_the_servo_refuses_stops_start_up_by_name(virtual_bus):

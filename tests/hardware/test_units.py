@@ -1,21 +1,15 @@
-"""The hardware side without a bus: registers, faults, latency timer, odometry, firmware."""
+"""The hardware side without a bus: registers, faults, latency timer, firmware, camera."""
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pytest
 from joistbt_dynamixel import control_table as ct
-from joistbt_dynamixel.odometry import LegOdometry, rigid_2d
 from joistbt_dynamixel.port import latency_timer_warning
 from joistbt_dynamixel.virtual_bus import checksum, status_packet
 from joistbt_dynamixel.virtual_servo import InjectedFault, VirtualServo
 
-from joistbt.backend import JointState
-from joistbt.locomotion import BodyPose, body_ik, load_robot
-from joistbt.locomotion.stance import stand_feet
-from joistbt.pose import Pose2D
+from joistbt.locomotion import load_robot
 
 ROBOT = load_robot()
 
@@ -76,37 +70,17 @@ def test_virtual_servo_moves_at_moving_speed_and_alarm_stops_it():
     assert s.action() == ct.ERROR_OVERLOAD | ct.ERROR_INSTRUCTION  # ACTION without REG_WRITE
 
 
-def test_rigid_2d_recovers_a_pose():
-    pts = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 2.0], [1.0, 1.0]])
-    t = Pose2D(0.3, -0.2, 0.4)
-    got = rigid_2d(pts, t.apply(pts))
-    assert (got.x, got.y, got.yaw) == pytest.approx((0.3, -0.2, 0.4))
-
-
-def test_leg_odometry_follows_a_body_shift_over_planted_feet():
-    odo = LegOdometry(ROBOT)
-    feet = stand_feet(ROBOT)  # planted, in the start base_footprint
-    for k, (x, yaw) in enumerate([(0.0, 0.0), (0.01, 0.0), (0.02, 0.02), (0.03, 0.05)]):
-        body = Pose2D(x, 0.005 * k, yaw)
-        local = np.column_stack([body.inverse().apply(feet[:, :2]), feet[:, 2]])
-        q = body_ik(ROBOT, local, BodyPose(height=ROBOT.stance.height))
-        odo.update(JointState(float(k), q, np.zeros(18), np.zeros(18)))
-    pose = odo.latest().pose
-    assert (pose.x, pose.y, pose.yaw) == pytest.approx((0.03, 0.015, 0.05), abs=1e-9)
-    assert math.isclose(odo.latest().stamp, 3.0)
-
-
-def test_realsense_depth_is_metres_with_nan_holes_and_the_mount_pose():
+def test_realsense_depth_is_metres_with_nan_holes():
     from joistbt_dynamixel.realsense import depth_frame_from
 
-    from joistbt.perception.camera import CameraIntrinsics, CameraMount
+    from joistbt.perception.camera import CameraIntrinsics
 
     raw = np.array([[0, 1000], [4000, 250]], dtype=np.uint16)
     intr = CameraIntrinsics(2, 2, 1.0, 1.0, 0.5, 0.5)
-    frame = depth_frame_from(raw, 0.00025, intr, 3.5, CameraMount())
+    frame = depth_frame_from(raw, 0.00025, intr, 3.5)
     assert frame.depth.dtype == np.float32 and np.isnan(frame.depth[0, 0])
     assert frame.depth[0, 1] == pytest.approx(0.25) and frame.depth[1, 0] == pytest.approx(1.0)
-    assert frame.stamp == 3.5 and np.allclose(frame.camera_pose, CameraMount().transform())
+    assert frame.stamp == 3.5 and frame.intrinsics == intr
 
 
 def test_realsense_missing_extra_or_camera_is_said_plainly():
@@ -120,23 +94,6 @@ def test_realsense_missing_extra_or_camera_is_said_plainly():
     # without pyrealsense2: how to install it; with it but no camera plugged in: that
     assert ("pip install 'joistbt[realsense]'" in msg) or msg.startswith(
         "no RealSense camera found")
-
-
-@pytest.mark.parametrize("move, want", [
-    ("walk", (0.20, 0.0, 0.0)), ("turn", (0.0, 0.0, 0.5)), ("sidestep", (0.0, 0.12, 0.0))])
-def test_leg_odometry_reckons_the_gaits_at_the_control_rate(move, want):
-    from joistbt.locomotion import sidestep, stand_pose, turn, walk
-
-    make = {"walk": lambda: walk(ROBOT, 0.20, start=stand_pose(ROBOT)),
-            "turn": lambda: turn(ROBOT, 0.5, start=stand_pose(ROBOT)),
-            "sidestep": lambda: sidestep(ROBOT, 0.12, start=stand_pose(ROBOT))}
-    motion = make[move]()
-    odo = LegOdometry(ROBOT)
-    for t in motion.sample_times(25.0):
-        odo.update(JointState(float(t), motion.joints(t), np.zeros(18), np.zeros(18)))
-    pose = odo.latest().pose
-    assert (pose.x, pose.y, pose.yaw) == pytest.approx(want, abs=5e-4)
-    assert odo.skipped == 0
 
 
 def test_virtual_servo_overheating_shuts_down_and_low_voltage_does_not():
@@ -157,14 +114,3 @@ def test_virtual_servo_overheating_shuts_down_and_low_voltage_does_not():
     # input voltage is not in the default Alarm Shutdown (36): reported, torque stays
     assert flat.read(ct.PRESENT_VOLTAGE.address, 1) == (ct.ERROR_INPUT_VOLTAGE, bytes([55]))
     assert flat.get(ct.TORQUE_LIMIT) == 1023
-
-
-def test_leg_odometry_keeps_most_of_a_step_across_a_late_tick():
-    from joistbt.locomotion import stand_pose, walk
-
-    motion = walk(ROBOT, 0.20, start=stand_pose(ROBOT))
-    odo = LegOdometry(ROBOT)
-    for t in motion.sample_times(5.0):  # ticks 0.2 s apart span each change of support
-        odo.update(JointState(float(t), motion.joints(t), np.zeros(18), np.zeros(18)))
-    assert odo.latest().pose.x == pytest.approx(0.20, abs=0.01)  # 0.16 without the fallback
-    assert odo.skipped == 0
