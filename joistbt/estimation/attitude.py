@@ -83,7 +83,9 @@ class AttitudeConfig:
     taken standing still with time constant ``bias_tau_s``."""
 
     kp: float = 0.5
+    kp_still: float = 5.0  # standing still, the accelerometer reads gravity alone: trust it
     accel_gate: float = 0.1
+    reset_angle: float = math.radians(30.0)  # standing, a tilt error beyond this realigns
     bias_tau_s: float = 1.0
     max_gap_s: float = 0.05  # a longer gap between samples is not integrated (a stall)
 
@@ -109,8 +111,11 @@ class AttitudeFilter:
         """Fold in one sample; ``still``: the robot is known to stand still (learn the bias)."""
         ax, ay, az = (float(v) for v in sample.accel)
         gx, gy, gz = (float(v) for v in sample.gyro)
+        norm = math.sqrt(ax * ax + ay * ay + az * az)
+        near_g = abs(norm - GRAVITY) < self.config.accel_gate * GRAVITY
         if not self.initialised:
-            self.reset(np.array([ax, ay, az]))
+            if near_g:  # not while the robot drops onto its feet
+                self.reset(np.array([ax, ay, az]))
             self.stamp = sample.stamp
             return
         dt = sample.stamp - (self.stamp if self.stamp is not None else sample.stamp)
@@ -125,15 +130,18 @@ class AttitudeFilter:
         if dt <= 0 or dt > cfg.max_gap_s:
             return
         wx, wy, wz = gx - self.bias[0], gy - self.bias[1], gz - self.bias[2]
-        norm = math.sqrt(ax * ax + ay * ay + az * az)
-        if abs(norm - GRAVITY) < cfg.accel_gate * GRAVITY:
+        if near_g:
             w, x, y, z = self.q
             # world up (0, 0, 1) seen in the optical frame: the third row of R(q)
             ux, uy, uz = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
             mx, my, mz = ax / norm, ay / norm, az / norm
+            if still and ux * mx + uy * my + uz * mz < math.cos(cfg.reset_angle):
+                self.reset(np.array([ax, ay, az]), self.heading())
+                return
             # measured x predicted: the body rate that turns the predicted up onto the measured
             ex, ey, ez = my * uz - mz * uy, mz * ux - mx * uz, mx * uy - my * ux
-            wx, wy, wz = wx + cfg.kp * ex, wy + cfg.kp * ey, wz + cfg.kp * ez
+            kp = cfg.kp_still if still else cfg.kp
+            wx, wy, wz = wx + kp * ex, wy + kp * ey, wz + kp * ez
         half = 0.5 * dt
         dq = (1.0, wx * half, wy * half, wz * half)
         w, x, y, z = quat_multiply(self.q, dq)

@@ -2,8 +2,8 @@
 
 Three sources, each in a module of its own, fused here:
 
-- ``legs``: leg odometry from the servos' reported joint positions (planar motion, body
-  height above the stance feet, and the stance plane's tilt);
+- ``legs``: leg odometry from the servos' reported joint positions and loads (planar
+  motion, body height above the stance feet, and the stance plane's tilt);
 - ``imu``: the camera IMU's attitude filter (roll and pitch against gravity; heading from
   the bias-corrected gyro, whose bias is learnt whenever the robot stands still);
 - ``depth``: the floor plane in each depth frame (the camera's true height, roll and pitch
@@ -37,6 +37,7 @@ from joistbt.pose import Pose2D, StampedPose, wrap_angle
 from joistbt.sensors import ImuSample
 
 SOURCES = ("legs", "imu", "depth")
+FLOOR_HOLD_S = 2.0  # s: a floor fit this recent stands in for a frame where none is found
 
 
 class Sensors(Protocol):
@@ -156,6 +157,7 @@ class StateEstimator:
         self._still_since: float | None = None
         self._problems: list[SensorProblem] = []
         self._level_from_body = np.eye(3)
+        self._last_floor: tuple[float, np.ndarray] | None = None
 
     @property
     def uses_imu(self) -> bool:
@@ -235,7 +237,7 @@ class StateEstimator:
         level = self._level_from_body
         if self.uses_imu and self.attitude.initialised:
             level = self._imu_level_from_body()
-        step = self.legs.update(q, level)
+        step = self.legs.update(q, level, state.efforts)
         if step is not None:
             if not self.uses_imu or not self.attitude.initialised:
                 feet = self.legs.feet(q)
@@ -294,9 +296,16 @@ class StateEstimator:
             from joistbt.estimation.floor import fit_floor
 
             fit = fit_floor(frame, prior)
+            last = self._last_floor
+            if fit is None and last is not None and frame.stamp - last[0] < FLOOR_HOLD_S:
+                # the IMU's tilt mid-step was off: look for the floor where it last was
+                fit = fit_floor(frame, last[1])
             if fit is not None:
                 pose = fit.camera_pose(float(prior[0, 3]), float(prior[1, 3]))
+                self._last_floor = (frame.stamp, pose)
                 self.stats.floor_fits += 1
+            elif last is not None and frame.stamp - last[0] < FLOOR_HOLD_S:
+                pose = last[1]
         self.stats.frame_wall_s += time.perf_counter() - t0
         return pose
 

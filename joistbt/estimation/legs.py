@@ -1,11 +1,13 @@
-"""Leg odometry: the body's motion from the servos' reported joint positions.
+"""Leg odometry: the body's motion from the servos' reported joint positions and loads.
 
 Feet in stance do not move in the world, so between two joint states the body moved by
-the rigid transform that carries the stance feet back onto themselves. Stance is read
-from the kinematics: the three lowest feet (with any level with them) in the gravity-
-levelled body frame, below the belly. Quantised encoder counts make each foot jitter by
-a fraction of a millimetre; within one support phase the jitter telescopes rather than
-accumulates, since each step's fit is against the previous state of the same feet.
+the rigid transform that carries the stance feet back onto themselves. A foot is in stance
+when its femur servo bears load (a swinging leg holds only its own weight, a standing one
+a share of the body's) and it is low, near the lowest foot in the gravity-levelled body
+frame. Quantised encoder counts make each foot jitter by a fraction of a millimetre; within
+one support phase the jitter telescopes rather than accumulates, since each step's fit is
+against the previous state of the same feet. A state pair across the change of support,
+with fewer than three feet standing through it, keeps the motion of the period before.
 """
 
 from __future__ import annotations
@@ -64,48 +66,57 @@ class LegStep:
 class LegOdometry:
     """Planar body motion from successive joint states and the body's tilt."""
 
-    TIE = 0.003  # m: feet this close to the third lowest count as level with it
+    NEAR = 0.02  # m: feet this close to the lowest may be in stance (a joist top is higher)
+    LOAD = 0.12  # N m: a femur bearing less than this holds only its own leg
+    SHARE = 0.25  # and a standing femur bears at least this share of the busiest three
 
     def __init__(self, robot: RobotModel) -> None:
         self.robot = robot
         self.belly = -robot.body.thickness / 2.0 - 0.005  # m below base_link
         self._feet: np.ndarray | None = None
         self._stance: np.ndarray | None = None
+        self._motion = Pose2D()
         self.steps = 0
         self.skipped = 0
 
     def feet(self, joints: np.ndarray, level_from_body: np.ndarray | None = None) -> np.ndarray:
-        """Foot positions (6, 3) in the levelled body frame (base_link rotated level)."""
+        """Foot points (6, 3) in the levelled body frame (base_link rotated level)."""
         f = feet_in_body(self.robot, joints)
         return f if level_from_body is None else f @ np.asarray(level_from_body).T
 
-    def stance(self, feet: np.ndarray) -> np.ndarray:
-        """The feet bearing the robot: the three lowest and any level with them."""
+    def stance(self, feet: np.ndarray, efforts: np.ndarray | None = None) -> np.ndarray:
+        """The feet bearing the robot: low ones whose femur bears load (without loads: the
+        three lowest and any within 3 mm of them)."""
         z = feet[:, 2]
-        return (z <= np.sort(z)[2] + self.TIE) & (z < self.belly)
+        if efforts is None or not np.all(np.isfinite(efforts)):
+            return (z <= np.sort(z)[2] + 0.003) & (z < self.belly)
+        femur = np.abs(np.asarray(efforts, dtype=float).reshape(6, 3)[:, 1])
+        busy = float(np.sort(femur)[-3:].mean())
+        loaded = femur >= max(self.LOAD, self.SHARE * busy)
+        return loaded & (z <= z.min() + self.NEAR) & (z < self.belly)
 
-    def update(self, joints: np.ndarray,
-               level_from_body: np.ndarray | None = None) -> LegStep | None:
-        """Fold in one joint state; the motion since the previous one (None for the first)."""
+    def update(self, joints: np.ndarray, level_from_body: np.ndarray | None = None,
+               efforts: np.ndarray | None = None) -> LegStep | None:
+        """Fold in one joint state (angles, and the servos' loads when reported); the motion
+        since the previous state (None for the first)."""
         feet = self.feet(joints, level_from_body)
-        stance = self.stance(feet)
+        stance = self.stance(feet, efforts)
         step = None
         if self._feet is not None and self._stance is not None:
             down = stance & self._stance
-            if down.sum() < 3:
-                # the state pair spans a change of support: fit on both supports' feet
-                down = stance | self._stance
             if down.sum() >= 3:
                 motion = rigid_2d(feet[down, :2], self._feet[down, :2])
                 self.steps += 1
             else:
-                motion = Pose2D()
+                motion = self._motion
                 self.skipped += 1
-            step = LegStep(motion, stance, float(-feet[stance, 2].mean()) if stance.any()
-                           else float("nan"))
+            self._motion = motion
+            height = float(-feet[stance, 2].mean()) if stance.any() else float("nan")
+            step = LegStep(motion, stance, height)
         self._feet, self._stance = feet, stance
         return step
 
     def reset(self) -> None:
         """Forget the previous state: the next one starts afresh."""
         self._feet = self._stance = None
+        self._motion = Pose2D()
