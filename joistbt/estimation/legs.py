@@ -69,6 +69,7 @@ class LegOdometry:
     NEAR = 0.02  # m: feet this close to the lowest may be in stance (a joist top is higher)
     LOAD = 0.12  # N m: a femur bearing less than this holds only its own leg
     SHARE = 0.25  # and a standing femur bears at least this share of the busiest three
+    HOLD = True
 
     def __init__(self, robot: RobotModel) -> None:
         self.robot = robot
@@ -76,6 +77,7 @@ class LegOdometry:
         self._feet: np.ndarray | None = None
         self._stance: np.ndarray | None = None
         self._motion = Pose2D()
+        self._load: np.ndarray | None = None
         self.steps = 0
         self.skipped = 0
 
@@ -101,19 +103,29 @@ class LegOdometry:
         since the previous state (None for the first)."""
         feet = self.feet(joints, level_from_body)
         stance = self.stance(feet, efforts)
+        load = (np.abs(np.asarray(efforts, dtype=float).reshape(6, 3)[:, 1])
+                if efforts is not None else None)
         step = None
         if self._feet is not None and self._stance is not None:
             down = stance & self._stance
+            if down.sum() < 3 and load is not None and self._load is not None:
+                # across the change of support: the three feet that bore most through it
+                low = ((feet[:, 2] <= feet[:, 2].min() + self.NEAR)
+                       & (self._feet[:, 2] <= self._feet[:, 2].min() + self.NEAR))
+                through = np.where(low, np.minimum(load, self._load), -1.0)
+                down = np.zeros(6, dtype=bool)
+                down[np.argsort(through)[-3:]] = True
+                down &= low
             if down.sum() >= 3:
                 motion = rigid_2d(feet[down, :2], self._feet[down, :2])
                 self.steps += 1
             else:
-                motion = self._motion
+                motion = self._motion if self.HOLD else Pose2D()
                 self.skipped += 1
             self._motion = motion
             height = float(-feet[stance, 2].mean()) if stance.any() else float("nan")
             step = LegStep(motion, stance, height)
-        self._feet, self._stance = feet, stance
+        self._feet, self._stance, self._load = feet, stance, load
         return step
 
     def reset(self) -> None:
