@@ -54,6 +54,7 @@ SOLVER = "dantzig"
 SOLVERS = {"dantzig": p.CONSTRAINT_SOLVER_LCP_DANTZIG, "pgs": p.CONSTRAINT_SOLVER_LCP_SI}
 GRAVITY = 9.81  # m/s^2, the physics' own
 TRUTH_HZ = 50.0  # ground-truth contact and overload samples per second
+CAPTURES_KEPT = 128  # true camera poses kept for frames still in flight or just delivered
 SHIN_FRICTION = 0.5  # tibia and femur plates are smooth aluminium and plastic
 
 
@@ -99,6 +100,7 @@ class PyBulletBackend:
         self._pending_dt = 0.0
         self._faults: list[Fault] = []
         self._frames: deque[tuple[float, DepthFrame]] = deque()
+        self._captures: dict[float, np.ndarray] = {}  # capture stamp: true camera pose
         self._frame: DepthFrame | None = None
         self._next_capture = 0.0
         self._state: JointState | None = None
@@ -269,7 +271,12 @@ class PyBulletBackend:
             self._next_capture += 1.0 / self.world.camera.rate_hz
             t1, c1 = time.perf_counter(), time.thread_time()
             pos, orn = c.getBasePositionAndOrientation(self.body)
-            frame = self.camera.capture(self._t, self._world_from_body(pos, orn))
+            world_from_body = self._world_from_body(pos, orn)
+            frame = self.camera.capture(self._t, world_from_body)
+            self._captures[frame.stamp] = (np.linalg.inv(self._world_from_footprint(pos, orn))
+                                           @ world_from_body @ self.camera.mount)
+            if len(self._captures) > CAPTURES_KEPT:
+                del self._captures[next(iter(self._captures))]
             self.timing["rendering"] += time.perf_counter() - t1
             self.timing["rendering_cpu"] += time.thread_time() - c1
             if self._drop_rng.random() >= self.world.camera.drop_rate:
@@ -300,6 +307,15 @@ class PyBulletBackend:
         t = np.eye(4)
         t[:3, :3] = np.asarray(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
         t[:3, 3] = pos
+        return t
+
+    @staticmethod
+    def _world_from_footprint(pos: Any, orn: Any) -> np.ndarray:
+        yaw = p.getEulerFromQuaternion(orn)[2]
+        t = np.eye(4)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        t[:2, :2] = [[cy, -sy], [sy, cy]]
+        t[:2, 3] = pos[:2]
         return t
 
     def command(self, targets: JointTargets) -> None:
@@ -362,6 +378,11 @@ class PyBulletBackend:
         """Body position (3,) and quaternion (4,) in world, for recorders and tests."""
         pos, orn = self.client.getBasePositionAndOrientation(self.body)
         return np.asarray(pos), np.asarray(orn)
+
+    def true_camera_pose(self, stamp: float) -> np.ndarray | None:
+        """4x4 true pose of the optical frame (mount error included) in ``base_footprint`` when
+        the frame stamped ``stamp`` was captured, for judging perception; None if not kept."""
+        return self._captures.get(stamp)
 
     def feet_positions(self) -> np.ndarray:
         """World positions (6, 3) of the foot spheres' centres."""

@@ -7,14 +7,16 @@ step: the gyro reads the body's true angular rate, the accelerometer the specifi
 the sample interval (the difference of its world velocity between samples, exact for
 the simulator's semi-implicit Euler steps). On top of that, as in the datasheet: white
 noise (density x sqrt(rate) per sample), a fixed per-run offset per axis, and a slowly
-wandering bias (a random walk). The steps only record the body's state; the arithmetic
-and the noise are done in numpy over every step since the last flush.
+wandering bias (a random walk).
+
+Cost: a sample is a few dozen float operations in plain Python (numpy's per-call
+overhead is larger than the arithmetic on one 3-vector); the noise is drawn in blocks,
+one row per sample in order, so the stream does not depend on when samples are read.
 """
 
 from __future__ import annotations
 
 import math
-from collections import deque
 
 import numpy as np
 
@@ -23,27 +25,31 @@ from joistbt.sensors import ImuSample
 from joistbt.world import ImuSettings
 
 QUEUE_S = 10.0  # s of samples kept for a reader that does not drain them, as a device queue
-FLUSH_EVERY = 200  # recorded steps before they are turned into samples without a reader
+NOISE_BLOCK = 1000  # samples of noise drawn at once
+
+Vec = tuple[float, float, float]
 
 
-def rotations(quaternions: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) rotation matrices of (N, 4) unit quaternions in PyBullet's (x, y, z, w)."""
-    x, y, z, w = quaternions.T
-    out = np.empty((len(quaternions), 3, 3))
-    out[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    out[:, 0, 1] = 2 * (x * y - z * w)
-    out[:, 0, 2] = 2 * (x * z + y * w)
-    out[:, 1, 0] = 2 * (x * y + z * w)
-    out[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    out[:, 1, 2] = 2 * (y * z - x * w)
-    out[:, 2, 0] = 2 * (x * z - y * w)
-    out[:, 2, 1] = 2 * (y * z + x * w)
-    out[:, 2, 2] = 1 - 2 * (x * x + y * y)
-    return out
+def _matrix(q: tuple[float, ...]) -> tuple[float, ...]:
+    """Row-major 3x3 rotation of the unit quaternion ``q`` (x, y, z, w), PyBullet's order."""
+    x, y, z, w = q
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
+    return (1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy),
+            2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx),
+            2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy))
+
+
+def _transposed(m: tuple[float, ...], v: Vec) -> Vec:
+    """``m.T @ v`` for a row-major 3x3 ``m``."""
+    a, b, c = v
+    return (m[0] * a + m[3] * b + m[6] * c, m[1] * a + m[4] * b + m[7] * c,
+            m[2] * a + m[5] * b + m[8] * c)
 
 
 class SimulatedImu:
-    """Turns recorded body states into BMI085 samples in the camera's true optical frame.
+    """Turns the body's state at each sample into BMI085 readings in the camera's true
+    optical frame.
 
     ``imu_in_body`` is the 4x4 pose of the IMU (the true optical frame) in ``base_link``,
     whose origin is the body's centre of mass; ``gravity`` the world's (m/s^2).
@@ -51,7 +57,7 @@ class SimulatedImu:
 
     def __init__(self, settings: ImuSettings, physics_hz: int, imu_in_body: np.ndarray,
                  seed: np.random.SeedSequence | int = 0,
-                 gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)) -> None:
+                 gravity: Vec = (0.0, 0.0, -9.81)) -> None:
         self.settings = settings
         every = physics_hz / settings.rate_hz
         if abs(every - round(every)) > 1e-9 or round(every) < 1:
@@ -59,79 +65,80 @@ class SimulatedImu:
                                f"the physics rate {physics_hz} Hz")
         self.every = round(every)  # physics steps per sample
         self.period = self.every / physics_hz
-        self.rotation = np.asarray(imu_in_body, float)[:3, :3]  # body from IMU
-        self.lever = np.asarray(imu_in_body, float)[:3, 3]  # IMU point in base_link
-        self.gravity = np.asarray(gravity, float)
+        mount = np.asarray(imu_in_body, float)
+        self._body_from_imu = tuple(mount[:3, :3].ravel().tolist())
+        self._lever = tuple(mount[:3, 3].tolist())  # the IMU point in base_link
+        self._gravity = gravity
         self.rng = np.random.default_rng(seed)
         s = settings
-        root_rate = math.sqrt(settings.rate_hz)
+        root_rate, root_period = math.sqrt(s.rate_hz), math.sqrt(self.period)
         self._white = np.array([s.gyro_noise_density * root_rate] * 3
                                + [s.accel_noise_density * root_rate] * 3)
-        root_period = math.sqrt(self.period)
         self._walk = np.array([s.gyro_bias_walk * root_period] * 3
                               + [s.accel_bias_walk * root_period] * 3)
         # the per-run offsets: gyro (rad/s) then accelerometer (m/s^2), per axis
         self.bias = self.rng.standard_normal(6) * np.array([s.gyro_bias] * 3 + [s.accel_bias] * 3)
-        self._rows: list[tuple[float, tuple, tuple, tuple]] = []
-        self._last_velocity: np.ndarray | None = None
-        self._queue: deque[ImuSample] = deque(maxlen=max(1, round(QUEUE_S * settings.rate_hz)))
+        self._noise: list[list[float]] = []
+        self._next_noise = 0
+        self._last: Vec | None = None  # the IMU point's world velocity at the last sample
+        self._queue: list[ImuSample] = []
+        self._queue_max = max(1, round(QUEUE_S * s.rate_hz))
 
-    def record(self, stamp: float, orientation: tuple, velocity: tuple,
-               angular_velocity: tuple) -> None:
-        """The base's state after a physics step: orientation (x, y, z, w), the centre of
-        mass's linear and angular velocity in world. Call once per sample interval."""
-        self._rows.append((stamp, orientation, velocity, angular_velocity))
-        if len(self._rows) >= FLUSH_EVERY:
-            self.flush()
-
-    def start(self, orientation: tuple, velocity: tuple, angular_velocity: tuple) -> None:
-        """The state the first sample's acceleration is measured from."""
-        self._last_velocity = self._point_velocity(
-            np.asarray([orientation], float), np.asarray([velocity], float),
-            np.asarray([angular_velocity], float))[0]
-
-    def _point_velocity(self, q: np.ndarray, v: np.ndarray, w: np.ndarray,
-                        r_wb: np.ndarray | None = None) -> np.ndarray:
-        """(N, 3) world velocity of the IMU point: v + w x (R lever)."""
-        r_wb = rotations(q) if r_wb is None else r_wb
-        return v + np.cross(w, r_wb @ self.lever)
-
-    def flush(self) -> None:
-        """Turns the recorded states into samples on the queue."""
-        if not self._rows:
-            return
-        stamps = np.fromiter((r[0] for r in self._rows), float, len(self._rows))
-        q = np.array([r[1] for r in self._rows], float)
-        v = np.array([r[2] for r in self._rows], float)
-        w = np.array([r[3] for r in self._rows], float)
-        self._rows = []
-        r_wb = rotations(q)
-        point = self._point_velocity(q, v, w, r_wb)
-        last = point[0] if self._last_velocity is None else self._last_velocity
-        accel = np.diff(point, axis=0, prepend=last[None]) / self.period
-        self._last_velocity = point[-1]
-        # world vectors into the body (R^T x), then into the IMU (rotation^T x = x @ rotation)
-        specific = np.einsum("nji,nj->ni", r_wb, accel - self.gravity) @ self.rotation
-        rate = np.einsum("nji,nj->ni", r_wb, w) @ self.rotation
-        n = len(stamps)
-        # one row of draws per sample (bias steps, then white noise): the stream does not
-        # depend on how often the queue is flushed
-        draws = self.rng.standard_normal((n, 12))
-        bias = self.bias + np.cumsum(draws[:, :6] * self._walk, axis=0)
+    def _draw_noise(self) -> None:
+        """The next block of per-sample noise: the walked bias plus white noise, (N, 6)."""
+        draws = self.rng.standard_normal((NOISE_BLOCK, 12))
+        # summed from the carried bias one step at a time, as a sample-by-sample IMU would
+        bias = np.cumsum(np.vstack([self.bias, draws[:, :6] * self._walk]), axis=0)[1:]
         self.bias = bias[-1]
-        reading = np.hstack([rate, specific]) + bias
-        reading += draws[:, 6:] * self._white
+        self._noise = (bias + draws[:, 6:] * self._white).tolist()
+        self._next_noise = 0
+
+    def _point_velocity(self, m: tuple[float, ...], v: Vec, w: Vec) -> Vec:
+        """World velocity of the IMU point: v + w x (R lever)."""
+        lx, ly, lz = self._lever
+        rx = m[0] * lx + m[1] * ly + m[2] * lz
+        ry = m[3] * lx + m[4] * ly + m[5] * lz
+        rz = m[6] * lx + m[7] * ly + m[8] * lz
+        return (v[0] + w[1] * rz - w[2] * ry, v[1] + w[2] * rx - w[0] * rz,
+                v[2] + w[0] * ry - w[1] * rx)
+
+    def start(self, orientation: tuple[float, ...], velocity: Vec, angular_velocity: Vec) -> None:
+        """The state the first sample's acceleration is measured from."""
+        self._last = self._point_velocity(_matrix(orientation), velocity, angular_velocity)
+
+    def record(self, stamp: float, orientation: tuple[float, ...], velocity: Vec,
+               angular_velocity: Vec) -> None:
+        """One sample from the base's state after a physics step: orientation (x, y, z, w),
+        the centre of mass's linear and angular velocity in world."""
+        m = _matrix(orientation)
+        point = self._point_velocity(m, velocity, angular_velocity)
+        last = point if self._last is None else self._last
+        self._last = point
+        g, k = self._gravity, 1.0 / self.period
+        force = ((point[0] - last[0]) * k - g[0], (point[1] - last[1]) * k - g[1],
+                 (point[2] - last[2]) * k - g[2])
+        # world vectors into the body (R_wb^T x), then into the IMU (R_bi^T x)
+        accel = _transposed(self._body_from_imu, _transposed(m, force))
+        gyro = _transposed(self._body_from_imu, _transposed(m, angular_velocity))
+        if self._next_noise >= len(self._noise):
+            self._draw_noise()
+        n = self._noise[self._next_noise]
+        self._next_noise += 1
         s = self.settings
-        if s.nan_after is not None:
-            reading[stamps > s.nan_after + 1e-9] = np.nan
-        reading.flags.writeable = False
-        keep = n if s.stall_after is None else int(np.searchsorted(stamps, s.stall_after + 1e-9))
-        for t, row in zip(stamps[:keep].tolist(), reading[:keep], strict=True):
-            self._queue.append(ImuSample(t, row[3:], row[:3]))
+        if s.stall_after is not None and stamp > s.stall_after + 1e-9:
+            return
+        if s.nan_after is not None and stamp > s.nan_after + 1e-9:
+            nan = np.full(3, np.nan)
+            self._queue.append(ImuSample(stamp, nan, nan.copy()))
+        else:
+            self._queue.append(ImuSample(
+                stamp, np.array((accel[0] + n[3], accel[1] + n[4], accel[2] + n[5])),
+                np.array((gyro[0] + n[0], gyro[1] + n[1], gyro[2] + n[2]))))
+        if len(self._queue) > 2 * self._queue_max:
+            del self._queue[:-self._queue_max]
 
     def drain(self) -> list[ImuSample]:
-        """Every sample since the previous drain, oldest first."""
-        self.flush()
-        out = list(self._queue)
-        self._queue.clear()
+        """Every sample since the previous drain (at most the last QUEUE_S), oldest first."""
+        out = self._queue[-self._queue_max:]
+        self._queue = []
         return out

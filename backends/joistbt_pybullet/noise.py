@@ -46,8 +46,9 @@ def flying_pixels(depth: np.ndarray, fraction: float, rng: np.random.Generator) 
     """Flat indices of the pixels made to fly, changed in place in ``depth`` (0 = invalid).
 
     Each valid pixel within FLYING_REACH of a depth edge flies with probability
-    ``fraction``: its depth becomes a uniform mix of the nearest and farthest valid depth
-    within FLYING_REACH of it, the two sides of the edge.
+    ``fraction``: its depth becomes a uniform mix of its own and the other side's, the
+    nearest or the farthest valid depth within FLYING_REACH of it, whichever is further
+    from its own.
     """
     edge = depth_edges(depth)
     band = edge.copy()  # grown by one pixel: within 2 px of the edge itself
@@ -67,8 +68,10 @@ def flying_pixels(depth: np.ndarray, fraction: float, rng: np.random.Generator) 
                       for dy in reach for dx in reach])
     sides = np.where(sides > 0, sides, np.nan)
     near, far = np.fmin.reduce(sides, axis=0), np.fmax.reduce(sides, axis=0)
-    mix = rng.random(chosen.size, dtype=np.float32)
-    depth.reshape(-1)[chosen] = near + mix * (far - near)
+    flat = depth.reshape(-1)
+    own = flat[chosen]
+    other = np.where(own - near < far - own, far, near)
+    flat[chosen] = own + rng.random(chosen.size, dtype=np.float32) * (other - own)
     return chosen
 
 

@@ -1,4 +1,5 @@
-"""The backend as the tree sees it: protocol, honest standing, determinism, faults, truth."""
+"""The backend as the tree sees it: protocol, honest standing, determinism, faults, truth,
+and joint reports that freeze when the world says so."""
 
 from __future__ import annotations
 
@@ -7,15 +8,12 @@ import math
 import numpy as np
 import pytest
 from joistbt_pybullet import PyBulletBackend
-from joistbt_pybullet.odometry import SimOdometry
 
 from joistbt.backend import Backend, JointTargets, create_backend
 from joistbt.errors import JoistbtError
 from joistbt.locomotion import MotionRunner, walk
 from joistbt.locomotion.geometry import JOINT_NAMES
-from joistbt.pose import Pose2D
 from joistbt.servo import OverloadRule
-from joistbt.world import OdometrySettings
 
 
 def test_found_by_name_and_speaks_the_protocol(quiet):
@@ -29,7 +27,11 @@ def test_found_by_name_and_speaks_the_protocol(quiet):
         assert s.positions.shape == (18,) and s.efforts.shape == (18,)
         assert np.allclose(s.positions, b.stand, atol=0.02)
         assert b.faults() == []
-        assert b.odometry() is not None and b.ground_truth().fell is False
+        assert not hasattr(b, "odometry")  # the robot estimates its own motion
+        samples = b.imu_samples()
+        assert len(samples) == 100 and samples[-1].stamp == pytest.approx(0.5)
+        assert b.imu_samples() == []  # drained
+        assert b.ground_truth().fell is False
     b.close()  # twice is fine
     assert b.ground_truth() is None
 
@@ -133,22 +135,6 @@ def test_shin_contacts_count_episodes(quiet):
         assert not truth.joists[0].touched_by_body
 
 
-def test_odometry_drift_and_rate():
-    odo = SimOdometry(OdometrySettings(rate_hz=5, scale_error=0.1,
-                                       yaw_drift_per_m=math.radians(10)), Pose2D(1.0, 2.0, 0.5))
-    samples = []
-    for k in range(241):  # 1 s at 240 Hz, moving 0.2 m/s along the start heading
-        t = k / 240
-        d = 0.2 * t
-        pose = Pose2D(1.0 + d * math.cos(0.5), 2.0 + d * math.sin(0.5), 0.5)
-        if (s := odo.update(t, pose)) is not None:
-            samples.append(s)
-    assert [round(s.stamp, 3) for s in samples] == [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]
-    last = samples[-1].pose
-    assert math.hypot(last.x, last.y) == pytest.approx(0.22, abs=0.002)  # 0.2 m * 1.1
-    assert last.yaw == pytest.approx(math.radians(10) * 0.2, abs=1e-6)
-
-
 def test_walking_over_a_strip_crosses_it(quiet):
     # a 1 cm strip the tripod gait steps over: crossed once body and all six feet are past it
     world = quiet("joists:\n  - {x: 0.2, height: 0.01, width: 0.04, length: 0.83}")
@@ -193,20 +179,24 @@ def test_hold_stops_a_move_where_it_is(quiet):
         assert b.joint_state().positions[i] == pytest.approx(held, abs=0.01)
 
 
-def test_odometry_drifts_as_the_world_says(quiet):
-    world = quiet("joists: []\nodometry: {rate_hz: 5, scale_error: 0.1, yaw_drift_deg_per_m: 0}")
+def test_joint_reports_freeze_after_stop_updating_after_s(quiet):
+    world = quiet("joists: []\njoints: {stop_updating_after_s: 0.6}")
     with PyBulletBackend(world, camera=False) as b:
-        start = b.ground_truth().pose
-        runner = MotionRunner(b, b.robot, rate_hz=50)
-        runner.submit(walk(b.robot, 0.2))
-        while runner.busy:
-            runner.step()
-            b.advance(0.02)
+        i = JOINT_NAMES.index("left_middle_coxa")
+        q = b.stand.copy()
+        q[i] += 0.3
+        b.command(JointTargets(q, np.full(18, 1.0)))
+        b.advance(0.1)  # 0.6 s: the last report
+        last = b.joint_state()
+        assert last.stamp == pytest.approx(0.6)
         b.advance(0.4)
-        moved = b.ground_truth().pose.relative_to(start)
-        odo = b.odometry()
-        assert b.now() - odo.stamp < 0.2 + 1e-9
-        assert odo.pose.x == pytest.approx(1.1 * moved.x, rel=0.03)
+        frozen = b.joint_state()
+        assert frozen is last  # stamp and values as they were
+        moved = b.client.getJointState(b.body, b.joints[i])[0]
+        assert moved - last.positions[i] > 0.2  # the servo moved on regardless
+    with PyBulletBackend(quiet(), camera=False) as b:  # by default reports keep coming
+        b.advance(0.2)
+        assert b.joint_state().stamp == pytest.approx(0.7)
 
 
 def test_dropped_frames_are_never_delivered(quiet):

@@ -40,10 +40,14 @@ clutter:
   - {shape: box, x: 0.6, y: -0.6, yaw_deg: 30, size: [0.2, 0.1, 0.05]}
   - {shape: cylinder, x: 1.8, y: 0.55, radius: 0.05, height: 0.08}
 goal: {x: 3.0}
-camera: {pitch_deg: 60, resolution: [640, 480], rate_hz: 2, drop_rate: 0.3}
-noise: {depth_std_at_1m: 0.005, dropout: 0.1, reflections: 0.5, bias: 0.01}
+camera: {pitch_deg: 60, resolution: [640, 480], rate_hz: 2, drop_rate: 0.3,
+         mount_pitch_error_deg: 2, mount_roll_error_deg: -1}
+noise: {depth_std_at_1m: 0.005, dropout: 0.1, reflections: 0.5, bias: 0.01, flying_pixels: 0.4}
 latency_s: 1.8
-odometry: {rate_hz: 10, scale_error: 0.05, yaw_drift_deg_per_m: 2}
+imu: {enabled: true, rate_hz: 100, gyro_noise_density_dps: 0.02, gyro_bias_dps: 0.5,
+      gyro_bias_walk_dps: 0.003, accel_noise_density_ug: 200, accel_bias_mg: 10,
+      accel_bias_walk_mg: 0.5, stall_after_s: 12, nan_after_s: null}
+joints: {stop_updating_after_s: 20}
 friction: {floor: 0.8, joist: 0.6, foot: 1.0}
 """)
     assert w.robot.yaw == pytest.approx(math.pi / 2)
@@ -51,9 +55,64 @@ friction: {floor: 0.8, joist: 0.6, foot: 1.0}
     assert w.goal_x == 3.0 and w.latency_s == 1.8
     assert (w.camera.width, w.camera.height, w.camera.rate_hz) == (640, 480, 2.0)
     assert w.camera.pitch == pytest.approx(math.radians(60)) and w.camera.drop_rate == 0.3
-    assert w.noise.reflections == 0.5 and w.odometry.scale_error == 0.05
-    assert w.odometry.yaw_drift_per_m == pytest.approx(math.radians(2))
+    assert w.camera.mount_pitch_error == pytest.approx(math.radians(2))
+    assert w.camera.mount_roll_error == pytest.approx(math.radians(-1))
+    assert w.noise.reflections == 0.5 and w.noise.flying_pixels == 0.4
+    imu = w.imu
+    assert imu.enabled and imu.rate_hz == 100.0
+    assert imu.gyro_noise_density == pytest.approx(math.radians(0.02))
+    assert imu.gyro_bias == pytest.approx(math.radians(0.5))
+    assert imu.gyro_bias_walk == pytest.approx(math.radians(0.003))
+    assert imu.accel_noise_density == pytest.approx(200e-6 * 9.80665)
+    assert imu.accel_bias == pytest.approx(0.010 * 9.80665)
+    assert imu.accel_bias_walk == pytest.approx(0.0005 * 9.80665)
+    assert (imu.stall_after, imu.nan_after) == (12.0, None)
+    assert w.joints.stop_updating_after == 20.0
     assert w.friction.joist == 0.6
+
+
+def test_sensor_defaults_are_the_bmi085_datasheet_and_a_perfect_mount():
+    w = parse_world("joists: []")
+    assert (w.camera.mount_pitch_error, w.camera.mount_roll_error) == (0.0, 0.0)
+    assert w.noise.flying_pixels == 0.0 and w.joints.stop_updating_after is None
+    imu = w.imu
+    assert imu.enabled and imu.rate_hz == 200.0
+    assert math.degrees(imu.gyro_noise_density) == pytest.approx(0.014)
+    assert imu.accel_noise_density == pytest.approx(160e-6 * 9.80665)
+    assert math.degrees(imu.gyro_bias) == pytest.approx(0.1)
+    assert imu.accel_bias == pytest.approx(0.020 * 9.80665)
+    assert (imu.stall_after, imu.nan_after) == (None, None)
+    for name in builtin_worlds():  # the built-ins give the datasheet's IMU
+        assert load_world(name).imu == imu
+
+
+def test_odometry_is_refused_with_what_replaced_it():
+    assert _problems("name: w\njoists: []\nodometry: {rate_hz: 5, scale_error: 0.02}\n") == [
+        "bad.yaml:3:1: 'odometry' is no longer a world setting: the robot estimates its own "
+        "motion from its sensors (joistbt.estimation); set sensor imperfections under 'imu:', "
+        "'joints:', 'camera:' (mount_pitch_error_deg) and 'noise:' instead"]
+
+
+def test_sensor_settings_are_checked():
+    assert _problems("""joists: []
+imu: {rate_hz: 0, gyro_bias_dps: -1, accel_noise_density_ug: fast, stall_after_s: -2,
+      gyro_drift: 1}
+joints: {stop_updating_after: 3}
+camera: {mount_pitch_error_deg: 45}
+noise: {flying_pixels: 1.5}
+""") == [
+        "bad.yaml:2:16: imu.rate_hz: expected a number > 0.0, found 0",
+        "bad.yaml:2:34: imu.gyro_bias_dps: expected a number >= 0.0, found -1",
+        "bad.yaml:2:62: imu.accel_noise_density_ug: expected a number, found the string 'fast'",
+        "bad.yaml:2:83: imu.stall_after_s: expected a number >= 0.0, found -2",
+        "bad.yaml:3:7: imu: unknown key 'gyro_drift' (expected one of: enabled, rate_hz, "
+        "gyro_noise_density_dps, gyro_bias_dps, gyro_bias_walk_dps, accel_noise_density_ug, "
+        "accel_bias_mg, accel_bias_walk_mg, stall_after_s, nan_after_s)",
+        "bad.yaml:4:10: joints: unknown key 'stop_updating_after'; did you mean "
+        "'stop_updating_after_s'? (expected one of: stop_updating_after_s)",
+        "bad.yaml:5:33: camera.mount_pitch_error_deg: expected a number <= 30.0, found 45",
+        "bad.yaml:6:24: noise.flying_pixels: expected a number <= 1.0, found 1.5",
+    ]
 
 
 def _problems(text: str) -> list[str]:
@@ -80,7 +139,7 @@ nosie: {}
     assert problems == [
         "bad.yaml:2:10: camera: unknown key 'pitch_degs'; did you mean 'pitch_deg'? "
         "(expected one of: forward, above_body, pitch_deg, resolution, rate_hz, hfov_deg, "
-        "vfov_deg, enabled, drop_rate)",
+        "vfov_deg, enabled, drop_rate, mount_pitch_error_deg, mount_roll_error_deg)",
         "bad.yaml:2:38: camera.resolution: expected one of [320, 240], [640, 480], [1024, 768],"
         " found [100, 100]",
         "bad.yaml:4:9: joists[0].x: expected a number, found the string 'one'",
@@ -88,7 +147,8 @@ nosie: {}
         "bad.yaml:4:37: joists[0].yaw_deg: expected an angle in (-90, 90], found 120",
         "bad.yaml:6:13: clutter[0].shape: expected box or cylinder, found the string 'sphere'",
         "bad.yaml:7:1: world: unknown key 'nosie'; did you mean 'noise'? (expected one of: name,"
-        " description, robot, joists, clutter, goal, camera, noise, latency_s, odometry, friction)",
+        " description, robot, joists, clutter, goal, camera, noise, latency_s, imu, joints, "
+        "friction)",
     ]
 
 
