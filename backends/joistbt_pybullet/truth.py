@@ -1,11 +1,17 @@
 """Ground truth only a simulator knows: the true pose, falls, and what touched which joist.
 
-Per joist (DESIGN.md section 5): ``crossed`` when the body centre and all six feet
-are beyond its far face (far from where the robot started); ``touched_by_body``
-when the body (torso, camera or a coxa bracket) ever touched it; ``shin_contacts``
-the number of contact episodes of a femur or tibia with it (a contact that breaks
-for less than ``EPISODE_GAP_S`` continues its episode). ``fell`` latches when roll
-or pitch passes 45 deg or the torso rests on the floor or a joist for ``REST_S``.
+Per joist (DESIGN.md section 5): ``crossed`` when the body centre went over the joist
+and now it and all six feet are beyond its far face (far from where the robot
+started). "Went over": the centre's path, sampled at each ``update``, last passed the
+joist's centre line going away from the start, between the joist's ends, with the
+torso's underside above the joist's top; walking around an end or through the joist
+does not count, and passing back over the line towards the start undoes it.
+``touched_by_body`` when the body (torso, camera or a coxa bracket) ever touched it;
+``shin_contacts`` the number of contact episodes of a femur or tibia with it (a
+contact that breaks for less than ``EPISODE_GAP_S`` continues its episode). Contacts
+latch: ``step`` after every physics step sees touches shorter than the ``update``
+period. ``fell`` latches when roll or pitch passes 45 deg or the torso rests on the
+floor or a joist for ``REST_S``.
 """
 
 from __future__ import annotations
@@ -14,6 +20,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+import pybullet as p
 
 from joistbt.backend import GroundTruth, JoistTruth
 from joistbt.pose import Pose2D
@@ -22,6 +29,11 @@ from joistbt.world import Joist
 FALL_ANGLE = math.radians(45.0)
 EPISODE_GAP_S = 0.1
 REST_S = 0.5
+# m: the torso's underside may sit this far into the joist's top and still be over it
+# (resting on it, within the contact solver's penetration)
+CLEARANCE_TOL = 0.005
+# m: beyond the robot's standing extent a leg may reach, for the per-step contact check
+REACH_MARGIN = 0.3
 
 
 @dataclass(frozen=True)
@@ -33,6 +45,21 @@ class RobotLinks:
     feet: tuple[int, ...]
 
 
+@dataclass(frozen=True)
+class Passage:
+    """One pass of the body centre across a joist's centre line, between two samples.
+
+    ``forward`` is away from the start; ``along`` (m) where on the line, from the
+    joist's middle; ``clearance`` (m) the lower of the torso underside's heights above
+    the joist's top at the two samples (negative: below the top).
+    """
+
+    stamp: float
+    forward: bool
+    along: float
+    clearance: float
+
+
 @dataclass
 class _JoistRecord:
     joist: Joist
@@ -41,6 +68,10 @@ class _JoistRecord:
     touched: bool = False
     episodes: int = 0
     last_shin: dict[int, float] = field(default_factory=dict)
+    over: bool = False  # the last passage was forward, between the ends and above the top
+    across: float = 0.0  # the centre's last sampled coordinate along ``normal`` (m)
+    along: float = 0.0  # and along the joist's long axis (m)
+    passages: list[Passage] = field(default_factory=list)
 
 
 def true_footprint(position: np.ndarray, yaw: float) -> Pose2D:
@@ -48,8 +79,20 @@ def true_footprint(position: np.ndarray, yaw: float) -> Pose2D:
     return Pose2D(float(position[0]), float(position[1]), yaw)
 
 
+def _underside_drop(box_half: tuple[float, float, float] | None,
+                    orn: tuple[float, float, float, float]) -> float:
+    """How far below the torso's centre its box's surface is, straight down (m)."""
+    if box_half is None:
+        return 0.0
+    x, y, z, w = orn
+    # world down in the body frame is minus the rotation matrix's bottom row
+    down = (abs(2 * (x * z - w * y)), abs(2 * (y * z + w * x)), abs(1 - 2 * (x * x + y * y)))
+    return min(h / d for h, d in zip(box_half, down, strict=True) if d > 1e-9)
+
+
 class TruthTracker:
-    """Watches contacts and attitude each time ``update`` is called."""
+    """Watches the body's path, attitude and contacts; ``update`` at the sampling rate,
+    ``step`` (optional) after every physics step so that brief contacts are not missed."""
 
     def __init__(self, client: object, robot: int, links: RobotLinks, floor: int,
                  joists: tuple[Joist, ...], joist_ids: tuple[int, ...],
@@ -71,30 +114,104 @@ class TruthTracker:
         self._body = set(links.body)
         self._shins = set(links.shins)
         self._by_id = {rec.body_id: rec for rec in self.records}
+        # bound once: BulletClient builds a new partial on every attribute lookup
+        self._contacts = client.getContactPoints  # type: ignore[attr-defined]
+        self._box_half = self._torso_box()
+        pos, orn = client.getBasePositionAndOrientation(robot)  # type: ignore[attr-defined]
+        self._reach = self._standing_extent(pos) + REACH_MARGIN
+        self._underside = float(pos[2]) - _underside_drop(self._box_half, orn)
+        self._underside_before = self._underside
+        self._near: tuple[_JoistRecord, ...] = ()
+        self._follow(pos, first=True, stamp=0.0)
+
+    def _torso_box(self) -> tuple[float, float, float] | None:
+        """Half extents (m) of the torso's collision box, if it is one box at its centre."""
+        shapes = self.client.getCollisionShapeData(self.robot, -1)  # type: ignore[attr-defined]
+        if len(shapes) != 1 or shapes[0][2] != p.GEOM_BOX or any(
+                abs(v) > 1e-6 for v in shapes[0][5]):
+            return None
+        return tuple(float(d) / 2 for d in shapes[0][3])  # type: ignore[return-value]
+
+    def _standing_extent(self, pos: tuple[float, ...]) -> float:
+        """Horizontal distance (m) from the body centre to the robot's farthest part now."""
+        c = self.client
+        far = 0.0
+        for link in range(-1, c.getNumJoints(self.robot)):  # type: ignore[attr-defined]
+            lo, hi = c.getAABB(self.robot, link)  # type: ignore[attr-defined]
+            for x in (lo[0], hi[0]):
+                for y in (lo[1], hi[1]):
+                    far = max(far, math.hypot(x - pos[0], y - pos[1]))
+        return far
+
+    def _follow(self, pos: tuple[float, ...], first: bool, stamp: float) -> None:
+        """Advance each joist's passage state to the centre at ``pos``; note nearby joists."""
+        underside = self._underside
+        near = []
+        for rec in self.records:
+            j = rec.joist
+            dx, dy = pos[0] - j.x, pos[1] - j.y
+            nx, ny = float(rec.normal[0]), float(rec.normal[1])
+            u = nx * dx + ny * dy
+            v = -ny * dx + nx * dy  # along the joist (sign is immaterial)
+            if not first:
+                u0 = rec.across
+                if (u0 <= 0.0 < u) or (u <= 0.0 < u0):
+                    forward = u > 0.0
+                    along = rec.along + (v - rec.along) * (-u0) / (u - u0)
+                    clearance = min(underside, self._underside_before) - j.height
+                    rec.passages.append(Passage(stamp, forward, along, clearance))
+                    rec.over = (forward and abs(along) <= j.length / 2
+                                and clearance > -CLEARANCE_TOL)
+            rec.across, rec.along = u, v
+            gap = math.hypot(max(abs(u) - j.width / 2, 0.0), max(abs(v) - j.length / 2, 0.0))
+            if gap <= self._reach:
+                near.append(rec)
+        self._near = tuple(near)
+
+    def _contact(self, stamp: float, other: int, link: int) -> _JoistRecord | None:
+        """Book one contact of robot ``link`` with body ``other``; its joist record, if any."""
+        rec = self._by_id.get(other)
+        if rec is None:
+            return None
+        if link in self._body:
+            rec.touched = True
+        elif link in self._shins:
+            last = rec.last_shin.get(link)
+            if last is None or stamp - last > EPISODE_GAP_S:
+                rec.episodes += 1
+            rec.last_shin[link] = stamp
+        return rec
+
+    def step(self, stamp: float) -> None:
+        """Book the contacts of the physics step just taken with the joists within reach.
+
+        Cheap enough for every step: one contact query per nearby joist, none when the
+        robot is far from every joist. Calling it too at ``update`` stamps is harmless.
+        """
+        robot, contacts, book = self.robot, self._contacts, self._contact
+        for rec in self._near:
+            for cp in contacts(robot, rec.body_id):
+                book(stamp, rec.body_id, cp[3])
 
     def update(self, stamp: float) -> None:
-        """Sample attitude and contacts at ``stamp``."""
+        """Sample the path, attitude and contacts at ``stamp``."""
         c = self.client
-        _, orn = c.getBasePositionAndOrientation(self.robot)  # type: ignore[attr-defined]
+        pos, orn = c.getBasePositionAndOrientation(self.robot)  # type: ignore[attr-defined]
+        self._underside_before = self._underside
+        self._underside = float(pos[2]) - _underside_drop(self._box_half, orn)
+        self._follow(pos, first=False, stamp=stamp)
         roll, pitch, _ = c.getEulerFromQuaternion(orn)  # type: ignore[attr-defined]
         if not self.fell and max(abs(roll), abs(pitch)) > FALL_ANGLE:
             tilt = math.degrees(max(abs(roll), abs(pitch)))
             self.fell, self.fall_reason = True, f"tilted {tilt:.0f} deg"
         resting = False
         # one query for all of the robot's contacts: per-joist queries cost a call each
-        for cp in c.getContactPoints(bodyA=self.robot):  # type: ignore[attr-defined]
+        for cp in self._contacts(bodyA=self.robot):
             other, link = cp[2], cp[3]
-            rec = self._by_id.get(other)
-            if rec is None:
+            if self._contact(stamp, other, link) is None:
                 resting = resting or (link == -1 and other == self.floor)
-            elif link in self._body:
-                rec.touched = True
+            else:
                 resting = resting or link == -1
-            elif link in self._shins:
-                last = rec.last_shin.get(link)
-                if last is None or stamp - last > EPISODE_GAP_S:
-                    rec.episodes += 1
-                rec.last_shin[link] = stamp
         if resting:
             if self._resting_since is None:
                 self._resting_since = stamp
@@ -102,6 +219,10 @@ class TruthTracker:
                 self.fell, self.fall_reason = True, "body resting on the floor or a joist"
         else:
             self._resting_since = None
+
+    def passages(self, index: int) -> list[Passage]:
+        """Every pass of the body centre across joist ``index``'s centre line, in order."""
+        return list(self.records[index].passages)
 
     def truth(self, stamp: float) -> GroundTruth:
         """The ground truth now."""
@@ -116,7 +237,7 @@ class TruthTracker:
             j = rec.joist
             far = j.width / 2
             beyond = [float(rec.normal @ (pt - (j.x, j.y))) > far for pt in (centre, *feet)]
-            joists.append(JoistTruth(index=i, crossed=all(beyond), touched_by_body=rec.touched,
-                                     shin_contacts=rec.episodes))
+            joists.append(JoistTruth(index=i, crossed=rec.over and all(beyond),
+                                     touched_by_body=rec.touched, shin_contacts=rec.episodes))
         return GroundTruth(stamp=stamp, pose=true_footprint(np.asarray(pos), yaw), roll=roll,
                            pitch=pitch, body_height=float(pos[2]), fell=self.fell, joists=joists)
