@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import inspect
-import json
 import math
 import os
 import socket
@@ -524,7 +523,10 @@ class CoSimWorld:
             self._process = subprocess.Popen(
                 [sys.executable, "-m", "joistbt_dynamixel.cosim", "--fd", str(theirs.fileno())],
                 pass_fds=[theirs.fileno()], stdin=subprocess.DEVNULL,
-                stdout=subprocess.DEVNULL, env=env)
+                stdout=subprocess.DEVNULL, env=env,
+                # a Ctrl-C is the backend's to handle (it sits the robot down, then closes
+                # the world), not the world process's: it does not get the terminal's signals
+                start_new_session=True)
         self._conn = Connection(ours.detach())
         self._send({"world": self.world, "robot": self.robot, "seed": self.seed,
                     "camera": self.camera, "faults": list(self.faults),
@@ -672,13 +674,6 @@ def cosim_backend(world: World | str | Path = "paper-test-1",
     options (``rate_hz``, ``pose_params``, ...) and co-sim ones (``camera``, ``faults``,
     ``bus_log``, ``physics``) are taken; other keywords (``gui``, ...) are ignored."""
     return CoSimBackend(world=world, robot=robot, seed=seed, **options)
-
-
-def describe(backend: CoSimBackend) -> str:
-    """One line on a running co-simulation, for logs."""
-    t = backend.timing()
-    return json.dumps({"port": backend.port, "world": backend.world_link.world.name,
-                       **{k: round(v, 4) for k, v in t.items()}})
 
 
 __all__ = ["CoSimBackend", "CoSimCamera", "CoSimServo", "CoSimWorld", "HeatModel",
