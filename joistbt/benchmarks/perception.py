@@ -3,10 +3,14 @@
 Speed: median times on one 640x480 ray-cast frame on one core
 (``cv2.setNumThreads(1)``), beside a plain copy of the same cloud, and the
 per-frame costs outside ``detect`` at the simulator's 320x240 with a camera pose
-that changes every frame, as on a walk. Accuracy
+that changes every frame, as on a walk, the floor fit among them. Accuracy
 (``--accuracy``): seeded random crossing joists (centre 0.8-1.3 m ahead,
 within 0.15 m of the heading line, yaw -60..60 deg, 0.08-0.20 m high,
-0.04-0.06 m wide, 0.83 m long), both NaN fills on the same scenes.
+0.04-0.06 m wide, 0.83 m long), both NaN fills on the same scenes. The scenes are
+rendered from the camera's true mount, pitched ``--mount-pitch-error-deg`` off the
+nominal one, and turned into points with the pose ``--pose`` names: ``estimated`` (the
+floor fit of each frame, its prior the nominal mount: what the robot can know),
+``nominal`` (the nominal mount, uncorrected) or ``true`` (the renderer's, privileged).
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ HELP = "joist detector: per-stage median times on one frame (and --accuracy swee
 
 # The report's pipeline per frame (section 2.4): cloud 0.2 s + grid map 1.5-2 s + lines 0.15 s.
 REPORT_SECONDS = 0.2 + 1.5 + 0.15
+POSES = ("estimated", "nominal", "true")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -36,6 +41,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="range of the joist centres ahead of base_footprint (m)")
     p.add_argument("--camera", default="640x480", metavar="WxH",
                    help="depth image size of the accuracy sweep (the simulator's is 320x240)")
+    p.add_argument("--pose", choices=POSES, default="estimated",
+                   help="camera pose the accuracy sweep turns depth into points with: the "
+                        "floor fit's (default), the nominal mount's, or the true one")
+    p.add_argument("--mount-pitch-error-deg", type=float, default=0.0, metavar="DEG",
+                   help="the camera really sits this much more pitched than the nominal "
+                        "mount the robot assumes (accuracy sweep)")
 
 
 _MINIMA: dict[int, float] = {}
@@ -60,21 +71,19 @@ def _timed(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
     return med, _MINIMA.pop(id(fn))
 
 
-def _walking(frame, n: int = 64) -> tuple[list, list]:
-    """``n`` copies of ``frame`` whose camera pose rolls and bobs a little each (as the body
-    does on a walk), and ``n`` world poses 2 cm and 0.5 deg apart, for the per-frame costs."""
-    from joistbt.perception.camera import DepthFrame
+def _walking(camera_pose: np.ndarray, n: int = 64) -> tuple[list, list]:
+    """``n`` copies of ``camera_pose`` that roll and bob a little each (as the body does on
+    a walk), and ``n`` world poses 2 cm and 0.5 deg apart, for the per-frame costs."""
     from joistbt.pose import Pose2D
 
-    frames, poses = [], []
+    cameras, poses = [], []
     for k in range(n):
         a = math.radians(0.1 * (k - n / 2))
         roll = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, math.cos(a), -math.sin(a), 0.0],
                          [0.0, math.sin(a), math.cos(a), 0.001 * (k % 8)], [0.0, 0.0, 0.0, 1.0]])
-        frames.append(DepthFrame(frame.stamp, frame.depth, frame.intrinsics,
-                                 roll @ frame.camera_pose))
+        cameras.append(roll @ camera_pose)
         poses.append(Pose2D(0.02 * k, 0.0, math.radians(0.5 * k)))
-    return frames, poses
+    return cameras, poses
 
 
 def _cycling(fn: Callable[..., object], *args: list) -> Callable[[], object]:
@@ -88,8 +97,9 @@ def _cycling(fn: Callable[..., object], *args: list) -> Callable[[], object]:
 
 
 def speed(repeat: int, forward: float) -> None:
+    from joistbt.estimation.floor import fit_floor
     from joistbt.perception import DetectorConfig, ElevationMap, JoistDetector, depth_to_points
-    from joistbt.perception.camera import CameraIntrinsics
+    from joistbt.perception.camera import CameraIntrinsics, CameraMount
     from joistbt.perception.elevation import grid_from_points
     from joistbt.perception.fill import fill_nan
     from joistbt.perception.lines import height_image, merge_duplicates
@@ -97,12 +107,14 @@ def speed(repeat: int, forward: float) -> None:
 
     cv2.setNumThreads(1)
     scene = Scene([Box(1.0, 0.05, math.radians(20.0), 0.10, 0.04)])
+    mount = CameraMount().transform()
     frame = render_depth(scene, seed=0)
-    sim_frames, world_poses = _walking(render_depth(
-        scene, intrinsics=CameraIntrinsics.from_fov(320, 240), seed=0))
-    sim_clouds = [depth_to_points(f) for f in sim_frames]
+    sim_frame = render_depth(scene, intrinsics=CameraIntrinsics.from_fov(320, 240), seed=0)
+    cameras, world_poses = _walking(mount)
+    sim_frames = [sim_frame] * len(cameras)
+    sim_clouds = [depth_to_points(sim_frame, c) for c in cameras]
     fused = ElevationMap()
-    points = depth_to_points(frame)
+    points = depth_to_points(frame, mount)
     det = JoistDetector(DetectorConfig(forward=forward))
     cfg, spec = det.config, det.spec
     grid = grid_from_points(points, spec)
@@ -124,8 +136,10 @@ def speed(repeat: int, forward: float) -> None:
          lambda: det._closest(tuple(det._measure(filled, merge_duplicates(
              raw, cfg.merge_angle_deg, cfg.merge_offset_cells), seen)), 0.0)),
         ("end to end: JoistDetector.detect", lambda: det.detect(points)),
-        ("(depth image -> points, not in detect)", lambda: depth_to_points(frame)),
-        ("(same, 320x240, new camera pose each)", _cycling(depth_to_points, sim_frames)),
+        ("(depth image -> points, not in detect)", lambda: depth_to_points(frame, mount)),
+        ("(same, 320x240, new camera pose each)",
+         _cycling(depth_to_points, sim_frames, cameras)),
+        ("(floor fit, 320x240, new prior each)", _cycling(fit_floor, sim_frames, cameras)),
         ("(ElevationMap.integrate, 320x240)", _cycling(fused.integrate, sim_clouds, world_poses)),
     ]
     times = {name: _timed(fn, repeat) for name, fn in stages}
@@ -143,6 +157,10 @@ def speed(repeat: int, forward: float) -> None:
     print(f"report's pipeline ~{REPORT_SECONDS:.2f} s per frame: detect is "
           f"{REPORT_SECONDS * 1e3 / end[0]:.0f} x faster (median; "
           f"{REPORT_SECONDS * 1e3 / (end[0] + cloud[0]):.0f} x with the cloud step)")
+    fit = times["(floor fit, 320x240, new prior each)"]
+    sim_cloud = times["(same, 320x240, new camera pose each)"]
+    print(f"floor fit / 320x240 cloud step: {fit[0] / sim_cloud[0]:.2f} x (median), "
+          f"{fit[1] / sim_cloud[1]:.2f} x (min)")
 
 
 def _top_extent(filled: np.ndarray, spec, box) -> float | None:
@@ -186,20 +204,65 @@ def _camera(text: str) -> tuple[int, int]:
     return w, h
 
 
+def _pct(values: list[float], scale: float, digits: int = 2) -> str:
+    """p50 / p90 / max of ``values`` times ``scale``, as the tables print them."""
+    if not values:
+        return "   n/a     n/a     n/a"
+    return "  ".join(f"{np.percentile(values, p) * scale:6.{digits}f}" for p in (50, 90, 100))
+
+
+def _camera_poses(frames: list, pose: str, true_pose: np.ndarray) -> list[np.ndarray]:
+    """The camera pose each frame's points are made with, and the floor fit's report."""
+    from joistbt.estimation.floor import fit_floor
+    from joistbt.perception.camera import CameraMount
+
+    nominal = CameraMount()
+    if pose == "true":
+        print("camera pose: the renderer's true one (privileged)")
+        return [true_pose] * len(frames)
+    if pose == "nominal":
+        print("camera pose: the nominal mount, uncorrected")
+        return [nominal.transform()] * len(frames)
+    poses, heights, tilts, times = [], [], [], []
+    true_up = true_pose[2, :3]  # the floor normal in the optical frame
+    for f in frames:
+        t0 = time.perf_counter()
+        fit = fit_floor(f, nominal.transform())
+        times.append(time.perf_counter() - t0)
+        if fit is None:
+            poses.append(nominal.transform())
+            continue
+        poses.append(fit.camera_pose(nominal.x, nominal.y))
+        heights.append(abs(fit.height - float(true_pose[2, 3])))
+        tilts.append(math.degrees(math.acos(min(1.0, float(fit.normal @ true_up)))))
+    print(f"camera pose: the floor fit of each frame (prior: the nominal mount), "
+          f"{len(heights)}/{len(frames)} fitted, the rest at the nominal mount; "
+          f"fit median {np.median(times) * 1e3:.2f} ms")
+    print("  floor fit error   p50     p90     max")
+    print(f"  height (mm)   {_pct(heights, 1e3)}")
+    print(f"  tilt (deg)    {_pct(tilts, 1.0, 3)}")
+    return poses
+
+
 def accuracy(scenes: int, seed: int, forward: float, camera: tuple[int, int] = (640, 480),
-             ahead: tuple[float, float] = (0.8, 1.3)) -> None:
+             ahead: tuple[float, float] = (0.8, 1.3), pose: str = "estimated",
+             mount_pitch_error: float = 0.0) -> None:
     from joistbt.perception import DetectorConfig, JoistDetector, depth_to_points
-    from joistbt.perception.camera import CameraIntrinsics
+    from joistbt.perception.camera import CameraIntrinsics, CameraMount
     from joistbt.perception.scenes import Scene, crossing_scene, render_depth
 
     rng = np.random.default_rng(seed)
     boxes = [crossing_scene(rng, ahead) for _ in range(scenes)]
     intr = CameraIntrinsics.from_fov(*camera)
-    clouds = [depth_to_points(render_depth(Scene([b]), intrinsics=intr, seed=seed * 1000 + i))
+    mount = CameraMount(pitch=CameraMount().pitch + mount_pitch_error)
+    frames = [render_depth(Scene([b]), intrinsics=intr, mount=mount, seed=seed * 1000 + i)
               for i, b in enumerate(boxes)]
     print(f"accuracy over {scenes} ray-cast scenes (seed {seed}, {camera[0]}x{camera[1]}, "
           f"noise 2-5 mm, 2 % dropout, reflections), joists {ahead[0]}-{ahead[1]} m ahead, "
-          f"crop forward {forward} m")
+          f"crop forward {forward} m, camera pitched {math.degrees(mount_pitch_error):+.1f} deg "
+          "off the nominal mount")
+    poses = _camera_poses(frames, pose, mount.transform())
+    clouds = [depth_to_points(f, c) for f, c in zip(frames, poses, strict=True)]
     for fill in ("occlusion", "telea"):
         det = JoistDetector(DetectorConfig(fill=fill, forward=forward))
         errs, widths, extents, missed = [], [], [], 0
@@ -252,5 +315,6 @@ def run(args: argparse.Namespace) -> int:
         if lo <= 0:
             from joistbt.errors import JoistbtError
             raise JoistbtError(f"--ahead: expected distances > 0 m, found {lo} {hi}")
-        accuracy(max(1, args.scenes), args.seed, args.forward, camera, (lo, hi))
+        accuracy(max(1, args.scenes), args.seed, args.forward, camera, (lo, hi), args.pose,
+                 math.radians(args.mount_pitch_error_deg))
     return 0

@@ -106,9 +106,11 @@ def simulated_floor_band(pitch_deg: float, resolution: tuple[int, int] = (640, 4
                          strip_m: float = 0.05) -> tuple[float, float]:
     """Nearest and farthest floor point (m ahead of the camera's ground projection) within
     ``strip_m`` of the centre line, in one frame of the PyBullet L515 on the standing robot
-    in an empty world; the camera pose is the true one, so the body's real height counts."""
+    in an empty world; the camera pose is the floor fit of that frame, so the body's real
+    height and tilt count, as the robot itself measures them."""
     from joistbt_pybullet import PyBulletBackend
 
+    from joistbt.estimation.floor import fit_floor
     from joistbt.perception.cloud import depth_to_points
     from joistbt.world import CameraSettings, World
 
@@ -120,12 +122,14 @@ def simulated_floor_band(pitch_deg: float, resolution: tuple[int, int] = (640, 4
         while frame is None or frame.stamp < 0.5:  # settled on its feet, a fresh frame
             backend.advance(0.1)
             frame = backend.depth_frame()
-    pts = depth_to_points(frame)
-    cam = frame.camera_pose[:3, 3]
-    floor = pts[(np.abs(pts[:, 2]) < 0.01) & (np.abs(pts[:, 1] - cam[1]) < strip_m)]
+    fit = fit_floor(frame, CameraMount(pitch=math.radians(pitch_deg)).transform())
+    if fit is None:
+        return math.nan, math.nan
+    pts = depth_to_points(frame, fit.camera_pose(0.0, 0.0))  # x, y from the camera
+    floor = pts[(np.abs(pts[:, 2]) < 0.01) & (np.abs(pts[:, 1]) < strip_m)]
     if len(floor) == 0:
         return math.nan, math.nan
-    ahead = floor[:, 0] - cam[0]
+    ahead = floor[:, 0]
     return float(ahead.min()), float(ahead.max())
 
 

@@ -124,7 +124,7 @@ def approach(pitch_deg: float, seed: int = 0, step_m: float = 0.05,
         pose = Pose2D(float(x), 0.0, 0.0)
         frame = render_depth(Scene([joist], robot=pose), intrinsics=intr, mount=mount,
                              noise=SensorNoise(), seed=seed * 1000 + i, stamp=float(i))
-        fused.integrate(depth_to_points(frame), pose)
+        fused.integrate(depth_to_points(frame, mount.transform()), pose)
     final = Pose2D(float(travel[-1]), 0.0, 0.0)
     spec = GridSpec(x_near=0.0, forward=1.2, lateral=1.2)
     return fused.crop(final, spec), len(travel), START_M - float(travel[-1])

@@ -6,6 +6,7 @@ import numpy as np
 
 from joistbt.cli import main
 from joistbt.perception import depth_to_points
+from joistbt.perception.camera import CameraMount
 from joistbt.perception.scenes import Box, Scene, render_depth
 
 
@@ -18,7 +19,8 @@ def test_perceive_default_scene_writes_figures(tmp_path, capsys):
 
 
 def test_perceive_saved_clouds(tmp_path, capsys):
-    pts = depth_to_points(render_depth(Scene([Box(0.9, 0.0, 0.0, 0.18, 0.04)]), seed=1))
+    pts = depth_to_points(render_depth(Scene([Box(0.9, 0.0, 0.0, 0.18, 0.04)]), seed=1),
+                          CameraMount().transform())
     np.save(tmp_path / "c.npy", pts)
     np.savez(tmp_path / "c.npz", points=pts, other=np.zeros(2))
     for name in ("c.npy", "c.npz"):

@@ -6,10 +6,12 @@ import numpy as np
 import pytest
 
 from joistbt.perception import ElevationMap, GridSpec, depth_to_points, grid_from_points
+from joistbt.perception.camera import CameraMount
 from joistbt.perception.scenes import Box, Scene, SensorNoise, render_depth
 from joistbt.pose import Pose2D
 
 SPEC = GridSpec()  # 1.0 x 1.2 m from x = 0.25, 1 cm cells: 100 rows x 120 cols
+MOUNT = CameraMount().transform()  # the pose render_depth sees from by default
 
 
 def test_spec_geometry():
@@ -92,7 +94,7 @@ def test_nan_inf_and_far_rows_are_ignored_whichever_coordinate(dtype):
 def test_a_box_gives_its_height_inside_and_floor_outside():
     box = Box(0.8, 0.0, 0.0, 0.10, 0.06, 0.6)  # faces at x = 0.77 and 0.83, y in +/-0.3
     frame = render_depth(Scene([box]), noise=SensorNoise.ideal())
-    h = grid_from_points(depth_to_points(frame), SPEC).heights
+    h = grid_from_points(depth_to_points(frame, MOUNT), SPEC).heights
     # Rows 42..46 hold x in [0.78, 0.83): all top; row 47 ([0.77, 0.78)) also gets the front
     # face's points, so its mean is lower. Cols 31..88 hold |y| < 0.29.
     top = h[42:47, 31:89]
@@ -114,12 +116,12 @@ def test_map_keeps_cells_seen_from_afar_and_memory_is_fixed():
     near = Pose2D(0.45, 0.0, 0.0)
     for k, pose in enumerate((far, near)):
         frame = render_depth(Scene([box], robot=pose), noise=SensorNoise.ideal(), seed=k)
-        m.integrate(depth_to_points(frame), pose)
+        m.integrate(depth_to_points(frame, MOUNT), pose)
     crop = m.crop(near, SPEC).heights
     # From 0.45 m on, the box is 0.53-0.57 m ahead; the camera alone now misses x < 0.63
     # (0.38 m ahead of it), but the map saw those cells from the start pose.
     single = grid_from_points(depth_to_points(render_depth(
-        Scene([box], robot=near), noise=SensorNoise.ideal())), SPEC).heights
+        Scene([box], robot=near), noise=SensorNoise.ideal()), MOUNT), SPEC).heights
     rows_near = slice(75, 95)  # x 0.305 .. 0.495 in the near robot's frame
     assert np.isnan(single[rows_near, 50:70]).all()
     assert not np.isnan(crop[rows_near, 50:70]).any()

@@ -15,11 +15,12 @@ from joistbt.perception import (
     compensate,
     depth_to_points,
 )
-from joistbt.perception.camera import CameraIntrinsics
+from joistbt.perception.camera import CameraIntrinsics, CameraMount
 from joistbt.perception.scenes import Box, Scene, SensorNoise, render_depth
 from joistbt.pose import Pose2D
 
 DET = JoistDetector()
+MOUNT = CameraMount().transform()  # the pose render_depth sees from by default
 
 
 def test_estimate_from_a_known_edge():
@@ -76,7 +77,7 @@ def test_detects_at_the_simulator_resolution():
 
 def test_telea_fill_loses_the_width():
     box = Box(1.0, 0.0, math.radians(30.0), 0.10, 0.04)
-    pts = depth_to_points(render_depth(Scene([box]), seed=3))
+    pts = depth_to_points(render_depth(Scene([box]), seed=3), MOUNT)
     res = JoistDetector(DetectorConfig(fill="telea")).analyse(pts)
     assert res.estimate is not None and abs(res.estimate.yaw - box.yaw) < math.radians(2.0)
     assert res.estimate.width is None  # the back edge is smeared away
@@ -85,7 +86,7 @@ def test_telea_fill_loses_the_width():
 def test_reflections_below_the_floor_make_no_phantom_edges():
     box = Box(1.0, 0.0, 0.0, 0.10, 0.04)
     noise = SensorNoise(reflection=1.0, reflection_reach=0.2)
-    pts = depth_to_points(render_depth(Scene([box]), noise=noise, seed=1))
+    pts = depth_to_points(render_depth(Scene([box]), noise=noise, seed=1), MOUNT)
     assert (pts[:, 2] < -0.05).sum() > 500  # plenty of mirrored points below the floor
     res = DET.analyse(pts)
     assert res.estimate is not None
@@ -98,7 +99,7 @@ def test_reflections_below_the_floor_make_no_phantom_edges():
 def test_clutter_lower_than_the_filter_is_ignored_and_the_closest_joist_wins():
     near, far = Box(0.85, 0.0, 0.0, 0.10, 0.04), Box(1.15, 0.0, 0.0, 0.18, 0.04)
     low = Box(0.6, 0.3, 0.4, 0.03, 0.15, 0.15)  # 3 cm high: not a joist
-    pts = depth_to_points(render_depth(Scene([near, far], clutter=[low]), seed=2))
+    pts = depth_to_points(render_depth(Scene([near, far], clutter=[low]), seed=2), MOUNT)
     e = DET.detect(pts)
     assert e is not None and abs(e.distance - near.near_edge_distance()) < 0.02
 
@@ -108,7 +109,7 @@ def test_detect_from_a_fused_map():
     m = ElevationMap()
     poses = [Pose2D(0.0, 0.0, 0.0), Pose2D(0.2, 0.0, 0.0), Pose2D(0.35, 0.02, 0.05)]
     for k, pose in enumerate(poses):
-        m.integrate(depth_to_points(render_depth(Scene([box], robot=pose), seed=k)), pose)
+        m.integrate(depth_to_points(render_depth(Scene([box], robot=pose), seed=k), MOUNT), pose)
     e = DET.detect_map(m, poses[-1], stamp=3.0)
     assert e is not None and e.stamp == 3.0
     local = Box(*poses[-1].inverse().apply(np.array([box.x, box.y])),
