@@ -259,6 +259,7 @@ class PyBulletBackend:
         self._steps += 1
         self._t = self._steps * self.dt
         self._read_state()
+        self.truth.step(self._t)  # contacts shorter than a truth sample are counted too
         if self.imu is not None and self._steps % self.imu.every == 0:
             self.imu.record(self._t, self._get_base_pose(self.body)[1],
                             *self._get_base_velocity(self.body))

@@ -6,7 +6,7 @@ import pytest
 from joistbt_pybullet import PyBulletBackend
 
 from joistbt.commands.sim_climb import scripted_climb
-from joistbt.world import load_world
+from joistbt.world import load_world, parse_world
 
 
 def test_scripted_climb_over_a_10_cm_joist():
@@ -34,7 +34,11 @@ def test_scripted_climb_refuses_an_18_cm_joist_at_the_planner():
 
 
 def test_scripted_climb_over_a_60_deg_joist_turns_square_first():
-    with PyBulletBackend(load_world("paper-test-5"), camera=False) as b:
+    # the joist's middle 1 m out along the square heading: the scripted climb does not step
+    # sideways, and paper-test-5's square heading passes 0.9 m from its middle, off its end
+    world = parse_world("name: yawed-60\njoists:\n  - {x: 0.52, y: 0.9, yaw_deg: 60, "
+                        "height: 0.10, width: 0.04, length: 0.83}\n")
+    with PyBulletBackend(world, camera=False) as b:
         run = scripted_climb(b)
     assert run.stages[0].name.startswith("turn +60.0 deg")
     climbs = [s.name.split(" (")[0] for s in run.stages if s.name.startswith("climb")]
