@@ -116,7 +116,7 @@ class MissionExecutor:
         t_start, wall_start = backend.now(), time.perf_counter()
         status, reason, faults = Status.INVALID, "", []
         try:
-            end = backend.now() + self.calibrate_s
+            end = backend.now() + (self.calibrate_s if estimator is not None else 0.0)
             while backend.now() < end - 1e-9:
                 estimator.update(port, moving=False)
                 backend.advance(self.dt)
@@ -126,8 +126,9 @@ class MissionExecutor:
                     self._halt()
                     status, reason = Status.FAILURE, "backend fault: " + "; ".join(faults)
                     break
-                estimator.update(port, moving=runner.busy)
-                problems = [str(p) for p in estimator.problems()]
+                if estimator is not None:
+                    estimator.update(port, moving=runner.busy)
+                problems = [str(p) for p in estimator.problems()] if estimator is not None else []
                 if problems:
                     self._halt()
                     faults = problems
@@ -180,7 +181,8 @@ class MissionExecutor:
         """Let a safe ending the runner still plays finish, then let the physics come to rest.
         After a fault or a lost sensor nothing more is commanded: the robot holds."""
         backend, runner = self.backend, self.context.runner
-        if backend.faults() or self.context.estimator.problems():
+        estimator = self.context.estimator
+        if backend.faults() or (estimator is not None and estimator.problems()):
             # Nothing more is commanded: hold, and let the physics show where the robot rests.
             backend.hold()
             end = backend.now() + self.settle_s

@@ -30,8 +30,8 @@ class MissionContext:
     robot: Any
     runner: Any
     perception: PerceptionPipeline
-    estimator: Any
     moves: Any
+    estimator: Any = None  # the StateEstimator the control loop updates
     mount: CameraMount = field(default_factory=CameraMount)
     goal_x: float | None = None
     start_pose: Pose2D = field(default_factory=Pose2D)

@@ -46,14 +46,18 @@ def run(args: argparse.Namespace) -> int:
         options["solver_iterations"] = args.solver_iterations
     if args.physics_hz is not None:
         options["physics_hz"] = args.physics_hz
+    from joistbt.estimation.floor import floor_camera_pose
+    from joistbt.perception.camera import CameraMount
+
     detector = JoistDetector(DetectorConfig())
+    prior = CameraMount().transform()
     perception = {"time": 0.0, "cpu": 0.0, "frames": 0, "found": 0}
 
     def on_frame(frame: object) -> None:
         if args.no_perception:
             return
         t0, c0 = time.perf_counter(), time.thread_time()
-        est = detector.detect(depth_to_points(frame))
+        est = detector.detect(depth_to_points(frame, floor_camera_pose(frame, prior)))
         perception["time"] += time.perf_counter() - t0
         perception["cpu"] += time.thread_time() - c0
         perception["frames"] += 1

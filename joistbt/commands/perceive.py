@@ -76,7 +76,11 @@ def run(args: argparse.Namespace) -> int:
     else:
         truth = Box(args.x, args.y, math.radians(args.yaw_deg), args.height, args.width,
                     args.length)
-        points = depth_to_points(render_depth(Scene([truth]), seed=args.seed))
+        from joistbt.estimation.floor import floor_camera_pose
+        from joistbt.perception.camera import CameraMount
+
+        frame = render_depth(Scene([truth]), seed=args.seed)
+        points = depth_to_points(frame, floor_camera_pose(frame, CameraMount().transform()))
         source = (f"scene: joist at x={args.x:.2f} y={args.y:.2f} m, yaw {args.yaw_deg:.1f} deg, "
                   f"{args.height:.3f} x {args.width:.3f} x {args.length:.2f} m, seed {args.seed} "
                   f"({len(points)} points)")

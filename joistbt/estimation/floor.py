@@ -246,3 +246,12 @@ def fit_floor(frame: DepthFrame, prior_pose: np.ndarray, *, max_tilt_rad: float 
     n = n.copy()
     n.flags.writeable = False
     return FloorFit(height=off, normal=n, inliers=round(keep.size * scale), rms=rms)
+
+
+def floor_camera_pose(frame: DepthFrame, prior_pose: np.ndarray) -> np.ndarray:
+    """The camera pose of ``frame`` from its floor (position x, y from ``prior_pose``), or
+    ``prior_pose`` itself when no floor is found: what a single frame says of its pose."""
+    fit = fit_floor(frame, prior_pose)
+    if fit is None:
+        return np.asarray(prior_pose, dtype=float)
+    return fit.camera_pose(float(prior_pose[0, 3]), float(prior_pose[1, 3]))

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from joistbt.estimation.floor import floor_camera_pose
 from joistbt.perception.camera import CameraIntrinsics, CameraMount
 from joistbt.perception.cloud import depth_to_points
 from joistbt.perception.joist import DetectionResult, JoistEstimate, wrap_half_turn
@@ -50,11 +51,11 @@ class Case:
 
     def points(self) -> np.ndarray:
         """The case rendered through the L515 model (noise, dropout, reflections) as points."""
+        mount = CameraMount(pitch=math.radians(self.pitch_deg))
         frame = render_depth(Scene([self.box()]),
                              intrinsics=CameraIntrinsics.from_fov(*self.resolution),
-                             mount=CameraMount(pitch=math.radians(self.pitch_deg)),
-                             noise=SensorNoise(), seed=self.seed)
-        return depth_to_points(frame)
+                             mount=mount, noise=SensorNoise(), seed=self.seed)
+        return depth_to_points(frame, floor_camera_pose(frame, mount.transform()))
 
 
 @dataclass(frozen=True)

@@ -183,9 +183,10 @@ class JoistDetector:
         """The closest joist in ``points`` ((N, 3) in ``base_footprint``, NaN rows allowed)."""
         return self.analyse(points, stamp).estimate
 
-    def detect_frame(self, frame: DepthFrame) -> JoistEstimate | None:
-        """The closest joist in one depth frame; the estimate carries ``frame.stamp``."""
-        return self.detect(depth_to_points(frame), frame.stamp)
+    def detect_frame(self, frame: DepthFrame, camera_pose: np.ndarray) -> JoistEstimate | None:
+        """The closest joist in one depth frame seen from ``camera_pose`` (4x4 in
+        base_footprint); the estimate carries ``frame.stamp``."""
+        return self.detect(depth_to_points(frame, camera_pose), frame.stamp)
 
     def detect_grid(self, grid: ElevationGrid, stamp: float = 0.0) -> JoistEstimate | None:
         """The closest joist on an elevation grid (e.g. an ``ElevationMap`` crop)."""

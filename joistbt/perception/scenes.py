@@ -148,7 +148,7 @@ def render_depth(scene: Scene, *, intrinsics: CameraIntrinsics | None = None,
     if nz.dropout > 0:
         depth[rng.random(depth.size) < nz.dropout] = 0.0
     depth[~np.isfinite(depth) | (depth < L515_MIN_RANGE_M) | (depth > L515_MAX_RANGE_M)] = 0.0
-    return DepthFrame(stamp, depth.reshape(intr.height, intr.width).astype(np.float32), intr, pose)
+    return DepthFrame(stamp, depth.reshape(intr.height, intr.width).astype(np.float32), intr)
 
 
 def _add_reflections(t: np.ndarray, t_floor: np.ndarray, origin: np.ndarray,

@@ -438,7 +438,7 @@ def _walk_tree():
 def test_executor_runs_to_success_and_reads_the_outcome():
     runner, backend = FakeRunner(dt=0.04), FakeBackend()
     put(paired_age=0.1)
-    report = MissionExecutor(_walk_tree(), context(runner, backend), rate_hz=25,
+    report = MissionExecutor(_walk_tree(), context(runner, backend), backend, rate_hz=25,
                              settle_s=0.0).run()
     assert report.status == Status.SUCCESS and report.outcome == "walked"
     assert report.sim_time_s == pytest.approx(50.0, abs=0.2)
@@ -448,7 +448,8 @@ def test_servo_fault_halts_the_tree_and_holds_the_robot():
     runner, backend = FakeRunner(dt=0.04), FakeBackend(fault_at=2.0)
     put(paired_age=0.1)
     root = _walk_tree()
-    report = MissionExecutor(root, context(runner, backend), rate_hz=25, settle_s=0.5).run()
+    report = MissionExecutor(root, context(runner, backend), backend, rate_hz=25,
+                             settle_s=0.5).run()
     assert report.status == Status.FAILURE and report.outcome == "stopped"
     assert report.reason == "backend fault: servo 7 (right_back_coxa): overload"
     assert backend.held >= 1 and runner.halts >= 1
@@ -477,7 +478,8 @@ def test_a_leaf_that_raises_stops_the_robot_and_the_reason_names_it():
     root = py_trees.composites.Parallel(
         "mission", policy=py_trees.common.ParallelPolicy.SuccessOnAll(),
         children=[WalkStraight(distance_m=5.0), Broken()])
-    report = MissionExecutor(root, context(runner, backend), rate_hz=25, settle_s=0.5).run()
+    report = MissionExecutor(root, context(runner, backend), backend, rate_hz=25,
+                             settle_s=0.5).run()
     assert report.status == Status.FAILURE and report.outcome == "stopped"
     assert report.reason == ("Broken raised ValueError: height: expected 0 < height <= "
                              "0.180 m, found 0.182 m")
@@ -495,7 +497,7 @@ def test_ctrl_c_stops_the_robot_and_ends_invalid():
         if calls["n"] == 30:
             raise KeyboardInterrupt
 
-    report = MissionExecutor(_walk_tree(), context(runner, backend), rate_hz=25,
+    report = MissionExecutor(_walk_tree(), context(runner, backend), backend, rate_hz=25,
                              on_tick=interrupt).run()
     assert report.status == Status.INVALID
     assert report.reason.startswith("interrupted (Ctrl-C)")
@@ -506,7 +508,7 @@ def test_time_limit_stops_a_mission_that_never_ends():
     runner, backend = FakeRunner(dt=0.04), FakeBackend()
     put(paired_age=0.1)
     root = WalkStraight()  # endless
-    report = MissionExecutor(root, context(runner, backend), rate_hz=25, time_limit_s=3.0,
+    report = MissionExecutor(root, context(runner, backend), backend, rate_hz=25, time_limit_s=3.0,
                              settle_s=0.0).run()
     assert report.status == Status.FAILURE and report.reason == "time limit 3 s reached"
     assert runner.halts >= 1

@@ -28,7 +28,7 @@ def edge(x: float, half: float = 0.4, y: float = 0.0, stamp: float = 0.0) -> Joi
 
 @dataclass
 class ScriptBackend:
-    """Frames and odometry by hand: the robot walks at ``speed`` m/s along +X."""
+    """Frames by hand; the robot walks at ``speed`` m/s along +X (see ScriptEstimator)."""
 
     t: float = 0.0
     speed: float = 0.1
@@ -39,18 +39,33 @@ class ScriptBackend:
     def now(self) -> float:
         return self.t
 
-    def odometry(self) -> StampedPose | None:
-        if not self.odo_on:
-            return None
-        stamp = math.floor(self.t / self.odo_period + 1e-9) * self.odo_period
-        return StampedPose(stamp, Pose2D(self.speed * stamp, 0.0, 0.0))
-
     def depth_frame(self) -> DepthFrame | None:
         return self.frame
 
     def capture(self, stamp: float) -> None:
         self.frame = DepthFrame(stamp, np.zeros((2, 2), np.float32),
-                                CameraIntrinsics.from_fov(2, 2), np.eye(4))
+                                CameraIntrinsics.from_fov(2, 2))
+
+
+@dataclass
+class ScriptEstimator:
+    """The state estimator's face to the pipeline, scripted from the backend's clock: a pose
+    every ``odo_period`` s (none while ``odo_on`` is False), kept from when it is first read,
+    as the control loop's estimator keeps its stream; the camera at its mount."""
+
+    backend: ScriptBackend
+    history: list[StampedPose] = field(default_factory=list)
+
+    def latest(self) -> StampedPose | None:
+        b = self.backend
+        if b.odo_on:
+            stamp = math.floor(b.t / b.odo_period + 1e-9) * b.odo_period
+            if not self.history or stamp > self.history[-1].stamp:
+                self.history.append(StampedPose(stamp, Pose2D(b.speed * stamp, 0.0, 0.0)))
+        return self.history[-1] if self.history else None
+
+    def camera_pose(self, frame: DepthFrame) -> np.ndarray:
+        return CameraMount().transform()
 
 
 @dataclass
@@ -67,7 +82,8 @@ class ScriptDetector:
 @pytest.fixture(autouse=True)
 def no_points(monkeypatch):
     # The scripted frames carry no real depth: skip the cloud conversion.
-    monkeypatch.setattr("joistbt.perception.depth_to_points", lambda frame: np.zeros((0, 3)))
+    monkeypatch.setattr("joistbt.perception.depth_to_points",
+                        lambda frame, pose: np.zeros((0, 3)))
 
 
 def step(backend, pipeline, dt=0.04, until=None):
@@ -81,7 +97,7 @@ def step(backend, pipeline, dt=0.04, until=None):
 
 def test_a_frame_is_paired_and_its_estimate_moved_by_odometry_since_capture():
     backend, det = ScriptBackend(), ScriptDetector([edge(1.0)])
-    pipe = PerceptionPipeline(backend, det, CameraMount())
+    pipe = PerceptionPipeline(backend, det, ScriptEstimator(backend), CameraMount())
     step(backend, pipe, until=1.0)  # odometry history from 0 s
     backend.capture(stamp=0.6)  # captured at 0.6 s (x = 0.06), delivered at 1.0 s
     state = pipe.update()
@@ -97,7 +113,7 @@ def test_a_frame_is_paired_and_its_estimate_moved_by_odometry_since_capture():
 
 def test_a_frame_without_odometry_within_02_s_is_not_used():
     backend, det = ScriptBackend(), ScriptDetector([edge(1.0)])
-    pipe = PerceptionPipeline(backend, det)
+    pipe = PerceptionPipeline(backend, det, ScriptEstimator(backend))
     backend.t = 5.0
     step(backend, pipe)  # odometry only from 5 s on
     backend.capture(stamp=4.0)
@@ -109,7 +125,7 @@ def test_a_frame_without_odometry_within_02_s_is_not_used():
 
 def test_a_missed_detection_keeps_the_last_estimate_for_hold_s_then_drops_it():
     backend, det = ScriptBackend(speed=0.0), ScriptDetector([edge(1.2), None, None])
-    pipe = PerceptionPipeline(backend, det, hold_s=3.0)
+    pipe = PerceptionPipeline(backend, det, ScriptEstimator(backend), hold_s=3.0)
     step(backend, pipe, until=1.0)
     backend.capture(0.9)
     assert pipe.update().joist is not None
@@ -123,7 +139,7 @@ def test_a_missed_detection_keeps_the_last_estimate_for_hold_s_then_drops_it():
 
 def test_a_joist_in_the_blind_zone_stays_the_closest_until_forgotten():
     backend, det = ScriptBackend(speed=0.0), ScriptDetector([edge(0.6), None, edge(1.5)])
-    pipe = PerceptionPipeline(backend, det, hold_s=1.0)
+    pipe = PerceptionPipeline(backend, det, ScriptEstimator(backend), hold_s=1.0)
     assert pipe.view_near_x == pytest.approx(0.25 + 0.35 * math.tan(math.radians(47.5)))
     step(backend, pipe, until=1.0)
     backend.capture(0.9)
@@ -141,7 +157,7 @@ def test_a_joist_in_the_blind_zone_stays_the_closest_until_forgotten():
 def test_an_unseeable_joist_beside_the_path_is_held_but_gives_way_to_a_new_one():
     backend = ScriptBackend(speed=0.0)
     det = ScriptDetector([edge(0.6, half=0.2, y=0.8), None, edge(1.3)])
-    pipe = PerceptionPipeline(backend, det, hold_s=1.0)
+    pipe = PerceptionPipeline(backend, det, ScriptEstimator(backend), hold_s=1.0)
     step(backend, pipe, until=1.0)
     backend.capture(0.9)
     assert pipe.update().joist is not None

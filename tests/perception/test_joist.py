@@ -57,7 +57,7 @@ def test_compensate_is_j_minus_o_and_handles_turning():
 ], ids=["yaw+30", "yaw-45-tall", "yaw0-low"])
 def test_detects_a_joist_in_a_noisy_frame(box):
     frame = render_depth(Scene([box]), seed=3, stamp=12.5)
-    e = DET.detect_frame(frame)
+    e = DET.detect_frame(frame, MOUNT)
     assert e is not None and e.stamp == 12.5
     assert abs(e.yaw - box.yaw) < math.radians(2.0)  # signed: the sign is right
     assert abs(e.distance - box.near_edge_distance()) < 0.02
@@ -68,7 +68,7 @@ def test_detects_a_joist_in_a_noisy_frame(box):
 def test_detects_at_the_simulator_resolution():
     box = Box(0.95, -0.05, math.radians(-35.0), 0.10, 0.04)
     intr = CameraIntrinsics.from_fov(320, 240)  # the PyBullet camera's default
-    e = DET.detect_frame(render_depth(Scene([box]), intrinsics=intr, seed=4))
+    e = DET.detect_frame(render_depth(Scene([box]), intrinsics=intr, seed=4), MOUNT)
     assert e is not None
     assert abs(e.yaw - box.yaw) < math.radians(2.0)
     assert abs(e.distance - box.near_edge_distance()) < 0.02
@@ -151,7 +151,7 @@ def test_far_tall_joist_height_with_the_long_crop():
     """2 m away few points reach the top and noise spreads the face over 3-4 cells."""
     det = JoistDetector(DetectorConfig(forward=3.0))  # the report's Test 7 crop
     box = Box(1.8, 0.0, math.radians(20.0), 0.18, 0.04)
-    e = det.detect_frame(render_depth(Scene([box]), seed=1))
+    e = det.detect_frame(render_depth(Scene([box]), seed=1), MOUNT)
     assert e is not None
     assert abs(e.height - 0.18) < 0.01
     assert abs(e.distance - box.near_edge_distance()) < 0.02
@@ -163,7 +163,7 @@ def test_far_joists_are_found_with_the_long_crop(x, height):
     """Past 2 m floor rows are 3 cm apart and the face is a ramp wider than the stripe."""
     det = JoistDetector(DetectorConfig(forward=3.0))
     box = Box(x, 0.0, 0.0, height, 0.04)
-    e = det.detect_frame(render_depth(Scene([box]), seed=3))
+    e = det.detect_frame(render_depth(Scene([box]), seed=3), MOUNT)
     assert e is not None
     assert abs(e.height - height) < 0.01
     assert abs(e.distance - box.near_edge_distance()) < 0.02
