@@ -6,6 +6,9 @@ perception code uses, non-square pixels included). The floor is the plane z = 0,
 its depth is the exact ray-plane intersection: rasterising a floor that fills the
 image costs the tiny renderer ~20 ms a frame for no information, so the floor's
 visual is hidden while rendering and the nearer of the two depths is kept.
+
+The world's mount errors live in the optical transform (``mount_in_body``), which both
+the rendering and the IMU use; the URDF's camera link is the nominal mount's body.
 """
 
 from __future__ import annotations

@@ -11,9 +11,9 @@ clutter:
   - {shape: box, x: 1.6, y: -1.0, yaw_deg: 30, size: [0.2, 0.1, 0.05]}
 goal: {x: 3.4}
 camera: {forward: 0.25, above_body: 0.20, pitch_deg: 75, resolution: [320, 240], rate_hz: 3}
-noise: {depth_std_at_1m: 0.0025, dropout: 0.005, reflections: 0.2, bias: 0.0}
+noise: {depth_std_at_1m: 0.0025, dropout: 0.005, reflections: 0.2, bias: 0.0, flying_pixels: 0.3}
 latency_s: 0.35
 # The L515's IMU (Bosch BMI085) at 200 Hz: datasheet noise densities, a per-run gyro offset
 # left after calibration and the datasheet's typical accelerometer zero-g offset.
-imu: {rate_hz: 200, gyro_noise_density_dps: 0.014, gyro_bias_dps: 0.1, accel_noise_density_ug: 160,
-      accel_bias_mg: 20}
+imu: {rate_hz: 200, gyro_noise_density_dps: 0.014, gyro_bias_dps: 0.1,
+      accel_noise_density_ug: 160, accel_bias_mg: 20}
