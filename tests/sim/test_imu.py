@@ -69,6 +69,19 @@ def test_the_mount_error_turns_the_gravity_read_by_that_angle(quiet):
     assert means[2.0][2] == pytest.approx(-G * math.cos(math.radians(77)), abs=0.02)
 
 
+def test_the_imu_rides_in_the_frame_the_depth_is_rendered_in(quiet):
+    # with pitch and roll errors, the rendered frame's true pose turns gravity read to "up"
+    world = quiet("joists: []\ncamera: {rate_hz: 5, mount_pitch_error_deg: -3, "
+                  f"mount_roll_error_deg: 4}}\n{NOISELESS}")
+    with PyBulletBackend(world, settle_s=1.0) as b:
+        b.imu_samples()
+        b.advance(1.0)
+        mean = np.mean([s.accel for s in b.imu_samples()], axis=0)
+        pose = b.true_camera_pose(b.depth_frame().stamp)  # a frame captured just now
+    up = pose[:3, :3] @ mean
+    assert _angle_deg(up, np.array([0.0, 0.0, 1.0])) < 0.3  # the body's own tilt
+
+
 def test_the_gyro_integrates_a_yaw_turn(quiet):
     with PyBulletBackend(quiet(f"joists: []\n{NOISELESS}"), camera=False) as b:
         body_from_imu = mount_in_body(b.world.camera)[:3, :3]
