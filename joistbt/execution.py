@@ -127,7 +127,8 @@ class MissionExecutor:
                     status, reason = Status.FAILURE, "backend fault: " + "; ".join(faults)
                     break
                 if estimator is not None:
-                    estimator.update(port, moving=runner.busy)
+                    estimator.update(port, moving=runner.busy,
+                                     contact=runner.planned_contact())
                 problems = [str(p) for p in estimator.problems()] if estimator is not None else []
                 if problems:
                     self._halt()

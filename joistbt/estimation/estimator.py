@@ -58,6 +58,7 @@ class SensorReading:
     imu: list[ImuSample]
     joints: JointState
     moving: bool
+    contact: np.ndarray | None = None
 
 
 class Replay:
@@ -168,9 +169,11 @@ class StateEstimator:
         return "depth" in self.config.sources
 
     # -- the control loop's update --------------------------------------------------------
-    def update(self, sensors: Sensors, moving: bool = True) -> StampedPose:
+    def update(self, sensors: Sensors, moving: bool = True,
+               contact: np.ndarray | None = None) -> StampedPose:
         """Read the sensors once (every control period); ``moving``: motion is being
-        commanded (when it is not, the robot stands still and the gyro's bias is learnt)."""
+        commanded (when it is not, the robot stands still and the gyro's bias is learnt);
+        ``contact``: the feet (6,) the gait being played has on the ground, if known."""
         now = sensors.now()
         if self._first_update is None:
             self._first_update = now
@@ -182,9 +185,9 @@ class StateEstimator:
                  and now - self._still_since >= self.config.still_after_s)
         imu, joints = sensors.imu_samples(), sensors.joint_state()
         if self.tap is not None:
-            self.tap(SensorReading(now, imu, joints, moving))
+            self.tap(SensorReading(now, imu, joints, moving, contact))
         self._read_imu(imu, now, still)
-        self._read_joints(joints, now, moving)
+        self._read_joints(joints, now, moving, contact)
         sample = StampedPose(now, self.pose)
         self.history.append(sample)
         while len(self.history) > 2 and self.history[0].stamp < now - self.config.history_s:
@@ -212,7 +215,8 @@ class StateEstimator:
                                  "deliver the camera's IMU?)" if self._last_imu is None
                           else f"no samples for {now - last:.2f} s (stalled)")
 
-    def _read_joints(self, state: JointState, now: float, moving: bool) -> None:
+    def _read_joints(self, state: JointState, now: float, moving: bool,
+                     contact: np.ndarray | None) -> None:
         t0 = time.perf_counter()
         q = np.asarray(state.positions, dtype=float)
         if q.shape != (18,) or not np.all(np.isfinite(q)):
@@ -237,7 +241,7 @@ class StateEstimator:
         level = self._level_from_body
         if self.uses_imu and self.attitude.initialised:
             level = self._imu_level_from_body()
-        step = self.legs.update(q, level, state.efforts)
+        step = self.legs.update(q, level, state.efforts, contact)
         if step is not None:
             if not self.uses_imu or not self.attitude.initialised:
                 feet = self.legs.feet(q)

@@ -66,7 +66,7 @@ class LegStep:
 class LegOdometry:
     """Planar body motion from successive joint states and the body's tilt."""
 
-    NEAR = 0.02  # m: feet this close to the lowest may be in stance (a joist top is higher)
+    NEAR = 0.008  # m: feet this close to the lowest may stand (a lifting foot is higher)
     LOAD = 0.12  # N m: a femur bearing less than this holds only its own leg
     SHARE = 0.25  # and a standing femur bears at least this share of the busiest three
     HOLD = True
@@ -98,11 +98,18 @@ class LegOdometry:
         return loaded & (z <= z.min() + self.NEAR) & (z < self.belly)
 
     def update(self, joints: np.ndarray, level_from_body: np.ndarray | None = None,
-               efforts: np.ndarray | None = None) -> LegStep | None:
-        """Fold in one joint state (angles, and the servos' loads when reported); the motion
-        since the previous state (None for the first)."""
+               efforts: np.ndarray | None = None,
+               planned: np.ndarray | None = None) -> LegStep | None:
+        """Fold in one joint state (angles, and the servos' loads when reported) and the feet
+        the gait has down (``planned``, when known); the motion since the previous state
+        (None for the first)."""
         feet = self.feet(joints, level_from_body)
         stance = self.stance(feet, efforts)
+        if planned is not None:
+            # the gait's own schedule, where the feet agree (low and, when loads come, loaded)
+            scheduled = np.asarray(planned, dtype=bool) & stance
+            if scheduled.sum() >= 3:
+                stance = scheduled
         load = (np.abs(np.asarray(efforts, dtype=float).reshape(6, 3)[:, 1])
                 if efforts is not None else None)
         step = None

@@ -67,6 +67,12 @@ class Motion:
             return self.positions[i].copy()
         return (1.0 - a) * self.positions[i] + a * self.positions[i + 1]
 
+    def contact_at(self, t: float) -> np.ndarray:
+        """Which feet (6,) the plan has bearing load through the sample interval at ``t``."""
+        i, _ = self._locate(t)
+        j = min(i + 1, len(self.times) - 1)
+        return np.asarray(self.contact[i], dtype=bool) & np.asarray(self.contact[j], dtype=bool)
+
     def velocities(self, t: float) -> np.ndarray:
         """Joint velocities (18,) rad/s of the trajectory at ``t`` (signed, may be 0)."""
         if len(self.times) == 1:

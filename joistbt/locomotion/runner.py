@@ -95,6 +95,12 @@ class MotionRunner:
         self._last_t = 0.0
         self._reckoner.begin(ending)
 
+    def planned_contact(self) -> np.ndarray | None:
+        """The feet (6,) the motion being played has on the ground now (None when idle)."""
+        if self.current is None:
+            return None
+        return self.current.contact_at(self._last_t)
+
     def measured_joints(self) -> np.ndarray:
         """The 18 joint angles (rad) the servos report now: the feedback the commands are
         checked against."""
