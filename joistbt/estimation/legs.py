@@ -66,10 +66,10 @@ class LegStep:
 class LegOdometry:
     """Planar body motion from successive joint states and the body's tilt."""
 
-    NEAR = 0.008  # m: feet this close to the lowest may stand (a lifting foot is higher)
+    NEAR = 0.008  # m: feet this close to the floor plane may stand (a lifting foot is higher)
+    LOW = 0.03  # m: the floor plane is fitted on feet this close to the lowest
     LOAD = 0.12  # N m: a femur bearing less than this holds only its own leg
     SHARE = 0.25  # and a standing femur bears at least this share of the busiest three
-    HOLD = True
 
     def __init__(self, robot: RobotModel) -> None:
         self.robot = robot
@@ -78,6 +78,7 @@ class LegOdometry:
         self._stance: np.ndarray | None = None
         self._motion = Pose2D()
         self._load: np.ndarray | None = None
+        self._plan: np.ndarray | None = None
         self.steps = 0
         self.skipped = 0
 
@@ -87,15 +88,26 @@ class LegOdometry:
         return f if level_from_body is None else f @ np.asarray(level_from_body).T
 
     def stance(self, feet: np.ndarray, efforts: np.ndarray | None = None) -> np.ndarray:
-        """The feet bearing the robot: low ones whose femur bears load (without loads: the
-        three lowest and any within 3 mm of them)."""
+        """The feet bearing the robot: loaded ones on the floor plane (the plane through the
+        three most loaded low feet, so a body roll the levelling missed does not lift a
+        side off it); without loads the three lowest and any within 3 mm of them."""
         z = feet[:, 2]
         if efforts is None or not np.all(np.isfinite(efforts)):
             return (z <= np.sort(z)[2] + 0.003) & (z < self.belly)
         femur = np.abs(np.asarray(efforts, dtype=float).reshape(6, 3)[:, 1])
         busy = float(np.sort(femur)[-3:].mean())
         loaded = femur >= max(self.LOAD, self.SHARE * busy)
-        return loaded & (z <= z.min() + self.NEAR) & (z < self.belly)
+        low = (z <= z.min() + self.LOW) & (z < self.belly)
+        ranked = np.flatnonzero(low)[np.argsort(-femur[low])][:3]
+        if len(ranked) < 3:
+            return loaded & low
+        a, b, c = feet[ranked]
+        normal = np.cross(b - a, c - a)
+        if np.linalg.norm(normal) < 1e-9:
+            return loaded & (z <= z.min() + self.NEAR) & (z < self.belly)
+        normal /= np.linalg.norm(normal)
+        off = np.abs((feet - a) @ normal)
+        return loaded & (off <= self.NEAR) & (z < self.belly)
 
     def update(self, joints: np.ndarray, level_from_body: np.ndarray | None = None,
                efforts: np.ndarray | None = None,
@@ -105,9 +117,11 @@ class LegOdometry:
         (None for the first)."""
         feet = self.feet(joints, level_from_body)
         stance = self.stance(feet, efforts)
-        if planned is not None:
-            # the gait's own schedule, where the feet agree (low and, when loads come, loaded)
-            scheduled = np.asarray(planned, dtype=bool) & stance
+        plan = np.asarray(planned, dtype=bool) if planned is not None else None
+        if plan is not None:
+            # the gait's own schedule, where the feet agree (on the floor and, when loads
+            # come, loaded)
+            scheduled = plan & stance
             if scheduled.sum() >= 3:
                 stance = scheduled
         load = (np.abs(np.asarray(efforts, dtype=float).reshape(6, 3)[:, 1])
@@ -127,12 +141,12 @@ class LegOdometry:
                 motion = rigid_2d(feet[down, :2], self._feet[down, :2])
                 self.steps += 1
             else:
-                motion = self._motion if self.HOLD else Pose2D()
+                motion = self._motion  # no three feet stood through it: as before
                 self.skipped += 1
             self._motion = motion
             height = float(-feet[stance, 2].mean()) if stance.any() else float("nan")
             step = LegStep(motion, stance, height)
-        self._feet, self._stance, self._load = feet, stance, load
+        self._feet, self._stance, self._load, self._plan = feet, stance, load, plan
         return step
 
     def reset(self) -> None:

@@ -93,8 +93,10 @@ def test_fault_variant_keeps_the_world_and_adds_the_faults():
     plain = load_world("paper-test-3")
     w = faulty_world("paper-test-3")
     assert w.name == plain.name and w.joists == plain.joists  # ground truth and figures match
-    assert (w.camera.drop_rate, w.latency_s, w.odometry.scale_error) == (0.3, 2.0, 0.02)
-    assert w.odometry.yaw_drift_per_m == plain.odometry.yaw_drift_per_m
+    assert (w.camera.drop_rate, w.latency_s) == (0.3, 2.0)
+    assert math.degrees(w.camera.mount_pitch_error) == pytest.approx(2.0)
+    assert math.degrees(w.imu.gyro_bias) == pytest.approx(0.5)
+    assert plain.camera.mount_pitch_error == 0.0 and w.imu.accel_bias == plain.imu.accel_bias
     assert [t.world for t in TESTS] == [f"paper-test-{n}" for n in range(1, 8)]
     assert detector_for("paper-test-7") == {"forward": 3.0}
     assert detector_for("paper-test-1") == {} and detector_for("attic-1") == {}

@@ -30,7 +30,8 @@ def test_attic_traverse_reaches_the_goal(world):
     joists = load_world(world).joists
     for plan, joist, truth in zip(ATTICS[world], joists, r["joists"], strict=True):
         assert not truth["touched_by_body"], why
-        assert truth["crossed"], why  # past its far face, over it or around it
+        # crossed: the body went over it within its length (the judge follows the path)
+        assert truth["crossed"] == (plan == "climb"), why
         passed_at = where_path_passes(joist, r["trajectory"])
         if plan == "climb":
             assert abs(passed_at) < joist.length / 2, why
