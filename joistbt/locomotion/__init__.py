@@ -19,7 +19,6 @@ from joistbt.locomotion.gait import sidestep, turn, walk
 from joistbt.locomotion.geometry import RobotModel, load_robot
 from joistbt.locomotion.ik import BodyPose, KinematicsError, body_fk, body_ik, leg_fk, leg_ik
 from joistbt.locomotion.motion import Motion, concat
-from joistbt.locomotion.odometry import DeadReckoner
 from joistbt.locomotion.params import GaitParams, PoseParams
 from joistbt.locomotion.runner import MotionRunner
 from joistbt.locomotion.stance import sit_down, sit_pose, stand_pose, stand_up
@@ -28,7 +27,6 @@ __all__ = [
     "BodyPose",
     "ClimbParams",
     "ClimbRefused",
-    "DeadReckoner",
     "GaitParams",
     "JoistGeometry",
     "KinematicsError",

@@ -12,8 +12,6 @@ import numpy as np
 from joistbt.backend import Backend, JointTargets
 from joistbt.locomotion.geometry import RobotModel
 from joistbt.locomotion.motion import Motion
-from joistbt.locomotion.odometry import DeadReckoner
-from joistbt.pose import Pose2D, StampedPose
 
 MIN_VELOCITY = 0.2  # rad/s: the slowest Moving Speed sent (a joint holding still)
 
@@ -22,7 +20,7 @@ class MotionRunner:
     """Plays one Motion at a time: ``submit``, then ``step`` every control period."""
 
     def __init__(self, backend: Backend, robot: RobotModel, rate_hz: float = 50.0,
-                 origin: Pose2D | None = None, min_velocity: float = MIN_VELOCITY) -> None:
+                 min_velocity: float = MIN_VELOCITY) -> None:
         if rate_hz <= 0:
             raise ValueError(f"rate_hz: expected a positive rate, found {rate_hz}")
         self.backend = backend
@@ -35,7 +33,6 @@ class MotionRunner:
         self.finished: Motion | None = None
         self._t0 = 0.0
         self._last_t = 0.0
-        self._reckoner = DeadReckoner(origin or Pose2D())
 
     @property
     def busy(self) -> bool:
@@ -59,7 +56,6 @@ class MotionRunner:
         self.finished = None
         self._t0 = self.backend.now()
         self._last_t = 0.0
-        self._reckoner.begin(motion)
 
     def step(self) -> None:
         """Send the targets for the current time; finishes the motion once its end is sent."""
@@ -75,9 +71,7 @@ class MotionRunner:
         self.last_joints = q
         self.last_velocities = v
         self._last_t = t
-        self._reckoner.played(t)
         if t >= m.duration:
-            self._reckoner.finish()
             self.finished = m
             self.current = None
 
@@ -87,13 +81,10 @@ class MotionRunner:
         if m is None:
             return
         ending = m.halt(self._last_t)
-        self._reckoner.played(self._last_t)
-        self._reckoner.finish()
         self.current = ending
         self.finished = None
         self._t0 = self.backend.now()
         self._last_t = 0.0
-        self._reckoner.begin(ending)
 
     def planned_contact(self) -> np.ndarray | None:
         """The feet (6,) the motion being played has on the ground now (None when idle)."""
@@ -105,15 +96,3 @@ class MotionRunner:
         """The 18 joint angles (rad) the servos report now: the feedback the commands are
         checked against."""
         return np.asarray(self.backend.joint_state().positions, dtype=float)
-
-    def odometry(self) -> StampedPose:
-        """Dead-reckoned pose of base_footprint from what has been commanded, stamped now."""
-        return self._reckoner.stamp(self.backend.now())
-
-    @property
-    def odometry_history(self) -> list[StampedPose]:
-        """Every pose returned by ``odometry()`` so far (a stream of stamped poses)."""
-        return self._reckoner.history
-
-    def reset_odometry(self, pose: Pose2D | None = None) -> None:
-        self._reckoner.reset(pose)

@@ -1,13 +1,12 @@
 """MotionRunner on a recording backend: targets follow the motion, speeds never 0, halts safe,
 odometry reckons the commanded displacement."""
 
-import math
 
 import numpy as np
 import pytest
 
-from joistbt.locomotion import MotionRunner, stand_pose, turn, walk
-from joistbt.pose import Pose2D
+from joistbt.locomotion import MotionRunner, stand_pose, walk
+from joistbt.locomotion.geometry import LEG_NAMES
 
 from .fakes import RecordingBackend
 
@@ -36,9 +35,6 @@ def test_runner_plays_a_walk_and_reckons_it(robot):
         assert np.allclose(cmd.positions, m.joints(t - 5.0))
         assert cmd.velocities is not None and np.all(cmd.velocities > 0)
         assert np.all(cmd.velocities <= robot.servo.max_speed)
-    odo = runner.odometry()
-    assert odo.stamp == backend.t
-    assert odo.pose.x == pytest.approx(0.3) and abs(odo.pose.y) < 1e-9
     assert backend.advanced == 0
 
 
@@ -57,20 +53,19 @@ def test_velocity_is_the_speed_over_the_next_period(robot):
     assert np.all(got[~moving] == runner.min_velocity)
 
 
-def test_odometry_composes_walk_then_turn_then_walk(robot):
+def test_planned_contact_is_the_playing_motions_schedule(robot):
     backend = RecordingBackend()
-    runner = MotionRunner(backend, robot, origin=Pose2D(1.0, 2.0, 0.0))
-    a = walk(robot, 0.2)
-    b = turn(robot, math.pi / 2, start=a.end)
-    c = walk(robot, 0.1, start=b.end)
-    for m in (a, b, c):
-        runner.submit(m)
-        _play(runner, backend)
-    pose = runner.odometry().pose
-    assert pose.x == pytest.approx(1.2, abs=1e-9)
-    assert pose.y == pytest.approx(2.1, abs=1e-9)
-    assert pose.yaw == pytest.approx(math.pi / 2, abs=1e-9)
-    assert len(runner.odometry_history) == 1
+    runner = MotionRunner(backend, robot)
+    assert runner.planned_contact() is None  # idle: no schedule
+    m = walk(robot, 0.4)
+    runner.submit(m)
+    _play(runner, backend, until=1.27)  # mid-swing of a tripod
+    down = runner.planned_contact()
+    t = runner.elapsed
+    assert down is not None and down.sum() == 3
+    lifted = set(m.lifted_at(t))
+    assert np.array_equal(down, m.contact_at(t))
+    assert not any(down[k] for k, leg in enumerate(LEG_NAMES) if leg in lifted)
 
 
 def test_halt_midway_sets_lifted_feet_down_and_stops(robot):
@@ -88,8 +83,6 @@ def test_halt_midway_sets_lifted_feet_down_and_stops(robot):
     assert ending.contact[-1].all() and not ending.lifted_at(ending.duration)
     _play(runner, backend)
     assert not runner.busy
-    # the body did not move during the halt: odometry stays at the walk's displacement at t_stop
-    assert runner.odometry().pose.x == pytest.approx(m.displacement(t_stop).x, abs=1e-9)
     # every lifted foot went back exactly to where it left the floor
     final = ending.feet[-1]
     assert np.allclose(final[:, 2], 0.0, atol=1e-9)
