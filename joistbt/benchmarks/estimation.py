@@ -94,7 +94,7 @@ def _play(kind: str, seed: int) -> tuple[list[Any], list[Any], Any, Any]:
         dt = 1.0 / 25.0
 
         def tick(moving: bool) -> None:
-            est.update(port, moving=moving)
+            est.update(port, moving=moving, contact=runner.planned_contact())
             gt = ground_truth_of(backend)
             truth.append((backend.now(), gt.pose if gt is not None else None))
             runner.step()
@@ -117,7 +117,7 @@ def _replay(log: list[Any], sources: tuple[str, ...], mount: Any) -> list[Any]:
     from joistbt.locomotion import load_robot
 
     est = StateEstimator(load_robot(), mount, EstimatorConfig(sources=sources))
-    return [est.update(Replay(r), moving=r.moving) for r in log]
+    return [est.update(Replay(r), moving=r.moving, contact=r.contact) for r in log]
 
 
 def _world_poses(start: Any, poses: list[Any]) -> list[Any]:
