@@ -3,6 +3,7 @@ a servo fault halts the tree, Ctrl-C ends INVALID with log and result, bad input
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -85,6 +86,31 @@ def test_stale_perception_stops_the_walk():
     assert r["status"] == "FAILURE", why
     assert "perception stale" in r["reason"], why
     assert abs(r["final_pose"]["x"]) < 0.02, why  # it never walked blind
+
+
+def _sensor_fault(imu: dict | None = None, joints: dict | None = None) -> dict:
+    w = load_world("paper-test-2")
+    w = dataclasses.replace(w, imu=dataclasses.replace(w.imu, **(imu or {})),
+                            joints=dataclasses.replace(w.joints, **(joints or {})))
+    settings = RunSettings(mission=CROSS_JOIST, world=w, record_gif=False)
+    return run_mission(settings).result
+
+
+@pytest.mark.parametrize("imu, joints, message", [
+    ({"enabled": False}, None,
+     "sensor lost: imu: no samples since the estimator started (does the backend deliver "
+     "the camera's IMU?)"),
+    ({"nan_after": 5.0}, None, "sensor lost: imu: sample at t=5.00 s is not finite"),
+    ({"stall_after": 5.0}, None, "sensor lost: imu: no samples for 0.5"),
+    (None, {"stop_updating_after": 5.0}, "sensor lost: joints: no new state for 1.0"),
+], ids=["no-imu", "imu-nan", "imu-stalls", "joints-freeze"])
+def test_a_lost_sensor_stops_the_robot_and_names_the_sensor(imu, joints, message):
+    r = _sensor_fault(imu, joints)
+    why = describe(r)
+    assert r["status"] == "FAILURE" and r["outcome"] == "stopped", why
+    assert r["reason"].startswith(message), why
+    assert r["sensor_problems"] and r["fell"] is False, why
+    assert r["final_pose"]["x"] < 0.5 and r["sim_time_s"] < 8.0, why  # it did not walk on
 
 
 def _wait_for(path, predicate, timeout_s=120.0):
