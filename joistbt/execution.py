@@ -120,6 +120,7 @@ class MissionExecutor:
             while backend.now() < end - 1e-9:
                 estimator.update(port, moving=False)
                 backend.advance(self.dt)
+            t_ticks = backend.now()  # the time limit counts the tree's ticks, not calibration
             while True:
                 faults = [str(f) for f in backend.faults()]
                 if faults:
@@ -151,7 +152,7 @@ class MissionExecutor:
                     status = self.root.status
                     reason = "" if status == Status.SUCCESS else self._why_failed()
                     break
-                if backend.now() - t_start > self.time_limit_s:
+                if backend.now() - t_ticks > self.time_limit_s:
                     self._halt()
                     status, reason = Status.FAILURE, f"time limit {self.time_limit_s:.0f} s reached"
                     break
