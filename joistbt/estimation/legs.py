@@ -130,13 +130,13 @@ class LegOdometry:
         if self._feet is not None and self._stance is not None:
             down = stance & self._stance
             if down.sum() < 3 and load is not None and self._load is not None:
-                # across the change of support, or with a foot standing on a joist's top
-                # (off the floor plane): the three feet that bore most through the pair
-                under = (feet[:, 2] < self.belly) & (self._feet[:, 2] < self.belly)
-                through = np.where(under, np.minimum(load, self._load), -1.0)
+                # across the change of support: the three feet that bore most through it
+                low = ((feet[:, 2] <= feet[:, 2].min() + self.NEAR)
+                       & (self._feet[:, 2] <= self._feet[:, 2].min() + self.NEAR))
+                through = np.where(low, np.minimum(load, self._load), -1.0)
                 down = np.zeros(6, dtype=bool)
                 down[np.argsort(through)[-3:]] = True
-                down &= under & (through >= self.LOAD)
+                down &= low
             if down.sum() >= 3:
                 motion = rigid_2d(feet[down, :2], self._feet[down, :2])
                 self.steps += 1
