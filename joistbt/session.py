@@ -161,14 +161,19 @@ def run_mission(settings: RunSettings,
                                    "detections": stats.detections,
                                    "detect_wall_s": round(stats.detect_time_s, 3)},
                     "parameters": dict(mission.parameters),
-                    "backend_timing_s": {k: round(v, 3) for k, v in
-                                         getattr(backend, "timing", {}).items()},
+                    "backend_timing_s": _backend_timing(backend),
                     "trajectory": trajectory})
         if recorder is not None:
             recorder.finish(result)
     if settings.result_path is not None:
         write_json(Path(settings.result_path), result)
     return RunResult(report, result)
+
+
+def _backend_timing(backend: Any) -> dict[str, float]:
+    """The simulator's wall-time counters (a dict ``timing``), rounded; {} for others."""
+    timing = getattr(backend, "timing", None)
+    return {k: round(v, 3) for k, v in timing.items()} if isinstance(timing, dict) else {}
 
 
 def estimator_errors(trajectory: list[list[Any]]) -> dict[str, float | None]:

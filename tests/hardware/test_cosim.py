@@ -207,3 +207,18 @@ def test_a_compliance_write_the_physics_does_not_model_is_logged():
     model.applied(0.0)
     assert events == [("compliance_differs", {"id": 5, "written": [4, 4, 64, 64, 32],
                                               "physics": [1, 1, 32, 32, 32]})]
+
+
+@pytest.mark.parametrize("world, outcome", [("paper-test-3", "sidestepped"),
+                                            ("paper-test-1", "climbed")])
+def test_the_real_robots_code_path_ends_the_paper_test_as_the_simulator_does(world, outcome):
+    # the Dynamixel backend over Protocol 1.0 bytes to servos that are the physics' joints,
+    # the simulated L515 through the camera path, the estimator and tree as on the robot
+    from joistbt.session import RunSettings, run_mission
+
+    r = run_mission(RunSettings(world=world, backend="cosim", record_gif=False)).result
+    why = {k: r.get(k) for k in ("status", "outcome", "reason", "joists", "estimator")}
+    assert r["backend"] == "cosim" and r["status"] == "SUCCESS", why
+    assert r["outcome"] == outcome, why
+    assert r["fell"] is False and not r["joists"][0]["touched_by_body"], why
+    assert r["joists"][0]["crossed"] == (outcome == "climbed"), why
