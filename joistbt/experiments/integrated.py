@@ -38,6 +38,21 @@ REPORT_LATENCY_S = 1.85  # cloud 0.2 + grid map 1.5-2 + lines 0.15 s (the report
 # Table 2.6: (estimated, ground truth) distance (m).
 REPORT_SERIES = ((2.46, 2.3), (2.17, 2.02), (1.81, 1.83), (1.54, 1.61), (1.33, 1.27), (0.97, 0.94))
 EXPECTED_OUTCOME = {"climb": "climbed", "sidestep": "sidestepped"}
+# The same runs before honest sensing, when each frame carried the true camera pose and the
+# simulator handed out odometry from the true motion (+2 % scale error, 1 deg/m drift), and
+# `crossed` looked at the final position only: `joistbt experiments --workers 2` at commit
+# f5091ec. label -> (status / outcome, shin contacts, sim s).
+PRIVILEGED = {
+    "test-1": ("SUCCESS / climbed", 0, 92.5), "test-1-faults": ("SUCCESS / climbed", 0, 88.9),
+    "test-2": ("SUCCESS / climbed", 0, 98.7), "test-2-faults": ("SUCCESS / climbed", 0, 101.5),
+    "test-3": ("SUCCESS / sidestepped", 0, 22.9),
+    "test-3-faults": ("SUCCESS / sidestepped", 0, 28.2),
+    "test-4": ("SUCCESS / climbed", 0, 107.6), "test-4-faults": ("SUCCESS / climbed", 0, 103.1),
+    "test-5": ("SUCCESS / climbed", 0, 110.6), "test-5-faults": ("SUCCESS / climbed", 0, 119.0),
+    "test-6": ("SUCCESS / climbed", 0, 111.6), "test-6-faults": ("SUCCESS / climbed", 0, 113.0),
+    "test-7": ("SUCCESS / sidestepped", 0, 40.9),
+    "test-7-faults": ("SUCCESS / sidestepped", 0, 45.5),
+}
 QUICK_TESTS = (1, 7)  # a climb and the sidestep with the distance series
 QUICK_FAULT_TESTS = (7,)  # the fault path, on the cheapest run
 SLOW_LABEL = "test-7-slow"
@@ -137,6 +152,38 @@ def _error_headline(results: list[dict[str, Any]], headline: dict[str, float]) -
     headline["shin_contacts"] = float(sum(s.shin_contacts for s in sums))
 
 
+def _honest_table(runs: list[tuple[str, PaperTest, bool, World]],
+                  by_label: dict[str, Any]) -> Table:
+    """Each run before honest sensing (PRIVILEGED) against this run, with the estimator's
+    worst error against ground truth."""
+    rows = []
+    for label, test, faults, _ in runs:
+        before = PRIVILEGED.get(label)
+        r = by_label[label]
+        name = f"{test.number}" + (", faults" if faults else "")
+        b = ([before[0], str(before[1]), fmt(before[2], 1)] if before else ["—", "—", "—"])
+        if isinstance(r, TaskError):
+            rows.append([name, test.should, *b, "error", "—", "—", "—"])
+            continue
+        est = r.get("estimator") or {}
+        worst = (f"{fmt(100 * est['worst_position_m'], 1)} cm / "
+                 f"{fmt(est['worst_heading_deg'], 1)} deg"
+                 if est.get("worst_position_m") is not None else "—")
+        rows.append([name, test.should, *b, f"{r['status']} / {r['outcome']}",
+                     str(summarize(r).shin_contacts), fmt(r["sim_time_s"], 1), worst])
+    return Table(
+        "Before and after honest sensing: the same runs with privileged and with honest sensing",
+        ["test", "should", "privileged: status / outcome", "shin contacts", "sim s",
+         "honest: status / outcome", "shin contacts", "sim s",
+         "estimator's worst error (position / heading)"], rows,
+        note=("Privileged: each depth frame carried the true camera pose and the simulator "
+              "handed out odometry from the true motion with 2 % scale error and 1 deg/m "
+              "drift; 'crossed' looked at the final position only (`joistbt experiments "
+              "--workers 2` at commit f5091ec). Honest: the robot knows only its sensors "
+              "(joint positions and loads, the camera IMU, depth frames), its pose is the "
+              "state estimator's, and 'crossed' follows the body's path over the joist."))
+
+
 def run(ctx: Context) -> Section:
     runs = _runs(ctx)
     tasks = _tasks(ctx, runs)
@@ -177,6 +224,7 @@ def run(ctx: Context) -> Section:
     if series_sets:
         tables.append(_table26(series_sets, headline))
         figs.append(_plot(ctx, series_sets))
+    tables.append(_honest_table(runs, by_label))
     figs += _test_figures(ctx, runs, by_label)
     return Section(name=NAME, title=TITLE, method=_method(ctx), tables=tables, figures=figs,
                    reading=_reading(headline, rows), headline=headline,

@@ -12,6 +12,7 @@ is installed.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections import Counter
@@ -202,6 +203,15 @@ def run(ctx: Context) -> Section:
                 "sidestep_success": sum(side) / len(side) if side else math.nan,
                 "errors": float(sum(isinstance(r, TaskError) for r in results))}
     t_cost = _cost_table(draws, results, ok, headline)
+    t_sum.rows.append([f"{PRIVILEGED[0]} (privileged sensing)", f"{PRIVILEGED[1]} "
+                       f"({fmt(100 * PRIVILEGED[1] / PRIVILEGED[0], 0)} %)", PRIVILEGED[2],
+                       PRIVILEGED[3]])
+    t_sum = dataclasses.replace(t_sum, note=(
+        "The last row: 200 worlds of seed 0 before honest sensing, when each frame carried the "
+        "true camera pose, the simulator handed out odometry from the true motion and "
+        "'crossed' looked at the final position only; their faults were odometry errors "
+        "where these are a mount error and a gyro offset (`joistbt experiments --workers 2` "
+        "at commit f5091ec)."))
     return Section(
         name=NAME, title=TITLE,
         method=(f"{n} random worlds (seed {ctx.seed}): joist near face 0.9-1.6 m ahead, up to "
@@ -295,6 +305,10 @@ def _factor_rows(draws: list[Draw], ok: list[bool]) -> list[list[str]]:
                 rate = sum(ok[i] for i in idx) / len(idx) * 100
                 rows.append([label, name, str(len(idx)), f"{rate:.0f} %"])
     return rows
+
+
+# worlds, succeeded, climb worlds ok, sidestep worlds ok: the study before honest sensing
+PRIVILEGED = (200, 154, "67/111", "87/89")
 
 
 def _reading(h: dict[str, float], counts: Counter) -> list[str]:
