@@ -1,6 +1,7 @@
 """``joistbt bench estimation``: the state estimator's drift against ground truth, per source.
 
-Each run plays one move in the PyBullet simulation (walk, turn, sidestep) or a whole
+Each run plays one move in the PyBullet simulation (two 1 m walks, a 90 deg turn, a 0.4 m
+sidestep) or a whole
 climbing mission (paper-test-1), driven by the full estimator, while its sensor log is
 kept. The log is then replayed into estimators that fuse fewer sources (leg odometry
 alone; legs and IMU; legs, IMU and depth), so every source set sees exactly the same
@@ -69,7 +70,7 @@ def _move(kind: str, robot: Any) -> list[Any]:
     if kind == "walk":
         return [walk(robot, 1.0), walk(robot, 1.0)]
     if kind == "turn":
-        return [turn(robot, math.radians(90.0)), turn(robot, math.radians(-90.0))]
+        return [turn(robot, math.radians(90.0))]
     return [sidestep(robot, 0.4)]
 
 
