@@ -86,8 +86,6 @@ class AttitudeConfig:
     kp_still: float = 5.0  # standing still, the accelerometer reads gravity alone: trust it
     accel_gate: float = 0.1
     reset_angle: float = math.radians(30.0)  # standing, a tilt error beyond this realigns
-    accel_tau_s: float = 0.1  # the accelerometer is low-passed first: a standing robot's
-    # servos hunt at about 11 Hz, swinging single readings by up to half a g
     bias_tau_s: float = 1.0
     max_gap_s: float = 0.05  # a longer gap between samples is not integrated (a stall)
 
@@ -103,7 +101,6 @@ class AttitudeFilter:
         self.stamp: float | None = None
         self.samples = 0
         self.still_samples = 0
-        self._acc: tuple[float, float, float] | None = None
 
     def reset(self, accel: np.ndarray, heading: float = 0.0) -> None:
         """Start level with gravity along ``accel`` and the view along ``heading``."""
@@ -112,21 +109,12 @@ class AttitudeFilter:
 
     def update(self, sample: ImuSample, still: bool = False) -> None:
         """Fold in one sample; ``still``: the robot is known to stand still (learn the bias)."""
-        rx, ry, rz = (float(v) for v in sample.accel)
+        ax, ay, az = (float(v) for v in sample.accel)
         gx, gy, gz = (float(v) for v in sample.gyro)
-        if self._acc is None or self.stamp is None:
-            self._acc = (rx, ry, rz)
-        else:
-            k = min(1.0, max(0.0, sample.stamp - self.stamp) / self.config.accel_tau_s)
-            a0 = self._acc
-            self._acc = (a0[0] + k * (rx - a0[0]), a0[1] + k * (ry - a0[1]),
-                         a0[2] + k * (rz - a0[2]))
-        ax, ay, az = self._acc
         norm = math.sqrt(ax * ax + ay * ay + az * az)
         near_g = abs(norm - GRAVITY) < self.config.accel_gate * GRAVITY
         if not self.initialised:
-            self.samples += 1
-            if near_g and self.samples >= 20:  # a settled average, not the drop onto the feet
+            if near_g:  # not while the robot drops onto its feet
                 self.reset(np.array([ax, ay, az]))
             self.stamp = sample.stamp
             return

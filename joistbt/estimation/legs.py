@@ -68,8 +68,7 @@ class LegOdometry:
 
     NEAR = 0.008  # m: feet this close to the floor plane may stand (a lifting foot is higher)
     LOW = 0.03  # m: the floor plane is fitted on feet this close to the lowest
-    LOAD = 0.03  # N m: a femur bearing less than this bears nothing (standing on six legs,
-    # each femur bears 0.06-0.18 N m)
+    LOAD = 0.12  # N m: a femur bearing less than this holds only its own leg
     SHARE = 0.25  # and a standing femur bears at least this share of the busiest three
 
     def __init__(self, robot: RobotModel) -> None:

@@ -55,13 +55,11 @@ def test_gyro_bias_is_learnt_standing_still_and_a_turn_integrates_to_its_angle()
     assert turned == pytest.approx(90.0, abs=0.2)
 
 
-def test_an_uninitialised_filter_waits_for_a_settled_reading_near_one_g():
+def test_an_uninitialised_filter_waits_for_a_reading_near_one_g():
     f = AttitudeFilter()
-    for k in range(30):  # dropping onto the feet: ~0 g
-        f.update(ImuSample(k * 0.005, np.array([0.0, 0.1, 0.0]), np.zeros(3)))
+    f.update(ImuSample(0.0, np.array([0.0, 0.1, 0.0]), np.zeros(3)))  # dropping: ~0 g
     assert not f.initialised
-    for k in range(30, 130):  # standing: the low-passed reading climbs back to 1 g
-        f.update(rest_sample(k * 0.005))
+    f.update(rest_sample(0.005))
     assert f.initialised
 
 
