@@ -16,7 +16,7 @@ import joistbt
 
 CLIMB_LIMIT_M = 0.14  # the mission's max_climb_height: lower joists are climbed, higher sidestepped
 _KEEP = ("world", "status", "outcome", "reason", "fell", "joists", "sim_time_s", "wall_time_s",
-         "estimates", "final_pose", "faults", "outcomes", "trajectory")
+         "estimates", "final_pose", "faults", "outcomes", "trajectory", "estimator")
 
 
 def mission_path() -> Path:
