@@ -46,7 +46,7 @@ from joistbt_pybullet.truth import RobotLinks, TruthTracker
 from joistbt_pybullet.urdf import robot_urdf
 from joistbt_pybullet.world_builder import BuiltWorld, build_world
 
-PHYSICS_HZ = 200  # 150 Hz let a sidestep turn the body 69 deg (docs/simulation.md, session 5)
+PHYSICS_HZ = 200  # at 150 Hz a sidestep turned the body 69 deg
 SOLVER_ITERATIONS = 50  # PGS iterations; with the Dantzig solver only its fallback
 # The contact and motor LCP (about 35 rows) solved exactly by Dantzig's pivoting: a physics
 # step about a quarter cheaper than with 50 projected Gauss-Seidel sweeps, and converged.

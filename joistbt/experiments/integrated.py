@@ -3,7 +3,7 @@ the Test-7 distance series.
 
 Each of the report's seven setups (built-in worlds ``paper-test-1`` .. ``-7``)
 runs the report's mission in the physics simulation, once as the world file
-has it and once with issue 6's faults (dropped frames, a 2 s perception delay,
+has it and once with faults (dropped frames, a 2 s perception delay,
 a camera mount error and a gyro offset the robot does not know); the table gives
 what the robot did against what it should do and what the report saw, judged by
 the simulator's ground truth. Test 7 (3 m crop) gives the series of estimated

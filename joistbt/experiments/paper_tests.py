@@ -2,7 +2,7 @@
 
 One place for what each test is (the built-in world ``paper-test-N``, its setup,
 what the robot should do and what the report's robot did, its detector crop)
-and for the fault variant of issue 6 (30 % of frames dropped, 2 s perception
+and for the fault variant (30 % of frames dropped, 2 s perception
 delay, a camera mounted 2 deg off its nominal pitch and a larger gyro offset, neither
 known to the robot), so ``joistbt experiments`` (the results page) and
 ``joistbt bench mission`` (the throughput benchmark) run exactly the same worlds.
@@ -19,7 +19,7 @@ from joistbt.world import World, load_world
 
 WIDE_CROP = {"forward": 3.0}  # Test 7: the report's 3 m x 1.2 m x 0.4 m crop
 
-# Issue 6's faults: a stalled pipeline, the report's grid-map delay, and sensors worse than
+# The faults: a stalled pipeline, the report's grid-map delay, and sensors worse than
 # the robot believes: the camera knocked 2 deg off its nominal pitch, and a gyro offset five
 # times the calibrated residual the worlds give.
 FAULT_DROP_RATE = 0.3
@@ -81,7 +81,7 @@ def detector_for(world: str) -> dict[str, Any]:
 
 
 def faulty_world(world: str | World) -> World:
-    """``world`` with issue 6's faults; the name is kept, so ground truth and figures find
+    """``world`` with the faults; the name is kept, so ground truth and figures find
     the same joists."""
     w = load_world(world)
     return dataclasses.replace(
