@@ -190,12 +190,9 @@ def fit_floor(frame: DepthFrame, prior_pose: np.ndarray, *, max_tilt_rad: float 
     ``seed`` fixes the RANSAC samples: the same frame always gives the same fit.
     """
     intr = frame.intrinsics
-    depth = np.asarray(frame.depth)
-    if depth.size == 0:
+    if np.asarray(frame.depth).size == 0:
         return None
-    if depth.shape != (intr.height, intr.width):
-        raise ValueError(f"depth image of shape {depth.shape} does not match the intrinsics "
-                         f"({intr.height}, {intr.width})")
+    depth = frame.image()
     prior = np.asarray(prior_pose, dtype=np.float64)
     if prior.shape != (4, 4):
         raise ValueError(f"prior_pose must be a 4x4 matrix, found shape {prior.shape}")

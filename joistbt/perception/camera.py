@@ -80,3 +80,12 @@ class DepthFrame:
     stamp: float
     depth: np.ndarray
     intrinsics: CameraIntrinsics
+
+    def image(self) -> np.ndarray:
+        """The depth image as an array, checked against the intrinsics' size."""
+        depth = np.asarray(self.depth)
+        intr = self.intrinsics
+        if depth.shape != (intr.height, intr.width):
+            raise ValueError(f"depth image of shape {depth.shape} does not match the "
+                             f"intrinsics ({intr.height}, {intr.width})")
+        return depth

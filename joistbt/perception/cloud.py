@@ -41,10 +41,7 @@ def depth_to_points(frame: DepthFrame, camera_pose: np.ndarray,
     """(N, 3) float32 points in ``base_footprint`` from ``frame`` seen from ``camera_pose``
     (the 4x4 optical-frame pose in ``base_footprint`` at capture, as the estimator gives it)."""
     intr = frame.intrinsics
-    depth = np.asarray(frame.depth)
-    if depth.shape != (intr.height, intr.width):
-        raise ValueError(f"depth image of shape {depth.shape} does not match the intrinsics "
-                         f"({intr.height}, {intr.width})")
+    depth = frame.image()
     pose = np.asarray(camera_pose, dtype=np.float64)
     if pose.shape != (4, 4):
         raise ValueError(f"camera_pose must be a 4x4 matrix, found shape {pose.shape}")
