@@ -136,10 +136,8 @@ class ClimbParams:
     lean_forward: float = 0.03  # body forward at the end of the middle stage (pose 5)
     clear_advance: float = 0.08  # ... once every foot is past the joist (stage 3's walk-off)
     step_threshold: float = 0.025  # a foot this close to its ideal foothold does not step
-    cross_time: float = 1.6  # s of a swing over the joist (1.2 s until session 6: the
-    # compliant servos lagged a back foot's long swing by ~4 cm and it came down on the
-    # joist top, lifting the body onto that femur until it overloaded; random worlds
-    # 70 -> 77 %, climbs 54 -> 67 of 111)
+    cross_time: float = 1.6  # s of a swing over the joist (shorter, the compliant servos
+    # lag a back foot's long swing by ~4 cm and it comes down on the joist top)
     step_time: float = 0.45  # s of a step on the floor
     body_speed: float = 0.05  # m/s mean of body moves during the climb
     lean_extra: float = 0.008  # lean this much further than the margin strictly needs
