@@ -12,12 +12,19 @@ import pkgutil
 import sys
 from collections.abc import Sequence
 
-from joistbt import __version__, commands
+from joistbt import __version__, commands, signals
 from joistbt.errors import JoistbtError, SourceError
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument error is one line naming the argument (the usage is in ``--help``)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="joistbt",
         description="Behaviour-tree missions for a hexapod that climbs attic joists.",
     )
@@ -37,15 +44,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args.func(args) or 0)
+        with signals.handled():  # SIGTERM and SIGHUP stop a command as Ctrl-C does
+            return int(args.func(args) or 0)
     except SourceError as exc:
         print(str(exc), file=sys.stderr)  # file:line:col: message, one per line
         return exc.exit_code
     except JoistbtError as exc:
         print(f"joistbt {args.command}: error: {exc}", file=sys.stderr)
         return exc.exit_code
-    except KeyboardInterrupt:
-        print(f"joistbt {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        signum = signals.signum_of(exc)
+        print(f"joistbt {args.command}: interrupted ({signals.describe(signum)})",
+              file=sys.stderr)
+        return 128 + signum
     except BrokenPipeError:
         return 0

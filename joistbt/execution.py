@@ -4,8 +4,9 @@ Before the first tick the robot stands still for ``calibrate_s`` while the estim
 learns the gyro's bias. Safety lives here, outside any leaf: a backend fault (servo
 overload, overheating) or a lost sensor (the estimator's problems: IMU stalled or NaN,
 joint positions no longer updating) halts the tree and holds every joint; the
-simulated-time limit stops a mission that never ends; Ctrl-C stops the tree, holds the
-robot and ends the run INVALID with the reason. Knows py_trees only through the tree's root.
+simulated-time limit stops a mission that never ends; Ctrl-C, SIGTERM or SIGHUP stops the
+tree, holds the robot (a real robot then sits and turns its torque off) and ends the run
+INVALID with the reason. Knows py_trees only through the tree's root.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from py_trees.common import Status
 
 from joistbt.behaviours import keys
 from joistbt.behaviours.base import StatefulAction
+from joistbt.signals import describe, signum_of
 
 
 @dataclass
@@ -36,6 +38,7 @@ class RunReport:
     perception_wall_s: float  # of that, the perception pipeline's share
     planning_wall_s: float = 0.0  # and the motion planners' share (leaves planning moves)
     faults: list[str] = field(default_factory=list)
+    signal: int | None = None  # the stop signal that interrupted the run (2, 15, 1), if any
 
     @property
     def tick_overhead_s(self) -> float:
@@ -115,6 +118,7 @@ class MissionExecutor:
         estimator, port = self.context.estimator, self.context.backend
         t_start, wall_start = backend.now(), time.perf_counter()
         status, reason, faults = Status.INVALID, "", []
+        interrupted_by: int | None = None
         try:
             end = backend.now() + (self.calibrate_s if estimator is not None else 0.0)
             while backend.now() < end - 1e-9:
@@ -159,10 +163,13 @@ class MissionExecutor:
                 runner.step()
                 backend.advance(self.dt)
             self._settle()
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM or SIGHUP (joistbt.signals)
+            interrupted_by = signum_of(exc)
             self.root.stop(Status.INVALID)
             backend.hold()
-            status, reason = Status.INVALID, "interrupted (Ctrl-C): robot stopped and held"
+            status = Status.INVALID
+            reason = (f"interrupted ({describe(interrupted_by)}): robot stopped and "
+                      f"{self._safe_stop()}")
         default = "stopped" if status != Status.SUCCESS else "done"
         stats = getattr(self.context.perception, "stats", None)
         return RunReport(status=status, outcome=self.outcome(default), reason=reason,
@@ -171,7 +178,15 @@ class MissionExecutor:
                          tick_wall_s=self.tick_wall_s,
                          perception_wall_s=getattr(stats, "update_time_s", 0.0),
                          planning_wall_s=getattr(self.context, "planning_wall_s", 0.0),
-                         faults=faults)
+                         faults=faults, signal=interrupted_by)
+
+    def _safe_stop(self) -> str:
+        """After a stop signal: a backend that can sit down (the real robot) sits and turns
+        its torque off; any other stays held. Says which, for the reason."""
+        sit = getattr(self.backend, "stop_and_sit", None)
+        if not callable(sit):
+            return "held"
+        return str(sit() or "sat down, torque off")
 
     def _halt(self) -> None:
         """Stop the tree (running moves halt) and hold every joint where it is."""

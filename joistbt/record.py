@@ -1,17 +1,21 @@
-"""Run records: the result JSON (DESIGN.md section 5), a JSON-lines tick log flushed per line,
-per-frame perception figures (joistbt.perception.figures), the tree with its final statuses,
-and a GIF of the run from a third-person camera.
+"""Run records: the result JSON (DESIGN.md section 5), the rerun recording (joistbt.recording),
+a JSON-lines tick log flushed per line, perception figures of every Nth frame
+(joistbt.perception.figures), the tree with its final statuses, and a GIF of the run from a
+third-person camera. ``open_recorders`` builds what a run's settings ask for.
 
-The tick log is written and flushed line by line, so a run that is killed still leaves
-a readable log up to its last tick.
+The tick log is written and flushed line by line, and the recording at least twice a
+second, so a run that is killed still leaves a readable log and recording up to then.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
+import os
 import shutil
 import subprocess
+import tempfile
 from pathlib import Path
 from typing import IO, Any
 
@@ -91,9 +95,37 @@ def result_json(*, mission: str, world: str, backend: str, report: Any, detectio
     return out
 
 
+def finite_json(value: Any) -> Any:
+    """``value`` with every NaN or infinite float replaced by None (JSON has neither)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_json(v) for v in value]
+    if isinstance(value, np.generic):
+        return finite_json(value.item())
+    return value
+
+
 def write_json(path: Path, data: dict[str, Any]) -> None:
+    """Write ``data`` as strict JSON (no NaN/Infinity), atomically: a temporary file in the
+    same folder, flushed to disk, then renamed over ``path``, so a reader never sees half a
+    file and a failed write leaves the old one (or none) and no temporary behind."""
+    text = json.dumps(finite_json(data), indent=2, allow_nan=False) + "\n"
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(data, indent=2) + "\n")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
 
 
 # -- the tick log --------------------------------------------------------------------------
@@ -133,22 +165,13 @@ def unique_labels(root: py_trees.behaviour.Behaviour) -> dict[str, str]:
 
 
 class RunRecorder:
-    """Everything ``--record DIR`` writes: ticks.jsonl, frames/, tree.png, run.gif, result.json."""
+    """A record directory's plain files: ticks.jsonl, tree.png (and tree.dot), result.json."""
 
-    def __init__(self, directory: Path, root: py_trees.behaviour.Behaviour,
-                 backend: Any = None, frames: bool = True, gif: bool = True,
-                 gif_period_s: float = 0.5) -> None:
+    def __init__(self, directory: Path, root: py_trees.behaviour.Behaviour) -> None:
         self.dir = Path(directory)
         self.dir.mkdir(parents=True, exist_ok=True)
         self.root = root
-        self.backend = backend
         self.log = TickLog(self.dir / "ticks.jsonl")
-        self.frames_on = frames
-        self.frame_count = 0
-        self.gif_on = gif
-        self.gif_period_s = gif_period_s
-        self._next_view = 0.0
-        self._views: list[np.ndarray] = []
         self._status: dict[str, str] = {}
         self._last_final: dict[str, str] = {}
         self._last_joist: Any = None
@@ -191,24 +214,12 @@ class RunRecorder:
         if q is not None and runner.busy:
             record["command"] = [round(float(v), 4) for v in q]
         self.log.write(record)
-        if self.gif_on and t >= self._next_view:
-            self._next_view = t + self.gif_period_s
-            view = third_person_view(self.backend)
-            if view is None:
-                self.gif_on = False
-            else:
-                self._views.append(view)
 
     # -- per frame -------------------------------------------------------------------------
     def on_frame(self, frame: Any, analysis: Any, pose: Any) -> None:
-        self.frame_count += 1
         self.log.write({"event": "frame", "stamp": round(float(frame.stamp), 3),
                         "paired": pose is not None,
                         "estimate": estimate_json(analysis.estimate) if analysis else None})
-        if self.frames_on and analysis is not None:
-            from joistbt.perception.figures import write_figures
-
-            write_figures(analysis, self.dir / "frames", prefix=f"frame_{self.frame_count:04d}_")
 
     # -- at the end ------------------------------------------------------------------------
     def finish(self, result: dict[str, Any]) -> None:
@@ -217,8 +228,149 @@ class RunRecorder:
         self.log.close()
         write_json(self.dir / "result.json", result)
         save_tree_png(self.root, self._last_final, self.dir / "tree.png")
+
+    def close(self) -> None:
+        self.log.close()
+
+
+class FrameFigures:
+    """The detector's figures (raw, filled, lines, panel) of every ``every``-th paired frame."""
+
+    def __init__(self, directory: Path, every: int = 1) -> None:
+        if every < 1:
+            raise ValueError(f"frames: expected every N >= 1, found {every}")
+        self.dir = Path(directory)
+        self.every = every
+        self.count = 0
+
+    def on_frame(self, frame: Any, analysis: Any, pose: Any) -> None:
+        self.count += 1
+        if analysis is not None and (self.count - 1) % self.every == 0:
+            from joistbt.perception.figures import write_figures
+
+            write_figures(analysis, self.dir, prefix=f"frame_{self.count:04d}_")
+
+
+class GifRecorder:
+    """A third-person view every ``period_s`` of backend time, saved as a GIF at the end."""
+
+    def __init__(self, path: Path, backend: Any, period_s: float = 0.5) -> None:
+        self.path = Path(path)
+        self.backend = backend
+        self.period_s = period_s
+        self.on = True
+        self._next = 0.0
+        self._views: list[np.ndarray] = []
+
+    def on_tick(self, executor: Any) -> None:
+        t = executor.context.now()
+        if self.on and t >= self._next:
+            self._next = t + self.period_s
+            view = third_person_view(self.backend)
+            if view is None:
+                self.on = False
+            else:
+                self._views.append(view)
+
+    def finish(self, result: dict[str, Any]) -> None:
         if self._views:
-            save_gif(self._views, self.dir / "run.gif", 1.0 / self.gif_period_s)
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            save_gif(self._views, self.path, 1.0 / self.period_s)
+
+
+class Recorders:
+    """Every record a run writes, called together; ``tap`` hands the perception pipeline the
+    estimator (wrapped when the rerun recording needs the frames' camera poses)."""
+
+    def __init__(self, parts: list[Any], tap: Any = None) -> None:
+        self.parts = parts
+        self._tap = tap
+
+    def __bool__(self) -> bool:
+        return bool(self.parts)
+
+    def tap(self, estimator: Any) -> Any:
+        if self._tap is None:
+            return estimator
+        self._tap._estimator = estimator
+        return self._tap
+
+    def _call(self, method: str, *args: Any) -> None:
+        for part in self.parts:
+            fn = getattr(part, method, None)
+            if fn is not None:
+                fn(*args)
+
+    def start(self, info: dict[str, Any]) -> None:
+        self._call("start", info)
+
+    def on_tick(self, executor: Any) -> None:
+        self._call("on_tick", executor)
+
+    def on_frame(self, frame: Any, analysis: Any, pose: Any) -> None:
+        self._call("on_frame", frame, analysis, pose)
+
+    def finish(self, result: dict[str, Any]) -> None:
+        self._call("finish", result)
+
+    def close(self) -> None:
+        """End every record, whatever happened before (each closes once)."""
+        for part in self.parts:
+            fn = getattr(part, "close", None)
+            if fn is not None:
+                fn()
+
+
+class _RerunPart:
+    """The rerun recorder behind the Recorders interface (its ``start`` takes the run's info)."""
+
+    def __init__(self, recorder: Any) -> None:
+        self.recorder = recorder
+
+    def start(self, info: dict[str, Any]) -> None:
+        self.recorder.info.update(info)
+        self.recorder.start()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.recorder, name)
+
+
+def open_recorders(settings: Any, *, root: py_trees.behaviour.Behaviour, backend: Any,
+                   world: Any, robot: Any) -> Recorders:
+    """What ``settings`` asks for: a record directory (with run.rrd in it), a .rrd file, a
+    live view, frame figures, a GIF; empty when nothing is recorded."""
+    parts: list[Any] = []
+    tap = None
+    directory = getattr(settings, "record_dir", None)
+    rrd = getattr(settings, "rrd_path", None)
+    if directory is not None and rrd is None:
+        rrd = Path(directory) / "run.rrd"
+    view = getattr(settings, "view", None)
+    if rrd is not None or view is not None:
+        from joistbt.recording.recorder import CameraPoseTap, RerunRecorder
+        from joistbt.recording.stream import live_view, open_stream
+
+        live = live_view(view)
+        stream = open_stream(Path(rrd) if rrd is not None else None, live)
+        if live is not None and live.mode == "serve":
+            print(f"live view: connect a viewer with `rerun --connect {live.url}`", flush=True)
+        tap = CameraPoseTap(None)
+        parts.append(_RerunPart(RerunRecorder(stream, world=world, robot=robot, root=root,
+                                              backend=backend, info={}, tap=tap)))
+    if directory is not None:
+        parts.append(RunRecorder(directory, root))
+        if getattr(settings, "record_frames", False):
+            parts.append(FrameFigures(Path(directory) / "frames",
+                                      getattr(settings, "frames_every", 1)))
+        if getattr(settings, "record_gif", False):
+            parts.append(GifRecorder(Path(directory) / "run.gif", backend))
+    frames_dir = getattr(settings, "frames_dir", None)
+    if frames_dir is not None:
+        parts.append(FrameFigures(Path(frames_dir), getattr(settings, "frames_every", 1)))
+    gif = getattr(settings, "gif_path", None)
+    if gif is not None:
+        parts.append(GifRecorder(Path(gif), backend))
+    return Recorders(parts, tap)
 
 
 # -- figures -------------------------------------------------------------------------------

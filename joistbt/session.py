@@ -12,19 +12,24 @@ so what is measured and asserted is exactly what a person runs.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import sys
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import py_trees
+from py_trees.common import Status
 
+from joistbt import signals
 from joistbt.backend import RobotPort, create_backend, ground_truth_of
 from joistbt.behaviours.context import MissionContext
 from joistbt.behaviours.moves import LocomotionMoves
 from joistbt.behaviours.pipeline import PerceptionPipeline
+from joistbt.errors import JoistbtError, Mark, Problem, SourceError
 from joistbt.estimation import EstimatorConfig, StateEstimator
 from joistbt.execution import MissionExecutor, RunReport
 from joistbt.locomotion import MotionRunner, load_robot
@@ -32,15 +37,20 @@ from joistbt.mission.loader import load_mission
 from joistbt.perception import DetectorConfig, JoistDetector
 from joistbt.perception.camera import CameraMount
 from joistbt.pose import Pose2D
-from joistbt.record import RunRecorder, result_json, true_near_face, write_json
+from joistbt.record import open_recorders, result_json, true_near_face, write_json
+from joistbt.signals import signal_name
 from joistbt.world import World, load_world
 
 DEFAULT_MISSION = "trees/cross_joist.yaml"
 DEFAULT_WORLD = "paper-test-1"
 DEFAULT_BACKEND = "pybullet"
 
-# Mission parameters the run itself reads (besides those its leaves take through `$name`).
-DETECTOR_PARAMETERS = {"crop_forward": "forward", "min_line_height": "min_line_height"}
+# Mission parameters the run itself reads (besides those its leaves take through `$name`):
+# the DetectorConfig field each sets and the range (m) the detector accepts. The crop window
+# ahead ends where the L515 sees (9 m) and its grid grows with it; a line-height filter above
+# the crop's 0.4 m height keeps nothing.
+DETECTOR_PARAMETERS = {"crop_forward": ("forward", 0.1, 9.0),
+                       "min_line_height": ("min_line_height", 0.0, 0.4)}
 TRAJECTORY_PERIOD_S = 0.25  # result["trajectory"]: [t, true x, y, yaw_deg, estimated x, y, yaw_deg]
 
 
@@ -58,8 +68,13 @@ class RunSettings:
     time_limit_s: float = 400.0
     record_dir: Path | None = None
     result_path: Path | None = None
-    record_frames: bool = True
-    record_gif: bool = True
+    record_frames: bool = True  # with record_dir: figures of every frames_every-th frame
+    record_gif: bool = True  # with record_dir: run.gif
+    rrd_path: Path | None = None  # the rerun recording (record_dir/run.rrd when not given)
+    view: str | None = None  # stream to a live viewer: "" on this machine, or a viewer's URL
+    frames_every: int = 1
+    frames_dir: Path | None = None  # figures of every frames_every-th frame, besides record_dir
+    gif_path: Path | None = None  # a GIF from a third-person camera, besides record_dir
     backend_options: dict[str, Any] = field(default_factory=dict)
     detector: dict[str, Any] = field(default_factory=dict)  # DetectorConfig fields to override
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
@@ -75,11 +90,33 @@ class RunResult:
 
 
 def detector_config(parameters: Mapping[str, Any], camera_x: float,
-                    overrides: Mapping[str, Any] | None = None) -> DetectorConfig:
+                    overrides: Mapping[str, Any] | None = None,
+                    marks: Mapping[str, Mark] | None = None,
+                    from_set: Collection[str] = ()) -> DetectorConfig:
     """The report's detector, with the mission's crop_forward / min_line_height when declared
-    and any explicit DetectorConfig field overrides (Test 7's 3.0 m crop)."""
-    given = {field_: float(parameters[name]) for name, field_ in DETECTOR_PARAMETERS.items()
-             if name in parameters}
+    and any explicit DetectorConfig field overrides (Test 7's 3.0 m crop).
+
+    Each mission value must be a finite number in its DETECTOR_PARAMETERS range, checked
+    here before anything runs; a bad one is an error at its declaration (``marks``) or
+    naming ``--set`` when it came from there (``from_set``)."""
+    given: dict[str, Any] = {}
+    problems = []
+    for name, (field_, low, high) in DETECTOR_PARAMETERS.items():
+        if name not in parameters:
+            continue
+        value = parameters[name]
+        ok = (isinstance(value, (int, float)) and not isinstance(value, bool)
+              and math.isfinite(value) and low <= value <= high)
+        if ok:
+            given[field_] = float(value)
+            continue
+        what = (f"{name}: the run's joist detector takes a number from {low} to {high} m, "
+                f"found {value!r}")
+        if name in from_set or marks is None or name not in marks:
+            raise JoistbtError(f"--set {what}" if name in from_set else what)
+        problems.append(Problem(marks[name], what))
+    if problems:
+        raise SourceError(problems)
     given.update(overrides or {})
     return DetectorConfig(camera_x=camera_x, **given)
 
@@ -89,26 +126,29 @@ def run_mission(settings: RunSettings,
     """Run one mission against one backend and world; bad input raises JoistbtError first."""
     mission = load_mission(settings.mission, dict(settings.overrides))
     world = load_world(settings.world)
+    detector_settings = detector_config(
+        mission.parameters, world.camera.forward, settings.detector,
+        marks={n: d.mark for n, d in mission.declarations.items()},
+        from_set=tuple(settings.overrides))
     robot = load_robot()
     backend = create_backend(settings.backend, world=world, robot=robot, gui=settings.gui,
                              seed=settings.seed, **settings.backend_options)
     py_trees.blackboard.Blackboard.clear()
     root = mission.build()
     wall0 = time.perf_counter()
-    with backend:
+    outcome = _ResultWriter(settings, mission.name, world.name, wall0)
+    recorder = open_recorders(settings, root=root, backend=backend, world=world, robot=robot)
+    with outcome, backend, recorder:  # the result is written on every way out, the recording
+        # closed first, then the backend
         cam = world.camera
         mount = CameraMount(x=cam.forward, height=robot.stance.height + cam.above_body,
                             pitch=cam.pitch)
-        detector = JoistDetector(detector_config(mission.parameters, cam.forward,
-                                                   settings.detector))
+        detector = JoistDetector(detector_settings)
         port = RobotPort(backend)
         runner = MotionRunner(port, robot, rate_hz=settings.rate_hz)
-        recorder = (RunRecorder(settings.record_dir, root, backend,
-                                frames=settings.record_frames, gif=settings.record_gif)
-                    if settings.record_dir is not None else None)
         truths: dict[float, Any] = {}
         estimator = StateEstimator(robot, mount, settings.estimator, tap=settings.estimator_tap)
-        pipeline = PerceptionPipeline(port, detector, estimator, mount)
+        pipeline = PerceptionPipeline(port, detector, recorder.tap(estimator), mount)
 
         def on_frame(frame: Any, analysis: Any, pose: Any) -> None:
             if analysis is not None and analysis.estimate is not None:
@@ -144,6 +184,7 @@ def run_mission(settings: RunSettings,
         executor = MissionExecutor(root, ctx, backend, rate_hz=settings.rate_hz,
                                    time_limit_s=settings.time_limit_s, on_tick=tick)
         report = executor.run()
+        outcome.finished(report)  # the robot is safe: from here a stop signal waits
         report.wall_time_s = time.perf_counter() - wall0
         truth = ground_truth_of(backend)
         final = truth.pose if truth is not None else ctx.world_pose(estimator.latest())
@@ -162,12 +203,93 @@ def run_mission(settings: RunSettings,
                                    "detect_wall_s": round(stats.detect_time_s, 3)},
                     "parameters": dict(mission.parameters),
                     "backend_timing_s": _backend_timing(backend),
+                    "signal": signal_name(report.signal) if report.signal else None,
                     "trajectory": trajectory})
+        outcome.result = result
         if recorder is not None:
             recorder.finish(result)
-    if settings.result_path is not None:
-        write_json(Path(settings.result_path), result)
     return RunResult(report, result)
+
+
+class ResultNotWritten(JoistbtError):
+    """``--result`` could not be written at the end of a run; ``run`` holds what was."""
+
+    exit_code = 1
+
+    def __init__(self, message: str, run: RunResult | None) -> None:
+        super().__init__(message)
+        self.run = run
+
+
+class _ResultWriter:
+    """Writes the result JSON however the run ends: finished, by a fault, an error or a stop
+    signal (then a result saying so, status FAILURE or INVALID). From ``finished()`` on, a
+    stop signal waits until the records and the result are written (joistbt.signals)."""
+
+    def __init__(self, settings: RunSettings, mission: str, world: str, wall0: float) -> None:
+        self.settings = settings
+        self.mission, self.world, self.wall0 = mission, world, wall0
+        self.report: RunReport | None = None
+        self.result: dict[str, Any] | None = None
+        self._waiting = contextlib.ExitStack()
+
+    def finished(self, report: RunReport) -> None:
+        self.report = report
+        self._waiting.enter_context(signals.deferred())
+
+    def __enter__(self) -> _ResultWriter:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: Any) -> None:
+        self._waiting.enter_context(signals.deferred())
+        try:
+            self._write(exc)
+        finally:
+            try:
+                self._waiting.close()  # a signal that came while writing is raised now
+            except signals.Interrupted as sig:
+                if exc is None and self.report is not None and self.result is not None:
+                    sig.run = RunResult(self.report, self.result)
+                raise
+
+    def _write(self, exc: BaseException | None) -> None:
+        path = self.settings.result_path
+        if path is None:
+            return
+        if self.result is None:
+            if exc is None:
+                return
+            self.result = self._failed(exc)
+        try:
+            write_json(Path(path), self.result)
+        except OSError as err:
+            message = f"--result {path}: cannot write the result: {err.strerror or err}"
+            if exc is not None:  # the error under way is the one to report; say this too
+                print(f"joistbt run: {message}", file=sys.stderr)
+                return
+            run = RunResult(self.report, self.result) if self.report is not None else None
+            raise ResultNotWritten(message, run) from None
+
+    def _failed(self, exc: BaseException) -> dict[str, Any]:
+        """The result of a run that ended by an exception before its result was assembled."""
+        stage = "before its result was assembled" if self.report else "before the mission ran"
+        if isinstance(exc, KeyboardInterrupt):
+            status = Status.INVALID
+            reason = f"interrupted ({signals.describe(signals.signum_of(exc))}) {stage}"
+        else:
+            status = Status.FAILURE
+            what = str(exc) if isinstance(exc, JoistbtError) else f"{type(exc).__name__}: {exc}"
+            reason = f"error {stage}: {what}"
+        wall = time.perf_counter() - self.wall0
+        report = RunReport(status=status, outcome="stopped", reason=reason, sim_time_s=None,
+                           wall_time_s=wall, ticks=0, tick_wall_s=0.0, perception_wall_s=0.0)
+        return result_json(mission=self.mission, world=self.world,
+                           backend=self.settings.backend, report=report, detections=[],
+                           truth=None, final_pose=None,
+                           extras={"faults": [str(f) for f in getattr(exc, "faults", [])],
+                                   "signal": (signals.signal_name(signals.signum_of(exc))
+                                              if isinstance(exc, KeyboardInterrupt) else None)})
 
 
 def _backend_timing(backend: Any) -> dict[str, float]:

@@ -5,6 +5,8 @@ all 18 (address 30, 4 bytes), then present position/speed/load reads round-robin
 within the tick's I/O budget and one slow health read (voltage, temperature).
 Every status packet's error byte is checked; a fault stops all motion at once
 and stays until the backend is closed. A watchdog stops motion when ticks stop.
+A port that fails (``BusLost``) or a camera that goes away is a fault too: the
+tick goes on without I/O to it, so the mission stops with the fault as its reason.
 The camera (``camera="realsense"`` or any ``CameraSource``) gives depth frames and
 its IMU's samples on the backend clock; the backend reckons no pose of its own.
 """
@@ -24,14 +26,15 @@ from typing import Any
 
 import numpy as np
 
+from joistbt import signals
 from joistbt.backend import BackendFault, Fault, GroundTruth, JointState, JointTargets
 from joistbt.errors import JoistbtError
 from joistbt.locomotion.geometry import DEFAULT_ROBOT, RobotModel, load_robot
 from joistbt.perception.camera import DepthFrame
 from joistbt.sensors import ImuSample
 from joistbt_dynamixel import control_table as ct
-from joistbt_dynamixel.bus import DynamixelBus, Reply
-from joistbt_dynamixel.camera import CameraSource
+from joistbt_dynamixel.bus import BusLost, DynamixelBus, Reply
+from joistbt_dynamixel.camera import CameraSource, camera_failure
 from joistbt_dynamixel.port import latency_timer_warning
 from joistbt_dynamixel.watchdog import Watchdog
 
@@ -115,6 +118,7 @@ class DynamixelBackend:
         self._opened = False
         self._torque = False
         self._halt_lock = threading.Lock()
+        self._camera_lost = False
         self.watchdog = Watchdog(watchdog_s, self._watchdog_trip)
         self.halted_at: float | None = None
 
@@ -196,11 +200,15 @@ class DynamixelBackend:
             raise JoistbtError("dynamixel backend: not open (use it as a context manager)")
         start = time.monotonic()
         self.watchdog.kick()
-        if not self._faults and self._pending is not None:
-            self._send_goals(self._pending, dt)
-            self._pending = None
-        if not self._faults:
-            self._read_round(start + self.io_budget * dt)
+        try:
+            if not self._faults and self._pending is not None:
+                self._send_goals(self._pending, dt)
+                self._pending = None
+            if not self._faults:
+                self._read_round(start + self.io_budget * dt)
+        except BusLost as lost:
+            self._lose_bus(lost)
+        self._check_camera()
         if self._faults:
             self._halt()
         # keep the tick rate: sleep to the deadline, catching up without bursts when late
@@ -247,11 +255,23 @@ class DynamixelBackend:
         return JointState(stamp, pos, vel, eff)
 
     def depth_frame(self) -> DepthFrame | None:
-        return self._camera.latest() if self._camera is not None else None
+        if self._camera is None or self._camera_lost:
+            return None
+        try:
+            return self._camera.latest()
+        except Exception as exc:  # a camera that went away mid-run is a fault, not a crash
+            self._lose_camera(f"reading a depth frame: {type(exc).__name__}: {exc}")
+            return None
 
     def imu_samples(self) -> list[ImuSample]:
         """The camera IMU's samples since the previous call, oldest first, on this clock."""
-        return self._camera.imu_samples() if self._camera is not None else []
+        if self._camera is None or self._camera_lost:
+            return []
+        try:
+            return self._camera.imu_samples()
+        except Exception as exc:
+            self._lose_camera(f"reading IMU samples: {type(exc).__name__}: {exc}")
+            return []
 
     def faults(self) -> list[Fault]:
         return list(self._faults)
@@ -266,8 +286,10 @@ class DynamixelBackend:
         return None
 
     # --- moves the backend makes itself ---
-    def move_to(self, motion: Any, rate_hz: float | None = None) -> None:
+    def move_to(self, motion: Any, rate_hz: float | None = None,
+                stop: Callable[[], bool] | None = None) -> None:
         """Play a Motion with the locomotion MotionRunner, ticking ``advance``; then settle.
+        ``stop()`` true ends it early (then the caller holds).
 
         Raises BackendFault as soon as a fault stops the robot."""
         from joistbt.locomotion import MotionRunner
@@ -276,6 +298,8 @@ class DynamixelBackend:
         runner = MotionRunner(self, self.robot, rate_hz=rate)
         runner.submit(motion)
         while runner.busy:
+            if stop is not None and stop():
+                return
             runner.step()
             self.advance(1.0 / rate)
             if self._faults:
@@ -314,22 +338,35 @@ class DynamixelBackend:
         """Joint angles (rad) of the last reads."""
         return self.joint_state().positions
 
-    def stop_and_sit(self) -> None:
-        """Ctrl-C: stop, sit down slowly, torque off. A second Ctrl-C skips to torque off."""
+    def stop_and_sit(self) -> str:
+        """A stop signal (Ctrl-C, SIGTERM, SIGHUP): stop, sit down slowly, torque off; says
+        which it did. A second signal during the sit skips the rest of it: hold, wait until
+        the servos are still, torque off."""
         self._recover_port()
+        first = signals.count()
+        done = "sat down, torque off"
         try:
             self.hold()
-            if not self._faults:
+            if self._faults:
+                done = "held (a fault: no sitting), torque off"
+            else:
                 self.warn("interrupted: sitting down slowly, then torque off")
                 self._stop_still()
-                self.move_to(self._sit_motion())
+                self.move_to(self._sit_motion(), stop=lambda: signals.count() > max(first, 1))
+                if signals.count() > max(first, 1):
+                    done = "held (a second signal skipped the sitting), torque off"
+                    self.hold()
+                    with contextlib.suppress(BackendFault, JoistbtError):
+                        self.settle(timeout=1.0)
         except (KeyboardInterrupt, BackendFault, JoistbtError):
+            done = "held (sitting cut short), torque off"
             self._recover_port()
             with contextlib.suppress(Exception):
                 self.hold()
         finally:
             self._recover_port()
             self.torque_off()
+        return done
 
     def _recover_port(self) -> None:
         """A Ctrl-C inside an SDK transaction leaves its port flagged in use (every later
@@ -343,6 +380,26 @@ class DynamixelBackend:
         with contextlib.suppress(Exception):
             self.bus.sync_write(ct.TORQUE_ENABLE.address, 1, {i: b"\x00" for i in self.ids})
         self._torque = False
+        self.watchdog.disarm()
+
+    def _lose_bus(self, lost: BusLost) -> None:
+        """The port failed: a ``bus_fault`` naming it and the servos last heard. Nothing
+        more goes to the bus (the servos keep their last goal: it is where each was sent)."""
+        if not any(f.kind == "bus_fault" for f in self._faults):
+            self._faults.append(Fault(self.now(), "bus_fault", None, None, lost.detail))
+        self._pending = None
+        self.watchdog.disarm()
+
+    def _check_camera(self) -> None:
+        """A camera source that says it is gone (unplugged) is a ``camera_lost`` fault."""
+        if self._camera is not None and not self._camera_lost:
+            why = camera_failure(self._camera)
+            if why:
+                self._lose_camera(why)
+
+    def _lose_camera(self, why: str) -> None:
+        self._camera_lost = True
+        self._faults.append(Fault(self.now(), "camera_lost", None, None, why))
         self.watchdog.disarm()
 
     def _stand_motion(self) -> Any:
@@ -568,15 +625,18 @@ class DynamixelBackend:
             self.halted_at = self.now()
             self._pending = None
             self.watchdog.disarm()
-            self._write_hold()
-            for sid in sorted(self._faulted_ids):
-                kinds = {f.kind for f in self._faults if f.servo_id == sid}
-                if kinds & {"overload", "overheating"}:  # nothing keeps pushing
-                    self.bus.write_byte(sid, ct.TORQUE_ENABLE.address, 0)
+            try:
+                self._write_hold()
+                for sid in sorted(self._faulted_ids):
+                    kinds = {f.kind for f in self._faults if f.servo_id == sid}
+                    if kinds & {"overload", "overheating"}:  # nothing keeps pushing
+                        self.bus.write_byte(sid, ct.TORQUE_ENABLE.address, 0)
+            except BusLost as lost:
+                self._lose_bus(lost)
 
     def _write_hold(self) -> None:
         """One SYNC_WRITE: goal = where each servo is now (``_estimate``)."""
-        if not self._torque or not self.bus.is_open:
+        if not self._torque or not self.bus.is_open or self.bus.lost is not None:
             return
         now = self.now()
         slow = self.spec.speed_to_units(0.3)
@@ -630,6 +690,8 @@ class DynamixelBackend:
     def _watchdog_trip(self, silent: float) -> bool:
         """From the watchdog thread: the tree stopped ticking. If any servo is still on its
         way to a goal, hold everything and raise a ``watchdog`` fault; else nothing moves."""
+        if self.bus.lost is not None:
+            return False
         with self.bus.lock:
             now = self.now()
             moving = [sid for sid in self.ids if sid in self.readings

@@ -2,17 +2,23 @@
 
 Every status packet's error byte goes to ``on_status`` (the backend turns it
 into faults); a transaction that times out or arrives corrupt is sent again up
-to ``retries`` times before it is reported as failed.
+to ``retries`` times before it is reported as failed. An I/O error of the port
+itself (the adapter unplugged, the port closed: pyserial's SerialException, a
+termios or OS error) is ``BusLost``, naming the port, what was under way and which
+servos were last heard; from then on every call raises it at once, untouched port.
 """
 
 from __future__ import annotations
 
+import functools
 import re
+import termios
 import threading
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
+from typing import Any, TypeVar
 
 from dynamixel_sdk import (
     COMM_RX_CORRUPT,
@@ -28,6 +34,8 @@ from joistbt_dynamixel import control_table as ct
 from joistbt_dynamixel.port import OpenPort, open_port
 
 StatusHook = Callable[[int, int], None]
+PORT_ERRORS = (OSError, termios.error)  # pyserial's SerialException is an OSError
+_T = TypeVar("_T")
 FLUSH_S = 0.003  # s to let a late reply arrive (and be dropped) before a retry
 MIN_SDK = (4, 0, 5)  # earlier releases did not clear the input buffer after a timeout
 
@@ -42,6 +50,71 @@ def check_sdk_version() -> None:
     if parts < MIN_SDK:
         raise JoistbtError(f"dynamixel_sdk {text} is too old: 4.0.5 or newer clears the input "
                            "buffer after a timeout (pip install -U dynamixel-sdk)")
+
+
+def id_ranges(ids: Iterable[int]) -> str:
+    """``1-6, 8-18`` for a set of servo IDs."""
+    out: list[str] = []
+    for sid in sorted(set(ids)):
+        if out and out[-1].split("-")[-1] == str(sid - 1):
+            out[-1] = f"{out[-1].split('-')[0]}-{sid}"
+        else:
+            out.append(str(sid))
+    return ", ".join(out)
+
+
+class BusLost(JoistbtError):
+    """The port failed under a transaction: nothing more can be sent to the servos."""
+
+    exit_code = 1
+
+    def __init__(self, port: str, doing: str, error: BaseException,
+                 last_heard: Mapping[int, float], now: float) -> None:
+        self.port = port
+        self.last_heard = dict(last_heard)
+        cause = (f"{type(error).__name__}: {error}" if not str(error).startswith("[Errno")
+                 else str(error))
+        heard = heard_summary(last_heard, now)
+        self.detail = f"port {port} failed while {doing} ({cause}); {heard}"
+        super().__init__(f"bus fault: {self.detail}")
+
+
+def heard_summary(last_heard: Mapping[int, float], now: float) -> str:
+    """Which servos answered last and how long before ``now``: 'servos last heard: 1-18,
+    0.01-0.04 s before', with servos silent for over 0.5 s named apart."""
+    if not last_heard:
+        return "no servo had answered yet"
+    recent = {sid: now - t for sid, t in last_heard.items() if now - t <= 0.5}
+    text = ""
+    if recent:
+        ages = sorted(recent.values())
+        span = (f"{ages[0]:.2f} s" if ages[-1] - ages[0] < 0.005
+                else f"{ages[0]:.2f}-{ages[-1]:.2f} s")
+        text = f"servos last heard: {id_ranges(recent)}, {span} before"
+    stale = {sid: now - t for sid, t in last_heard.items() if sid not in recent}
+    if stale:
+        text += ("; " if text else "servos last heard: ") + ", ".join(
+            f"{sid} {age:.2f} s before" for sid, age in sorted(stale.items()))
+    return text
+
+
+def _guarded(doing: str) -> Callable[[Callable[..., _T]], Callable[..., _T]]:
+    """Turn a port error under the wrapped call into BusLost (``doing`` says what, with
+    ``{0}`` for the servo ID argument), and refuse every call once the bus is lost."""
+    def wrap(method: Callable[..., _T]) -> Callable[..., _T]:
+        @functools.wraps(method)
+        def guarded(self: DynamixelBus, *args: Any, **kwargs: Any) -> _T:
+            if self.lost is not None:
+                raise self.lost
+            try:
+                return method(self, *args, **kwargs)
+            except PORT_ERRORS as exc:
+                what = doing.format(*args) if "{0}" in doing else doing
+                self.lost = BusLost(self.port_name, what, exc, self.last_heard,
+                                    time.monotonic())
+                raise self.lost from None
+        return guarded
+    return wrap
 
 
 @dataclass(frozen=True)
@@ -87,11 +160,14 @@ class DynamixelBus:
         self.lock = threading.RLock()
         self._port: OpenPort | None = None
         self._sync: dict[tuple[int, int], GroupSyncWrite] = {}
+        self.last_heard: dict[int, float] = {}  # servo ID: monotonic time of its last status
+        self.lost: BusLost | None = None
 
     # --- life cycle ---
     def open(self) -> None:
         check_sdk_version()
         self._port = open_port(self.port_name, self.baud)
+        self.lost = None
 
     def close(self) -> None:
         if self._port is not None:
@@ -135,6 +211,7 @@ class DynamixelBus:
                         and len(data or b"") != length):
                     result = COMM_RX_CORRUPT
                 if result == COMM_SUCCESS:
+                    self.last_heard[servo_id] = time.monotonic()
                     if self.on_status is not None:
                         self.on_status(servo_id, error)
                     if error & ct.ERROR_CHECKSUM:  # the servo saw our packet corrupted
@@ -164,6 +241,7 @@ class DynamixelBus:
             self.stats.per_servo_retries[servo_id] = (
                 self.stats.per_servo_retries.get(servo_id, 0) + 1)
 
+    @_guarded("pinging servo {0}")
     def ping(self, servo_id: int) -> Reply:
         """PING, then the model number (the SDK reads address 0 after the ping)."""
         def call() -> tuple[bytes | None, int, int]:
@@ -171,12 +249,14 @@ class DynamixelBus:
             return model.to_bytes(2, "little"), result, error
         return self._transact(servo_id, call)
 
+    @_guarded("reading servo {0}")
     def read(self, servo_id: int, address: int, length: int) -> Reply:
         def call() -> tuple[bytes | None, int, int]:
             data, result, error = self.packet.readTxRx(self.handler, servo_id, address, length)
             return bytes(data), result, error
         return self._transact(servo_id, call, length)
 
+    @_guarded("writing servo {0}")
     def write(self, servo_id: int, address: int, data: bytes) -> Reply:
         def call() -> tuple[bytes | None, int, int]:
             result, error = self.packet.writeTxRx(self.handler, servo_id, address, len(data),
@@ -190,6 +270,7 @@ class DynamixelBus:
     def write_word(self, servo_id: int, address: int, value: int) -> Reply:
         return self.write(servo_id, address, int(value).to_bytes(2, "little"))
 
+    @_guarded("sending a SYNC_WRITE to all servos")
     def sync_write(self, address: int, size: int, data: Mapping[int, bytes]) -> bool:
         """One SYNC_WRITE broadcast (no status packets come back); True when sent whole."""
         with self.lock:
@@ -203,6 +284,7 @@ class DynamixelBus:
             self.stats.sync_writes += 1
             return group.txPacket() == COMM_SUCCESS
 
+    @_guarded("probing BULK_READ")
     def probe_bulk_read(self, ids: list[int], address: int, length: int) -> bool:
         """Whether the servos answer a BULK_READ (MX firmware does; AX firmware stays silent).
 
@@ -225,6 +307,7 @@ class DynamixelBus:
                 self.packet.readRx(self.handler, sid, length)
         return True
 
+    @_guarded("clearing the input buffer")
     def drain(self, seconds: float = 0.005) -> None:
         """Wait briefly and drop anything left in the input buffer (after a probe)."""
         time.sleep(seconds)

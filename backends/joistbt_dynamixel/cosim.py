@@ -443,6 +443,11 @@ class CoSimCamera:
         self._imu: deque[ImuSample] = deque(maxlen=IMU_BUFFER)
         self._lock = threading.Lock()
         self.frames = 0
+        self.lost: str | None = None  # set when the world process delivering frames ended
+
+    def failure(self) -> str | None:
+        """Why no more frames will come (the world process ended), or None."""
+        return self.lost
 
     def start(self, clock: Clock) -> None:
         self.clock = clock
@@ -505,6 +510,7 @@ class CoSimWorld:
         self._reply_cv = threading.Condition()
         self._next_id = 0
         self._send_lock = threading.Lock()
+        self._stopping = False
 
     @property
     def running(self) -> bool:
@@ -514,6 +520,8 @@ class CoSimWorld:
         """Start the world process; returns the bus's pty once physics and bus are up."""
         for f in self.faults:
             InjectedFault.parse(f)  # a bad spec is said here, not in the world process
+        self._stopping = False
+        self.sensors.lost = None
         ours, theirs = socket.socketpair()
         roots = {str(Path(__file__).resolve().parents[1]),
                  str(Path(inspect.getfile(load_world)).resolve().parents[1])}
@@ -572,6 +580,8 @@ class CoSimWorld:
                 self._ready.set()
             elif kind == "event":
                 self.events.append((message[1], message[2]))
+        if not self._stopping:
+            self.sensors.lost = "the co-simulation's world process ended (simulated L515 gone)"
         self._ready.set()
         with self._reply_cv:
             self._reply_cv.notify_all()
@@ -594,6 +604,7 @@ class CoSimWorld:
 
     def stop(self) -> None:
         """Stop the world process (bus and physics); safe to call twice."""
+        self._stopping = True
         if self._conn is not None:
             with contextlib.suppress(OSError, ValueError, JoistbtError):
                 self._send(("stop",))

@@ -160,6 +160,9 @@ class RealSenseCamera:
         self.pairing = ImuPairing(np.eye(3))
         self.frames = 0
         self.errors = 0  # frames the callback could not convert
+        self._device: Any = None
+        self._context: Any = None  # kept: it carries the devices-changed callback
+        self._lost: str | None = None
 
     def start(self, clock: Callable[[], float] | None = None) -> None:
         """Find the camera, enable depth (and accel + gyro), start streaming into the callback."""
@@ -194,6 +197,24 @@ class RealSenseCamera:
                 what += f", accel {self.accel_hz} Hz and gyro {self.gyro_hz} Hz"
             raise JoistbtError(f"RealSense streams ({what}) cannot start: {exc}") from None
         self.configure(profile)
+        self._device = profile.get_device()
+        self._context = rs.context()
+        self._context.set_devices_changed_callback(self.on_devices_changed)
+
+    def on_devices_changed(self, info: Any) -> None:
+        """librealsense's hot-plug callback: our camera unplugged makes ``failure()`` say so."""
+        try:
+            if self._device is not None and info.was_removed(self._device):
+                rs = self._rs
+                name = self._device.get_info(rs.camera_info.name)
+                serial = self._device.get_info(rs.camera_info.serial_number)
+                self._lost = f"{name} (serial {serial}) disconnected"
+        except Exception as exc:  # never into librealsense's thread
+            self._lost = f"RealSense device check failed: {type(exc).__name__}: {exc}"
+
+    def failure(self) -> str | None:
+        """Why the camera is gone (unplugged), or None while it streams."""
+        return self._lost
 
     def configure(self, profile: Any) -> None:
         """Depth scale, intrinsics and the motion-to-depth rotation from a started profile."""

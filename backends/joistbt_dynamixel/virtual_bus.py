@@ -96,6 +96,7 @@ class VirtualBus:
         self.port = ""
         self.stats = {"packets": 0, "status": 0, "dropped": 0}
         self.parent_pid: int | None = None  # stop when this process is gone
+        self.close_after: float | None = None  # s after the first sync write: the port goes
 
     # --- life cycle ---
     def open(self) -> str:
@@ -130,9 +131,20 @@ class VirtualBus:
     def now(self) -> float:
         return time.monotonic() - self._t0
 
+    def _unplugged(self) -> bool:
+        """True once ``close_after`` has passed: the bus then goes away, as an adapter
+        pulled out of its USB port (``stop()`` closes both ends of the pty)."""
+        if (self.close_after is None or self.motion_start is None
+                or self.now() - self.motion_start < self.close_after):
+            return False
+        self._event("unplugged", after=self.close_after)
+        return True
+
     def serve(self) -> None:
-        """Answer packets until ``stop()``."""
+        """Answer packets until ``stop()`` (or until unplugged by ``close_after``)."""
         while not self._stop.is_set():
+            if self._unplugged():
+                break
             ready, _, _ = select.select([self.master], [], [], 0.05)
             if not ready:
                 if self._buf:  # an incomplete packet times out, as the firmware's does
@@ -320,6 +332,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="start positions in counts (default: 512 +- 40, seeded)")
     parser.add_argument("--model", action="append", default=[], metavar="ID:NUMBER",
                         help="give a servo another model number, e.g. 3:12 (an AX-12A)")
+    parser.add_argument("--close-after", type=float, metavar="S",
+                        help="close the port S seconds after the first sync write, as an "
+                             "adapter unplugged mid-move (then exit)")
     parser.add_argument("--link", type=Path, help="also make this symlink to the pty")
     parser.add_argument("--nice", type=int, default=0, metavar="N",
                         help="scheduling niceness, e.g. -10 (root) so the servos answer in "
@@ -349,6 +364,10 @@ def run(args: argparse.Namespace) -> int:
         bus.servos[int(sid)].set_model(int(number))
     if args.exit_with_parent:
         bus.parent_pid = os.getppid()
+    if args.close_after is not None:
+        if not (args.close_after >= 0 and args.close_after < float("inf")):
+            raise ValueError(f"--close-after: expected seconds >= 0, found {args.close_after}")
+        bus.close_after = args.close_after
     if args.nice:
         try:
             os.setpriority(os.PRIO_PROCESS, 0, args.nice)

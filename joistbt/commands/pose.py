@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
+from typing import Any
 
 import numpy as np
 
@@ -36,23 +37,31 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def scaled_pose_params(scale: float) -> Any:
+    """The slow stand/sit PoseParams with every speed times ``scale`` (0 < scale <= 4)."""
+    from joistbt.locomotion import PoseParams
+
+    if not 0.0 < scale <= 4.0:
+        raise JoistbtError(f"--speed-scale: expected 0 < s <= 4, found {scale}")
+    base = PoseParams()
+    return dataclasses.replace(base, body_speed=base.body_speed * scale,
+                               body_turn_rate=base.body_turn_rate * scale,
+                               joint_speed=base.joint_speed * scale,
+                               foot_speed=base.foot_speed * scale,
+                               step_time=base.step_time / scale,
+                               min_phase_time=base.min_phase_time / scale)
+
+
 def run(args: argparse.Namespace) -> int:
     from joistbt_dynamixel import DynamixelBackend
 
-    from joistbt.locomotion import PoseParams, sit_down, stand_up
+    from joistbt.locomotion import sit_down, stand_up
 
-    if not 0.0 < args.speed_scale <= 4.0:
-        raise JoistbtError(f"--speed-scale: expected 0 < s <= 4, found {args.speed_scale}")
-    if not 25.0 <= args.rate <= 50.0:
+    if not 25.0 <= args.rate <= 50.0:  # (a NaN is refused too)
         raise JoistbtError(f"--rate: expected 25 to 50 Hz, found {args.rate}")
-    base = PoseParams()
-    scale = args.speed_scale
-    params = dataclasses.replace(base, body_speed=base.body_speed * scale,
-                                 body_turn_rate=base.body_turn_rate * scale,
-                                 joint_speed=base.joint_speed * scale,
-                                 foot_speed=base.foot_speed * scale,
-                                 step_time=base.step_time / scale,
-                                 min_phase_time=base.min_phase_time / scale)
+    if args.drill_hang is not None and not 0.0 <= args.drill_hang <= 60.0:
+        raise JoistbtError(f"--drill-hang: expected 0 to 60 s, found {args.drill_hang}")
+    params = scaled_pose_params(args.speed_scale)
     backend = DynamixelBackend(port=args.port, baud=args.baud, robot=args.robot,
                                rate_hz=args.rate, stand_on_open=False,
                                pose_params=params)

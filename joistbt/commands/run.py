@@ -1,21 +1,32 @@
 """``joistbt run``: tick a mission against a backend and say what the robot did.
 
 Exit 0 when the tree ends SUCCESS, 1 on FAILURE (the reason is printed), 2 on bad
-input (a located message, no traceback), 130 when interrupted (the result is still
-written, status INVALID). On a terminal a live one-line status shows sim time, the
-running leaf and the latest estimate; otherwise one plain line per change of leaf.
+input (a located message, no traceback, nothing written), 128 + the signal when stopped
+by one: 130 Ctrl-C (SIGINT), 143 SIGTERM, 129 SIGHUP (the result is still written,
+status INVALID). Arguments and output paths are checked before anything runs. On a
+terminal a live one-line status shows sim time, the running leaf and the latest
+estimate; otherwise one plain line per change of leaf.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
+import os
+import shutil
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any, TextIO
 
 from joistbt.commands._missionargs import add_set_argument, overrides
 from joistbt.errors import JoistbtError
+
+TIME_LIMIT_MAX_S = 86_400.0  # a day of backend time: longer is a typo, not an attic
+SEED_MAX = 2**32 - 1  # numpy's and PyBullet's seeds are unsigned 32-bit
+MIN_FREE_BYTES = 1 << 20  # the result (tens of kB) and a record's first lines need this
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -34,11 +45,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--result", type=Path, metavar="FILE", help="write the result JSON here")
     parser.add_argument("--record", type=Path, metavar="DIR",
                         help="write the tick log, result, frame figures, tree PNG and GIF here")
-    parser.add_argument("--seed", type=int, default=0, help="simulator seed (default 0)")
+    parser.add_argument("--force", action="store_true",
+                        help="let --record replace an existing record or file")
+    parser.add_argument("--seed", type=int, default=0,
+                        help=f"simulator seed, 0 to {SEED_MAX} (default 0)")
     parser.add_argument("--time-limit", type=float, default=400.0, metavar="S",
-                        help="stop after this much backend time (default 400 s)")
+                        help="stop after this much backend time, 0 < S <= "
+                             f"{TIME_LIMIT_MAX_S:.0f} (default 400 s)")
     parser.add_argument("--port", help="serial port (hardware backends)")
     parser.add_argument("--camera", help="camera of a hardware backend (e.g. realsense)")
+    parser.add_argument("--speed-scale", type=float, metavar="S",
+                        help="hardware backends: multiply the speeds of the start-up stand "
+                             "and of the sit-down on a stop signal (0 < S <= 4; default 1)")
     parser.set_defaults(func=main)
 
 
@@ -113,29 +131,137 @@ def summary(result: dict[str, Any]) -> list[str]:
     return lines
 
 
-def main(args: argparse.Namespace) -> int:
-    from joistbt.session import RunSettings, run_mission
-
+def check_arguments(args: argparse.Namespace) -> None:
+    """Refuse numbers the run cannot honour, before anything starts (one line each)."""
+    limit = args.time_limit
+    if not (math.isfinite(limit) and 0.0 < limit <= TIME_LIMIT_MAX_S):
+        raise JoistbtError(f"--time-limit: expected seconds, a finite number > 0 and <= "
+                           f"{TIME_LIMIT_MAX_S:.0f}, found {limit:g}")
+    if not 0 <= args.seed <= SEED_MAX:
+        raise JoistbtError(f"--seed: expected a whole number from 0 to {SEED_MAX}, "
+                           f"found {args.seed}")
     mission = Path(args.mission)
     if not mission.exists():
         raise JoistbtError(f"no mission file '{args.mission}'")
-    options = {k: v for k, v in (("port", args.port), ("camera", args.camera)) if v}
-    settings = RunSettings(mission=mission, world=args.world, backend=args.backend,
+    if not mission.is_file():
+        raise JoistbtError(f"mission '{args.mission}' is not a regular file")
+
+
+def _existing_folder(path: Path, option: str) -> Path:
+    """The nearest folder that exists on the way to ``path`` (where it would be made)."""
+    folder = path.parent
+    while not folder.exists():
+        folder = folder.parent
+    if not folder.is_dir():
+        raise JoistbtError(f"{option} {path}: {folder} is not a folder")
+    return folder
+
+
+def _probe(folder: Path, path: Path, option: str) -> None:
+    """Create and remove a file in ``folder``: writable, and with room on its disk."""
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".joistbt-probe-", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise JoistbtError(f"{option} {path}: cannot write in {folder}: "
+                           f"{exc.strerror or exc}") from None
+    free = shutil.disk_usage(folder).free
+    if free < MIN_FREE_BYTES:
+        raise JoistbtError(f"{option} {path}: only {free} bytes free on the disk of {folder}")
+
+
+def check_result_path(path: Path) -> None:
+    """``--result FILE``: a regular file (or none yet) in a folder that can be written."""
+    option = "--result"
+    if path.is_dir():
+        raise JoistbtError(f"{option} {path}: is a folder; give a file name")
+    if path.exists() and not path.is_file():
+        raise JoistbtError(f"{option} {path}: is not a regular file (a device, FIFO or "
+                           "socket); give a file name")
+    _probe(_existing_folder(path, option), path, option)
+
+
+def check_record_path(path: Path, force: bool) -> None:
+    """``--record DIR``: a new or empty folder, or with ``--force`` one replaced."""
+    option = "--record"
+    if path.exists() and not path.is_dir():
+        if not force:
+            raise JoistbtError(f"{option} {path}: is an existing file; give a folder, or "
+                               "--force to replace it")
+        if not path.is_file():
+            raise JoistbtError(f"{option} {path}: is not a regular file or folder")
+    elif path.is_dir() and any(path.iterdir()) and not force:
+        raise JoistbtError(f"{option} {path}: folder is not empty (a previous record?); "
+                           "give another, or --force to write over it")
+    _probe(path if path.is_dir() else _existing_folder(path, option), path, option)
+
+
+def check_inputs(settings: Any) -> None:
+    """Load the mission and the world and check the detector's parameters, as the run does
+    first: each problem raises its located error."""
+    from joistbt.mission.loader import load_mission
+    from joistbt.session import detector_config
+    from joistbt.world import load_world
+
+    mission = load_mission(settings.mission, dict(settings.overrides))
+    world = load_world(settings.world)
+    detector_config(mission.parameters, world.camera.forward,
+                    marks={n: d.mark for n, d in mission.declarations.items()},
+                    from_set=tuple(settings.overrides))
+
+
+def main(args: argparse.Namespace) -> int:
+    from joistbt.commands.pose import scaled_pose_params
+    from joistbt.session import ResultNotWritten, RunSettings, run_mission
+
+    check_arguments(args)
+    options: dict[str, Any] = {k: v for k, v in (("port", args.port), ("camera", args.camera))
+                               if v}
+    if args.speed_scale is not None:
+        options["pose_params"] = scaled_pose_params(args.speed_scale)
+    if args.result:
+        check_result_path(args.result)
+    if args.record:
+        check_record_path(args.record, args.force)
+    settings = RunSettings(mission=Path(args.mission), world=args.world, backend=args.backend,
                            gui=args.gui, overrides=overrides(args), seed=args.seed,
                            time_limit_s=args.time_limit, record_dir=args.record,
                            result_path=args.result, backend_options=options)
+    if args.record and args.force and args.record.is_file():
+        check_inputs(settings)  # nothing is replaced for a run that bad input would stop
+        args.record.unlink()  # replaced by the record folder
     status = StatusLine(sys.stderr if not sys.stdout.isatty() and sys.stderr.isatty()
                         else sys.stdout)
+    failure: JoistbtError | None = None
     try:
         run = run_mission(settings, on_tick=status)
+    except KeyboardInterrupt as exc:  # a stop signal while the result was written
+        if getattr(exc, "run", None) is None:
+            raise
+        run = exc.run
+    except ResultNotWritten as exc:
+        if exc.run is None:
+            raise
+        run, failure = exc.run, exc
     finally:
         status.close()
     for line in summary(run.result):
         print(line)
+    if failure is not None:  # nothing lost: the result goes to stdout instead
+        from joistbt.record import finite_json
+
+        print(json.dumps(finite_json(run.result), indent=2, allow_nan=False))
+        raise failure
     if args.result:
         print(f"result: {args.result}")
     if args.record:
         print(f"record: {args.record}/ (ticks.jsonl, result.json, tree.png, frames/, run.gif)")
+    from joistbt import signals
+
+    stopped_by = run.report.signal or next(iter(signals.received()), None)
+    if stopped_by:
+        return 128 + stopped_by
     status_name = run.result["status"]
     if status_name == "SUCCESS":
         return 0
