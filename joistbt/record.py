@@ -313,6 +313,12 @@ class Recorders:
     def finish(self, result: dict[str, Any]) -> None:
         self._call("finish", result)
 
+    def __enter__(self) -> Recorders:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
     def close(self) -> None:
         """End every record, whatever happened before (each closes once)."""
         for part in self.parts:

@@ -1,0 +1,357 @@
+"""``RerunRecorder``: one run logged to rerun on the simulation clock, as it happens.
+
+The session calls ``start`` before the first tick, ``on_tick`` after every tick, ``on_frame``
+for every processed depth frame (logged at its capture stamp), ``finish`` with the result,
+and ``close`` in every case. The recording is flushed to its sinks at least every
+``flush_every_s`` of wall time, so a killed run leaves a file rerun opens up to then.
+Ground truth is read here only to draw the true robot; nothing here steers the robot.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import time
+from typing import Any
+
+import numpy as np
+import py_trees
+
+from joistbt.backend import ground_truth_of
+from joistbt.execution import running_leaf
+from joistbt.pose import Pose2D
+from joistbt.recording import entities as E
+from joistbt.recording.scene import (
+    height_colours,
+    leg_strips,
+    motion_plan,
+    quaternion_rpy,
+    subsampled_cloud,
+)
+from joistbt.recording.tree import (
+    STATUS_RGB,
+    blackboard_table,
+    layout,
+    leaf_reads,
+    text_tree,
+)
+
+PATH_PERIOD_S = 0.25  # one path point per trajectory sample (the result's period)
+FLUSH_EVERY_S = 0.5  # wall seconds between flushes to the file and the viewer
+KEPT_CAMERA_POSES = 32
+_BLUE, _RED, _GREEN = (60, 110, 255), (230, 50, 50), (0, 200, 0)
+
+
+class CameraPoseTap:
+    """The estimator as the perception pipeline sees it, keeping the camera pose each frame
+    was turned into points with (the recorder draws the frame from the same pose)."""
+
+    def __init__(self, estimator: Any) -> None:
+        self._estimator = estimator
+        self.poses: dict[float, np.ndarray] = {}
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._estimator, name)
+
+    def camera_pose(self, frame: Any) -> np.ndarray:
+        pose = self._estimator.camera_pose(frame)
+        self.poses[float(frame.stamp)] = np.array(pose, dtype=float)
+        while len(self.poses) > KEPT_CAMERA_POSES:
+            self.poses.pop(next(iter(self.poses)))
+        return pose
+
+
+def _node_entity(index: int, label: str) -> str:
+    return f"{E.TREE_NODES}/{index:02d}_{re.sub(r'[^A-Za-z0-9_-]', '_', label)}"
+
+
+def _rgb(status: str) -> tuple[int, int, int]:
+    return STATUS_RGB.get(status, (255, 255, 255))
+
+
+class RerunRecorder:
+    """Logs a run to a RecordingStream (see ``entities.ENTITIES`` for what and how often)."""
+
+    def __init__(self, stream: Any, *, world: Any, robot: Any, root: py_trees.behaviour.Behaviour,
+                 backend: Any, info: dict[str, Any], tap: CameraPoseTap | None = None,
+                 flush_every_s: float = FLUSH_EVERY_S) -> None:
+        import rerun as rr
+
+        self.rr = rr
+        self.stream = stream
+        self.world = world
+        self.robot = robot
+        self.root = root
+        self.backend = backend
+        self.info = info
+        self.tap = tap
+        self.flush_every_s = flush_every_s
+        self.nodes = layout(root)
+        self.reads = leaf_reads(self.nodes)
+        self._status: dict[str, str] = {}
+        self._leaf: tuple[str, str] | None = None
+        self._motion: Any = None
+        self._path: dict[str, list[list[float]]] = {E.PATH_TRUE: [], E.PATH_EST: []}
+        self._next_path = 0.0
+        self._last_flush = time.perf_counter()
+        self._tick = 0
+        self._closed = False
+
+    # -- time -------------------------------------------------------------------------------
+    def _at(self, t: float, tick: int | None = None) -> None:
+        self.stream.set_time(E.SIM_TIME, duration=float(t))
+        self.stream.set_time(E.TICK, sequence=int(self._tick if tick is None else tick))
+
+    def _log(self, path: str, *items: Any, static: bool = False) -> None:
+        self.stream.log(path, *items, static=static)
+
+    # -- before the first tick ----------------------------------------------------------------
+    def start(self) -> None:
+        """The static scene: world, bodies, the tree's edges, the run's description."""
+        rr, w = self.rr, self.world
+        self._log(E.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        self._log(E.INFO, rr.TextDocument(json.dumps(self.info, indent=2, default=str)),
+                  static=True)
+        joists = list(getattr(w, "joists", ()))
+        self._log(E.JOISTS, rr.Boxes3D(
+            centers=[[j.x, j.y, j.height / 2] for j in joists],
+            sizes=[[j.width, j.length, j.height] for j in joists],
+            quaternions=[quaternion_rpy(0.0, 0.0, j.yaw) for j in joists],
+            colors=[(190, 140, 80)] * len(joists), fill_mode="solid",
+            labels=[f"joist {i}: {j.height * 100:.0f} cm" for i, j in enumerate(joists)]),
+            static=True)
+        clutter = list(getattr(w, "clutter", ()))
+        sizes = [list(c.size) if c.shape == "box" else [2 * c.radius, 2 * c.radius, c.height]
+                 for c in clutter]
+        self._log(E.CLUTTER, rr.Boxes3D(
+            centers=[[c.x, c.y, s[2] / 2] for c, s in zip(clutter, sizes, strict=True)],
+            sizes=sizes, quaternions=[quaternion_rpy(0.0, 0.0, c.yaw) for c in clutter],
+            colors=[(120, 120, 130)] * len(clutter), fill_mode="solid",
+            labels=[c.shape for c in clutter]), static=True)
+        if getattr(w, "goal_x", None) is not None:
+            self._log(E.GOAL, rr.LineStrips3D([[[w.goal_x, -1.0, 0.0], [w.goal_x, 1.0, 0.0]]],
+                                              colors=[_GREEN], labels=["goal"]), static=True)
+        body = self.robot.body
+        box = rr.Boxes3D(half_sizes=[[body.length / 2, body.width / 2, body.thickness / 2]],
+                         colors=[(90, 90, 95)])
+        self._log(E.TRUE_BODY, box, static=True)
+        self._log(E.EST_BODY, rr.Boxes3D(
+            centers=[[0.0, 0.0, self.robot.stance.height]],
+            half_sizes=[[body.length / 2, body.width / 2, body.thickness / 2]],
+            colors=[(70, 140, 230, 90)]), static=True)
+        self._log(E.TREE_GRAPH, rr.GraphEdges([(n.parent, n.label) for n in self.nodes
+                                               if n.parent is not None], graph_type="directed"),
+                  static=True)
+        config = rr.StateConfiguration(values=list(STATUS_RGB),
+                                       colors=[_rgb(s) for s in STATUS_RGB])
+        for i, n in enumerate(self.nodes):
+            self._log(_node_entity(i, n.label), config, static=True)
+        names = list(self.robot.joint_names)
+        self._log(E.TORQUE, rr.SeriesLines(names=names), static=True)
+        self._log(E.TEMPERATURE, rr.SeriesLines(names=names), static=True)
+        self._log(E.ESTIMATE, rr.SeriesPoints(names=list(E.ESTIMATE_SERIES)), static=True)
+
+    # -- every tick ---------------------------------------------------------------------------
+    def on_tick(self, executor: Any) -> None:
+        rr, ctx = self.rr, executor.context
+        t = float(self.backend.now())
+        self._tick = int(executor.ticks)
+        self._at(t)
+        est = ctx.world_pose(ctx.estimator.latest()) if ctx.estimator is not None else None
+        joints = ctx.backend.joint_state()
+        strips = leg_strips(self.robot, joints.positions)
+        if est is not None:
+            self._log(E.EST, rr.Transform3D(translation=[est.x, est.y, 0.0],
+                                            quaternion=quaternion_rpy(0.0, 0.0, est.yaw)))
+            self._log(E.EST_LEGS, rr.LineStrips3D(
+                strips + np.array([0.0, 0.0, self.robot.stance.height]),
+                colors=[(70, 140, 230)], radii=[0.004]))
+        gt = ground_truth_of(self.backend)
+        if gt is not None:
+            p = gt.pose
+            self._log(E.TRUE, rr.Transform3D(translation=[p.x, p.y, gt.body_height],
+                                             quaternion=quaternion_rpy(gt.roll, gt.pitch, p.yaw)))
+            self._log(E.TRUE_LEGS, rr.LineStrips3D(strips, colors=[(40, 40, 40)],
+                                                   radii=[0.005]))
+        self._log(E.TORQUE, rr.Scalars(np.asarray(joints.efforts, dtype=float)))
+        temps = servo_temperatures(self.backend, self.robot)
+        if temps is not None:
+            self._log(E.TEMPERATURE, rr.Scalars(temps))
+        self._log_joist(ctx)
+        self._log_tree(t)
+        self._log_motion(ctx, est)
+        if t >= self._next_path:
+            self._next_path = t + PATH_PERIOD_S
+            self._log_path(E.PATH_EST, est, 0.0, (70, 140, 230))
+            if gt is not None:
+                self._log_path(E.PATH_TRUE, gt.pose, 0.0, (40, 40, 40))
+        now = time.perf_counter()
+        if now - self._last_flush >= self.flush_every_s:
+            self._last_flush = now
+            self.stream.flush()
+
+    def _log_path(self, path: str, pose: Pose2D | None, z: float, colour: tuple) -> None:
+        if pose is None:
+            return
+        pts = self._path[path]
+        pts.append([pose.x, pose.y, z])
+        self._log(path, self.rr.LineStrips3D([pts], colors=[colour], radii=[0.003]))
+
+    def _log_joist(self, ctx: Any) -> None:
+        state = getattr(ctx.perception, "state", None)
+        joist = state.joist if state is not None else None
+        if joist is None:
+            self._log(E.EST_JOIST, self.rr.Clear(recursive=False))
+            return
+        self._log(E.EST_JOIST, self.rr.LineStrips3D(
+            [edge_strip(joist)], colors=[(255, 170, 0)], radii=[0.008],
+            labels=[f"{joist.distance:.2f} m, {joist.yaw_deg:+.1f} deg, "
+                    f"h {joist.height:.3f} m"]))
+
+    def _log_tree(self, t: float) -> None:
+        rr = self.rr
+        statuses = [n.node.status.name for n in self.nodes]
+        self._log(E.TREE_GRAPH, rr.GraphNodes(
+            [n.label for n in self.nodes], positions=[(n.x, n.y) for n in self.nodes],
+            colors=[_rgb(s) for s in statuses], labels=[n.label for n in self.nodes],
+            show_labels=True))
+        self._log(E.TREE_TEXT, rr.TextDocument(text_tree(self.nodes)))
+        self._log(E.BLACKBOARD, rr.TextDocument(blackboard_table(self.nodes, self.reads),
+                                                media_type="text/markdown"))
+        for i, (n, s) in enumerate(zip(self.nodes, statuses, strict=True)):
+            if self._status.get(n.label) != s:
+                self._status[n.label] = s
+                self._log(_node_entity(i, n.label), rr.StateChange(state=s))
+        leaf = running_leaf(self.root)
+        key = (leaf.name, leaf.feedback_message) if leaf is not None else None
+        if key is not None and (self._leaf is None or key[0] != self._leaf[0]):
+            self._log(E.EVENTS, rr.TextLog(f"{key[0]}" + (f": {key[1]}" if key[1] else ""),
+                                           level="INFO"))
+        self._leaf = key
+
+    def _log_motion(self, ctx: Any, est: Pose2D | None) -> None:
+        motion = getattr(ctx.runner, "current", None)
+        if motion is None or motion is self._motion or est is None:
+            if motion is not None:
+                self._motion = motion
+            return
+        self._motion = motion
+        plan = motion_plan(motion, est)
+        rr = self.rr
+        self._log(E.FOOTHOLDS, rr.Points3D(plan.footholds, colors=[(255, 120, 0)], radii=[0.012],
+                                           labels=None))
+        self._log(E.SWINGS, rr.LineStrips3D(plan.swings, colors=[(255, 160, 60)],
+                                            radii=[0.002]))
+        self._log(E.EVENTS, rr.TextLog(f"motion {motion.name}: {len(plan.footholds)} footholds, "
+                                       f"{motion.duration:.1f} s", level="DEBUG"))
+
+    # -- every processed frame, at its capture stamp ------------------------------------------
+    def on_frame(self, frame: Any, analysis: Any, pose: Any) -> None:
+        rr = self.rr
+        now = float(self.backend.now())
+        self._at(frame.stamp)
+        cam = self.tap.poses.get(float(frame.stamp)) if self.tap is not None else None
+        if cam is None:
+            cam = np.asarray(self._estimator_prior(frame.stamp), dtype=float)
+        intr = frame.intrinsics
+        depth = np.nan_to_num(np.asarray(frame.image(), dtype=np.float32), nan=0.0,
+                              posinf=0.0, neginf=0.0)
+        self._log(E.CAMERA, rr.Transform3D(translation=cam[:3, 3], mat3x3=cam[:3, :3]),
+                  rr.Pinhole(focal_length=[intr.fx, intr.fy],
+                             principal_point=[intr.cx, intr.cy], width=intr.width,
+                             height=intr.height, camera_xyz=rr.ViewCoordinates.RDF,
+                             image_plane_distance=0.15))
+        self._log(E.DEPTH, rr.DepthImage(np.clip(depth * 1000.0, 0, 65535).astype(np.uint16),
+                                         meter=1000.0))
+        points = subsampled_cloud(frame, cam)
+        self._log(E.CLOUD, rr.Points3D(points, colors=height_colours(points), radii=[0.004]))
+        if analysis is not None:
+            self._log_analysis(analysis)
+        self._at(now)
+
+    def _estimator_prior(self, stamp: float) -> np.ndarray:
+        est = self.tap if self.tap is not None else None
+        if est is not None and hasattr(est, "prior_camera_pose"):
+            return est.prior_camera_pose(stamp)
+        from joistbt.perception.camera import CameraMount
+
+        return CameraMount().transform()
+
+    def _log_analysis(self, analysis: Any) -> None:
+        rr = self.rr
+        grid = analysis.grid
+        spec = grid.spec
+        top = spec.max_height
+        raw = grid.heights
+        grey = (60 + np.clip(np.nan_to_num(raw, nan=0.0) / top, 0, 1) * 195).astype(np.uint8)
+        grey[np.isnan(raw)] = 0  # unknown cells black: the floor is grey
+        self._log(E.GRID_RAW, rr.Image(grey, color_model="L"))
+        filled = (60 + np.clip(np.nan_to_num(analysis.filled, nan=0.0) / top, 0, 1) * 195)
+        self._log(E.GRID_FILLED, rr.Image(filled.astype(np.uint8), color_model="L"))
+
+        def cell(p: tuple[float, float]) -> list[float]:
+            r, c = spec.xy_to_cell(np.array(p[0]), np.array(p[1]))
+            return [float(c) + 0.5, float(r) + 0.5]
+
+        lines = list(analysis.lines)
+        strips = [[cell(ln.p0), cell(ln.p1)] for ln in lines]
+        colours = [_BLUE if ln.kept else _RED for ln in lines]
+        radii = [0.6] * len(lines)
+        est = analysis.estimate
+        if est is not None:
+            strips.append([cell(est.p0), cell(est.p1)])
+            colours.append((255, 170, 0))
+            radii.append(1.5)
+        self._log(E.GRID_LINES, rr.LineStrips2D(strips, colors=colours, radii=radii))
+        self._log(E.LINES_3D, rr.LineStrips3D(
+            [[[*ln.p0, ln.top], [*ln.p1, ln.top]] for ln in lines],
+            colors=[_BLUE if ln.kept else _RED for ln in lines], radii=[0.003]))
+        if est is not None:
+            self._log(E.DETECTED, rr.LineStrips3D([edge_strip(est)], colors=[(255, 120, 0)],
+                                                  radii=[0.006]))
+            self._log(E.ESTIMATE, rr.Scalars([est.distance, est.yaw_deg, est.height]))
+
+    # -- at the end ---------------------------------------------------------------------------
+    def finish(self, result: dict[str, Any]) -> None:
+        """The result, the outcome and any faults, at the backend's time now."""
+        rr = self.rr
+        self._at(float(self.backend.now()))
+        for fault in result.get("faults") or []:
+            self._log(E.EVENTS, rr.TextLog(f"fault: {fault}", level="ERROR"))
+        level = "INFO" if result.get("status") == "SUCCESS" else "WARN"
+        reason = f": {result['reason']}" if result.get("reason") else ""
+        self._log(E.EVENTS, rr.TextLog(f"outcome {result.get('outcome')} "
+                                       f"({result.get('status')}){reason}", level=level))
+        self._log(E.RESULT, rr.TextDocument(json.dumps(result, default=str)))
+
+    def close(self) -> None:
+        """Flush and end the stream (the file gets its footer); safe to call twice."""
+        if self._closed:
+            return
+        self._closed = True
+        self.stream.flush()
+        self.stream.disconnect()
+
+
+def edge_strip(est: Any) -> list[list[float]]:
+    """A joist estimate's near edge at its height, with the face down to the floor at both ends."""
+    h = float(est.height)
+    (x0, y0), (x1, y1) = est.p0, est.p1
+    return [[x0, y0, 0.0], [x0, y0, h], [x1, y1, h], [x1, y1, 0.0]]
+
+
+def servo_temperatures(backend: Any, robot: Any) -> list[float] | None:
+    """The servos' last reported temperatures (deg C) in joint order, from a backend that reads
+    them (``readings`` by servo id with ``temperature_c``); None when it reports none."""
+    readings = getattr(backend, "readings", None)
+    if not isinstance(readings, dict) or not readings:
+        return None
+    out = []
+    for name in robot.joint_names:
+        r = readings.get(robot.servos[name].id)
+        if r is None or getattr(r, "health_stamp", 0.0) < 0:
+            out.append(math.nan)
+        else:
+            out.append(float(r.temperature_c))
+    return None if all(math.isnan(v) for v in out) else out

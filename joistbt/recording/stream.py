@@ -1,0 +1,119 @@
+"""Where a recording goes: a .rrd file, a live viewer, or both; and the viewer's layout.
+
+A live view is one of three things. ``--view`` with a display spawns rerun's native viewer;
+without one (a robot's computer, CI) it serves the recording over gRPC on 127.0.0.1 for a
+viewer to connect to (``rerun --connect URL``); ``--view URL`` streams to a viewer that is
+already running, e.g. ``rerun+http://laptop:9876/proxy`` from the robot to a laptop.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from joistbt.errors import JoistbtError
+from joistbt.recording import entities as E
+
+DEFAULT_PORT = 9876
+URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
+
+
+def has_display(env: dict[str, str] | None = None) -> bool:
+    """Whether a native viewer window can open (an X11 or Wayland display is set)."""
+    env = os.environ if env is None else env
+    return bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))
+
+
+@dataclass(frozen=True)
+class LiveView:
+    """How ``--view`` streams: ``spawn`` a native viewer, ``serve`` gRPC, or ``connect``."""
+
+    mode: str  # spawn, serve, connect
+    url: str  # the viewer's or the server's gRPC URL
+
+
+def live_view(target: str | None, env: dict[str, str] | None = None,
+              port: int = DEFAULT_PORT) -> LiveView | None:
+    """The live view ``--view [URL]`` asks for: None (no view), "" (this machine), or a URL."""
+    if target is None:
+        return None
+    if target:
+        if not target.startswith(URL_SCHEMES) or not target.rstrip("/").endswith("/proxy"):
+            raise JoistbtError(f"--view: expected a viewer URL like "
+                               f"rerun+http://HOST:{DEFAULT_PORT}/proxy, found '{target}'")
+        return LiveView("connect", target)
+    mode = "spawn" if has_display(env) else "serve"
+    return LiveView(mode, f"rerun+http://127.0.0.1:{port}/proxy")
+
+
+def blueprint() -> Any:
+    """The viewer's default layout: the 3D world beside the depth frame and the grid, the tree
+    as a graph with its text and blackboard, the torques and estimates, the status lanes."""
+    import rerun as rr
+    import rerun.blueprint as rrb
+
+    everything = rr.TimeRange(start=rrb.TimeRangeBoundary.infinite(),
+                              end=rrb.TimeRangeBoundary.cursor_relative())
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.Spatial3DView(origin=E.WORLD, name="world",
+                                  time_ranges=[rrb.VisibleTimeRange(E.SIM_TIME, everything)]),
+                rrb.Horizontal(
+                    rrb.Spatial2DView(origin=E.CAMERA, name="depth frame"),
+                    rrb.Spatial2DView(origin="perception/grid", name="elevation grid"),
+                ),
+                row_shares=[3, 2],
+            ),
+            rrb.Vertical(
+                rrb.GraphView(origin=E.TREE_GRAPH, name="tree"),
+                rrb.Tabs(
+                    rrb.TextDocumentView(origin=E.TREE_TEXT, name="tree (text)"),
+                    rrb.TextDocumentView(origin=E.BLACKBOARD, name="blackboard"),
+                    rrb.StateTimelineView(origin=E.TREE_NODES, name="node status"),
+                    rrb.TextLogView(origin=E.EVENTS, name="events"),
+                ),
+                rrb.Tabs(
+                    rrb.TimeSeriesView(origin=E.TORQUE, name="servo torque (N m)"),
+                    rrb.TimeSeriesView(origin=E.ESTIMATE, name="joist estimate"),
+                    rrb.TimeSeriesView(origin=E.TEMPERATURE, name="servo temperature (C)"),
+                ),
+                row_shares=[3, 2, 2],
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=False,
+    )
+
+
+def open_stream(path: Path | None, view: LiveView | None, recording_id: str | None = None
+                ) -> Any:
+    """A RecordingStream writing to ``path`` and/or streaming to ``view``, layout included."""
+    try:
+        import rerun as rr
+    except ImportError as exc:
+        raise JoistbtError("recording a run needs the rerun SDK: "
+                           "pip install 'joistbt[viewer]'") from exc
+    rec = rr.RecordingStream(E.APP_ID, recording_id=recording_id)
+    sinks: list[Any] = []
+    if path is not None:
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with path.open("wb"):
+                pass
+        except OSError as exc:
+            raise JoistbtError(f"--record: cannot write '{path}' ({exc.strerror})") from exc
+        sinks.append(rr.FileSink(str(path)))
+    if view is not None:
+        if view.mode == "spawn":
+            rec.spawn(port=int(view.url.rsplit(":", 1)[1].split("/")[0]), connect=False)
+            sinks.append(rr.GrpcSink(view.url))
+        elif view.mode == "serve":
+            port = int(view.url.rsplit(":", 1)[1].split("/")[0])
+            sinks.append(rr.GrpcServerSink(bind_ip="127.0.0.1", port=port))
+        else:
+            sinks.append(rr.GrpcSink(view.url))
+    rec.set_sinks(*sinks, default_blueprint=blueprint())
+    return rec

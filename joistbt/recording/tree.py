@@ -1,0 +1,121 @@
+"""The tree's state as a recording shows it: nodes in pre-order with unique labels, a top-down
+layout for the graph view, a text tree per tick, and the blackboard values the leaves read."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import py_trees
+
+STATUS_RGB = {"SUCCESS": (80, 190, 80), "FAILURE": (220, 70, 70), "RUNNING": (70, 140, 230),
+              "INVALID": (150, 150, 150)}
+STATUS_MARK = {"SUCCESS": "✔", "FAILURE": "✘", "RUNNING": "●", "INVALID": "-"}
+X_STEP, Y_STEP = 150.0, 90.0  # graph-view units between neighbouring leaves and levels
+
+
+@dataclass(frozen=True)
+class TreeNode:
+    """One node of the tree: its unique label, depth, parent's label and position."""
+
+    node: py_trees.behaviour.Behaviour
+    label: str
+    depth: int
+    parent: str | None
+    x: float
+    y: float
+
+
+def preorder(root: py_trees.behaviour.Behaviour, depth: int = 0
+             ) -> Iterator[tuple[py_trees.behaviour.Behaviour, int,
+                                 py_trees.behaviour.Behaviour | None]]:
+    """(node, depth, parent) parent first, children in order."""
+    stack: list[tuple[py_trees.behaviour.Behaviour, int, Any]] = [(root, depth, None)]
+    while stack:
+        node, d, parent = stack.pop()
+        yield node, d, parent
+        stack.extend((c, d + 1, node) for c in reversed(node.children))
+
+
+def layout(root: py_trees.behaviour.Behaviour) -> list[TreeNode]:
+    """Every node with a unique label (``Name``, ``Name[2]``, ...) and a tidy top-down position:
+    leaves side by side in order, each parent centred over its children."""
+    seen: dict[str, int] = {}
+    labels: dict[int, str] = {}
+    order = list(preorder(root))
+    for node, _, _ in order:
+        seen[node.name] = seen.get(node.name, 0) + 1
+        n = seen[node.name]
+        labels[id(node)] = node.name if n == 1 else f"{node.name}[{n}]"
+    xs: dict[int, float] = {}
+    next_leaf = [0.0]
+
+    def place(node: py_trees.behaviour.Behaviour) -> float:
+        if not node.children:
+            xs[id(node)] = next_leaf[0]
+            next_leaf[0] += X_STEP
+        else:
+            kids = [place(c) for c in node.children]
+            xs[id(node)] = (kids[0] + kids[-1]) / 2.0
+        return xs[id(node)]
+
+    place(root)
+    return [TreeNode(node, labels[id(node)], d,
+                     labels[id(parent)] if parent is not None else None, xs[id(node)], d * Y_STEP)
+            for node, d, parent in order]
+
+
+def text_tree(nodes: list[TreeNode]) -> str:
+    """The tree as indented text: status mark, label, status and the feedback message."""
+    lines = []
+    for n in nodes:
+        status = n.node.status.name
+        msg = n.node.feedback_message
+        lines.append(f"{'    ' * n.depth}{STATUS_MARK[status]} {n.label} [{status}]"
+                     + (f": {msg}" if msg else ""))
+    return "\n".join(lines) + "\n"
+
+
+def format_value(value: Any) -> str:
+    """A blackboard value in one short line (m and deg for estimates and poses)."""
+    if value is None:
+        return "none"
+    if isinstance(value, float):
+        return "inf" if math.isinf(value) else f"{value:.4g}"
+    if isinstance(value, (bool, int, str)):
+        return str(value)
+    if hasattr(value, "distance") and hasattr(value, "yaw_deg") and hasattr(value, "height"):
+        width = getattr(value, "width", None)
+        return (f"distance {value.distance:.3f} m, yaw {value.yaw_deg:+.1f} deg, height "
+                f"{value.height:.3f} m" + (f", width {width:.3f} m" if width else ""))
+    pose = getattr(value, "pose", None)
+    if pose is not None and hasattr(pose, "yaw_deg"):
+        return (f"t {value.stamp:.2f} s: x {pose.x:.3f} m, y {pose.y:.3f} m, "
+                f"yaw {pose.yaw_deg:+.1f} deg")
+    text = repr(value)
+    return text if len(text) <= 120 else text[:117] + "..."
+
+
+def leaf_reads(nodes: list[TreeNode]) -> dict[str, list[str]]:
+    """Blackboard key -> labels of the leaves that declare it in READS, over the whole tree."""
+    out: dict[str, list[str]] = {}
+    for n in nodes:
+        for key in getattr(type(n.node), "READS", ()):
+            out.setdefault(key.key, []).append(n.label)
+    return out
+
+
+def blackboard_table(nodes: list[TreeNode], reads: dict[str, list[str]]) -> str:
+    """Markdown: each key a leaf that was ticked (status not INVALID) reads, with its value now."""
+    active = {n.label for n in nodes if n.node.status.name != "INVALID" and not n.node.children}
+    storage = py_trees.blackboard.Blackboard.storage
+    rows = ["| key | value | read by |", "| --- | --- | --- |"]
+    for key, readers in reads.items():
+        who = [r for r in readers if r in active]
+        if not who:
+            continue
+        value = format_value(storage[key]) if key in storage else "(not written yet)"
+        rows.append(f"| `{key}` | {value} | {', '.join(who)} |")
+    return "\n".join(rows) + "\n"
