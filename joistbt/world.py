@@ -2,8 +2,12 @@
 
 A world file is YAML read through ``joistbt.yamlsource``, so every problem is
 reported as ``file:line:col: message``; unknown keys are errors with a
-did-you-mean hint, never silently ignored. Built-in worlds live in
-``joistbt/worlds/`` (the report's Table 2.5 as ``paper-test-1`` .. ``paper-test-7``).
+did-you-mean hint, never silently ignored. Every number is finite and within a
+physical range (positions on the simulated 30 m x 30 m floor, sizes up to a few
+metres, at most ``MAX_JOISTS`` joists and ``MAX_CLUTTER`` clutter objects); a world
+file's obstacles may not stand inside one another nor the robot start inside one
+(``joistbt.world_layout``). Built-in worlds live in ``joistbt/worlds/`` (the
+report's Table 2.5 as ``paper-test-1`` .. ``paper-test-7``).
 """
 
 from __future__ import annotations
@@ -14,11 +18,22 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from joistbt import world_layout as layout
 from joistbt.errors import JoistbtError, Mark, Problem, SourceError, did_you_mean
 from joistbt.perception.camera import L515_HFOV_DEG, L515_VFOV_DEG
 from joistbt.yamlsource import YMap, YNode, YSeq, kind_name, load, parse
 
 RESOLUTIONS: tuple[tuple[int, int], ...] = ((320, 240), (640, 480), (1024, 768))
+HALF_SIZE_M = 15.0  # positions (m) lie on the simulated floor, 30 m x 30 m about the origin
+MAX_CLUTTER_SIZE_M = 5.0  # a box's side; cylinders up to 2 m radius and 3 m high
+MAX_JOISTS = 100
+MAX_CLUTTER = 500  # each is a body the simulator collides with the robot every step
+MAX_SECONDS = 86_400.0  # fault times (s): a day
+# A world file's size and parsed values: 100 joists and 500 clutter objects take some 60 kB
+# written out one a line, so a larger file is refused before it is parsed (parsing costs
+# about 13 ms a kB); the value count reaches the count checks and bounds an alias bomb.
+MAX_FILE_BYTES = 128 * 1024
+MAX_NODES = 100_000
 
 
 @dataclass(frozen=True)
@@ -204,15 +219,23 @@ class _Reader:
         if node is None:
             return default
         v = node.plain()
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            self.fail(node.mark, f"{where}.{key}: expected a number, found {kind_name(node)}")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v):
+            number = isinstance(v, (int, float)) and not isinstance(v, bool)
+            found = ("a number too large for a float" if isinstance(v, int) and number
+                     else kind_name(node))
+            self.fail(node.mark, f"{where}.{key}: expected a {'finite ' if number else ''}"
+                      f"number, found {found}")
             return default
         if low is not None and (v < low or (open_low and v == low)):
             rel = ">" if open_low else ">="
-            self.fail(node.mark, f"{where}.{key}: expected a number {rel} {low}, found {v}")
+            self.fail(node.mark, f"{where}.{key}: expected a number {rel} {low}, found {v:g}")
         if high is not None and v > high:
-            self.fail(node.mark, f"{where}.{key}: expected a number <= {high}, found {v}")
+            self.fail(node.mark, f"{where}.{key}: expected a number <= {high}, found {v:g}")
         return float(v)
+
+    def position(self, m: YMap, key: str, where: str, default: float = 0.0) -> float:
+        """A coordinate (m) on the simulated floor."""
+        return self.number(m, key, where, default, low=-HALF_SIZE_M, high=HALF_SIZE_M)
 
     def optional_number(self, m: YMap, key: str, where: str, *, low: float | None = None,
                         high: float | None = None) -> float | None:
@@ -243,7 +266,8 @@ class _Reader:
         return v
 
     def yaw(self, m: YMap, where: str, joist: bool = False) -> float:
-        deg = self.number(m, "yaw_deg", where, 0.0)
+        deg = self.number(m, "yaw_deg", where, 0.0, low=None if joist else -360.0,
+                          high=None if joist else 360.0)
         node = m.get("yaw_deg")
         if joist and node is not None and not -90.0 < deg <= 90.0:
             self.fail(node.mark, f"{where}.yaw_deg: expected an angle in (-90, 90], "
@@ -271,7 +295,7 @@ def _read_joist(r: _Reader, node: YNode, where: str) -> Joist | None:
     m = r.mapping(node, where, _JOIST, required=("x", "height"))
     if m is None:
         return None
-    return Joist(x=r.number(m, "x", where, 0.0), y=r.number(m, "y", where, 0.0),
+    return Joist(x=r.position(m, "x", where), y=r.position(m, "y", where),
                  yaw=r.yaw(m, where, joist=True),
                  height=r.number(m, "height", where, 0.10, low=0.0, high=1.0, open_low=True),
                  width=r.number(m, "width", where, 0.04, low=0.0, high=1.0, open_low=True),
@@ -297,22 +321,24 @@ def _read_clutter(r: _Reader, node: YNode, where: str) -> Clutter | None:
         size_node = m.get("size")
         size = size_node.plain() if size_node is not None else None
         if (not isinstance(size, list) or len(size) != 3
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
-                           for v in size)):
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                           and _finite(v) and 0 < v <= MAX_CLUTTER_SIZE_M for v in size)):
             if size_node is not None:
-                r.fail(size_node.mark, f"{where}.size: expected [x, y, z] in metres, all > 0, "
-                       f"found {kind_name(size_node)}")
+                found = (f"[{', '.join(_shown(v) for v in size)}]"
+                         if isinstance(size, list) and len(size) <= 3 else kind_name(size_node))
+                r.fail(size_node.mark, f"{where}.size: expected [x, y, z] in metres, each > 0 "
+                       f"and <= {MAX_CLUTTER_SIZE_M}, found {found}")
             return None
-        return Clutter("box", r.number(m, "x", where, 0.0), r.number(m, "y", where, 0.0),
+        return Clutter("box", r.position(m, "x", where), r.position(m, "y", where),
                        r.yaw(m, where), size=(float(size[0]), float(size[1]), float(size[2])))
     m = r.mapping(node, where, ("shape", "x", "y", "yaw_deg", "radius", "height"),
                   ("x", "radius", "height"))
     if m is None:
         return None
-    return Clutter("cylinder", r.number(m, "x", where, 0.0), r.number(m, "y", where, 0.0),
+    return Clutter("cylinder", r.position(m, "x", where), r.position(m, "y", where),
                    r.yaw(m, where),
-                   radius=r.number(m, "radius", where, 0.05, low=0.0, open_low=True),
-                   height=r.number(m, "height", where, 0.05, low=0.0, open_low=True))
+                   radius=r.number(m, "radius", where, 0.05, low=0.0, high=2.0, open_low=True),
+                   height=r.number(m, "height", where, 0.05, low=0.0, high=3.0, open_low=True))
 
 
 def _read_camera(r: _Reader, node: YNode) -> CameraSettings:
@@ -393,15 +419,16 @@ def _read_imu(r: _Reader, node: YNode) -> ImuSettings:
         accel_noise_density=scaled("accel_noise_density_ug", d.accel_noise_density, UG, 1e5),
         accel_bias=scaled("accel_bias_mg", d.accel_bias, MG, 1000.0),
         accel_bias_walk=scaled("accel_bias_walk_mg", d.accel_bias_walk, MG, 1000.0),
-        stall_after=r.optional_number(m, "stall_after_s", "imu", low=0.0),
-        nan_after=r.optional_number(m, "nan_after_s", "imu", low=0.0))
+        stall_after=r.optional_number(m, "stall_after_s", "imu", low=0.0, high=MAX_SECONDS),
+        nan_after=r.optional_number(m, "nan_after_s", "imu", low=0.0, high=MAX_SECONDS))
 
 
 def _read_joints(r: _Reader, node: YNode) -> JointSettings:
     m = r.mapping(node, "joints", ("stop_updating_after_s",))
     if m is None:
         return JointSettings()
-    return JointSettings(r.optional_number(m, "stop_updating_after_s", "joints", low=0.0))
+    return JointSettings(r.optional_number(m, "stop_updating_after_s", "joints", low=0.0,
+                                           high=MAX_SECONDS))
 
 
 def _read_friction(r: _Reader, node: YNode) -> FrictionSettings:
@@ -413,29 +440,68 @@ def _read_friction(r: _Reader, node: YNode) -> FrictionSettings:
                               for k in FrictionSettings.__dataclass_fields__))
 
 
-def world_from_yaml(root: YNode, source: str) -> World:
-    """Build a World from parsed, located YAML; all problems raise one ``SourceError``."""
+def _finite(v: float) -> bool:
+    """A finite number (an integer too large for a float is not)."""
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
+
+
+def _shown(v: object) -> str:
+    """A size entry as a message shows it."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return repr(v) if isinstance(v, str) and len(v) <= 20 else type(v).__name__
+    return f"{v:g}" if _finite(v) or isinstance(v, float) else "a huge number"
+
+
+def _count(r: _Reader, nodes: list[YNode], seq: YNode | None, what: str, most: int,
+           why: str) -> list[YNode]:
+    """The items of a list, or none when there are more than ``most`` (a located problem)."""
+    if len(nodes) > most and seq is not None:
+        r.fail(seq.mark, f"{what}: expected at most {most} objects, found {len(nodes)} ({why})")
+        return []
+    return nodes
+
+
+def world_from_yaml(root: YNode, source: str, check_layout: bool = True) -> World:
+    """Build a World from parsed, located YAML; all problems raise one ``SourceError``.
+
+    ``check_layout`` refuses obstacles inside one another or around the robot's start."""
     r = _Reader()
     top = r.mapping(root, "world", _TOP, required=("joists",), retired=_RETIRED)
     if top is None:
         raise SourceError(r.problems)
     start = RobotStart()
+    before = len(r.problems)
     if (node := top.get("robot")) is not None and (m := r.mapping(node, "robot",
                                                                    ("x", "y", "yaw_deg"))):
-        start = RobotStart(r.number(m, "x", "robot", 0.0), r.number(m, "y", "robot", 0.0),
+        start = RobotStart(r.position(m, "x", "robot"), r.position(m, "y", "robot"),
                            r.yaw(m, "robot"))
-    joists = []
-    joist_nodes = r.sequence(top.get("joists"), "joists")
+    robot_ok = len(r.problems) == before
+    placed: list[tuple[layout.Footprint, Mark]] = []  # the obstacles read without a problem
+    joists: list[Joist] = []
+    joist_nodes = _count(r, r.sequence(top.get("joists"), "joists"), top.get("joists"),
+                         "joists", MAX_JOISTS, "an attic of joists 0.4 m apart fills 40 m")
     for i, item in enumerate(joist_nodes):
+        before = len(r.problems)
         if (j := _read_joist(r, item, f"joists[{i}]")) is not None:
             joists.append(j)
-    clutter = []
-    for i, item in enumerate(r.sequence(top.get("clutter"), "clutter")):
+            if len(r.problems) == before:
+                placed.append((_joist_footprint(f"joists[{i}]", j), item.mark))
+    clutter: list[Clutter] = []
+    clutter_nodes = _count(r, r.sequence(top.get("clutter"), "clutter"), top.get("clutter"),
+                           "clutter", MAX_CLUTTER, "each object is a body the simulator "
+                           "collides with the robot at every step")
+    for i, item in enumerate(clutter_nodes):
+        before = len(r.problems)
         if (c := _read_clutter(r, item, f"clutter[{i}]")) is not None:
             clutter.append(c)
+            if len(r.problems) == before:
+                placed.append((_clutter_footprint(f"clutter[{i}]", c), item.mark))
     goal_x = None
     if (node := top.get("goal")) is not None and (m := r.mapping(node, "goal", ("x",), ("x",))):
-        goal_x = r.number(m, "x", "goal", 0.0)
+        goal_x = r.position(m, "x", "goal")
     extra: dict[str, Any] = {}
     if (node := top.get("camera")) is not None:
         extra["camera"] = _read_camera(r, node)
@@ -450,6 +516,10 @@ def world_from_yaml(root: YNode, source: str) -> World:
     latency = r.number(top, "latency_s", "world", 0.0, low=0.0, high=30.0)
     name = r.string(top, "name", "world", Path(source).stem)
     description = r.string(top, "description", "world", "")
+    robot_node = top.get("robot")
+    if check_layout:  # on what was read well; other problems are reported beside
+        _check_layout(r, placed, start if robot_ok else None,
+                      robot_node.mark if robot_node else None)
     if r.problems:
         raise SourceError(r.problems)
     return World(name=name, joists=tuple(joists), robot=start, clutter=tuple(clutter),
@@ -457,9 +527,58 @@ def world_from_yaml(root: YNode, source: str) -> World:
                  **extra)
 
 
-def parse_world(text: str, name: str = "<string>") -> World:
-    """A World from YAML text (for tests and generated worlds)."""
-    return world_from_yaml(parse(text, name), name)
+def _joist_footprint(label: str, j: Joist) -> layout.Footprint:
+    return layout.rectangle(label, j.x, j.y, j.yaw, j.width / 2, j.length / 2, j.height)
+
+
+def _clutter_footprint(label: str, c: Clutter) -> layout.Footprint:
+    if c.shape == "box":
+        return layout.rectangle(label, c.x, c.y, c.yaw, c.size[0] / 2, c.size[1] / 2,
+                                c.size[2])
+    return layout.circle(label, c.x, c.y, c.radius, c.height)
+
+
+def _robot_footprints(start: RobotStart) -> list[layout.Footprint]:
+    """The robot standing at ``start``: its torso and its six feet."""
+    from joistbt.locomotion import load_robot
+    from joistbt.locomotion.stance import stand_feet
+
+    robot = load_robot()
+    body, h = robot.body, robot.stance.height
+    parts = [layout.rectangle("its torso", start.x, start.y, start.yaw, body.length / 2,
+                              body.width / 2, h + body.thickness / 2,
+                              bottom=h - body.thickness / 2)]
+    c, s = math.cos(start.yaw), math.sin(start.yaw)
+    foot_r = robot.collision.foot_radius
+    for leg, (fx, fy, _) in zip(robot.legs, stand_feet(robot), strict=True):
+        parts.append(layout.circle(f"its {leg.name} foot", start.x + c * fx - s * fy,
+                                   start.y + s * fx + c * fy, foot_r, 2 * foot_r))
+    return parts
+
+
+def _check_layout(r: _Reader, obstacles: list[tuple[layout.Footprint, Mark]],
+                  start: RobotStart | None, robot_mark: Mark | None) -> None:
+    """Obstacles side by side, never one in another; the robot's start clear of them all."""
+    shapes = [fp for fp, _ in obstacles]
+    for i, k in layout.overlapping_pairs(shapes):
+        (first, first_mark), (second, mark) = obstacles[i], obstacles[k]
+        r.fail(mark, f"{second.label} overlaps {first.label} (line {first_mark.line}): "
+               "obstacles stand on the floor side by side, never inside one another")
+    for part in _robot_footprints(start) if start is not None else ():
+        for fp, mark in obstacles:
+            if layout.overlap(part, fp):
+                where = (f"robot: the start pose (line {robot_mark.line})" if robot_mark
+                         else "robot: the default start pose (x 0, y 0, yaw 0)")
+                r.fail(mark, f"{fp.label} is where the robot starts: {where} puts "
+                       f"{part.label} inside it; move the robot or the obstacle")
+                break
+
+
+def parse_world(text: str, name: str = "<string>", check_layout: bool = False) -> World:
+    """A World from YAML text (for tests and generated worlds). The layout check is off by
+    default: simulator tests put a joist under the body or against a shin on purpose."""
+    return world_from_yaml(parse(text, name, max_nodes=MAX_NODES), name,
+                           check_layout=check_layout)
 
 
 def _builtin_folder() -> Path:
@@ -492,7 +611,14 @@ def load_world(name_or_path: str | Path | World) -> World:
         p = builtin
     elif not p.exists():
         raise JoistbtError(f"no world file '{name_or_path}'")
-    return world_from_yaml(load(p), str(p))
+    if not p.is_file():
+        raise JoistbtError(f"world file '{name_or_path}' is not a regular file")
+    size = p.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise SourceError([Problem(Mark(str(p), 1, 1), (
+            f"expected a world file under {MAX_FILE_BYTES // 1024} KiB, found {size} bytes: "
+            f"a world holds at most {MAX_JOISTS} joists and {MAX_CLUTTER} clutter objects"))])
+    return world_from_yaml(load(p, max_nodes=MAX_NODES), str(p))
 
 
 __all__ = [
