@@ -7,6 +7,7 @@ its parser and sets ``func`` (``args -> exit code``). New commands need no edit 
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib
 import pkgutil
 import sys
@@ -36,9 +37,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@functools.cache
+def _parser() -> argparse.ArgumentParser:
+    """The parser, built once a process (some 80 ms: argparse looks up every help string's
+    translation), as in-process callers run many commands."""
+    return build_parser()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one subcommand; input errors print a located message and exit 2, never a traceback."""
-    parser = build_parser()
+    parser = _parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

@@ -223,8 +223,9 @@ class ResultNotWritten(JoistbtError):
 
 class _ResultWriter:
     """Writes the result JSON however the run ends: finished, by a fault, an error or a stop
-    signal (then a result saying so, status FAILURE or INVALID). From ``finished()`` on, a
-    stop signal waits until the records and the result are written (joistbt.signals)."""
+    signal (then a result saying so, status FAILURE or INVALID); only input refused before
+    the mission ran (exit 2) leaves none. From ``finished()`` on, a stop signal waits until
+    the records and the result are written (joistbt.signals)."""
 
     def __init__(self, settings: RunSettings, mission: str, world: str, wall0: float) -> None:
         self.settings = settings
@@ -258,8 +259,9 @@ class _ResultWriter:
         if path is None:
             return
         if self.result is None:
-            if exc is None:
-                return
+            bad_input = isinstance(exc, JoistbtError) and exc.exit_code == 2
+            if exc is None or (bad_input and self.report is None):
+                return  # refused input (a port that does not exist, say): nothing ran
             self.result = self._failed(exc)
         try:
             write_json(Path(path), self.result)

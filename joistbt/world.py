@@ -12,6 +12,7 @@ report's Table 2.5 as ``paper-test-1`` .. ``paper-test-7``).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from importlib import resources
@@ -538,20 +539,30 @@ def _clutter_footprint(label: str, c: Clutter) -> layout.Footprint:
     return layout.circle(label, c.x, c.y, c.radius, c.height)
 
 
-def _robot_footprints(start: RobotStart) -> list[layout.Footprint]:
-    """The robot standing at ``start``: its torso and its six feet."""
+@functools.cache
+def _standing_robot() -> tuple[float, float, float, float, float,
+                               tuple[tuple[str, float, float], ...]]:
+    """The default robot standing: torso length, width, thickness (m), body height (m),
+    foot radius (m) and each foot (leg name, x, y in base_footprint)."""
     from joistbt.locomotion import load_robot
     from joistbt.locomotion.stance import stand_feet
 
     robot = load_robot()
-    body, h = robot.body, robot.stance.height
-    parts = [layout.rectangle("its torso", start.x, start.y, start.yaw, body.length / 2,
-                              body.width / 2, h + body.thickness / 2,
-                              bottom=h - body.thickness / 2)]
+    feet = tuple((leg.name, float(f[0]), float(f[1]))
+                 for leg, f in zip(robot.legs, stand_feet(robot), strict=True))
+    b = robot.body
+    return (b.length, b.width, b.thickness, robot.stance.height,
+            robot.collision.foot_radius, feet)
+
+
+def _robot_footprints(start: RobotStart) -> list[layout.Footprint]:
+    """The robot standing at ``start``: its torso and its six feet."""
+    length, width, thickness, h, foot_r, feet = _standing_robot()
+    parts = [layout.rectangle("its torso", start.x, start.y, start.yaw, length / 2,
+                              width / 2, h + thickness / 2, bottom=h - thickness / 2)]
     c, s = math.cos(start.yaw), math.sin(start.yaw)
-    foot_r = robot.collision.foot_radius
-    for leg, (fx, fy, _) in zip(robot.legs, stand_feet(robot), strict=True):
-        parts.append(layout.circle(f"its {leg.name} foot", start.x + c * fx - s * fy,
+    for name, fx, fy in feet:
+        parts.append(layout.circle(f"its {name} foot", start.x + c * fx - s * fy,
                                    start.y + s * fx + c * fy, foot_r, 2 * foot_r))
     return parts
 
@@ -564,14 +575,14 @@ def _check_layout(r: _Reader, obstacles: list[tuple[layout.Footprint, Mark]],
         (first, first_mark), (second, mark) = obstacles[i], obstacles[k]
         r.fail(mark, f"{second.label} overlaps {first.label} (line {first_mark.line}): "
                "obstacles stand on the floor side by side, never inside one another")
-    for part in _robot_footprints(start) if start is not None else ():
-        for fp, mark in obstacles:
-            if layout.overlap(part, fp):
-                where = (f"robot: the start pose (line {robot_mark.line})" if robot_mark
-                         else "robot: the default start pose (x 0, y 0, yaw 0)")
-                r.fail(mark, f"{fp.label} is where the robot starts: {where} puts "
-                       f"{part.label} inside it; move the robot or the obstacle")
-                break
+    parts = _robot_footprints(start) if start is not None else []
+    for fp, mark in obstacles:
+        inside = next((part for part in parts if layout.overlap(part, fp)), None)
+        if inside is not None:
+            where = (f"robot: the start pose (line {robot_mark.line})" if robot_mark
+                     else "robot: the default start pose (x 0, y 0, yaw 0)")
+            r.fail(mark, f"{fp.label} is where the robot starts: {where} puts "
+                   f"{inside.label} inside it; move the robot or the obstacle")
 
 
 def parse_world(text: str, name: str = "<string>", check_layout: bool = False) -> World:

@@ -315,6 +315,10 @@ def parse_ids(text: str) -> list[int]:
     ids: list[int] = []
     for part in text.split(","):
         lo, sep, hi = part.partition("-")
+        if (not (lo.strip().isdigit() and (not sep or hi.strip().isdigit()))
+                or max(int(lo), int(hi) if sep else 0) > 253):
+            raise ValueError(f"IDs '{text}': expected IDs 0 to 253 and ranges of them, e.g. "
+                             "1-18 or 1,2,5-7")
         ids.extend(range(int(lo), int(hi) + 1) if sep else [int(lo)])
     return ids
 
@@ -346,8 +350,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Serve until SIGINT/SIGTERM; print the pty path first so a caller can read it."""
     faults = [InjectedFault.parse(f) for f in args.fault]
+    if args.baud not in _BAUD_CONSTANTS.values():
+        raise ValueError(f"--baud {args.baud}: expected one of "
+                         f"{', '.join(str(b) for b in sorted(_BAUD_CONSTANTS.values()))}")
     missing = set(parse_ids(args.missing)) if args.missing else set()
     ids = [i for i in parse_ids(args.ids) if i not in missing]
+    if not ids:
+        raise ValueError(f"--ids {args.ids}: no servo left on the bus")
     log = args.log.open("w") if args.log else None
     start: dict[int, int] = {}
     for item in filter(None, args.start.split(",")):

@@ -32,6 +32,8 @@ def run(args: argparse.Namespace) -> int:
     from joistbt_dynamixel import control_table as ct
     from joistbt_dynamixel.bus import DynamixelBus
 
+    if args.watch is not None and not 0.05 <= args.watch <= 3600.0:  # (NaN refused too)
+        raise JoistbtError(f"--watch: expected 0.05 to 3600 s, found {args.watch}")
     robot = load_robot(args.robot)
     bus = DynamixelBus(args.port, args.baud)
     bus.open()
