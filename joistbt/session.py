@@ -34,6 +34,7 @@ from joistbt.estimation import EstimatorConfig, StateEstimator
 from joistbt.execution import MissionExecutor, RunReport
 from joistbt.locomotion import MotionRunner, load_robot
 from joistbt.mission.loader import load_mission
+from joistbt.mission.runparams import RUN_PARAMETERS
 from joistbt.perception import DetectorConfig, JoistDetector
 from joistbt.perception.camera import CameraMount
 from joistbt.pose import Pose2D
@@ -46,11 +47,11 @@ DEFAULT_WORLD = "paper-test-1"
 DEFAULT_BACKEND = "pybullet"
 
 # Mission parameters the run itself reads (besides those its leaves take through `$name`):
-# the DetectorConfig field each sets and the range (m) the detector accepts. The crop window
-# ahead ends where the L515 sees (9 m) and its grid grows with it; a line-height filter above
-# the crop's 0.4 m height keeps nothing.
-DETECTOR_PARAMETERS = {"crop_forward": ("forward", 0.1, 9.0),
-                       "min_line_height": ("min_line_height", 0.0, 0.4)}
+# the DetectorConfig field each sets, within the range of joistbt.mission.runparams (the
+# same rule the loader applies to declarations and --set).
+DETECTOR_PARAMETERS = {name: (field_, RUN_PARAMETERS[name].minimum, RUN_PARAMETERS[name].maximum)
+                       for name, field_ in (("crop_forward", "forward"),
+                                            ("min_line_height", "min_line_height"))}
 TRAJECTORY_PERIOD_S = 0.25  # result["trajectory"]: [t, true x, y, yaw_deg, estimated x, y, yaw_deg]
 
 

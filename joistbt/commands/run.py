@@ -23,6 +23,7 @@ from typing import Any, TextIO
 
 from joistbt.commands._missionargs import add_set_argument, overrides
 from joistbt.errors import JoistbtError
+from joistbt.recording import options as recording_options
 
 TIME_LIMIT_MAX_S = 86_400.0  # a day of backend time: longer is a typo, not an attic
 SEED_MAX = 2**32 - 1  # numpy's and PyBullet's seeds are unsigned 32-bit
@@ -43,8 +44,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--gui", action="store_true", help="open the simulator's window")
     add_set_argument(parser)
     parser.add_argument("--result", type=Path, metavar="FILE", help="write the result JSON here")
-    parser.add_argument("--record", type=Path, metavar="DIR",
-                        help="write the tick log, result, frame figures, tree PNG and GIF here")
+    parser.add_argument("--record", type=Path, metavar="FILE.rrd|DIR",
+                        help="FILE.rrd: one rerun recording of the run (joistbt replay, "
+                             "joistbt record summary); DIR: a folder with run.rrd, the tick "
+                             "log, the result and the tree picture")
+    recording_options.add_arguments(parser)
     parser.add_argument("--force", action="store_true",
                         help="let --record replace an existing record or file")
     parser.add_argument("--seed", type=int, default=0,
@@ -222,12 +226,18 @@ def main(args: argparse.Namespace) -> int:
         options["pose_params"] = scaled_pose_params(args.speed_scale)
     if args.result:
         check_result_path(args.result)
-    if args.record:
+        inputs = [Path(args.mission), Path(args.world)]
+        if any(p.exists() and p.resolve() == args.result.resolve() for p in inputs):
+            raise JoistbtError(f"--result {args.result}: is an input of the run (the mission "
+                               "or the world file); give another file")
+    if recording_options.is_recording_file(args.record):
+        recording_options.check_recording_path(args.record, args.force)
+    elif args.record:
         check_record_path(args.record, args.force)
     settings = RunSettings(mission=Path(args.mission), world=args.world, backend=args.backend,
                            gui=args.gui, overrides=overrides(args), seed=args.seed,
-                           time_limit_s=args.time_limit, record_dir=args.record,
-                           result_path=args.result, backend_options=options)
+                           time_limit_s=args.time_limit, result_path=args.result,
+                           backend_options=options, **recording_options.settings_fields(args))
     if args.record and args.force and args.record.is_file():
         check_inputs(settings)  # nothing is replaced for a run that bad input would stop
         args.record.unlink()  # replaced by the record folder
@@ -256,7 +266,7 @@ def main(args: argparse.Namespace) -> int:
     if args.result:
         print(f"result: {args.result}")
     if args.record:
-        print(f"record: {args.record}/ (ticks.jsonl, result.json, tree.png, frames/, run.gif)")
+        print(recording_options.written(args))
     from joistbt import signals
 
     stopped_by = run.report.signal or next(iter(signals.received()), None)
