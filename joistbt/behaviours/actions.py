@@ -222,15 +222,22 @@ class ApproachJoist(MoveAction):
                     maximum=0.5))
 
     MAX_WALKS = 3  # the first walk and up to two corrections (forward or back)
+    MAX_SIDESTEPS = 3  # a long sidestep slips: the first and up to two corrections
 
     def plan(self) -> Any:
-        est = self.estimate()
         self._walks = 0
-        shift = lateral_to_centre(est, self.context.moves.half_width()
-                                  + self.params["side_margin_m"])
-        if abs(shift) > 0.02:
-            self.feedback_message = f"stepping {shift:+.3f} m to stand in front of the joist"
-            return self.context.moves.sidestep(shift)
+        self._sidesteps = 0
+        return self._next(self.estimate())
+
+    def _next(self, est: Any) -> Any:
+        if self._walks == 0:
+            shift = lateral_to_centre(est, self.context.moves.half_width()
+                                      + self.params["side_margin_m"])
+            if abs(shift) > 0.02 and self._sidesteps < self.MAX_SIDESTEPS:
+                self._sidesteps += 1
+                self.feedback_message = (f"stepping {shift:+.3f} m to stand in front of the "
+                                         f"joist (sidestep {self._sidesteps})")
+                return self.context.moves.sidestep(shift)
         return self._walk(est)
 
     def _walk(self, est: Any) -> Any:
@@ -248,7 +255,7 @@ class ApproachJoist(MoveAction):
         # window is a few cm wide)
         if not self.odometry_caught_up():
             return Status.RUNNING
-        return self.submit(lambda: self._walk(self.estimate()))
+        return self.submit(lambda: self._next(self.estimate()))
 
 
 @register

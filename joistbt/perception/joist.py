@@ -271,12 +271,35 @@ class JoistDetector:
 
     def _closest(self, lines: tuple[EdgeLine, ...], stamp: float) -> JoistEstimate | None:
         fronts = [ln for ln in lines if ln.kept and ln.front]
+        fronts = [ln for ln in fronts if not self._is_end_face(ln, fronts)] or fronts
         if not fronts:
             return None
         near = self._chain(min(fronts, key=EdgeLine.segment_distance), fronts)
         near = self._align_to_back(near, lines)
         return JoistEstimate.from_edge(np.array(near.p0), np.array(near.p1), near.top,
                                        self._width(near, lines), stamp)
+
+    def _is_end_face(self, line: EdgeLine, fronts: list[EdgeLine]) -> bool:
+        """Whether ``line`` is the floor edge of a joist's end: a near-edge piece at most half
+        as long as another that it meets at one end (within ``chain_gap``) at a corner
+        (more than ``chain_angle_deg`` apart). Seen obliquely, an end can lie a few mm
+        closer than the long face and would otherwise be taken for it."""
+        cfg = self.config
+        a, b = np.array(line.p0), np.array(line.p1)
+        length = float(np.hypot(*(b - a)))
+        d = (b - a) / max(length, 1e-12)
+        cos_max = math.cos(math.radians(cfg.chain_angle_deg))
+        for other in fronts:
+            if other is line:
+                continue
+            c, e = np.array(other.p0), np.array(other.p1)
+            lo = float(np.hypot(*(e - c)))
+            if lo < 2.0 * length or abs(d @ (e - c)) / max(lo, 1e-12) >= cos_max:
+                continue
+            gap = min(float(np.hypot(*(p - q))) for p in (a, b) for q in (c, e))
+            if gap <= cfg.chain_gap:
+                return True
+        return False
 
     def _align_to_back(self, near: EdgeLine, lines: tuple[EdgeLine, ...]) -> EdgeLine:
         """Turn ``near`` to the direction of a longer back edge of the same joist.

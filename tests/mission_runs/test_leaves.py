@@ -628,3 +628,25 @@ def test_turn_to_heading_without_odometry_fails_and_says_why():
     leaf = TurnToHeading()
     assert tick(leaf, context(runner)) == Status.FAILURE
     assert leaf.feedback_message == "no odometry to turn by" and runner.submitted == []
+
+
+def test_approach_steps_sideways_again_when_a_sidestep_comes_out_short():
+    runner, backend = FakeRunner(dt=0.5), FakeBackend()
+    ctx = context(runner, backend)
+    leaf = ApproachJoist(stop_distance_m=0.05)
+    leaf.setup(context=ctx)
+    put(joist=Est.line(0.5, half_length=0.3, centre_y=-0.9), pose=StampedPose(0.0, Pose2D()))
+    leaf.tick_once()
+    assert [m.name for m in runner.submitted] == ["sidestep"]
+    assert runner.submitted[0].args[0] == pytest.approx(-0.88)
+    # the feet slipped: the step came out 0.40 m long, the joist is still 0.48 m to the right
+    put(joist=Est.line(0.5, half_length=0.3, centre_y=-0.5))
+    for _ in range(4):
+        runner.step()
+        backend.advance(0.5)
+        leaf.tick_once()
+    put(pose=StampedPose(backend.t + 0.1, Pose2D(0.0, -0.40, 0.0)))
+    leaf.tick_once()
+    assert [m.name for m in runner.submitted] == ["sidestep", "sidestep"]
+    assert runner.submitted[1].args[0] == pytest.approx(-0.48)
+    assert leaf.feedback_message.endswith("(sidestep 2)")

@@ -16,6 +16,7 @@ from joistbt.perception import (
     depth_to_points,
 )
 from joistbt.perception.camera import CameraIntrinsics, CameraMount
+from joistbt.perception.joist import EdgeLine
 from joistbt.perception.scenes import Box, Scene, SensorNoise, render_depth
 from joistbt.pose import Pose2D
 
@@ -167,3 +168,30 @@ def test_far_joists_are_found_with_the_long_crop(x, height):
     assert e is not None
     assert abs(e.height - height) < 0.01
     assert abs(e.distance - box.near_edge_distance()) < 0.02
+
+
+def _front(p0: tuple[float, float], p1: tuple[float, float]) -> EdgeLine:
+    a, b = np.array(p0), np.array(p1)
+    d = (b - a) / np.hypot(*(b - a))
+    n = np.array([-d[1], d[0]])
+    off = float(n @ a)
+    if off < 0:
+        n, off = -n, -off
+    return EdgeLine(p0, p1, 0.005, 0.09, 0.101, True, True, off, (float(n[0]), float(n[1])))
+
+
+def test_a_joist_end_seen_obliquely_is_not_taken_for_its_near_face():
+    # a 60 deg joist's near face (0.56 m long) and, meeting its end, the floor edge of the
+    # joist's end face, 4 mm closer to the robot (the lines of a simulated frame)
+    face = _front((1.235, -0.146), (0.681, 0.179))
+    end = _front((0.671, 0.204), (0.792, 0.261))
+    assert end.segment_distance() < face.segment_distance()
+    est = DET._closest((face, end), 1.0)
+    assert est.p0 == pytest.approx((0.681, 0.179)) and est.p1 == pytest.approx((1.235, -0.146))
+    assert est.yaw_deg == pytest.approx(59.6, abs=0.1)
+    # the same short piece with no longer line at its end is a joist of its own
+    alone = DET._closest((end,), 1.0)
+    assert alone.p0 == pytest.approx((0.792, 0.261))
+    # a short piece continuing the face (within the chain angle) is no end: the two chain
+    across = _front((0.681, 0.179), (0.60, 0.226))
+    assert not DET._is_end_face(across, [face, across])
