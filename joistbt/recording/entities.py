@@ -65,11 +65,12 @@ ENTITIES: tuple[Entity, ...] = (
     Entity(TRUE, "Transform3D", "tick", "the simulator's true body pose (base_link, 3D; "
                                         "simulator only)"),
     Entity(TRUE_LEGS, "LineStrips3D", "tick", "the legs from the servos' reported joints, "
-                                              "on the true body"),
+                                              "on the true body (simulator)"),
     Entity(EST, "Transform3D", "tick", "the state estimator's pose of base_footprint "
                                        "(x, y, heading) in the world"),
-    Entity(EST_LEGS, "LineStrips3D", "tick", "the legs from the reported joints on the "
-                                             "estimated body (nominal standing height)"),
+    Entity(EST_LEGS, "LineStrips3D", "tick", "the same legs on the estimated body at its "
+                                             "nominal standing height, when there is no "
+                                             "true body (hardware)"),
     Entity(EST_JOIST, "LineStrips3D", "tick", "the joist the tree reads: the held estimate's "
                                               "near edge moved to the present pose (cleared "
                                               "when none)"),

@@ -15,6 +15,8 @@ from typing import Any
 from joistbt.errors import JoistbtError
 from joistbt.recording.entities import SIM_TIME, TICK
 
+LOG_TIME = "log_time"  # rerun's own timeline: when a row was logged (rows sent by log())
+
 
 @dataclass
 class EntityRows:
@@ -23,6 +25,7 @@ class EntityRows:
     path: str
     times: list[float] = field(default_factory=list)  # sim_time (s) of each row
     ticks: list[int | None] = field(default_factory=list)
+    log_times: list[float | None] = field(default_factory=list)  # wall clock (s since epoch)
     columns: dict[str, list[Any]] = field(default_factory=dict)  # "Archetype:component" -> rows
     static: dict[str, Any] = field(default_factory=dict)
 
@@ -116,6 +119,9 @@ def read_recording(path: str | Path) -> Recording:
         times = [_seconds(v) for v in batch.column(SIM_TIME).to_pylist()]
         ticks = (batch.column(TICK).to_pylist() if TICK in batch.schema.names
                  else [None] * len(times))
+        walls = ([None if v is None else v * 1e-9 for v in
+                  batch.column(LOG_TIME).cast("int64").to_pylist()]
+                 if LOG_TIME in batch.schema.names else [None] * len(times))
         before = rows.count
         for n in names:
             col = rows.columns.setdefault(n, [None] * before)
@@ -125,5 +131,6 @@ def read_recording(path: str | Path) -> Recording:
                 col.extend([None] * len(times))
         rows.times.extend(times)
         rows.ticks.extend(ticks)
+        rows.log_times.extend(walls)
     store = stores[0]
     return Recording(p, store.application_id, store.recording_id, entities)

@@ -19,9 +19,9 @@ import numpy as np
 import py_trees
 
 from joistbt.backend import ground_truth_of
-from joistbt.execution import running_leaf
 from joistbt.pose import Pose2D
 from joistbt.recording import entities as E
+from joistbt.recording.columns import ColumnBuffer
 from joistbt.recording.scene import (
     height_colours,
     leg_strips,
@@ -70,6 +70,9 @@ def _rgb(status: str) -> tuple[int, int, int]:
     return STATUS_RGB.get(status, (255, 255, 255))
 
 
+_RGB = {s: _rgb(s) for s in STATUS_RGB}
+
+
 class RerunRecorder:
     """Logs a run to a RecordingStream (see ``entities.ENTITIES`` for what and how often)."""
 
@@ -90,13 +93,19 @@ class RerunRecorder:
         self.nodes = layout(root)
         self.reads = leaf_reads(self.nodes)
         self._status: dict[str, str] = {}
-        self._leaf: tuple[str, str] | None = None
+        self._leaf: str | None = None
+        self._text_key: tuple = ()
+        self._text = ""
         self._motion: Any = None
         self._path: dict[str, list[list[float]]] = {E.PATH_TRUE: [], E.PATH_EST: []}
         self._next_path = 0.0
         self._last_flush = time.perf_counter()
         self._tick = 0
         self._closed = False
+        self.columns = ColumnBuffer(stream)
+        self._stance = np.array([0.0, 0.0, robot.stance.height])
+        self._labels = [n.label for n in self.nodes]
+        self._positions = [(n.x, n.y) for n in self.nodes]
 
     # -- time -------------------------------------------------------------------------------
     def _at(self, t: float, tick: int | None = None) -> None:
@@ -147,6 +156,12 @@ class RerunRecorder:
                                        colors=[_rgb(s) for s in STATUS_RGB])
         for i, n in enumerate(self.nodes):
             self._log(_node_entity(i, n.label), config, static=True)
+        for path, colour, radius in ((E.EST_LEGS, (70, 140, 230), 0.004),
+                                     (E.TRUE_LEGS, (40, 40, 40), 0.005),
+                                     (E.EST_JOIST, (255, 170, 0), 0.008)):
+            self._log(path, rr.LineStrips3D.from_fields(colors=[colour], radii=[radius]),
+                      static=True)
+        self._log(E.TREE_GRAPH, rr.GraphNodes.from_fields(show_labels=True), static=True)
         names = list(self.robot.joint_names)
         self._log(E.TORQUE, rr.SeriesLines(names=names), static=True)
         self._log(E.TEMPERATURE, rr.SeriesLines(names=names), static=True)
@@ -154,42 +169,47 @@ class RerunRecorder:
 
     # -- every tick ---------------------------------------------------------------------------
     def on_tick(self, executor: Any) -> None:
-        rr, ctx = self.rr, executor.context
+        """The tick's rows, buffered; sent as columns at least every ``flush_every_s``."""
+        ctx, add = executor.context, self.columns.add
         t = float(self.backend.now())
-        self._tick = int(executor.ticks)
+        tick = self._tick = int(executor.ticks)
         self._at(t)
         est = ctx.world_pose(ctx.estimator.latest()) if ctx.estimator is not None else None
         joints = ctx.backend.joint_state()
         strips = leg_strips(self.robot, joints.positions)
         if est is not None:
-            self._log(E.EST, rr.Transform3D(translation=[est.x, est.y, 0.0],
-                                            quaternion=quaternion_rpy(0.0, 0.0, est.yaw)))
-            self._log(E.EST_LEGS, rr.LineStrips3D(
-                strips + np.array([0.0, 0.0, self.robot.stance.height]),
-                colors=[(70, 140, 230)], radii=[0.004]))
-        gt = ground_truth_of(self.backend)
-        if gt is not None:
-            p = gt.pose
-            self._log(E.TRUE, rr.Transform3D(translation=[p.x, p.y, gt.body_height],
-                                             quaternion=quaternion_rpy(gt.roll, gt.pitch, p.yaw)))
-            self._log(E.TRUE_LEGS, rr.LineStrips3D(strips, colors=[(40, 40, 40)],
-                                                   radii=[0.005]))
-        self._log(E.TORQUE, rr.Scalars(np.asarray(joints.efforts, dtype=float)))
+            add(E.EST, "transform", t, tick,
+                ((est.x, est.y, 0.0), quaternion_rpy(0.0, 0.0, est.yaw)))
+        true = true_body_pose(self.backend)
+        if true is not None:  # the legs once: on the true body, or else on the estimated one
+            add(E.TRUE, "transform", t, tick, true)
+            add(E.TRUE_LEGS, "strips", t, tick, strips)
+        elif est is not None:
+            add(E.EST_LEGS, "strips", t, tick, strips + self._stance)
+        add(E.TORQUE, "scalars", t, tick, np.asarray(joints.efforts, dtype=float))
         temps = servo_temperatures(self.backend, self.robot)
         if temps is not None:
-            self._log(E.TEMPERATURE, rr.Scalars(temps))
-        self._log_joist(ctx)
-        self._log_tree(t)
+            add(E.TEMPERATURE, "scalars", t, tick, temps)
+        state = getattr(ctx.perception, "state", None)
+        joist = state.joist if state is not None else None
+        add(E.EST_JOIST, "strips", t, tick, [edge_strip(joist)] if joist is not None else [])
+        self._log_tree(t, tick)
         self._log_motion(ctx, est)
         if t >= self._next_path:
             self._next_path = t + PATH_PERIOD_S
             self._log_path(E.PATH_EST, est, 0.0, (70, 140, 230))
-            if gt is not None:
-                self._log_path(E.PATH_TRUE, gt.pose, 0.0, (40, 40, 40))
+            if true is not None:
+                x, y = true[0][0], true[0][1]
+                self._log_path(E.PATH_TRUE, Pose2D(x, y, 0.0), 0.0, (40, 40, 40))
         now = time.perf_counter()
         if now - self._last_flush >= self.flush_every_s:
-            self._last_flush = now
-            self.stream.flush()
+            self.flush()
+
+    def flush(self) -> None:
+        """Send the buffered rows; rerun's batcher writes them to the sinks within
+        ``stream.BATCHER_TICK_S`` without blocking the control loop."""
+        self._last_flush = time.perf_counter()
+        self.columns.flush()
 
     def _log_path(self, path: str, pose: Pose2D | None, z: float, colour: tuple) -> None:
         if pose is None:
@@ -198,37 +218,30 @@ class RerunRecorder:
         pts.append([pose.x, pose.y, z])
         self._log(path, self.rr.LineStrips3D([pts], colors=[colour], radii=[0.003]))
 
-    def _log_joist(self, ctx: Any) -> None:
-        state = getattr(ctx.perception, "state", None)
-        joist = state.joist if state is not None else None
-        if joist is None:
-            self._log(E.EST_JOIST, self.rr.Clear(recursive=False))
-            return
-        self._log(E.EST_JOIST, self.rr.LineStrips3D(
-            [edge_strip(joist)], colors=[(255, 170, 0)], radii=[0.008],
-            labels=[f"{joist.distance:.2f} m, {joist.yaw_deg:+.1f} deg, "
-                    f"h {joist.height:.3f} m"]))
-
-    def _log_tree(self, t: float) -> None:
-        rr = self.rr
+    def _log_tree(self, t: float, tick: int) -> None:
+        rr, add = self.rr, self.columns.add
         statuses = [n.node.status.name for n in self.nodes]
-        self._log(E.TREE_GRAPH, rr.GraphNodes(
-            [n.label for n in self.nodes], positions=[(n.x, n.y) for n in self.nodes],
-            colors=[_rgb(s) for s in statuses], labels=[n.label for n in self.nodes],
-            show_labels=True))
-        self._log(E.TREE_TEXT, rr.TextDocument(text_tree(self.nodes)))
-        self._log(E.BLACKBOARD, rr.TextDocument(blackboard_table(self.nodes, self.reads),
-                                                media_type="text/markdown"))
+        add(E.TREE_GRAPH, "graph", t, tick,
+            (self._labels, self._positions, [_RGB[s] for s in statuses], self._labels))
+        key = tuple(statuses) + tuple(n.node.feedback_message for n in self.nodes)
+        if key != self._text_key:  # the same text as last tick is not rebuilt
+            self._text_key, self._text = key, text_tree(self.nodes)
+        add(E.TREE_TEXT, "text", t, tick, (self._text, "text/plain"))
+        add(E.BLACKBOARD, "text", t, tick,
+            (blackboard_table(self.nodes, self.reads), "text/markdown"))
         for i, (n, s) in enumerate(zip(self.nodes, statuses, strict=True)):
             if self._status.get(n.label) != s:
                 self._status[n.label] = s
                 self._log(_node_entity(i, n.label), rr.StateChange(state=s))
-        leaf = running_leaf(self.root)
-        key = (leaf.name, leaf.feedback_message) if leaf is not None else None
-        if key is not None and (self._leaf is None or key[0] != self._leaf[0]):
-            self._log(E.EVENTS, rr.TextLog(f"{key[0]}" + (f": {key[1]}" if key[1] else ""),
-                                           level="INFO"))
-        self._leaf = key
+        leaf = next((n.node for n, s in zip(reversed(self.nodes), reversed(statuses),
+                                            strict=True)
+                     if s == "RUNNING" and not n.node.children
+                     and type(n.node).__name__ != "UpdatePerception"), None)  # running_leaf's
+        name = leaf.name if leaf is not None else None
+        if name is not None and name != self._leaf:
+            msg = leaf.feedback_message
+            self._log(E.EVENTS, rr.TextLog(name + (f": {msg}" if msg else ""), level="INFO"))
+        self._leaf = name
 
     def _log_motion(self, ctx: Any, est: Pose2D | None) -> None:
         motion = getattr(ctx.runner, "current", None)
@@ -290,17 +303,17 @@ class RerunRecorder:
         filled = (60 + np.clip(np.nan_to_num(analysis.filled, nan=0.0) / top, 0, 1) * 195)
         self._log(E.GRID_FILLED, rr.Image(filled.astype(np.uint8), color_model="L"))
 
-        def cell(p: tuple[float, float]) -> list[float]:
-            r, c = spec.xy_to_cell(np.array(p[0]), np.array(p[1]))
-            return [float(c) + 0.5, float(r) + 0.5]
-
         lines = list(analysis.lines)
-        strips = [[cell(ln.p0), cell(ln.p1)] for ln in lines]
+        est = analysis.estimate
+        ends = [p for ln in lines for p in (ln.p0, ln.p1)]
+        if est is not None:
+            ends += [est.p0, est.p1]
+        xy = np.asarray(ends, dtype=float).reshape(-1, 2)
+        rows, cols = spec.xy_to_cell(xy[:, 0], xy[:, 1])
+        strips = (np.stack([cols, rows], axis=-1) + 0.5).reshape(-1, 2, 2)
         colours = [_BLUE if ln.kept else _RED for ln in lines]
         radii = [0.6] * len(lines)
-        est = analysis.estimate
         if est is not None:
-            strips.append([cell(est.p0), cell(est.p1)])
             colours.append((255, 170, 0))
             radii.append(1.5)
         self._log(E.GRID_LINES, rr.LineStrips2D(strips, colors=colours, radii=radii))
@@ -316,6 +329,7 @@ class RerunRecorder:
     def finish(self, result: dict[str, Any]) -> None:
         """The result, the outcome and any faults, at the backend's time now."""
         rr = self.rr
+        self.columns.flush()
         self._at(float(self.backend.now()))
         for fault in result.get("faults") or []:
             self._log(E.EVENTS, rr.TextLog(f"fault: {fault}", level="ERROR"))
@@ -330,7 +344,8 @@ class RerunRecorder:
         if self._closed:
             return
         self._closed = True
-        self.stream.flush()
+        self.flush()
+        self.stream.flush()  # everything to the file before its footer
         self.stream.disconnect()
 
 
@@ -339,6 +354,20 @@ def edge_strip(est: Any) -> list[list[float]]:
     h = float(est.height)
     (x0, y0), (x1, y1) = est.p0, est.p1
     return [[x0, y0, 0.0], [x0, y0, h], [x1, y1, h], [x1, y1, 0.0]]
+
+
+def true_body_pose(backend: Any) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+    """The simulator's true base_link pose in the world: (translation, quaternion xyzw), from
+    its ``true_pose`` (one physics-engine query) or its ground truth; None on hardware."""
+    true_pose = getattr(backend, "true_pose", None)
+    if callable(true_pose) and getattr(backend, "client", None) is not None:
+        pos, quat = true_pose()
+        return tuple(float(v) for v in pos), tuple(float(v) for v in quat)
+    gt = ground_truth_of(backend)
+    if gt is None:
+        return None
+    p = gt.pose
+    return (p.x, p.y, gt.body_height), quaternion_rpy(gt.roll, gt.pitch, p.yaw)
 
 
 def servo_temperatures(backend: Any, robot: Any) -> list[float] | None:

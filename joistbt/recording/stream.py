@@ -17,6 +17,7 @@ from joistbt.errors import JoistbtError
 from joistbt.recording import entities as E
 
 DEFAULT_PORT = 9876
+BATCHER_TICK_S = 0.2  # rerun's batcher sends what was logged to the sinks this often (s)
 URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
 
 
@@ -96,7 +97,8 @@ def open_stream(path: Path | None, view: LiveView | None, recording_id: str | No
     except ImportError as exc:
         raise JoistbtError("recording a run needs the rerun SDK: "
                            "pip install 'joistbt[viewer]'") from exc
-    rec = rr.RecordingStream(E.APP_ID, recording_id=recording_id)
+    rec = rr.RecordingStream(E.APP_ID, recording_id=recording_id,
+                             batcher_config=rr.ChunkBatcherConfig(flush_tick=BATCHER_TICK_S))
     sinks: list[Any] = []
     if path is not None:
         try:

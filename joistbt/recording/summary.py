@@ -38,6 +38,7 @@ def _pose(rec: Recording, path: str) -> str | None:
     if not trans:
         return None
     (t, p), q = trans[-1], quat[-1][1] if quat else None
+    p = p[0] if p and isinstance(p[0], list) else p
     yaw = f", yaw {_yaw_deg(q[0] if isinstance(q[0], list) else q):+.1f} deg" if q else ""
     return f"x {p[0]:.3f} m, y {p[1]:.3f} m{yaw} (t {t:.1f} s)"
 

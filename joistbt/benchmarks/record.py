@@ -1,0 +1,67 @@
+"""``joistbt bench record``: what recording a mission costs, the same mission run without and
+with ``--record FILE.rrd``: wall time, the overhead and the recording's size.
+
+Numbers are printed, never asserted. The runs alternate (plain, recorded, plain, ...) so a
+machine that slows down part way hurts both alike; the overhead is judged on the medians.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+from pathlib import Path
+
+NAME = "record"
+HELP = "wall-time overhead and size of a run recording (.rrd) against an unrecorded run"
+
+OVERHEAD_GOAL = 0.20  # a recorded run costs at most 20 % more wall time
+SIZE_GOAL_MB = 50.0  # and its recording of a 90 s mission is at most 50 MB
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--world", default="paper-test-1",
+                   help="world to run (default paper-test-1, a 94 s climb)")
+    p.add_argument("--mission", default="trees/cross_joist.yaml", help="mission file")
+    p.add_argument("--repeat", type=int, default=1, metavar="N",
+                   help="pairs of runs (plain, recorded); medians are compared (default 1)")
+    p.add_argument("--out", type=Path, default=None, metavar="FILE.rrd",
+                   help="keep the (last) recording here (default a temporary file)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from joistbt.recording import read_recording
+    from joistbt.session import RunSettings, run_mission
+
+    plain, recorded, sizes, sims = [], [], [], []
+    with tempfile.TemporaryDirectory(prefix="joistbt-bench-record-") as tmp:
+        path = args.out or Path(tmp) / "run.rrd"
+        print(f"{'run':<10}{'recorded':<10}{'outcome':<13}{'sim s':>7}{'ticks':>7}{'frames':>8}"
+              f"{'wall s':>8}{'MB':>7}")
+        for i in range(1, max(1, args.repeat) + 1):
+            for rec in (False, True):
+                settings = RunSettings(mission=args.mission, world=args.world,
+                                       record_gif=False, record_frames=False,
+                                       rrd_path=path if rec else None)
+                r = run_mission(settings).result
+                mb = path.stat().st_size / 1e6 if rec else 0.0
+                (recorded if rec else plain).append(r["wall_time_s"])
+                if rec:
+                    sizes.append(mb)
+                    sims.append(r["sim_time_s"])
+                print(f"{i:<10}{'yes' if rec else 'no':<10}{r['outcome']:<13}"
+                      f"{r['sim_time_s']:7.1f}{r['ticks']:7d}{r['perception']['frames']:8d}"
+                      f"{r['wall_time_s']:8.1f}{mb if rec else float('nan'):7.1f}", flush=True)
+        entities = len(read_recording(path).entities)
+    base, with_rec = statistics.median(plain), statistics.median(recorded)
+    overhead = with_rec / base - 1.0
+    size = max(sizes)
+    print()
+    print(f"wall median: {base:.1f} s unrecorded, {with_rec:.1f} s recorded: overhead "
+          f"{overhead * 100:+.1f} % (goal <= {OVERHEAD_GOAL * 100:.0f} %): "
+          f"{'met' if overhead <= OVERHEAD_GOAL else 'MISSED'}")
+    print(f"recording: {size:.1f} MB for {max(sims):.1f} s of the mission, {entities} entities "
+          f"(goal <= {SIZE_GOAL_MB:.0f} MB for a 90 s mission): "
+          f"{'met' if size <= SIZE_GOAL_MB else 'MISSED'}"
+          + (f"; kept at {args.out}" if args.out else ""))
+    return 0

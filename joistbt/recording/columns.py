@@ -1,0 +1,79 @@
+"""Per-tick rows kept in memory and sent to rerun as columns (``send_columns``), one chunk per
+entity per flush: about a tenth of the cost of one ``log`` call per row."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from joistbt.recording.entities import SIM_TIME, TICK
+
+
+@dataclass
+class _Rows:
+    kind: str  # transform, strips, scalars, text, graph
+    times: list[float] = field(default_factory=list)
+    ticks: list[int] = field(default_factory=list)
+    values: list[Any] = field(default_factory=list)
+
+
+class ColumnBuffer:
+    """Rows by entity, appended every tick and sent together by ``flush``."""
+
+    def __init__(self, stream: Any) -> None:
+        import rerun as rr
+
+        self.rr = rr
+        self.stream = stream
+        self._rows: dict[str, _Rows] = {}
+
+    def add(self, path: str, kind: str, t: float, tick: int, value: Any) -> None:
+        """One row of ``path``: a transform (translation, quaternion), line strips (k, P, 3), a
+        scalar vector, a text, or graph nodes (ids, positions, colours, labels)."""
+        rows = self._rows.get(path)
+        if rows is None:
+            rows = self._rows[path] = _Rows(kind)
+        rows.times.append(t)
+        rows.ticks.append(tick)
+        rows.values.append(value)
+
+    def flush(self) -> None:
+        """Send every entity's rows as one chunk each, then forget them."""
+        for path, rows in self._rows.items():
+            if rows.times:
+                self._send(path, rows)
+                rows.times, rows.ticks, rows.values = [], [], []
+
+    def _send(self, path: str, rows: _Rows) -> None:
+        rr, v = self.rr, rows.values
+        n = len(v)
+        index = [rr.TimeColumn(SIM_TIME, duration=np.asarray(rows.times, dtype=float)),
+                 rr.TimeColumn(TICK, sequence=np.asarray(rows.ticks, dtype=np.int64))]
+        if rows.kind == "transform":
+            cols = rr.Transform3D.columns(translation=np.array([r[0] for r in v], dtype=float),
+                                          quaternion=np.array([r[1] for r in v], dtype=float))
+        elif rows.kind == "strips":
+            lengths = [len(r) for r in v]
+            strips: Any = [np.asarray(s, dtype=np.float32) for r in v for s in r]
+            if strips and len({s.shape for s in strips}) == 1:
+                strips = np.stack(strips)  # one (k, P, 3) array converts at numpy speed
+            cols = rr.LineStrips3D.columns(strips=strips).partition(lengths)
+        elif rows.kind == "scalars":
+            lengths = [len(r) for r in v]
+            cols = rr.Scalars.columns(scalars=np.concatenate([np.asarray(r, dtype=float)
+                                                              for r in v])).partition(lengths)
+        elif rows.kind == "text":
+            cols = rr.TextDocument.columns(text=[r[0] for r in v],
+                                           media_type=[r[1] for r in v])
+        elif rows.kind == "graph":
+            lengths = [len(r[0]) for r in v]
+            cols = rr.GraphNodes.columns(
+                node_ids=[i for r in v for i in r[0]],
+                positions=np.concatenate([np.asarray(r[1], dtype=float) for r in v]),
+                colors=np.concatenate([np.asarray(r[2], dtype=np.uint8) for r in v]),
+                labels=[s for r in v for s in r[3]]).partition(lengths)
+        else:
+            raise ValueError(f"unknown row kind {rows.kind!r} for {path} ({n} rows)")
+        self.stream.send_columns(path, indexes=index, columns=cols)

@@ -1,0 +1,164 @@
+"""A recorded paper-test-1 run read back with rerun's own reader: every entity is there with
+as many rows as the run had ticks, frames, detections, trajectory samples and motions, on
+the simulation clock, with the values the run itself reports."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from joistbt.recording import entities as E
+from joistbt.recording import read_recording, summary_lines
+from joistbt.recording.tree import layout
+from joistbt.session import RunSettings, run_mission
+from joistbt.world import load_world
+
+ROOT = Path(__file__).resolve().parents[2]
+TIME_LIMIT_S = 18.0  # walking up to the joist and turning square to it
+
+TICK_ENTITIES = (E.EST, E.TRUE, E.TRUE_LEGS, E.TORQUE, E.EST_JOIST, E.TREE_GRAPH, E.TREE_TEXT,
+                 E.BLACKBOARD)
+FRAME_ENTITIES = (E.CAMERA, E.DEPTH, E.CLOUD)
+PAIRED_ENTITIES = (E.GRID_RAW, E.GRID_FILLED, E.GRID_LINES, E.LINES_3D)
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """One recorded run, the motions the runner played (seen independently, per tick), the
+    tree's nodes and the recording read back."""
+    path = tmp_path_factory.mktemp("rec") / "paper-test-1.rrd"
+    motions: list = []
+    roots: list = []
+
+    def watch(executor) -> None:
+        current = executor.context.runner.current
+        if current is not None and (not motions or motions[-1] is not current):
+            motions.append(current)
+        if not roots:
+            roots.append(executor.root)
+
+    settings = RunSettings(mission=ROOT / "trees" / "cross_joist.yaml", world="paper-test-1",
+                           time_limit_s=TIME_LIMIT_S, rrd_path=path, record_gif=False)
+    result = run_mission(settings, on_tick=watch).result
+    return result, motions, layout(roots[0]), read_recording(path)
+
+
+def test_every_tick_entity_has_one_row_per_tick_on_the_simulation_clock(recorded):
+    r, _, _, rec = recorded
+    ticks = r["ticks"]
+    assert ticks > 0.9 * TIME_LIMIT_S * 25  # 25 Hz
+    for path in TICK_ENTITIES:
+        e = rec.get(path)
+        assert e.count == ticks, path
+        assert e.ticks == list(range(1, ticks + 1)), path
+        steps = [b - a for a, b in zip(e.times, e.times[1:], strict=False)]
+        assert all(s == pytest.approx(0.04, abs=1e-6) for s in steps), path
+
+
+def test_every_depth_frame_is_an_image_and_points_and_every_paired_one_a_grid(recorded):
+    r, _, _, rec = recorded
+    frames, unpaired = r["perception"]["frames"], r["perception"]["unpaired"]
+    assert frames > 0.8 * TIME_LIMIT_S * 3  # 3 Hz
+    for path in FRAME_ENTITIES:
+        assert rec.get(path).count == frames, path
+    for path in PAIRED_ENTITIES:
+        assert rec.get(path).count == frames - unpaired, path
+    fmt = rec.get(E.DEPTH).column("DepthImage:format")[0][0]
+    assert (fmt["width"], fmt["height"]) == (320, 240)
+    cloud = rec.get(E.CLOUD).column("Points3D:positions")
+    assert all(0 < len(c) <= 40 * 30 for c in cloud)  # every 8th pixel each way
+    assert rec.get(E.CAMERA).count == frames
+    assert rec.get(E.CAMERA).column("Pinhole:image_from_camera")[0] is not None
+
+
+def test_estimates_in_the_recording_are_the_runs(recorded):
+    r, _, _, rec = recorded
+    est = rec.get(E.ESTIMATE)
+    assert est.count == r["perception"]["detections"] == len(r["estimates"]) > 0
+    assert rec.get(E.DETECTED).count == est.count
+    rows = sorted(zip(est.times, est.column("Scalars:scalars"), strict=True))
+    for (stamp, values), logged in zip(rows, sorted(r["estimates"], key=lambda e: e["stamp"]),
+                                       strict=True):
+        assert stamp == pytest.approx(logged["stamp"], abs=0.01)  # at the capture stamp
+        assert values[0] == pytest.approx(logged["distance_at_capture"], abs=1e-3)
+        assert values[2] == pytest.approx(logged["height"], abs=1e-3)
+
+
+def test_poses_match_the_runs_trajectory(recorded):
+    r, _, _, rec = recorded
+    traj = r["trajectory"]
+    assert rec.get(E.PATH_EST).count == rec.get(E.PATH_TRUE).count == len(traj)
+    by_time = {}
+    for path in (E.EST, E.TRUE):
+        e = rec.get(path)
+        by_time[path] = {round(t, 3): v[0] for t, v in
+                         zip(e.times, e.column("Transform3D:translation"), strict=True)}
+    for t, tx, ty, _, ex, ey, _ in traj:
+        assert by_time[E.EST][round(t, 3)][:2] == pytest.approx([ex, ey], abs=2e-4)
+        assert by_time[E.TRUE][round(t, 3)][:2] == pytest.approx([tx, ty], abs=2e-4)
+    legs = rec.get(E.TRUE_LEGS).column("LineStrips3D:strips")[0]
+    assert len(legs) == 6 and all(len(leg) == 4 for leg in legs)  # coxa, femur, knee, foot
+    assert rec.get(E.EST_LEGS).count == 0  # drawn once, on the true body in a simulator
+
+
+def test_planned_footholds_and_swings_one_row_per_motion(recorded):
+    _, motions, _, rec = recorded
+    assert len(motions) >= 2
+    for path in (E.FOOTHOLDS, E.SWINGS):
+        assert rec.get(path).count == len(motions), path
+    holds = rec.get(E.FOOTHOLDS).column("Points3D:positions")
+    swings = rec.get(E.SWINGS).column("LineStrips3D:strips")
+    for m, h, s in zip(motions, holds, swings, strict=True):
+        lifts = sum(int(((~m.contact[1:, k]) & m.contact[:-1, k]).sum()
+                        + (not m.contact[0, k])) for k in range(6))
+        assert len(h) == len(s) == lifts  # a foothold and a path per step of a foot
+
+
+def test_tree_state_per_tick_and_each_nodes_status_changes(recorded):
+    r, _, nodes, rec = recorded
+    graph = rec.get(E.TREE_GRAPH)
+    labels = [n.label for n in nodes]
+    assert graph.column("GraphNodes:node_ids")[-1] == labels
+    edges = graph.static["GraphEdges:edges"]
+    assert len(edges) == len(nodes) - 1
+    lanes = rec.under(E.TREE_NODES)
+    assert len(lanes) == len(nodes)
+    assert all(e.count >= 1 for e in lanes.values())
+    text = rec.get(E.TREE_TEXT).column("TextDocument:text")
+    assert all(t[0].startswith("● CrossJoist [RUNNING]") for t in text[:-1])
+    board = rec.get(E.BLACKBOARD).column("TextDocument:text")
+    assert "`/perception/joist`" in board[-1][0] and "JoistWithin" in board[0][0]
+    assert any("distance 0." in b[0] for b in board)  # the joist's estimate, once seen
+    assert r["status"] == "FAILURE"  # the time limit stopped it mid-climb
+
+
+def test_world_run_info_and_result(recorded):
+    r, _, _, rec = recorded
+    world = load_world("paper-test-1")
+    assert len(rec.get(E.JOISTS).static["Boxes3D:half_sizes"]) == len(world.joists) == 1
+    assert rec.get(E.CLUTTER).static.get("Boxes3D:half_sizes", []) == []  # none in this world
+    assert rec.get(E.GOAL).static["LineStrips3D:strips"][0][0][0] == pytest.approx(world.goal_x)
+    info = json.loads(rec.get(E.INFO).static["TextDocument:text"][0])
+    assert info["world"] == "paper-test-1" and info["mission"] == "cross_joist"
+    result = json.loads(rec.get(E.RESULT).column("TextDocument:text")[0][0])
+    assert rec.get(E.RESULT).count == 1
+    assert (result["status"], result["ticks"]) == (r["status"], r["ticks"])
+    assert rec.get(E.TEMPERATURE).count == 0  # the simulator reports no temperatures
+    texts = [t[0] for t in rec.get(E.EVENTS).column("TextLog:text")]
+    assert "WalkStraight" in texts[0] and texts[-1].startswith("outcome stopped (FAILURE)")
+
+
+def test_summary_from_the_recording_alone(recorded):
+    r, _, _, rec = recorded
+    text = "\n".join(summary_lines(rec))
+    assert f"{r['ticks']} ticks" in text
+    assert f"{r['perception']['frames']} depth frames" in text
+    assert f"outcome: {r['outcome']} ({r['status']})" in text
+    assert f"reason: {r['reason']}" in text
+    first = r["estimates"][0]
+    assert f"distance {first['distance_at_capture']:.3f} m" in text
+    assert "faults: none" in text
+    assert not math.isnan(rec.end_time)
