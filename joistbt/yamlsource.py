@@ -3,14 +3,21 @@
 Mission and world files are written by hand, so their errors must point at the
 place to fix. This module turns a YAML file into a small tree of located nodes
 (``YMap``, ``YSeq``, ``YScalar``) and refuses what PyYAML silently accepts or
-what could hurt the process: duplicate keys, non-string keys, Python tags,
-several documents, binary garbage, oversized files and alias bombs (anchors
-that expand to millions of nodes; expansion is counted and stopped early, so
-memory stays bounded).
+what could hurt the process: duplicate keys, non-string keys, tags, several
+documents, binary garbage, special files (a FIFO, a device), oversized files,
+nesting too deep to walk, and alias bombs.
+
+Limits hold *before* the work: the file's type and size are checked before it is
+read, and the tree is composed from PyYAML's event stream without recursion, so
+depth and the number of values (aliases counted as expanded) are checked as the
+events arrive. A syntax error does not hide the rest of the file: the offending
+line is left out and the rest is read again, up to ``MAX_RECOVERIES`` times.
 """
 
 from __future__ import annotations
 
+import os
+import stat
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,12 +29,14 @@ from joistbt.errors import Mark, Problem, SourceError
 
 MAX_FILE_BYTES = 1 << 20
 MAX_NODES = 20_000
-_PLAIN_TAGS = ("tag:yaml.org,2002:map", "tag:yaml.org,2002:seq")
+MAX_DEPTH = 200
+MAX_RECOVERIES = 10
+_MERGE_TAG = "tag:yaml.org,2002:merge"
 
 
 @dataclass
 class YNode:
-    """A located YAML value."""
+    """A located YAML value; ``damaged`` when a line inside it was left out after a syntax error."""
 
     mark: Mark
 
@@ -47,6 +56,7 @@ class YScalar(YNode):
 @dataclass
 class YSeq(YNode):
     items: list[YNode] = field(default_factory=list)
+    damaged: bool = field(default=False, compare=False, repr=False)
 
     def plain(self) -> Any:
         return [item.plain() for item in self.items]
@@ -64,6 +74,7 @@ class YMap(YNode):
 
     values: dict[str, YNode] = field(default_factory=dict)
     keys: dict[str, Mark] = field(default_factory=dict)
+    damaged: bool = field(default=False, compare=False, repr=False)
 
     def plain(self) -> Any:
         return {k: v.plain() for k, v in self.values.items()}
@@ -79,6 +90,26 @@ class YMap(YNode):
 
     def items(self) -> Iterator[tuple[str, YNode]]:
         return iter(self.values.items())
+
+
+@dataclass
+class Parsed:
+    """What a file gave: its tree (None when nothing could be read) and every problem found."""
+
+    root: YNode | None
+    problems: list[Problem] = field(default_factory=list)
+    recovered: bool = False  # a syntax error was skipped: the tree lacks the lines named
+
+    def tree(self) -> YNode:
+        """The tree, or one ``SourceError`` with every problem."""
+        if self.problems or self.root is None:
+            raise SourceError(self.problems)
+        return self.root
+
+
+def is_damaged(node: YNode | None) -> bool:
+    """True when a syntax error's line inside ``node`` was left out (so "missing" may be false)."""
+    return bool(getattr(node, "damaged", False))
 
 
 def kind_name(node: YNode) -> str:
@@ -105,65 +136,204 @@ def _mark(name: str, yaml_mark: yaml.Mark | None) -> Mark:
     return Mark(name, yaml_mark.line + 1, yaml_mark.column + 1)
 
 
-class _Builder:
-    def __init__(self, name: str, loader: yaml.SafeLoader, max_nodes: int) -> None:
+class _Fatal(Exception):
+    """A limit was crossed: stop composing (the problem is already recorded)."""
+
+
+@dataclass
+class _Open:
+    node: YMap | YSeq
+    start_line: int
+    anchor: str | None = None
+    tagged: bool = False  # refused (a tag): becomes a null value
+    key: YScalar | None = None  # a mapping waiting for the value of this key
+    merges: list[tuple[YNode, Mark]] = field(default_factory=list)
+    explicit: set[str] = field(default_factory=set)
+    size: int = 1
+    height: int = 1
+
+
+class _Composer:
+    """Builds located nodes from PyYAML events with an explicit stack (no recursion)."""
+
+    def __init__(self, name: str, loader: yaml.SafeLoader, max_nodes: int, max_depth: int,
+                 skipped: set[int]) -> None:
         self.name = name
         self.loader = loader
         self.max_nodes = max_nodes
+        self.max_depth = max_depth
+        self.skipped = skipped
         self.count = 0
         self.problems: list[Problem] = []
+        self.anchors: dict[str, tuple[YNode, int, int]] = {}  # node, size, height
+        self.stack: list[_Open] = []
 
-    def build(self, node: yaml.Node) -> YNode:
-        self.count += 1
+    def fatal(self, mark: Mark, message: str) -> None:
+        self.problems.append(Problem(mark, message))
+        raise _Fatal
+
+    def compose(self) -> YNode | None:
+        loader = self.loader
+        loader.get_event()  # StreamStart
+        if loader.check_event(yaml.StreamEndEvent):
+            return None
+        loader.get_event()  # DocumentStart
+        root: YNode | None = None
+        while True:
+            event = loader.get_event()
+            if isinstance(event, yaml.DocumentEndEvent):
+                break
+            done = self.event(event)
+            if done is not None:
+                root = done
+        if not loader.check_event(yaml.StreamEndEvent):
+            event = loader.get_event()
+            self.problems.append(Problem(_mark(self.name, event.start_mark), "expected one YAML "
+                                         "document, found several (remove the '---' separators)"))
+        return root
+
+    def event(self, event: yaml.Event) -> YNode | None:
+        """Feed one event; returns the root when the document's top value is complete."""
+        mark = _mark(self.name, event.start_mark)
+        if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+            if len(self.stack) >= self.max_depth:
+                self.fatal(mark, f"expected at most {self.max_depth} levels of nesting, found "
+                           "deeper (split the file, or use subtrees)")
+            self.counted(mark, 1)
+            node: YMap | YSeq = YMap(mark) if isinstance(event, yaml.MappingStartEvent) \
+                else YSeq(mark)
+            tag = event.tag
+            tagged = tag is not None and tag != "!"
+            if tagged:
+                self.problems.append(Problem(mark, f"expected a plain value, found the tag "
+                                             f"'{tag}'; tags are not allowed"))
+            self.stack.append(_Open(node, mark.line, event.anchor, tagged))
+            return None
+        if isinstance(event, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+            top = self.stack.pop()
+            if isinstance(top.node, YMap):
+                self.apply_merges(top)
+            end_line = event.start_mark.line + 1
+            if any(top.start_line <= line <= end_line for line in self.skipped):
+                top.node.damaged = True
+            value: YNode = YScalar(top.node.mark, None) if top.tagged else top.node
+            if top.anchor:
+                self.anchors[top.anchor] = (value, top.size, top.height)
+            return self.add(value, top.size, top.height)
+        if isinstance(event, yaml.AliasEvent):
+            found = self.anchors.get(event.anchor)
+            if found is None:
+                self.fatal(mark, f"YAML syntax error: found undefined alias '{event.anchor}'")
+            node_, size, height = found  # type: ignore[misc]
+            self.counted(mark, size)
+            if len(self.stack) + height > self.max_depth:
+                self.fatal(mark, f"expected at most {self.max_depth} levels of nesting, found "
+                           "deeper through the alias '*" + event.anchor + "'")
+            return self.add(node_, size, height)
+        if isinstance(event, yaml.ScalarEvent):
+            self.counted(mark, 1)
+            value = YScalar(mark, self.scalar(event, mark))
+            if event.anchor:
+                self.anchors[event.anchor] = (value, 1, 0)
+            return self.add(value, 1, 0)
+        raise AssertionError(f"unexpected YAML event {event!r}")
+
+    def counted(self, mark: Mark, n: int) -> None:
+        self.count += n
         if self.count > self.max_nodes:
-            raise SourceError([Problem(
-                _mark(self.name, node.start_mark),
-                f"expected at most {self.max_nodes} values, found more (an alias bomb, "
-                "or a file that should be split with includes)",
-            )])
-        mark = _mark(self.name, node.start_mark)
-        if not isinstance(node, yaml.ScalarNode) and node.tag not in _PLAIN_TAGS:
-            self.problems.append(Problem(mark, f"expected a plain value, found the tag "
-                                         f"'{node.tag}'; tags are not allowed"))
-            return YScalar(mark, None)
-        if isinstance(node, yaml.MappingNode):
-            out = YMap(mark)
-            self.loader.flatten_mapping(node)
-            for key_node, value_node in node.value:
-                key_mark = _mark(self.name, key_node.start_mark)
-                if not isinstance(key_node, yaml.ScalarNode):
-                    self.problems.append(Problem(key_mark, "expected a plain key, found a "
-                                                 "mapping or list used as a key"))
-                    continue
-                key = self._scalar(key_node)
-                if not isinstance(key, str):
-                    found = kind_name(YScalar(key_mark, key))
-                    msg = f"expected a name as key, found {found}"
-                    self.problems.append(Problem(key_mark, msg))
-                    continue
-                if key in out.values:
-                    first = out.keys[key]
-                    self.problems.append(Problem(
-                        key_mark, f"duplicate key '{key}' (first given at line {first.line}); "
-                        "remove one of them"))
-                    continue
-                out.keys[key] = key_mark
-                out.values[key] = self.build(value_node)
-            return out
-        if isinstance(node, yaml.SequenceNode):
-            return YSeq(mark, [self.build(item) for item in node.value])
-        return YScalar(mark, self._scalar(node))
+            self.fatal(mark, f"expected at most {self.max_nodes} values, found more (an alias "
+                       "bomb, or a file that should be split with includes)")
 
-    def _scalar(self, node: yaml.ScalarNode) -> Any:
+    def scalar(self, event: yaml.ScalarEvent, mark: Mark) -> Any:
+        tag = event.tag
+        if tag is not None and tag != "!":
+            self.problems.append(Problem(mark, f"expected a plain value, found the tag '{tag}'; "
+                                         "tags are not allowed"))
+            return None
+        if tag == "!":
+            return event.value
+        resolved = self.loader.resolve(yaml.ScalarNode, event.value, event.implicit)
+        node = yaml.ScalarNode(resolved, event.value, event.start_mark, event.end_mark,
+                               event.style)
+        if resolved == _MERGE_TAG:
+            return _Merge()
         try:
             return self.loader.construct_object(node, deep=True)
-        except yaml.constructor.ConstructorError as exc:
-            self.problems.append(Problem(
-                _mark(self.name, node.start_mark),
-                f"expected a plain value, found the tag '{node.tag}' ({exc.problem}); "
-                "tags are not allowed",
-            ))
+        except (yaml.constructor.ConstructorError, ValueError, OverflowError) as exc:
+            why = getattr(exc, "problem", None) or str(exc)
+            self.problems.append(Problem(mark, f"expected a plain value, found "
+                                         f"'{event.value[:40]}' ({why})"))
             return None
+
+    def add(self, value: YNode, size: int, height: int) -> YNode | None:
+        """Place a finished value in its parent; the root is returned."""
+        if not self.stack:
+            return value
+        top = self.stack[-1]
+        top.size += size
+        top.height = max(top.height, height + 1)
+        if isinstance(top.node, YSeq):
+            top.node.items.append(value)
+            return None
+        if top.key is None:  # this value is a key
+            if not isinstance(value, YScalar):
+                self.problems.append(Problem(value.mark, "expected a plain key, found a "
+                                             "mapping or list used as a key"))
+                top.key = YScalar(value.mark, _Skip())
+            else:
+                top.key = value
+            return None
+        key, top.key = top.key, None
+        self.set_item(top, key, value)
+        return None
+
+    def set_item(self, top: _Open, key: YScalar, value: YNode) -> None:
+        ymap = top.node
+        assert isinstance(ymap, YMap)
+        name = key.value
+        if isinstance(name, _Skip):
+            return
+        if isinstance(name, _Merge):
+            top.merges.append((value, key.mark))
+            return
+        if not isinstance(name, str):
+            if name is not None or all(p.mark != key.mark for p in self.problems):
+                self.problems.append(Problem(key.mark, "expected a name as key, found "
+                                             f"{kind_name(YScalar(key.mark, name))}"))
+            return
+        if name in ymap.values:
+            first = ymap.keys[name]
+            self.problems.append(Problem(key.mark, f"duplicate key '{name}' (first given at "
+                                         f"line {first.line}); remove one of them"))
+            return
+        top.explicit.add(name)
+        ymap.keys[name] = key.mark
+        ymap.values[name] = value
+
+    def apply_merges(self, top: _Open) -> None:
+        """YAML merge keys (``<<: *base``): keys not given explicitly come from the merged maps."""
+        ymap = top.node
+        assert isinstance(ymap, YMap)
+        for value, mark in top.merges:
+            sources = value.items if isinstance(value, YSeq) else [value]
+            for src in sources:
+                if not isinstance(src, YMap):
+                    self.problems.append(Problem(mark, "expected a mapping (or a list of "
+                                                 "mappings) to merge with '<<', found "
+                                                 f"{kind_name(src)}"))
+                    continue
+                for k, v in src.values.items():
+                    if k not in ymap.values:
+                        ymap.keys[k] = src.keys[k]
+                        ymap.values[k] = v
+
+
+class _Merge:
+    """The ``<<`` merge key."""
+
+
+class _Skip:
+    """A key that was refused (its value is dropped)."""
 
 
 def _reader_problem(name: str, text: str, exc: yaml.reader.ReaderError) -> Problem:
@@ -176,62 +346,174 @@ def _reader_problem(name: str, text: str, exc: yaml.reader.ReaderError) -> Probl
                    f"#x{char:04x}, which YAML does not allow (a binary file?)")
 
 
-def parse(text: str | bytes, name: str = "<string>", max_nodes: int = MAX_NODES) -> YNode:
-    """Parse one YAML document into located nodes; every problem raises one ``SourceError``."""
-    if isinstance(text, bytes):
-        if len(text) > MAX_FILE_BYTES:
-            raise SourceError([Problem(Mark(name, 1, 1), f"expected a file under "
-                                       f"{MAX_FILE_BYTES} bytes, found {len(text)} bytes")])
-        if b"\x00" in text:
-            raise SourceError([Problem(Mark(name, 1, 1), "expected YAML text, found binary "
-                                       "data (a NUL byte)")])
-        try:
-            text = text.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            line = text[: exc.start].count(b"\n") + 1
-            raise SourceError([Problem(Mark(name, line, 1), "expected UTF-8 text, found "
-                                       "bytes that are not (a binary file?)")]) from None
-    if len(text) > MAX_FILE_BYTES:
+def _decode(data: bytes, name: str) -> str:
+    if len(data) > MAX_FILE_BYTES:
         raise SourceError([Problem(Mark(name, 1, 1), f"expected a file under {MAX_FILE_BYTES} "
-                                   f"bytes, found {len(text)} characters")])
+                                   f"bytes, found {len(data)} bytes")])
+    if b"\x00" in data:
+        raise SourceError([Problem(Mark(name, 1, 1), "expected YAML text, found binary data "
+                                   "(a NUL byte)")])
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise SourceError([Problem(Mark(name, line, 1), "expected UTF-8 text, found bytes "
+                                   "that are not (a binary file?)")]) from None
+
+
+_Attempt = tuple["YNode | None", list[Problem], "yaml.MarkedYAMLError | None"]
+
+
+def _compose_once(text: str, name: str, max_nodes: int, max_depth: int,
+                  skipped: set[int]) -> _Attempt:
     try:
         loader = yaml.SafeLoader(text)  # refuses control characters at once (ReaderError)
     except yaml.reader.ReaderError as exc:
-        raise SourceError([_reader_problem(name, text, exc)]) from None
+        return None, [_reader_problem(name, text, exc)], None
+    composer = _Composer(name, loader, max_nodes, max_depth, skipped)
     try:
-        root = loader.get_single_node()
-        if root is None:
-            raise SourceError([Problem(Mark(name, 1, 1), "expected a mapping, found an "
-                                       "empty file")])
-        builder = _Builder(name, loader, max_nodes)
-        tree = builder.build(root)
+        return composer.compose(), composer.problems, None
+    except _Fatal:
+        return None, composer.problems, None
     except yaml.MarkedYAMLError as exc:
-        where = exc.problem_mark or exc.context_mark
-        what = exc.problem or exc.context or "malformed YAML"
-        if "expected a single document" in str(exc):
-            what = "expected one YAML document, found several (remove the '---' separators)"
-        raise SourceError([Problem(_mark(name, where), f"YAML syntax error: {what}")]) from None
+        return None, composer.problems, exc
     except yaml.reader.ReaderError as exc:
-        raise SourceError([_reader_problem(name, text, exc)]) from None
+        return None, [*composer.problems, _reader_problem(name, text, exc)], None
     except yaml.YAMLError as exc:
-        raise SourceError([Problem(Mark(name, 1, 1), f"YAML error: {exc}")]) from None
+        return None, [*composer.problems, Problem(Mark(name, 1, 1), f"YAML error: {exc}")], None
     finally:
         loader.dispose()
-    if builder.problems:
-        raise SourceError(builder.problems)
-    return tree
 
 
-def load(path: str | Path, max_nodes: int = MAX_NODES) -> YNode:
-    """Read and parse a YAML file; a missing or unreadable file is a ``SourceError`` too."""
-    p = Path(path)
+def _lines_to_drop(exc: yaml.MarkedYAMLError, count: int) -> set[int]:
+    """The lines to leave out to read on after a syntax error (1-based).
+
+    An unclosed flow collection (``[a, b`` or ``{a: 1``) is dropped from the line it
+    opens on; otherwise the line where the parser gave up.
+    """
+    problem = exc.problem_mark.line + 1 if exc.problem_mark is not None else None
+    context = exc.context_mark.line + 1 if exc.context_mark is not None else None
+    spans = any(word in (exc.context or "") for word in ("flow", "quoted", "scanning"))
+    if context is not None and problem is not None and spans and context < problem:
+        return set(range(context, min(problem, count) + 1)) if problem > count or \
+            not lines_after(exc) else set(range(context, problem))
+    line = problem if problem is not None else context
+    if line is None or line > count:
+        return set() if context is None or context > count else {context}
+    return {line}
+
+
+def lines_after(exc: yaml.MarkedYAMLError) -> bool:
+    """True when the parser stopped on a real token (not at the end of the text)."""
+    return "end of stream" not in (exc.problem or "") and "<stream end>" not in (exc.problem or "")
+
+
+def parse_all(text: str | bytes, name: str = "<string>", max_nodes: int = MAX_NODES,
+              max_depth: int = MAX_DEPTH) -> Parsed:
+    """Parse one YAML document into located nodes, collecting every problem.
+
+    A syntax error is reported and its line left out, and the rest is parsed again,
+    so the checks that follow still see what can be read.
+    """
     try:
-        size = p.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise SourceError([Problem(Mark(str(path), 1, 1), f"expected a file under "
-                                       f"{MAX_FILE_BYTES} bytes, found {size} bytes")])
-        data = p.read_bytes()
+        if isinstance(text, bytes):
+            text = _decode(text, name)
+        elif len(text) > MAX_FILE_BYTES:
+            raise SourceError([Problem(Mark(name, 1, 1), f"expected a file under "
+                                       f"{MAX_FILE_BYTES} bytes, found {len(text)} characters")])
+    except SourceError as exc:
+        return Parsed(None, list(exc.problems))
+    lines = text.split("\n")
+    skipped: set[int] = set()
+    syntax: list[Problem] = []
+    for _ in range(MAX_RECOVERIES + 1):
+        root, problems, exc = _compose_once("\n".join(lines), name, max_nodes, max_depth,
+                                            skipped)
+        if exc is None:
+            if root is None and not problems and not skipped:
+                problems = [Problem(Mark(name, 1, 1), "expected a mapping, found an empty file")]
+            return Parsed(root, syntax + problems, recovered=bool(skipped))
+        where = exc.problem_mark or exc.context_mark
+        what = exc.problem or exc.context or "malformed YAML"
+        syntax.append(Problem(_mark(name, where), f"YAML syntax error: {what}"))
+        drop = _lines_to_drop(exc, len(lines))
+        if not drop or drop & skipped or len(skipped) >= MAX_RECOVERIES:
+            break
+        skipped |= drop
+        for line in drop:
+            lines[line - 1] = ""
+    return Parsed(None, syntax, recovered=True)
+
+
+def parse(text: str | bytes, name: str = "<string>", max_nodes: int = MAX_NODES,
+          max_depth: int = MAX_DEPTH) -> YNode:
+    """Parse one YAML document into located nodes; every problem raises one ``SourceError``."""
+    return parse_all(text, name, max_nodes, max_depth).tree()
+
+
+_KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a named pipe (FIFO)"),
+          (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+          (stat.S_ISSOCK, "a socket"))
+
+
+def _not_regular(mode: int) -> str | None:
+    if stat.S_ISREG(mode):
+        return None
+    return next((what for test, what in _KINDS if test(mode)), "not a regular file")
+
+
+def read_source(path: str | Path, name: str | None = None,
+                max_bytes: int = MAX_FILE_BYTES) -> bytes:
+    """A regular file's bytes, read only after its type and size are known to be acceptable.
+
+    A FIFO, a device or a directory is refused without being opened for reading, so a
+    pipe cannot block and ``/dev/zero`` is not read; at most ``max_bytes`` are read.
+    """
+    label = str(path) if name is None else name
+    where = Mark(label, 1, 1)
+    try:
+        kind = _not_regular(os.stat(path).st_mode)
+        if kind is not None:
+            raise SourceError([Problem(where, f"expected a regular file, found {kind}")])
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0))
     except OSError as exc:
-        raise SourceError([Problem(Mark(str(path), 1, 1),
-                                   f"cannot read the file: {exc.strerror}")]) from None
-    return parse(data, str(path), max_nodes)
+        raise SourceError([Problem(where, f"cannot read the file: {exc.strerror}")]) from None
+    try:
+        info = os.fstat(fd)
+        kind = _not_regular(info.st_mode)
+        if kind is not None:  # swapped for something else since the stat
+            raise SourceError([Problem(where, f"expected a regular file, found {kind}")])
+        if info.st_size > max_bytes:
+            raise SourceError([Problem(where, f"expected a file under {max_bytes} bytes, "
+                                       f"found {info.st_size} bytes")])
+        chunks, total = [], 0
+        while total <= max_bytes:
+            chunk = os.read(fd, min(1 << 16, max_bytes + 1 - total))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            total += len(chunk)
+        if total > max_bytes:
+            raise SourceError([Problem(where, f"expected a file under {max_bytes} bytes, "
+                                       "found more")])
+        return b"".join(chunks)
+    except OSError as exc:
+        raise SourceError([Problem(where, f"cannot read the file: {exc.strerror}")]) from None
+    finally:
+        os.close(fd)
+
+
+def load_all(path: str | Path, max_nodes: int = MAX_NODES, max_depth: int = MAX_DEPTH,
+             name: str | None = None) -> Parsed:
+    """Read and parse a YAML file, collecting every problem (an unreadable file is one)."""
+    label = str(path) if name is None else name
+    try:
+        data = read_source(path, label)
+    except SourceError as exc:
+        return Parsed(None, list(exc.problems))
+    return parse_all(data, label, max_nodes, max_depth)
+
+
+def load(path: str | Path, max_nodes: int = MAX_NODES, max_depth: int = MAX_DEPTH) -> YNode:
+    """Read and parse a YAML file; a missing or unreadable file is a ``SourceError`` too."""
+    return load_all(path, max_nodes, max_depth).tree()

@@ -43,9 +43,9 @@ parameters:
     doc: how square to the joist the robot turns before climbing (deg)
 
 tree:
-  parallel:
+  sequence:
     name: CrossJoist
-    policy: success_on_all       # UpdatePerception succeeds every tick: the task decides
+    memory: false                # UpdatePerception runs first on every tick; the task decides
     children:
       - UpdatePerception
       - sequence:

@@ -34,9 +34,9 @@ parameters:
     doc: perception keeps edge lines whose stripe is at least this high (m)
 
 tree:
-  parallel:
+  sequence:
     name: TraverseAttic
-    policy: success_on_all       # UpdatePerception succeeds every tick: the task decides
+    memory: false                # UpdatePerception runs first on every tick; the task decides
     children:
       - UpdatePerception
       - selector:

@@ -4,16 +4,21 @@ from __future__ import annotations
 
 import argparse
 
-from joistbt.commands._missionargs import add_set_argument, overrides, write_output
+from joistbt.commands._missionargs import (
+    add_set_argument,
+    allowed_includes,
+    overrides,
+    write_output,
+)
 from joistbt.errors import JoistbtError
-from joistbt.mission import load_mission
-from joistbt.mission.dump import BINARY, FORMATS, dump
+from joistbt.mission import check_file, load_mission
+from joistbt.mission.dump import BINARY, FORMATS, LIBRARY_FORMATS, dump
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("dump", help="show a mission tree (text, dot, svg, png, "
                             "BT.CPP XML, normalised YAML)")
-    parser.add_argument("file", metavar="FILE")
+    parser.add_argument("file", metavar="FILE", help="a mission (.yaml or BT.CPP .xml)")
     parser.add_argument("--format", "-f", choices=FORMATS, default="unicode")
     parser.add_argument("-o", "--output", metavar="OUT", help="write to OUT instead of stdout")
     parser.add_argument("--blackboard", action="store_true",
@@ -23,7 +28,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    mission = load_mission(args.file, overrides(args))
+    load = check_file if args.format in LIBRARY_FORMATS else load_mission
+    mission = load(args.file, overrides(args), allow_include=allowed_includes(args))
     data = dump(mission, args.format, blackboard=args.blackboard)
     if args.format in BINARY and not args.output:
         import sys

@@ -5,16 +5,19 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from joistbt.commands._missionargs import add_set_argument, overrides
+from joistbt.commands._missionargs import add_set_argument, allowed_includes, overrides
 from joistbt.errors import SourceError
 from joistbt.mission import check_file
 from joistbt.mission.registry import default_registry
+
+SUFFIXES = ("*.yaml", "*.yml", "*.xml")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("validate", help="check mission files; all problems, located")
     parser.add_argument("files", nargs="+", metavar="FILE",
-                        help="mission or library files; a directory means every *.yaml in it")
+                        help="mission or library files (.yaml, or BT.CPP .xml); a directory "
+                        "means every such file in it")
     add_set_argument(parser)
     parser.add_argument("-q", "--quiet", action="store_true", help="print problems only")
     parser.set_defaults(func=run)
@@ -23,27 +26,32 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     registry = default_registry()
     given = overrides(args)
+    allow = allowed_includes(args)
     bad = 0
     for path in _expand(args.files):
         try:
-            mission = check_file(path, given, registry)
+            mission = check_file(path, given, registry, allow_include=allow)
         except SourceError as exc:
             bad += 1
             for problem in exc.problems:
-                print(problem)
+                print(problem, flush=True)
             continue
         if not args.quiet:
             what = (f"mission '{mission.name}'" if mission.tree is not None
                     else f"library of {len(mission.subtrees)} subtree"
                     f"{'' if len(mission.subtrees) == 1 else 's'}")
-            print(f"{path}: ok ({what})")
+            print(f"{path}: ok ({what})", flush=True)
     return 1 if bad else 0
 
 
 def _expand(paths: list[str]) -> list[str]:
-    """Files as given; a directory becomes its *.yaml files (recursively, sorted)."""
+    """Files as given; a directory becomes its mission files (recursively, sorted)."""
     out: list[str] = []
     for path in paths:
         p = Path(path)
-        out += sorted(str(f) for f in p.rglob("*.yaml")) if p.is_dir() else [path]
+        if p.is_dir():
+            out += sorted({str(f) for pattern in SUFFIXES for f in p.rglob(pattern)
+                           if f.is_file()})
+        else:
+            out.append(path)
     return out

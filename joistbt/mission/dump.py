@@ -23,6 +23,7 @@ if TYPE_CHECKING:
 
 FORMATS = ("ascii", "unicode", "dot", "svg", "png", "btcpp-xml", "yaml")
 BINARY = ("png",)
+LIBRARY_FORMATS = ("btcpp-xml", "yaml")  # a library of subtrees (no tree:) dumps in these
 
 
 def blackboard_table(mission: Mission) -> str:

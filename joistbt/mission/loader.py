@@ -1,18 +1,22 @@
 """Mission files -> a checked ``Mission`` -> fresh py_trees trees.
 
-Loading runs in three passes and builds nothing until all of them are clean:
-1. each file (the mission and, recursively, its includes) is parsed with located YAML
-   and checked against the format and the registry (``check.FileChecker``);
-2. the names of all files are merged (parameters, subtrees; duplicates refused) and
-   include cycles are refused;
-3. references are resolved: subtree names (recursion refused), ``$parameter``
-   references (type and range checked against the value after ``--set`` overrides).
+Loading runs in passes and builds nothing until all of them are clean:
+1. each file (the mission and, recursively, its includes) is read, YAML or
+   BehaviorTree.CPP XML, and checked against the format and the registry; an include
+   outside the mission's folder and the library is refused before it is read;
+2. the names of all files are merged (parameters, variables, subtrees; duplicates
+   refused) and the names BehaviorTree.CPP would refuse are refused;
+3. references are resolved: subtree names and arguments, ``$parameter`` references
+   (type and range checked against the values after ``--set``, and through every
+   subtree call against the values the call passes); subtree recursion, expanded tree
+   size and depth are bounded.
 Every problem of every pass is raised together in one ``SourceError``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import contextlib
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,11 +26,16 @@ import yaml
 
 from joistbt.behaviours.base import Param
 from joistbt.errors import JoistbtError, Mark, Problem, SourceError, did_you_mean
-from joistbt.mission.check import FileChecker
+from joistbt.mission.check import REQUIRED, FileChecker, normal_value
+from joistbt.mission.limits import check_expansion, check_recursion
 from joistbt.mission.registry import Registry, default_registry
+from joistbt.mission.runparams import RUN_PARAMETERS
 from joistbt.mission.spec import (
+    BUILTINS,
     DECORATORS,
     PARAMETER_TYPES,
+    TYPE_OF_PYTHON,
+    BuiltinNode,
     DecoratorNode,
     FileSpec,
     LeafNode,
@@ -37,7 +46,9 @@ from joistbt.mission.spec import (
     SubtreeNode,
     walk,
 )
-from joistbt.yamlsource import load as load_yaml
+from joistbt.yamlsource import load_all
+
+INCLUDE_SUFFIXES = (".yaml", ".yml", ".xml")
 
 
 def display_path(path: Path) -> str:
@@ -46,6 +57,29 @@ def display_path(path: Path) -> str:
         return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
     except (ValueError, OSError):
         return str(path)
+
+
+_CLI_INCLUDE_DIRS: list[str] = []
+
+
+def allow_includes_from(folders: Iterable[str | Path]) -> None:
+    """Folders every load in this process may include from too (``--allow-include DIR``)."""
+    _CLI_INCLUDE_DIRS[:] = [str(f) for f in folders]
+
+
+def library_dirs() -> list[Path]:
+    """The mission library shipped with joistbt (``trees/lib`` beside the package)."""
+    here = Path(__file__).resolve().parent
+    return [p for p in (here.parent.parent / "trees" / "lib", here / "library") if p.is_dir()]
+
+
+@dataclass
+class Binding:
+    """A parameter's value in one scope, and where it came from (for messages)."""
+
+    value: Any
+    origin: str
+    mark: Mark | None = None
 
 
 @dataclass
@@ -61,6 +95,7 @@ class Mission:
     registry: Registry
     description: str = ""
     files: list[Path] = field(default_factory=list)  # this file and every include
+    variables: dict[str, ParameterDecl] = field(default_factory=dict)
 
     def build(self, label_args: bool = False) -> py_trees.behaviour.Behaviour:
         """A new py_trees tree (its root behaviour); leaves come from the registry.
@@ -74,23 +109,37 @@ class Mission:
                                        "'tree:' (this file only defines subtrees)")])
         return build_tree(self, label_args)
 
-    def value(self, arg: Any) -> Any:
-        """A leaf or decorator argument with ``$name`` references replaced by their value."""
-        return self.parameters[arg.name] if isinstance(arg, ParamRef) else arg
+    def value(self, arg: Any, env: Mapping[str, Any] | None = None) -> Any:
+        """An argument with ``$name`` replaced by its value (``env``: a subtree's own)."""
+        if not isinstance(arg, ParamRef):
+            return arg
+        if env is not None and arg.name in env:
+            return env[arg.name]
+        return self.parameters[arg.name]
+
+    def bind(self, call: SubtreeNode, env: Mapping[str, Any] | None = None) -> dict[str, Any]:
+        """The values of a subtree's parameters in one call (arguments over defaults)."""
+        sub = self.subtrees[call.ref]
+        out = {n: d.default for n, d in sub.parameters.items()}
+        for name, arg in call.args.items():
+            out[name] = normal_value(sub.parameters[name].type, self.value(arg, env))
+        return out
 
 
 def load_mission(path: str | Path, overrides: Mapping[str, Any] | None = None,
-                 registry: Registry | None = None) -> Mission:
-    """Load and check a mission; raises one ``SourceError`` listing ALL problems."""
-    return _Loader(registry or default_registry()).mission(Path(path), overrides or {},
-                                                           require_tree=True)
+                 registry: Registry | None = None,
+                 allow_include: Iterable[str | Path] = ()) -> Mission:
+    """Load and check a mission (YAML or BT.CPP XML); one ``SourceError`` lists ALL problems."""
+    loader = _Loader(registry or default_registry(), allow_include)
+    return loader.mission(Path(path), overrides or {}, require_tree=True)
 
 
 def check_file(path: str | Path, overrides: Mapping[str, Any] | None = None,
-               registry: Registry | None = None) -> Mission:
+               registry: Registry | None = None,
+               allow_include: Iterable[str | Path] = ()) -> Mission:
     """Like ``load_mission`` but a library of subtrees (no ``tree:``) is valid too."""
-    return _Loader(registry or default_registry()).mission(Path(path), overrides or {},
-                                                           require_tree=False)
+    loader = _Loader(registry or default_registry(), allow_include)
+    return loader.mission(Path(path), overrides or {}, require_tree=False)
 
 
 def parse_override(text: str) -> tuple[str, str]:
@@ -101,17 +150,44 @@ def parse_override(text: str) -> tuple[str, str]:
     return name.strip(), value
 
 
+def _type_name(param_type: type) -> str:
+    return TYPE_OF_PYTHON.get(param_type, "value")
+
+
 class _Loader:
-    def __init__(self, registry: Registry) -> None:
+    def __init__(self, registry: Registry, allow_include: Iterable[str | Path]) -> None:
         self.registry = registry
         self.files: dict[Path, FileSpec] = {}
         self.order: list[Path] = []
         self.problems: list[Problem] = []
+        self.allowed: list[Path] = []
+        for folder in [*allow_include, *_CLI_INCLUDE_DIRS]:
+            p = Path(folder)
+            try:
+                if not p.is_dir():
+                    raise JoistbtError(f"--allow-include {folder}: expected a folder, found "
+                                       f"{'a file' if p.exists() else 'nothing'}")
+                self.allowed.append(p.resolve())
+            except OSError as exc:
+                raise JoistbtError(f"--allow-include {folder}: {exc.strerror}") from None
 
     # -- pass 1: files and includes ---------------------------------------------------------
 
+    def include_refused(self, path: Path) -> str | None:
+        """Why an include may not be read (outside the allowed folders), before reading it."""
+        shown = display_path(path)
+        if path.suffix.lower() not in INCLUDE_SUFFIXES:
+            return f"include refused: {shown} is not a mission file (.yaml, .yml or .xml)"
+        roots = [self.root, *library_dirs(), *self.allowed]
+        if any(path.is_relative_to(r) for r in roots):
+            return None
+        return (f"include refused: {shown} is outside the mission's folder "
+                f"({display_path(self.root)}) and the mission library; "
+                "`--allow-include DIR` allows another folder")
+
     def load_file(self, path: Path, stack: tuple[Path, ...], where: Mark | None) -> FileSpec | None:
-        path = path.resolve()
+        with contextlib.suppress(OSError, RuntimeError):
+            path = path.resolve()
         if path in stack:
             cycle = " -> ".join(display_path(p) for p in (*stack[stack.index(path):], path))
             self.problems.append(Problem(where or Mark(display_path(path), 1, 1),
@@ -119,26 +195,38 @@ class _Loader:
             return None
         if path in self.files:
             return self.files[path]
-        try:
-            missing = where is not None and not path.is_file()
-        except (OSError, ValueError):
-            missing = True
-        if missing:
-            assert where is not None
-            siblings = [p.name for p in path.parent.glob("*.yaml")] if path.parent.is_dir() \
-                else []
-            self.problems.append(Problem(where, f"expected a mission file to include, found "
-                                         f"no file {display_path(path)}"
-                                         f"{did_you_mean(path.name, siblings)}"))
-            return None
-        try:
-            root = load_yaml(display_path(path) if where is not None else self.top_name)
-        except SourceError as exc:
-            self.problems.extend(exc.problems)
-            return None
-        checker = FileChecker(path, self.registry)
-        spec = checker.check_file(root)
-        self.problems.extend(checker.problems)
+        label = display_path(path) if where is not None else self.top_name
+        if where is not None:
+            refused = self.include_refused(path)
+            if refused:
+                self.problems.append(Problem(where, refused))
+                return None
+            try:
+                missing = not path.exists()
+            except (OSError, ValueError):
+                missing = True
+            if missing:
+                siblings = [p.name for p in path.parent.glob("*.yaml")] \
+                    if path.parent.is_dir() else []
+                self.problems.append(Problem(where, f"expected a mission file to include, "
+                                             f"found no file {display_path(path)}"
+                                             f"{did_you_mean(path.name, siblings)}"))
+                return None
+        if path.suffix.lower() == ".xml":
+            from joistbt.mission.xmlimport import read_xml
+
+            spec, problems = read_xml(path, label, self.registry)
+            self.problems.extend(problems)
+            if spec is None:
+                return None
+        else:
+            parsed = load_all(path, name=label)
+            self.problems.extend(parsed.problems)
+            if parsed.root is None:
+                return None
+            checker = FileChecker(path, self.registry)
+            spec = checker.check_file(parsed.root, parsed.recovered)
+            self.problems.extend(checker.problems)
         self.files[path] = spec
         for inc, mark in spec.includes:
             child = self.load_file(inc, (*stack, path), mark)
@@ -150,33 +238,47 @@ class _Loader:
         self.order.append(path)
         return spec
 
-    # -- pass 2 and 3 --------------------------------------------------------------------------
+    # -- the passes ----------------------------------------------------------------------------
 
     def mission(self, path: Path, overrides: Mapping[str, Any], require_tree: bool) -> Mission:
         self.top_name = str(path)
+        try:
+            self.root = path.resolve().parent
+        except (OSError, RuntimeError):
+            self.root = path.parent
         top = self.load_file(path, (), None)
         if top is None:
             raise SourceError(self.problems)
         top_mark = Mark(self.top_name, 1, 1)
-        decls, subtrees = self.merge()
+        self.broken = set().union(*(s.broken for s in self.files.values()))
+        decls, variables, subtrees = self.merge()
+        self.subtrees = subtrees
+        self.check_names(top, decls, variables, subtrees)
         values = self.apply_overrides(decls, overrides, top_mark)
-        roots: list[Node] = [d.root for d in subtrees.values()]
-        if top.tree is not None:
-            roots.append(top.tree)
-        elif require_tree and top.is_mapping:
+        if top.tree is None and require_tree and top.is_mapping and not top.damaged:
             self.problems.append(Problem(top_mark, "expected 'tree:' (the mission's root "
                                          "node), found none (a file with only subtrees is a "
                                          "library: include it from a mission)"))
-        for root in roots:
-            self.resolve(root, decls, values, subtrees)
-        self.check_recursion(subtrees)
+        mission_scope = {n: Binding(values[n], self.origin[n], decls[n].mark) for n in decls}
+        self.resolve(top.tree, decls, mission_scope, {}, variables, subtrees)
+        for sub in subtrees.values():
+            self.resolve(sub.root, decls, mission_scope, sub.parameters, variables, subtrees)
+        before = len(self.problems)
+        self.problems += check_recursion(subtrees)
+        if len(self.problems) == before:
+            expansion = check_expansion(top.tree, subtrees)
+            self.problems += expansion
+            if not expansion and len(self.problems) == before:
+                self.propagate(top.tree, mission_scope, decls, subtrees, variables)
         if self.problems:
-            raise SourceError(self.problems)
+            raise SourceError(_unique(self.problems))
         return Mission(top.name, path, values, top.tree, subtrees, decls, self.registry,
-                       top.description, list(self.order))
+                       top.description, list(self.order), variables)
 
-    def merge(self) -> tuple[dict[str, ParameterDecl], dict[str, SubtreeDef]]:
+    def merge(self) -> tuple[dict[str, ParameterDecl], dict[str, ParameterDecl],
+                             dict[str, SubtreeDef]]:
         decls: dict[str, ParameterDecl] = {}
+        variables: dict[str, ParameterDecl] = {}
         subtrees: dict[str, SubtreeDef] = {}
         owner: dict[str, Path] = {}
         for path in self.order:  # includes come before the files that include them
@@ -188,20 +290,61 @@ class _Loader:
                 elif owner[name] not in self.reachable(path):
                     self.problems.append(Problem(decl.mark, f"parameter '{name}' is already "
                                                  f"declared at {first.mark}"))
-                elif first.type != decl.type:
-                    self.problems.append(Problem(decl.mark, f"parameter '{name}' re-declares "
-                                                 f"the included {first.type} parameter at "
-                                                 f"{first.mark} as a {decl.type}; keep the "
-                                                 "type to change only its default"))
                 else:  # a file may change the default of a parameter it includes
-                    decls[name], owner[name] = decl, path
+                    merged = self.redeclare(first, decl)
+                    if merged is not None:
+                        decls[name], owner[name] = merged, path
+            for name, decl in spec.variables.items():
+                if name in variables:
+                    self.problems.append(Problem(decl.mark, f"variable '{name}' is already "
+                                                 f"declared at {variables[name].mark}"))
+                else:
+                    variables[name] = decl
             for name, sub in spec.subtrees.items():
                 if name in subtrees:
                     self.problems.append(Problem(sub.mark, f"subtree '{name}' is already "
                                                  f"defined at {subtrees[name].mark}"))
                 else:
                     subtrees[name] = sub
-        return decls, subtrees
+        for name, decl in variables.items():
+            if name in decls:
+                self.problems.append(Problem(decl.mark, f"variable '{name}' has the name of "
+                                             f"the parameter declared at {decls[name].mark}; "
+                                             "rename one (they share the blackboard)"))
+        return decls, variables, subtrees
+
+    def redeclare(self, first: ParameterDecl, decl: ParameterDecl) -> ParameterDecl | None:
+        """An included parameter with a new default: its type, range and choices are kept."""
+        where = f"parameter '{decl.name}' re-declares the included {first.type} parameter " \
+                f"at {first.mark}"
+        if decl.type != first.type and not (first.type == "number" and decl.type == "integer"
+                                            and decl.minimum is None and decl.maximum is None):
+            self.problems.append(Problem(decl.mark, f"{where} as a {decl.type}; keep the type "
+                                         "to change only its default"))
+            return None
+        for bound, wider in (("minimum", lambda new, old: new < old),
+                             ("maximum", lambda new, old: new > old)):
+            new, old = getattr(decl, bound), getattr(first, bound)
+            if new is not None and old is not None and wider(new, old):
+                self.problems.append(Problem(decl.mark, f"{where}: expected a {bound} within "
+                                             f"the included range ({old}), found {new}"))
+                return None
+        if decl.choices and first.choices and not set(decl.choices) <= set(first.choices):
+            self.problems.append(Problem(decl.mark, f"{where}: expected choices among the "
+                                         f"included ones ({', '.join(first.choices)})"))
+            return None
+        merged = ParameterDecl(
+            decl.name, first.type, normal_value(first.type, decl.default), decl.mark,
+            decl.doc or first.doc,
+            decl.minimum if decl.minimum is not None else first.minimum,
+            decl.maximum if decl.maximum is not None else first.maximum,
+            decl.choices or first.choices)
+        why = FileChecker.value_problem(merged.as_param(), merged.default)
+        if why:
+            self.problems.append(Problem(decl.mark, f"parameter '{decl.name}': default: {why} "
+                                         f"(the range declared at {first.mark})"))
+            return None
+        return merged
 
     def reachable(self, path: Path) -> set[Path]:
         """The files ``path`` includes, directly or through other includes."""
@@ -214,10 +357,33 @@ class _Loader:
                 todo.extend(inc for inc, _ in self.files[p].includes)
         return seen
 
+    def check_names(self, top: FileSpec, decls: dict[str, ParameterDecl],
+                    variables: dict[str, ParameterDecl], subtrees: dict[str, SubtreeDef]) -> None:
+        """Names that would collide in BehaviorTree.CPP XML (one namespace of tree IDs, ports)."""
+        if top.tree is not None and top.name in subtrees:
+            sub = subtrees[top.name]
+            self.problems.append(Problem(sub.mark, f"subtree '{top.name}' has the mission's "
+                                         "name; rename one (BehaviorTree.CPP needs one ID per "
+                                         "tree)"))
+        for sub in subtrees.values():
+            for name, decl in sub.parameters.items():
+                if name in decls or name in variables:
+                    other = decls.get(name) or variables[name]
+                    self.problems.append(Problem(decl.mark, f"at subtrees/{sub.name}: "
+                                                 f"parameter '{name}' has the name of the "
+                                                 f"mission's, declared at {other.mark}; rename "
+                                                 "it ($name would be ambiguous)"))
+
     def apply_overrides(self, decls: dict[str, ParameterDecl], overrides: Mapping[str, Any],
                         top_mark: Mark) -> dict[str, Any]:
-        values = {name: _normal(d, d.default) for name, d in decls.items()}
-        self.origin = {name: f"default at line {d.mark.line}" for name, d in decls.items()}
+        values = {name: normal_value(d.type, d.default) for name, d in decls.items()}
+        self.origin = {name: f"default at {d.mark}" for name, d in decls.items()}
+        for name, decl in decls.items():  # what the run itself reads, from the file
+            rule = RUN_PARAMETERS.get(name)
+            why = rule.check(values[name]) if rule is not None else None
+            if why:
+                self.problems.append(Problem(decl.mark, f"parameter '{name}' is read by "
+                                             f"`joistbt run` ({rule.doc}): {why}"))
         for name, raw in overrides.items():
             decl = decls.get(name)
             if decl is None:
@@ -227,83 +393,239 @@ class _Loader:
                                              f"{did_you_mean(name, decls)}"))
                 continue
             value = _parse_value(raw, decl.type)
-            why = decl.as_param().check(value)
+            why = FileChecker.value_problem(decl.as_param(), value)
+            rule = RUN_PARAMETERS.get(name)
+            if not why and rule is not None and (why := rule.check(value)):
+                why = f"read by `joistbt run` ({rule.doc}): {why}"
             if why:
                 self.problems.append(Problem(decl.mark, f"parameter '{name}' set by --set "
                                              f"{name}={raw}: {why}"))
                 continue
-            values[name] = _normal(decl, value)
+            values[name] = normal_value(decl.type, value)
             self.origin[name] = f"--set {name}={raw}"
         return values
 
-    def resolve(self, root: Node, decls: dict[str, ParameterDecl], values: dict[str, Any],
-                subtrees: dict[str, SubtreeDef]) -> None:
+    # -- pass 3: references --------------------------------------------------------------
+
+    def resolve(self, root: Node | None, decls: dict[str, ParameterDecl],
+                mission_scope: dict[str, Binding], own: dict[str, ParameterDecl],
+                variables: dict[str, ParameterDecl], subtrees: dict[str, SubtreeDef]) -> None:
+        scope = dict(mission_scope)
+        for name, decl in own.items():
+            scope[name] = Binding(decl.default, f"default at {decl.mark}", decl.mark)
+        types = {n: d.type for n, d in decls.items()} | {n: d.type for n, d in own.items()}
+        call_names: dict[str, SubtreeNode] = {}
         for node in walk(root):
-            if isinstance(node, SubtreeNode) and node.ref not in subtrees:
-                self.problems.append(Problem(node.mark, f"at {node.path}: unknown subtree "
-                                             f"'{node.ref}' (defined: "
-                                             f"{', '.join(subtrees) or 'none'})"
-                                             f"{did_you_mean(node.ref, subtrees)}"))
-            elif isinstance(node, LeafNode):
+            if isinstance(node, LeafNode):
                 params = self.registry.get(node.behaviour).params
-                self.check_refs(node, node.behaviour, params, node.args, decls, values)
+                self.check_refs(node, node.behaviour, params, node.args, types, scope)
             elif isinstance(node, DecoratorNode):
-                self.check_refs(node, node.kind, DECORATORS[node.kind], node.options, decls,
-                                values)
+                self.check_refs(node, node.kind, DECORATORS[node.kind], node.options, types,
+                                scope)
+            elif isinstance(node, BuiltinNode):
+                self.builtin(node, types, scope, variables)
+            elif isinstance(node, SubtreeNode):
+                self.call(node, types, scope, subtrees)
+                if node.name is not None:
+                    if node.name in call_names:
+                        self.problems.append(Problem(node.mark, f"at {node.path}: a second "
+                                                     f"subtree call named '{node.name}' in "
+                                                     "this tree (first at "
+                                                     f"{call_names[node.name].mark}); "
+                                                     "BehaviorTree.CPP names subtree instances "
+                                                     "by path, so they must differ"))
+                    else:
+                        call_names[node.name] = node
+
+    def unknown_ref(self, ref: ParamRef, where: str, types: Mapping[str, str]) -> None:
+        if ref.name in self.broken or any(b.endswith(f".{ref.name}") for b in self.broken):
+            return  # its declaration is already reported
+        self.problems.append(Problem(ref.mark, f"{where}: unknown mission parameter "
+                                     f"'{ref.name}' (declared: {', '.join(types) or 'none'})"
+                                     f"{did_you_mean(ref.name, types)}"))
+
+    def type_mismatch(self, ref: ParamRef, where: str, expected: str, found: str,
+                      mark: Mark | None) -> None:
+        note = " (BehaviorTree.CPP keeps one type per blackboard entry: declare it " \
+               "type: number)" if expected == "number" and found == "integer" else ""
+        line = f" (declared at line {mark.line})" if mark is not None else ""
+        self.problems.append(Problem(ref.mark, f"{where}: expected {expected}, found a "
+                                     f"{found} parameter{line}{note}"))
 
     def check_refs(self, node: Node, owner: str, params: tuple[Param, ...],
-                   args: dict[str, Any], decls: dict[str, ParameterDecl],
-                   values: dict[str, Any]) -> None:
+                   args: dict[str, Any], types: Mapping[str, str],
+                   scope: Mapping[str, Binding]) -> None:
         for param in params:
             ref = args.get(param.name)
             if not isinstance(ref, ParamRef):
                 continue
-            decl = decls.get(ref.name)
             where = f"at {node.path}: {owner}.{param.name} = ${ref.name}"
-            if decl is None:
-                self.problems.append(Problem(ref.mark, f"{where}: unknown mission parameter "
-                                             f"'{ref.name}' (declared: "
-                                             f"{', '.join(decls) or 'none'})"
-                                             f"{did_you_mean(ref.name, decls)}"))
+            if ref.name not in types:
+                self.unknown_ref(ref, where, types)
                 continue
-            if not _compatible(param.type, decl.type):
-                self.problems.append(Problem(ref.mark, f"{where}: expected {param.type_name}, "
-                                             f"found a {decl.type} parameter (declared at "
-                                             f"line {decl.mark.line})"))
+            expected = _type_name(param.type)
+            if types[ref.name] != expected:
+                self.type_mismatch(ref, where, expected, types[ref.name], scope[ref.name].mark)
                 continue
-            why = param.check(values[ref.name])
+            bound = scope[ref.name]
+            if bound.value is REQUIRED:
+                continue  # checked against each call's argument
+            why = param.check(bound.value)
             if why:
-                self.problems.append(Problem(ref.mark, f"{where} ({self.origin[ref.name]}): "
-                                             f"{why}"))
+                self.problems.append(Problem(ref.mark, f"{where} ({bound.origin}): {why}"))
 
-    def check_recursion(self, subtrees: dict[str, SubtreeDef]) -> None:
-        uses = {name: [n for n in walk(d.root) if isinstance(n, SubtreeNode)]
-                for name, d in subtrees.items()}
-        done: set[str] = set()
+    def builtin(self, node: BuiltinNode, types: Mapping[str, str], scope: Mapping[str, Binding],
+                variables: dict[str, ParameterDecl]) -> None:
+        if node.kind == "wait":
+            self.check_refs(node, "wait", BUILTINS["wait"], node.args, types, scope)
+            return
+        var = node.args.get("variable")
+        if var is None:
+            return
+        decl = variables.get(var)
+        if decl is None:
+            self.problems.append(Problem(node.arg_marks["variable"], f"at {node.path}: "
+                                         f"unknown mission variable '{var}' (declared: "
+                                         f"{', '.join(variables) or 'none'})"
+                                         f"{did_you_mean(var, variables)}"))
+            return
+        slot = "value" if node.kind == "set" else "equals"
+        if slot not in node.args:
+            return
+        param = Param(slot, PARAMETER_TYPES[decl.type], doc=decl.doc, minimum=decl.minimum,
+                      maximum=decl.maximum, choices=decl.choices)
+        value = node.args[slot]
+        if isinstance(value, ParamRef):
+            self.check_refs(node, node.kind, (param,), node.args, types, scope)
+            return
+        why = FileChecker.value_problem(param, value) or _script_problem(value)
+        if why:
+            self.problems.append(Problem(node.arg_marks[slot], f"at {node.path}: {node.kind}."
+                                         f"{slot} for the {decl.type} variable '{var}': {why}"))
+        else:
+            node.args[slot] = normal_value(decl.type, value)
 
-        def visit(name: str, stack: list[str]) -> None:
-            for ref in uses.get(name, []):
-                if ref.ref in stack:
-                    chain = " -> ".join([*stack[stack.index(ref.ref):], ref.ref])
-                    self.problems.append(Problem(ref.mark, f"at {ref.path}: subtree "
-                                                 f"recursion refused: {chain}"))
-                elif ref.ref in uses and ref.ref not in done:
-                    visit(ref.ref, [*stack, ref.ref])
-            done.add(name)
+    def call(self, node: SubtreeNode, types: Mapping[str, str], scope: Mapping[str, Binding],
+             subtrees: dict[str, SubtreeDef]) -> None:
+        sub = subtrees.get(node.ref)
+        if sub is None:
+            self.problems.append(Problem(node.mark, f"at {node.path}: unknown subtree "
+                                         f"'{node.ref}' (defined: "
+                                         f"{', '.join(subtrees) or 'none'})"
+                                         f"{did_you_mean(node.ref, subtrees)}"))
+            return
+        for name in list(node.args):
+            decl = sub.parameters.get(name)
+            where = f"at {node.path}: {node.ref}.{name}"
+            if decl is None:
+                declared = ", ".join(sub.parameters) or "none"
+                self.problems.append(Problem(node.arg_marks[name], f"{where}: unknown "
+                                             f"parameter of subtree '{node.ref}' (declared: "
+                                             f"{declared}){did_you_mean(name, sub.parameters)}"))
+                del node.args[name]
+                continue
+            arg = node.args[name]
+            if isinstance(arg, ParamRef):
+                self.check_refs(node, node.ref, (decl.as_param(),), node.args, types, scope)
+                continue
+            why = FileChecker.value_problem(decl.as_param(), arg)
+            if why:
+                self.problems.append(Problem(node.arg_marks[name], f"{where}: {why}"))
+                del node.args[name]
+            else:
+                node.args[name] = normal_value(decl.type, arg)
+        for name, decl in sub.parameters.items():
+            if decl.default is REQUIRED and name not in node.args:
+                self.problems.append(Problem(node.mark, f"at {node.path}: subtree "
+                                             f"'{node.ref}' needs the argument '{name}' "
+                                             f"({decl.type}{': ' + decl.doc if decl.doc else ''})"
+                                             ", found none"))
 
-        for name in subtrees:
-            if name not in done:
-                visit(name, [name])
+    def propagate(self, tree: Node | None, mission_scope: dict[str, Binding],
+                  decls: dict[str, ParameterDecl], subtrees: dict[str, SubtreeDef],
+                  variables: dict[str, ParameterDecl]) -> None:
+        """Check each subtree's body against the values every call passes (memoised)."""
+        seen: set[tuple[str, tuple[tuple[str, Any], ...]]] = set()
+        roots: list[tuple[Node | None, dict[str, Binding]]] = [(tree, mission_scope)]
+        for sub in subtrees.values():
+            own = {n: Binding(d.default, f"default at {d.mark}", d.mark)
+                   for n, d in sub.parameters.items()}
+            roots.append((sub.root, {**mission_scope, **own}))
+        todo = list(roots)
+        while todo:
+            root, scope = todo.pop()
+            for node in walk(root):
+                if not isinstance(node, SubtreeNode) or node.ref not in subtrees:
+                    continue
+                sub = subtrees[node.ref]
+                bound: dict[str, Binding] = {}
+                for name, decl in sub.parameters.items():
+                    arg = node.args.get(name, REQUIRED)
+                    if isinstance(arg, ParamRef):
+                        outer = scope.get(arg.name)
+                        if outer is None or outer.value is REQUIRED:
+                            break
+                        bound[name] = Binding(normal_value(decl.type, outer.value),
+                                              f"{outer.origin}, passed by the call at "
+                                              f"{node.arg_marks[name]}", outer.mark)
+                    elif arg is not REQUIRED:
+                        bound[name] = Binding(arg, f"the argument at {node.arg_marks[name]}",
+                                              node.arg_marks[name])
+                    elif decl.default is not REQUIRED:
+                        bound[name] = Binding(decl.default, f"default at {decl.mark}",
+                                              decl.mark)
+                    else:
+                        break
+                else:
+                    key = (sub.name, tuple(sorted((n, b.value) for n, b in bound.items())))
+                    if key in seen:
+                        continue
+                    seen.add(key)
+                    inner = {**mission_scope, **bound}
+                    types = {n: d.type for n, d in decls.items()} | \
+                        {n: d.type for n, d in sub.parameters.items()}
+                    self.resolve_values(sub, inner, types, variables)
+                    todo.append((sub.root, inner))
+
+    def resolve_values(self, sub: SubtreeDef, scope: dict[str, Binding],
+                       types: Mapping[str, str], variables: dict[str, ParameterDecl]) -> None:
+        """Range checks of one subtree's references with the values of one call."""
+        for node in walk(sub.root):
+            if isinstance(node, LeafNode):
+                self.check_refs(node, node.behaviour, self.registry.get(node.behaviour).params,
+                                node.args, types, scope)
+            elif isinstance(node, DecoratorNode):
+                self.check_refs(node, node.kind, DECORATORS[node.kind], node.options, types,
+                                scope)
+            elif isinstance(node, BuiltinNode) and node.kind == "wait":
+                self.check_refs(node, "wait", BUILTINS["wait"], node.args, types, scope)
+            elif isinstance(node, BuiltinNode) and node.kind == "set" and \
+                    isinstance(node.args.get("value"), ParamRef):
+                self.builtin(node, types, scope, variables)
+            elif isinstance(node, SubtreeNode) and node.ref in self.subtrees:
+                callee = self.subtrees[node.ref].parameters
+                for name, arg in node.args.items():
+                    if isinstance(arg, ParamRef) and name in callee:
+                        self.check_refs(node, node.ref, (callee[name].as_param(),),
+                                        {name: arg}, types, scope)
 
 
-def _compatible(param_type: type, decl_type: str) -> bool:
-    if param_type is float:
-        return decl_type in ("number", "integer")
-    return PARAMETER_TYPES[decl_type] is param_type
+def _unique(problems: list[Problem]) -> list[Problem]:
+    seen: set[tuple[Mark, str]] = set()
+    out = []
+    for p in problems:
+        if (p.mark, p.message) not in seen:
+            seen.add((p.mark, p.message))
+            out.append(p)
+    return out
 
 
-def _normal(decl: ParameterDecl, value: Any) -> Any:
-    return float(value) if decl.type == "number" else value
+def _script_problem(value: Any) -> str | None:
+    """Why a variable's value cannot be written in a BehaviorTree.CPP script, or None."""
+    if isinstance(value, str) and any(c in value for c in "'\\;\n\r"):
+        return f"expected a string without quotes, backslashes, ';' or line breaks (it is " \
+               f"written in a BehaviorTree.CPP script), found '{value}'"
+    return None
 
 
 def _parse_value(raw: Any, kind: str) -> Any:
@@ -316,4 +638,5 @@ def _parse_value(raw: Any, kind: str) -> Any:
         return raw
 
 
-__all__ = ["Mission", "check_file", "load_mission", "parse_override"]
+__all__ = ["Mission", "allow_includes_from", "check_file", "library_dirs", "load_mission",
+           "parse_override"]

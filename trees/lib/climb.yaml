@@ -25,18 +25,19 @@ parameters:
     doc: farthest the robot backs off to see a joist it squared up to too close (m; 0 never);
       nothing looks behind, so keep it shorter than the clear floor behind (in an attic, the
       gap to the joist just crossed)
-  fresh_wait_s:
-    type: number
-    default: 6.0
-    minimum: 0.5
-    doc: longest wait for a fresh grid map between climbing stages (s)
+  fresh_wait_ms:
+    type: integer
+    default: 6000
+    minimum: 500
+    maximum: 600000
+    doc: longest wait for a fresh grid map between climbing stages (ms)
 
 subtrees:
-  # Wait (RUNNING) until a grid map paired with odometry is fresh; fail after fresh_wait_s.
+  # Wait (RUNNING) until a grid map paired with odometry is fresh; fail after fresh_wait_ms.
   wait_for_fresh_map:
     timeout:
       name: FreshMapOrGiveUp
-      duration_s: $fresh_wait_s
+      msec: $fresh_wait_ms
       child:
         failure_is_running:
           child:
