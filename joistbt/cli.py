@@ -52,7 +52,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        with signals.handled():  # SIGTERM and SIGHUP stop a command as Ctrl-C does
+        # SIGTERM and SIGHUP stop a command as Ctrl-C does (argv None: the process's own)
+        with signals.handled(process=argv is None):
             return int(args.func(args) or 0)
     except SourceError as exc:
         print(str(exc), file=sys.stderr)  # file:line:col: message, one per line

@@ -92,12 +92,19 @@ def _handler(signum: int, frame: FrameType | None) -> None:
             sys.stderr.flush()
         return
     _state.raised = True
+    sys.stderr.write(f"{signal_name(signum)}: stopping safely; the result is written before "
+                     "exit\n")
+    sys.stderr.flush()
     raise Interrupted(signum)
 
 
 @contextlib.contextmanager
-def handled() -> Iterator[None]:
-    """Install the handlers for the block (main thread only; a no-op elsewhere or nested)."""
+def handled(process: bool = False) -> Iterator[None]:
+    """Install the handlers for the block (main thread only; a no-op elsewhere or nested).
+
+    ``process``: the block is the whole process's command; once a stop signal came, further
+    ones are ignored after the block too (the process is exiting; a KeyboardInterrupt in its
+    teardown would only print a traceback), instead of the previous handlers coming back."""
     if _state.installed or threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -115,8 +122,9 @@ def handled() -> Iterator[None]:
     try:
         yield
     finally:
+        stopping = process and bool(_state.received)
         for signum, old in previous.items():
-            signal.signal(signum, old)
+            signal.signal(signum, signal.SIG_IGN if stopping else old)
         _state.installed = False
         _state.deferring = 0
 

@@ -316,6 +316,7 @@ def test_a_second_ctrl_c_skips_the_sitting_and_turns_torque_off(virtual_bus):
     assert proc.stdout.readline().startswith("stand:")
     time.sleep(0.5)
     proc.send_signal(signal.SIGINT)
+    assert proc.stderr.readline().startswith("SIGINT: stopping safely")
     assert "sitting down slowly" in proc.stderr.readline()
     time.sleep(0.3)
     proc.send_signal(signal.SIGINT)
