@@ -167,6 +167,7 @@ class _Composer:
         self.problems: list[Problem] = []
         self.anchors: dict[str, tuple[YNode, int, int]] = {}  # node, size, height
         self.stack: list[_Open] = []
+        self.partial = False  # a refused value was left out
 
     def fatal(self, mark: Mark, message: str) -> None:
         self.problems.append(Problem(mark, message))
@@ -216,7 +217,7 @@ class _Composer:
             end_line = event.start_mark.line + 1
             if any(top.start_line <= line <= end_line for line in self.skipped):
                 top.node.damaged = True
-            value: YNode = YScalar(top.node.mark, None) if top.tagged else top.node
+            value: YNode = _REFUSED if top.tagged else top.node
             if top.anchor:
                 self.anchors[top.anchor] = (value, top.size, top.height)
             return self.add(value, top.size, top.height)
@@ -232,7 +233,8 @@ class _Composer:
             return self.add(node_, size, height)
         if isinstance(event, yaml.ScalarEvent):
             self.counted(mark, 1)
-            value = YScalar(mark, self.scalar(event, mark))
+            plain = self.scalar(event, mark)
+            value = _REFUSED if plain is _REFUSED else YScalar(mark, plain)
             if event.anchor:
                 self.anchors[event.anchor] = (value, 1, 0)
             return self.add(value, 1, 0)
@@ -249,7 +251,7 @@ class _Composer:
         if tag is not None and tag != "!":
             self.problems.append(Problem(mark, f"expected a plain value, found the tag '{tag}'; "
                                          "tags are not allowed"))
-            return None
+            return _REFUSED
         if tag == "!":
             return event.value
         resolved = self.loader.resolve(yaml.ScalarNode, event.value, event.implicit)
@@ -272,6 +274,14 @@ class _Composer:
         top = self.stack[-1]
         top.size += size
         top.height = max(top.height, height + 1)
+        if value is _REFUSED:  # left out, and its container marked as not wholly read
+            self.partial = True
+            top.node.damaged = True
+            if isinstance(top.node, YMap) and top.key is not None:
+                top.key = None
+            elif isinstance(top.node, YMap):
+                top.key = YScalar(value.mark, _Skip())
+            return None
         if isinstance(top.node, YSeq):
             top.node.items.append(value)
             return None
@@ -332,6 +342,9 @@ class _Merge:
     """The ``<<`` merge key."""
 
 
+_REFUSED: Any = YScalar(Mark("", 0, 0), None)  # a value refused (a tag): left out
+
+
 class _Skip:
     """A key that was refused (its value is dropped)."""
 
@@ -372,7 +385,10 @@ def _compose_once(text: str, name: str, max_nodes: int, max_depth: int,
         return None, [_reader_problem(name, text, exc)], None
     composer = _Composer(name, loader, max_nodes, max_depth, skipped)
     try:
-        return composer.compose(), composer.problems, None
+        root = composer.compose()
+        if composer.partial:
+            skipped.add(0)  # line 0: nothing dropped, but the file was not wholly read
+        return (None if root is _REFUSED else root), composer.problems, None
     except _Fatal:
         return None, composer.problems, None
     except yaml.MarkedYAMLError as exc:
@@ -383,6 +399,49 @@ def _compose_once(text: str, name: str, max_nodes: int, max_depth: int,
         return None, [*composer.problems, Problem(Mark(name, 1, 1), f"YAML error: {exc}")], None
     finally:
         loader.dispose()
+
+
+def _flow_depth_problem(text: str, name: str, max_depth: int) -> Problem | None:
+    """A flow collection nested deeper than ``max_depth``, found by counting brackets.
+
+    PyYAML looks up to 1024 characters ahead for every open flow collection, so
+    ``[[[[...`` costs seconds before the composer sees its first event: brackets outside
+    quotes and comments are counted first, in one pass.
+    """
+    depth = 0
+    line, col = 1, 0
+    i, n = 0, len(text)
+    quote = ""
+    while i < n:
+        c = text[i]
+        col += 1
+        if c == "\n":
+            line, col = line + 1, 0
+        elif quote:
+            if c == "\\" and quote == '"':
+                i += 1
+                col += 1
+            elif c == quote:
+                if quote == "'" and i + 1 < n and text[i + 1] == "'":
+                    i += 1
+                    col += 1
+                else:
+                    quote = ""
+        elif c in "'\"" and (i == 0 or text[i - 1] in " \t\n[{,:-?"):
+            quote = c
+        elif c == "#" and (i == 0 or text[i - 1] in " \t\n"):
+            end = text.find("\n", i)
+            i = n if end < 0 else end
+            continue
+        elif c in "[{":
+            depth += 1
+            if depth > max_depth:
+                return Problem(Mark(name, line, col), f"expected at most {max_depth} levels "
+                               "of nesting, found deeper (split the file, or use subtrees)")
+        elif c in "]}" and depth:
+            depth -= 1
+        i += 1
+    return None
 
 
 def _lines_to_drop(exc: yaml.MarkedYAMLError, count: int) -> set[int]:
@@ -423,6 +482,9 @@ def parse_all(text: str | bytes, name: str = "<string>", max_nodes: int = MAX_NO
                                        f"{MAX_FILE_BYTES} bytes, found {len(text)} characters")])
     except SourceError as exc:
         return Parsed(None, list(exc.problems))
+    if text.count("[") + text.count("{") > max_depth and \
+            (deep := _flow_depth_problem(text, name, max_depth)) is not None:
+        return Parsed(None, [deep])
     lines = text.split("\n")
     skipped: set[int] = set()
     syntax: list[Problem] = []

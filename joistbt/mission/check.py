@@ -144,6 +144,8 @@ class FileChecker:
             self.check_subtrees(node, spec)
         if (node := root.get("tree")) is not None:
             spec.tree = self.node(node, "tree", 0)
+            if spec.tree is None:
+                spec.broken.add("tree:")  # reported: no "missing tree" on top of it
         return spec
 
     def check_includes(self, node: YNode, spec: FileSpec) -> None:
@@ -310,6 +312,7 @@ class FileChecker:
             why = tree_name_problem(name, "a subtree name", set(self.registry.names()))
             if why is not None:
                 self.problem(mark, why)
+                spec.broken.add(f"subtree:{name}")
                 continue
             path = f"subtrees/{name}"
             params: dict[str, ParameterDecl] = {}
@@ -328,11 +331,14 @@ class FileChecker:
             elif isinstance(body, YMap) and set(body) & {"parameters", "description"}:
                 self.missing(body, mark, "expected 'tree:' beside 'parameters:' (a subtree "
                              "with parameters puts its root node under 'tree:')", path)
+                spec.broken.add(f"subtree:{name}")
                 continue
             assert tree_node is not None
             root = self.node(tree_node, path, 0)
             if root is not None:
                 spec.subtrees[name] = SubtreeDef(name, root, mark, params, description)
+            else:
+                spec.broken.add(f"subtree:{name}")
 
     # -- nodes ---------------------------------------------------------------------------
 
@@ -360,6 +366,9 @@ class FileChecker:
                 self.problem(ynode.mark, "expected a node: a mapping with exactly one key "
                              "naming a behaviour, composite or decorator, found keys: "
                              f"{keys} (is a '- ' or an indent missing?)", parent)
+            for key, value in ynode.items():  # each key's node is checked all the same
+                self.node(YMap(ynode.keys[key], {key: value}, {key: ynode.keys[key]}),
+                          parent, depth)
             return None
         else:
             self.problem(ynode.mark, "expected a node (a behaviour name, or a mapping "
@@ -435,6 +444,14 @@ class FileChecker:
             parts = [self.child_node(ymap, slot, kind, kmark, path, depth, slot != "else")
                      for slot in ("condition", "then", "else")]
             out.children = [p for p in parts if p is not None]
+            cond = parts[0]
+            action = (isinstance(cond, LeafNode) and self.registry.get(cond.behaviour).kind
+                      != "condition") or (isinstance(cond, BuiltinNode) and cond.kind == "wait")
+            if action and parts[2] is None and "else" not in ymap:
+                self.problem(ymap.keys["condition"], "the condition of an if_then_else without "
+                             "'else:' must not be an action: BehaviorTree.CPP leaves a failed "
+                             "action's FAILURE in place there and never starts it again "
+                             "(joistbt would); use a condition, or give 'else:'", path)
             return out if parts[0] is not None and parts[1] is not None else None
         if kind == "parallel":
             self.unknown_keys(ymap, ["name", "policy", "success_count", "failure_count",

@@ -28,6 +28,7 @@ from joistbt.behaviours.base import Param
 from joistbt.errors import JoistbtError, Mark, Problem, SourceError, did_you_mean
 from joistbt.mission.check import REQUIRED, FileChecker, normal_value
 from joistbt.mission.limits import check_expansion, check_recursion
+from joistbt.mission.names import listing
 from joistbt.mission.registry import Registry, default_registry
 from joistbt.mission.runparams import RUN_PARAMETERS
 from joistbt.mission.spec import (
@@ -255,7 +256,8 @@ class _Loader:
         self.subtrees = subtrees
         self.check_names(top, decls, variables, subtrees)
         values = self.apply_overrides(decls, overrides, top_mark)
-        if top.tree is None and require_tree and top.is_mapping and not top.damaged:
+        if top.tree is None and require_tree and top.is_mapping and not top.damaged \
+                and "tree:" not in top.broken:
             self.problems.append(Problem(top_mark, "expected 'tree:' (the mission's root "
                                          "node), found none (a file with only subtrees is a "
                                          "library: include it from a mission)"))
@@ -387,7 +389,7 @@ class _Loader:
         for name, raw in overrides.items():
             decl = decls.get(name)
             if decl is None:
-                declared = ", ".join(decls) or "none"
+                declared = listing(decls)
                 self.problems.append(Problem(top_mark, f"--set {name}={raw}: unknown mission "
                                              f"parameter '{name}' (declared: {declared})"
                                              f"{did_you_mean(name, decls)}"))
@@ -441,7 +443,7 @@ class _Loader:
         if ref.name in self.broken or any(b.endswith(f".{ref.name}") for b in self.broken):
             return  # its declaration is already reported
         self.problems.append(Problem(ref.mark, f"{where}: unknown mission parameter "
-                                     f"'{ref.name}' (declared: {', '.join(types) or 'none'})"
+                                     f"'{ref.name}' (declared: {listing(types)})"
                                      f"{did_you_mean(ref.name, types)}"))
 
     def type_mismatch(self, ref: ParamRef, where: str, expected: str, found: str,
@@ -486,7 +488,7 @@ class _Loader:
         if decl is None:
             self.problems.append(Problem(node.arg_marks["variable"], f"at {node.path}: "
                                          f"unknown mission variable '{var}' (declared: "
-                                         f"{', '.join(variables) or 'none'})"
+                                         f"{listing(variables)})"
                                          f"{did_you_mean(var, variables)}"))
             return
         slot = "value" if node.kind == "set" else "equals"
@@ -508,17 +510,18 @@ class _Loader:
     def call(self, node: SubtreeNode, types: Mapping[str, str], scope: Mapping[str, Binding],
              subtrees: dict[str, SubtreeDef]) -> None:
         sub = subtrees.get(node.ref)
+        if sub is None and f"subtree:{node.ref}" in self.broken:
+            return  # defined with problems, which are reported
         if sub is None:
             self.problems.append(Problem(node.mark, f"at {node.path}: unknown subtree "
-                                         f"'{node.ref}' (defined: "
-                                         f"{', '.join(subtrees) or 'none'})"
+                                         f"'{node.ref}' (defined: {listing(subtrees)})"
                                          f"{did_you_mean(node.ref, subtrees)}"))
             return
         for name in list(node.args):
             decl = sub.parameters.get(name)
             where = f"at {node.path}: {node.ref}.{name}"
             if decl is None:
-                declared = ", ".join(sub.parameters) or "none"
+                declared = listing(sub.parameters)
                 self.problems.append(Problem(node.arg_marks[name], f"{where}: unknown "
                                              f"parameter of subtree '{node.ref}' (declared: "
                                              f"{declared}){did_you_mean(name, sub.parameters)}"))

@@ -80,3 +80,13 @@ def string_value_problem(value: str) -> str | None:
         return f"expected a plain string, found '{value}', which BehaviorTree.CPP reads as " \
                "a blackboard key (write $name for a parameter)"
     return None
+
+
+def listing(names: object, limit: int = 12) -> str:
+    """Names for a message: all of them when few, else the first ``limit`` and the count."""
+    items = [str(n) for n in names]  # type: ignore[attr-defined]
+    if not items:
+        return "none"
+    if len(items) <= limit:
+        return ", ".join(items)
+    return ", ".join(items[:limit]) + f", ... ({len(items)} in all)"

@@ -15,6 +15,7 @@ from mission_leaves import make_registry
 
 from joistbt.errors import SourceError
 from joistbt.mission import load_mission
+from joistbt.mission.loader import allow_includes_from
 
 
 @pytest.fixture(autouse=True)
@@ -22,6 +23,7 @@ def _clean_blackboard():
     py_trees.blackboard.Blackboard.clear()
     yield
     py_trees.blackboard.Blackboard.clear()
+    allow_includes_from([])  # what a `--allow-include` of a CLI call left for its process
 
 
 @pytest.fixture

@@ -72,7 +72,7 @@ def test_unknown_keys_at_every_level(files):
     """)
     assert msgs == [
         "m.yaml:1:1: unknown key 'nmae' in the mission file (expected: name, description, "
-        "include, parameters, subtrees, tree); did you mean 'name'?",
+        "include, parameters, variables, subtrees, tree); did you mean 'name'?",
         "m.yaml:3:25: unknown key 'minimun' in parameter 'limit' (expected: type, default, "
         "minimum, maximum, choices, doc); did you mean 'minimum'?",
         "m.yaml:7:5: at tree/sequence: unknown key 'childs' in a sequence (expected: name, "
@@ -156,7 +156,7 @@ def test_composites_need_children_and_memory(files):
         "running child) or 'memory: false' (restart from the first child every tick); "
         "py_trees has no default",
         "m.yaml:8:9: at tree/sequence/parallel: a parallel needs 'policy:' (success_on_all or "
-        "success_on_one), found none",
+        "success_on_one) or 'success_count:' and 'failure_count:', found none",
         "m.yaml:9:28: at tree/sequence/parallel: expected policy success_on_all or "
         "success_on_one, found the string 'success_on_some'; did you mean 'success_on_one'?",
         "m.yaml:10:9: at tree/sequence: 'sequence' needs a body: write 'sequence:' followed by "
@@ -181,12 +181,13 @@ def test_decorators_need_exactly_one_child(files):
         "m.yaml:5:20: at tree/sequence/inverter: a decorator takes exactly one child under "
         "'child:', found 'children:' with a list of 2",
         "m.yaml:6:9: at tree/sequence/inverter: an inverter needs exactly one 'child:' node, "
-        "found none".replace("an inverter", "a inverter"),
-        "m.yaml:8:18: at tree/sequence/inverter: a inverter takes exactly one 'child:' node, "
+        "found none",
+        "m.yaml:8:18: at tree/sequence/inverter: an inverter takes exactly one 'child:' node, "
         "found a list of 2 (wrap them in a sequence)",
-        "m.yaml:9:9: at tree/sequence/timeout: a timeout needs 'duration_s:' (number: fails "
-        "the child when it runs longer than this, on the backend's clock), found none",
-        "m.yaml:10:9: at tree/sequence/eternal_guard: a eternal_guard needs exactly one "
+        "m.yaml:9:9: at tree/sequence/timeout: a timeout needs 'msec:' (integer: the child "
+        "fails, halted, when still RUNNING this long after it started (ms, on the clock the "
+        "tree runs on)), found none",
+        "m.yaml:10:9: at tree/sequence/eternal_guard: an eternal_guard needs exactly one "
         "'condition:' node, found none",
     ]
 
@@ -332,7 +333,7 @@ def test_parameter_default_out_of_a_leaf_range(files):
         tree:
           Near: {limit_m: $limit}
     """)
-    assert msgs == ["m.yaml:4:19: at tree/Near: Near.limit_m = $limit (default at line 2): "
+    assert msgs == ["m.yaml:4:19: at tree/Near: Near.limit_m = $limit (default at m.yaml:2:3): "
                     "expected a value <= 3.0, found 4.0"]
 
 

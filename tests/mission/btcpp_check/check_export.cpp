@@ -25,6 +25,10 @@
 #include "behaviortree_cpp/xml_parsing.h"
 #include "tinyxml2.h"
 
+#ifndef BTCPP_LIBRARY_VERSION
+#define BTCPP_LIBRARY_VERSION "(version unknown)"
+#endif
+
 using namespace BT;
 
 namespace
@@ -249,6 +253,11 @@ std::string read_file(const std::string& path)
 
 int main(int argc, char** argv)
 {
+  if(argc == 2 && std::string(argv[1]) == "--version")
+  {
+    std::cout << "BehaviorTree.CPP " << BTCPP_LIBRARY_VERSION << "\n";
+    return 0;
+  }
   if(argc != 2 && argc != 4)
   {
     std::cerr << "usage: check_export FILE.xml [--script FILE]\n";
