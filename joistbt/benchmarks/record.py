@@ -3,6 +3,8 @@ with ``--record FILE.rrd``: wall time, the overhead and the recording's size.
 
 Numbers are printed, never asserted. The runs alternate (plain, recorded, plain, ...) so a
 machine that slows down part way hurts both alike; the overhead is judged on the medians.
+The process's CPU time (every thread, rerun's writers included) is printed beside the wall
+time: on a machine other work shares, it is the steadier of the two.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import tempfile
+import time
 from pathlib import Path
 
 NAME = "record"
@@ -34,16 +37,19 @@ def run(args: argparse.Namespace) -> int:
     from joistbt.session import RunSettings, run_mission
 
     plain, recorded, sizes, sims = [], [], [], []
+    cpu: dict[bool, list[float]] = {False: [], True: []}
     with tempfile.TemporaryDirectory(prefix="joistbt-bench-record-") as tmp:
         path = args.out or Path(tmp) / "run.rrd"
         print(f"{'run':<10}{'recorded':<10}{'outcome':<13}{'sim s':>7}{'ticks':>7}{'frames':>8}"
-              f"{'wall s':>8}{'MB':>7}")
+              f"{'wall s':>8}{'CPU s':>8}{'MB':>7}")
         for i in range(1, max(1, args.repeat) + 1):
             for rec in (False, True):
                 settings = RunSettings(mission=args.mission, world=args.world,
                                        record_gif=False, record_frames=False,
                                        rrd_path=path if rec else None)
+                c0 = time.process_time()
                 r = run_mission(settings).result
+                cpu[rec].append(time.process_time() - c0)
                 mb = path.stat().st_size / 1e6 if rec else 0.0
                 (recorded if rec else plain).append(r["wall_time_s"])
                 if rec:
@@ -51,15 +57,19 @@ def run(args: argparse.Namespace) -> int:
                     sims.append(r["sim_time_s"])
                 print(f"{i:<10}{'yes' if rec else 'no':<10}{r['outcome']:<13}"
                       f"{r['sim_time_s']:7.1f}{r['ticks']:7d}{r['perception']['frames']:8d}"
-                      f"{r['wall_time_s']:8.1f}{mb if rec else float('nan'):7.1f}", flush=True)
+                      f"{r['wall_time_s']:8.1f}{cpu[rec][-1]:8.1f}"
+                      f"{mb if rec else float('nan'):7.1f}", flush=True)
         entities = len(read_recording(path).entities)
     base, with_rec = statistics.median(plain), statistics.median(recorded)
     overhead = with_rec / base - 1.0
     size = max(sizes)
+    cpu_overhead = statistics.median(cpu[True]) / statistics.median(cpu[False]) - 1.0
     print()
     print(f"wall median: {base:.1f} s unrecorded, {with_rec:.1f} s recorded: overhead "
           f"{overhead * 100:+.1f} % (goal <= {OVERHEAD_GOAL * 100:.0f} %): "
-          f"{'met' if overhead <= OVERHEAD_GOAL else 'MISSED'}")
+          f"{'met' if overhead <= OVERHEAD_GOAL else 'MISSED'}; CPU median "
+          f"{statistics.median(cpu[False]):.1f} s and {statistics.median(cpu[True]):.1f} s: "
+          f"{cpu_overhead * 100:+.1f} %")
     print(f"recording: {size:.1f} MB for {max(sims):.1f} s of the mission, {entities} entities "
           f"(goal <= {SIZE_GOAL_MB:.0f} MB for a 90 s mission): "
           f"{'met' if size <= SIZE_GOAL_MB else 'MISSED'}"

@@ -1,6 +1,7 @@
 """``joistbt record summary FILE.rrd``: what a run did, from its recording alone (outcome,
 estimates, faults, final poses); ``joistbt record entities FILE.rrd``: every entity and its
-number of rows. Neither needs a screen."""
+number of rows; ``joistbt record schema``: what each entity of a recording shows (a Markdown
+table). None needs a screen."""
 
 from __future__ import annotations
 
@@ -19,6 +20,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = record_sub.add_parser("entities", help="every entity and its number of rows")
     p.add_argument("file", type=Path, metavar="FILE.rrd", help="the recording")
     p.set_defaults(func=entities)
+    p = record_sub.add_parser("schema", help="what each entity of a recording shows (Markdown)")
+    p.set_defaults(func=schema)
 
 
 def summary(args: argparse.Namespace) -> int:
@@ -35,4 +38,14 @@ def entities(args: argparse.Namespace) -> int:
 
     for line in entity_lines(read_recording(args.file)):
         print(line)
+    return 0
+
+
+def schema(args: argparse.Namespace) -> int:
+    from joistbt.recording import ENTITIES
+
+    print("| entity | archetype | logged | shows |")
+    print("| --- | --- | --- | --- |")
+    for e in ENTITIES:
+        print(f"| `{e.path}` | {e.archetype} | {e.rate} | {e.shows} |")
     return 0

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from joistbt.errors import JoistbtError
+from joistbt.recording.stream import live_view
 
 
 def is_recording_file(path: Path | None) -> bool:
@@ -63,7 +64,9 @@ def settings_fields(args: argparse.Namespace) -> dict[str, Any]:
     if record is None and (gif or frames):
         raise JoistbtError(f"{'--gif' if gif else '--frames'}: needs --record FILE.rrd or "
                            "--record DIR (where to write it)")
-    out: dict[str, Any] = {"view": getattr(args, "view", None), "record_frames": bool(frames),
+    view = getattr(args, "view", None)
+    live_view(view)  # a bad URL is refused before anything runs
+    out: dict[str, Any] = {"view": view, "record_frames": bool(frames),
                            "record_gif": gif, "frames_every": frames or 1}
     if is_recording_file(record):
         assert record is not None

@@ -52,19 +52,21 @@ def live_view(target: str | None, env: dict[str, str] | None = None,
 def blueprint() -> Any:
     """The viewer's default layout: the 3D world beside the depth frame and the grid, the tree
     as a graph with its text and blackboard, the torques and estimates, the status lanes."""
-    import rerun as rr
     import rerun.blueprint as rrb
 
-    everything = rr.TimeRange(start=rrb.TimeRangeBoundary.infinite(),
-                              end=rrb.TimeRangeBoundary.cursor_relative())
+    eye = rrb.EyeControls3D(position=[-0.5, 0.8, 0.6], look_target=[0.6, 0.0, 0.05],
+                            eye_up=[0.0, 0.0, 1.0], tracking_entity=E.EST)
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
-                rrb.Spatial3DView(origin=E.WORLD, name="world",
-                                  time_ranges=[rrb.VisibleTimeRange(E.SIM_TIME, everything)]),
+                # the depth frame's own points (dense, to the horizon) stay in its 2D view;
+                # the 3D view shows the sparser cloud coloured by height
+                rrb.Spatial3DView(origin=E.WORLD, name="world", eye_controls=eye,
+                                  contents=["+ $origin/**", f"- /{E.DEPTH}"]),
                 rrb.Horizontal(
                     rrb.Spatial2DView(origin=E.CAMERA, name="depth frame"),
-                    rrb.Spatial2DView(origin="perception/grid", name="elevation grid"),
+                    rrb.Spatial2DView(origin=E.GRID_RAW, name="grid as measured"),
+                    rrb.Spatial2DView(origin=E.GRID_FILLED, name="grid filled, lines"),
                 ),
                 row_shares=[3, 2],
             ),
@@ -85,7 +87,9 @@ def blueprint() -> Any:
             ),
             column_shares=[3, 2],
         ),
-        collapse_panels=False,
+        rrb.TimePanel(timeline=E.SIM_TIME),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
     )
 
 
