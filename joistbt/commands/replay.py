@@ -10,14 +10,13 @@ such as Mesa's lavapipe will do) at ``--at S`` and saves the picture. Without a 
 from __future__ import annotations
 
 import argparse
-import shutil
 import subprocess
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
 from joistbt.errors import JoistbtError
+from joistbt.recording.stream import rerun_executable
 
 WEB_PORT = 9090
 HEADLESS_PORT = 9877  # the offscreen viewer's gRPC port (loopback)
@@ -40,15 +39,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--size", default="1600x950", metavar="WxH",
                         help="the offscreen viewer's size in points (default 1600x950)")
     parser.set_defaults(func=main)
-
-
-def rerun_executable() -> str:
-    """The ``rerun`` viewer the SDK installed beside this Python (or the one on PATH)."""
-    beside = Path(sys.executable).with_name("rerun")
-    exe = str(beside) if beside.exists() else shutil.which("rerun")
-    if exe is None:
-        raise JoistbtError("replay needs rerun's viewer: pip install 'joistbt[viewer]'")
-    return exe
 
 
 def viewer_command(file: Path, web: bool, web_port: int = WEB_PORT) -> list[str]:

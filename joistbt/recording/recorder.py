@@ -143,7 +143,7 @@ class RerunRecorder:
                                               colors=[_GREEN], labels=["goal"]), static=True)
         body = self.robot.body
         box = rr.Boxes3D(half_sizes=[[body.length / 2, body.width / 2, body.thickness / 2]],
-                         colors=[(90, 90, 95)])
+                         colors=[(200, 200, 205)], fill_mode="solid")
         self._log(E.TRUE_BODY, box, static=True)
         self._log(E.EST_BODY, rr.Boxes3D(
             centers=[[0.0, 0.0, self.robot.stance.height]],
@@ -157,7 +157,7 @@ class RerunRecorder:
         for i, n in enumerate(self.nodes):
             self._log(_node_entity(i, n.label), config, static=True)
         for path, colour, radius in ((E.EST_LEGS, (70, 140, 230), 0.004),
-                                     (E.TRUE_LEGS, (40, 40, 40), 0.005),
+                                     (E.TRUE_LEGS, (235, 235, 235), 0.005),
                                      (E.EST_JOIST, (255, 170, 0), 0.008)):
             self._log(path, rr.LineStrips3D.from_fields(colors=[colour], radii=[radius]),
                       static=True)
@@ -200,7 +200,7 @@ class RerunRecorder:
             self._log_path(E.PATH_EST, est, 0.0, (70, 140, 230))
             if true is not None:
                 x, y = true[0][0], true[0][1]
-                self._log_path(E.PATH_TRUE, Pose2D(x, y, 0.0), 0.0, (40, 40, 40))
+                self._log_path(E.PATH_TRUE, Pose2D(x, y, 0.0), 0.0, (235, 235, 235))
         now = time.perf_counter()
         if now - self._last_flush >= self.flush_every_s:
             self.flush()

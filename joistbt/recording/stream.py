@@ -9,6 +9,8 @@ already running, e.g. ``rerun+http://laptop:9876/proxy`` from the robot to a lap
 from __future__ import annotations
 
 import os
+import shutil
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,6 +21,16 @@ from joistbt.recording import entities as E
 DEFAULT_PORT = 9876
 BATCHER_TICK_S = 0.2  # rerun's batcher sends what was logged to the sinks this often (s)
 URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
+
+
+def rerun_executable() -> str:
+    """The ``rerun`` viewer the SDK installed beside this Python (or the one on PATH)."""
+    beside = Path(sys.executable).with_name("rerun")
+    exe = str(beside) if beside.exists() else shutil.which("rerun")
+    if exe is None:
+        raise JoistbtError("the live view and replay need rerun's viewer: "
+                           "pip install 'joistbt[viewer]'")
+    return exe
 
 
 def has_display(env: dict[str, str] | None = None) -> bool:
@@ -54,7 +66,7 @@ def blueprint() -> Any:
     as a graph with its text and blackboard, the torques and estimates, the status lanes."""
     import rerun.blueprint as rrb
 
-    eye = rrb.EyeControls3D(position=[-0.5, 0.8, 0.6], look_target=[0.6, 0.0, 0.05],
+    eye = rrb.EyeControls3D(position=[0.0, 0.6, 0.4], look_target=[0.7, 0.0, 0.05],
                             eye_up=[0.0, 0.0, 1.0], tracking_entity=E.EST)
     return rrb.Blueprint(
         rrb.Horizontal(
@@ -113,8 +125,9 @@ def open_stream(path: Path | None, view: LiveView | None, recording_id: str | No
             raise JoistbtError(f"--record: cannot write '{path}' ({exc.strerror})") from exc
         sinks.append(rr.FileSink(str(path)))
     if view is not None:
-        if view.mode == "spawn":
-            rec.spawn(port=int(view.url.rsplit(":", 1)[1].split("/")[0]), connect=False)
+        if view.mode == "spawn":  # the viewer beside this Python, whatever PATH says
+            rr.Viewer.spawn(port=int(view.url.rsplit(":", 1)[1].split("/")[0]),
+                            executable_path=rerun_executable(), hide_welcome_screen=True)
             sinks.append(rr.GrpcSink(view.url))
         elif view.mode == "serve":
             port = int(view.url.rsplit(":", 1)[1].split("/")[0])

@@ -44,7 +44,8 @@ def _pose(rec: Recording, path: str) -> str | None:
 
 
 def _estimate(t: float, v: list[float]) -> str:
-    return f"t {t:.1f} s: distance {v[0]:.3f} m, yaw {v[1]:+.1f} deg, height {v[2]:.3f} m"
+    return (f"captured at t {t:.1f} s: distance {v[0]:.3f} m, yaw {v[1]:+.1f} deg, "
+            f"height {v[2]:.3f} m")
 
 
 def summary_lines(rec: Recording) -> list[str]:

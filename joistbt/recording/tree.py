@@ -12,7 +12,7 @@ import py_trees
 
 STATUS_RGB = {"SUCCESS": (80, 190, 80), "FAILURE": (220, 70, 70), "RUNNING": (70, 140, 230),
               "INVALID": (150, 150, 150)}
-STATUS_MARK = {"SUCCESS": "✔", "FAILURE": "✘", "RUNNING": "●", "INVALID": "-"}
+STATUS_MARK = {"SUCCESS": "+", "FAILURE": "x", "RUNNING": ">", "INVALID": "-"}  # any font
 X_STEP, Y_STEP = 150.0, 90.0  # graph-view units between neighbouring leaves and levels
 
 

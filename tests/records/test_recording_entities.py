@@ -128,7 +128,7 @@ def test_tree_state_per_tick_and_each_nodes_status_changes(recorded):
     assert len(lanes) == len(nodes)
     assert all(e.count >= 1 for e in lanes.values())
     text = rec.get(E.TREE_TEXT).column("TextDocument:text")
-    assert all(t[0].startswith("● CrossJoist [RUNNING]") for t in text[:-1])
+    assert all(t[0].startswith("> CrossJoist [RUNNING]") for t in text[:-1])
     board = rec.get(E.BLACKBOARD).column("TextDocument:text")
     assert "`/perception/joist`" in board[-1][0] and "JoistWithin" in board[0][0]
     assert any("distance 0." in b[0] for b in board)  # the joist's estimate, once seen

@@ -111,11 +111,12 @@ def test_a_truncated_file_reads_up_to_its_last_whole_message(tmp_path):
     for i in range(200):
         stream.set_time(E.SIM_TIME, duration=i * 0.04)
         stream.log(E.TORQUE, rr.Scalars([float(i)] * 18))
-    stream.flush()
+        if i % 20 == 19:
+            stream.flush()  # a message (chunk) every 20 rows, as a run's periodic sends are
     stream.disconnect()
     data = path.read_bytes()
     cut = tmp_path / "cut.rrd"
     cut.write_bytes(data[: len(data) * 2 // 3])
     rows = read_recording(cut).get(E.TORQUE)
-    assert 0 < rows.count < 200
+    assert 0 < rows.count < 200 and rows.count % 20 == 0  # whole messages only
     assert rows.column("Scalars:scalars")[-1] == [float(rows.count - 1)] * 18
