@@ -13,7 +13,7 @@ from joistbt.recording.entities import SIM_TIME, TICK
 
 @dataclass
 class _Rows:
-    kind: str  # transform, strips, scalars, text, graph
+    kind: str  # transform, matrix, points, strips, scalars, text, graph
     times: list[float] = field(default_factory=list)
     ticks: list[int] = field(default_factory=list)
     values: list[Any] = field(default_factory=list)
@@ -30,8 +30,9 @@ class ColumnBuffer:
         self._rows: dict[str, _Rows] = {}
 
     def add(self, path: str, kind: str, t: float, tick: int, value: Any) -> None:
-        """One row of ``path``: a transform (translation, quaternion), line strips (k, P, 3), a
-        scalar vector, a text, or graph nodes (ids, positions, colours, labels)."""
+        """One row of ``path``: a transform (translation, quaternion) or a "matrix" one
+        (translation, 3x3), points (positions, colours), line strips (k, P, 3), a scalar
+        vector, a text, or graph nodes (ids, colours)."""
         rows = self._rows.get(path)
         if rows is None:
             rows = self._rows[path] = _Rows(kind)
@@ -54,6 +55,15 @@ class ColumnBuffer:
         if rows.kind == "transform":
             cols = rr.Transform3D.columns(translation=np.array([r[0] for r in v], dtype=float),
                                           quaternion=np.array([r[1] for r in v], dtype=float))
+        elif rows.kind == "matrix":
+            cols = rr.Transform3D.columns(translation=np.array([r[0] for r in v], dtype=float),
+                                          mat3x3=np.array([r[1] for r in v], dtype=float))
+        elif rows.kind == "points":
+            lengths = [len(r[0]) for r in v]
+            cols = rr.Points3D.columns(
+                positions=np.concatenate([np.asarray(r[0], dtype=np.float32) for r in v]),
+                colors=np.concatenate([np.asarray(r[1], dtype=np.uint8) for r in v])
+            ).partition(lengths)
         elif rows.kind == "strips":
             lengths = [len(r) for r in v]
             strips: Any = [np.asarray(s, dtype=np.float32) for r in v for s in r]
@@ -71,9 +81,8 @@ class ColumnBuffer:
             lengths = [len(r[0]) for r in v]
             cols = rr.GraphNodes.columns(
                 node_ids=[i for r in v for i in r[0]],
-                positions=np.concatenate([np.asarray(r[1], dtype=float) for r in v]),
-                colors=np.concatenate([np.asarray(r[2], dtype=np.uint8) for r in v]),
-                labels=[s for r in v for s in r[3]]).partition(lengths)
+                colors=np.concatenate([np.asarray(r[1], dtype=np.uint8) for r in v])
+            ).partition(lengths)
         else:
             raise ValueError(f"unknown row kind {rows.kind!r} for {path} ({n} rows)")
         self.stream.send_columns(path, indexes=index, columns=cols)

@@ -52,7 +52,7 @@ class Entity:
 
     path: str
     archetype: str
-    rate: str  # static, tick, frame, paired frame, detection, motion, 0.25 s, change, end
+    rate: str  # static, tick, frame, paired frame, detection, motion, 1 s, change, end
     shows: str
 
 
@@ -74,12 +74,11 @@ ENTITIES: tuple[Entity, ...] = (
     Entity(EST_JOIST, "LineStrips3D", "tick", "the joist the tree reads: the held estimate's "
                                               "near edge moved to the present pose (cleared "
                                               "when none)"),
-    Entity(PATH_TRUE, "LineStrips3D", "0.25 s", "the true path so far, a point per "
-                                                "trajectory sample"),
-    Entity(PATH_EST, "LineStrips3D", "0.25 s", "the estimated path so far, a point per "
-                                               "trajectory sample"),
-    Entity(CAMERA, "Transform3D + Pinhole", "frame", "the camera pose the frame was turned into "
-                                                     "points with, and its intrinsics"),
+    Entity(PATH_TRUE, "LineStrips3D", "1 s", "the true path so far, a point a second"),
+    Entity(PATH_EST, "LineStrips3D", "1 s", "the estimated path so far, a point a second"),
+    Entity(CAMERA, "Transform3D (+ Pinhole static)", "frame", "the camera pose the frame was "
+                                                              "turned into points with; its "
+                                                              "intrinsics"),
     Entity(DEPTH, "DepthImage", "frame", "each depth frame (mm), at its capture stamp; under "
                                          "the pinhole the viewer also shows it as points"),
     Entity(CLOUD, "Points3D", "frame", "the frame's points in base_footprint (every 8th pixel "

@@ -37,7 +37,7 @@ from joistbt.recording.tree import (
     text_tree,
 )
 
-PATH_PERIOD_S = 0.25  # one path point per trajectory sample (the result's period)
+PATH_PERIOD_S = 1.0  # s of the run's clock between points of the paths
 FLUSH_EVERY_S = 0.5  # wall seconds between flushes to the file and the viewer
 KEPT_CAMERA_POSES = 32
 _BLUE, _RED, _GREEN = (60, 110, 255), (230, 50, 50), (0, 200, 0)
@@ -97,7 +97,7 @@ class RerunRecorder:
         self._text_key: tuple = ()
         self._text = ""
         self._motion: Any = None
-        self._path: dict[str, list[list[float]]] = {E.PATH_TRUE: [], E.PATH_EST: []}
+        self._path: dict[str, tuple[np.ndarray, int]] = {}
         self._next_path = 0.0
         self._last_flush = time.perf_counter()
         self._tick = 0
@@ -105,7 +105,7 @@ class RerunRecorder:
         self.columns = ColumnBuffer(stream)
         self._stance = np.array([0.0, 0.0, robot.stance.height])
         self._labels = [n.label for n in self.nodes]
-        self._positions = [(n.x, n.y) for n in self.nodes]
+        self._intrinsics: Any = None
 
     # -- time -------------------------------------------------------------------------------
     def _at(self, t: float, tick: int | None = None) -> None:
@@ -158,10 +158,14 @@ class RerunRecorder:
             self._log(_node_entity(i, n.label), config, static=True)
         for path, colour, radius in ((E.EST_LEGS, (70, 140, 230), 0.004),
                                      (E.TRUE_LEGS, (235, 235, 235), 0.005),
-                                     (E.EST_JOIST, (255, 170, 0), 0.008)):
+                                     (E.EST_JOIST, (255, 170, 0), 0.008),
+                                     (E.DETECTED, (255, 120, 0), 0.006)):
             self._log(path, rr.LineStrips3D.from_fields(colors=[colour], radii=[radius]),
                       static=True)
-        self._log(E.TREE_GRAPH, rr.GraphNodes.from_fields(show_labels=True), static=True)
+        self._log(E.CLOUD, rr.Points3D.from_fields(radii=[0.004]), static=True)
+        self._log(E.TREE_GRAPH, rr.GraphNodes.from_fields(  # per tick: ids and colours
+            positions=[(n.x, n.y) for n in self.nodes], labels=[n.label for n in self.nodes],
+            show_labels=True), static=True)
         names = list(self.robot.joint_names)
         self._log(E.TORQUE, rr.SeriesLines(names=names), static=True)
         self._log(E.TEMPERATURE, rr.SeriesLines(names=names), static=True)
@@ -212,17 +216,22 @@ class RerunRecorder:
         self.columns.flush()
 
     def _log_path(self, path: str, pose: Pose2D | None, z: float, colour: tuple) -> None:
+        """The path so far, one point more (kept in a growing array: converting a slice of
+        it costs microseconds, a list of points grew with the run)."""
         if pose is None:
             return
-        pts = self._path[path]
-        pts.append([pose.x, pose.y, z])
-        self._log(path, self.rr.LineStrips3D([pts], colors=[colour], radii=[0.003]))
+        buf, n = self._path.get(path, (np.empty((64, 3), dtype=np.float32), 0))
+        if n == len(buf):
+            buf = np.concatenate([buf, np.empty_like(buf)])
+        buf[n] = (pose.x, pose.y, z)
+        self._path[path] = (buf, n + 1)
+        self._log(path, self.rr.LineStrips3D(buf[None, : n + 1], colors=[colour],
+                                             radii=[0.003]))
 
     def _log_tree(self, t: float, tick: int) -> None:
         rr, add = self.rr, self.columns.add
         statuses = [n.node.status.name for n in self.nodes]
-        add(E.TREE_GRAPH, "graph", t, tick,
-            (self._labels, self._positions, [_RGB[s] for s in statuses], self._labels))
+        add(E.TREE_GRAPH, "graph", t, tick, (self._labels, [_RGB[s] for s in statuses]))
         key = tuple(statuses) + tuple(n.node.feedback_message for n in self.nodes)
         if key != self._text_key:  # the same text as last tick is not rebuilt
             self._text_key, self._text = key, text_tree(self.nodes)
@@ -270,17 +279,20 @@ class RerunRecorder:
         intr = frame.intrinsics
         depth = np.nan_to_num(np.asarray(frame.image(), dtype=np.float32), nan=0.0,
                               posinf=0.0, neginf=0.0)
-        self._log(E.CAMERA, rr.Transform3D(translation=cam[:3, 3], mat3x3=cam[:3, :3]),
-                  rr.Pinhole(focal_length=[intr.fx, intr.fy],
-                             principal_point=[intr.cx, intr.cy], width=intr.width,
-                             height=intr.height, camera_xyz=rr.ViewCoordinates.RDF,
-                             image_plane_distance=0.15))
+        if intr != self._intrinsics:  # the camera's intrinsics: static, once
+            self._intrinsics = intr
+            self._log(E.CAMERA, rr.Pinhole(
+                focal_length=[intr.fx, intr.fy], principal_point=[intr.cx, intr.cy],
+                width=intr.width, height=intr.height, camera_xyz=rr.ViewCoordinates.RDF,
+                image_plane_distance=0.15), static=True)
+        tick, add = self._tick, self.columns.add
+        add(E.CAMERA, "matrix", frame.stamp, tick, (cam[:3, 3], cam[:3, :3]))
         self._log(E.DEPTH, rr.DepthImage(np.clip(depth * 1000.0, 0, 65535).astype(np.uint16),
                                          meter=1000.0))
         points = subsampled_cloud(frame, cam)
-        self._log(E.CLOUD, rr.Points3D(points, colors=height_colours(points), radii=[0.004]))
+        add(E.CLOUD, "points", frame.stamp, tick, (points, height_colours(points)))
         if analysis is not None:
-            self._log_analysis(analysis)
+            self._log_analysis(analysis, frame.stamp)
         self._at(now)
 
     def _estimator_prior(self, stamp: float) -> np.ndarray:
@@ -291,7 +303,7 @@ class RerunRecorder:
 
         return CameraMount().transform()
 
-    def _log_analysis(self, analysis: Any) -> None:
+    def _log_analysis(self, analysis: Any, stamp: float) -> None:
         rr = self.rr
         grid = analysis.grid
         spec = grid.spec
@@ -321,9 +333,9 @@ class RerunRecorder:
             [[[*ln.p0, ln.top], [*ln.p1, ln.top]] for ln in lines],
             colors=[_BLUE if ln.kept else _RED for ln in lines], radii=[0.003]))
         if est is not None:
-            self._log(E.DETECTED, rr.LineStrips3D([edge_strip(est)], colors=[(255, 120, 0)],
-                                                  radii=[0.006]))
-            self._log(E.ESTIMATE, rr.Scalars([est.distance, est.yaw_deg, est.height]))
+            add = self.columns.add
+            add(E.DETECTED, "strips", stamp, self._tick, [edge_strip(est)])
+            add(E.ESTIMATE, "scalars", stamp, self._tick, [est.distance, est.yaw_deg, est.height])
 
     # -- at the end ---------------------------------------------------------------------------
     def finish(self, result: dict[str, Any]) -> None:

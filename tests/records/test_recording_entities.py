@@ -71,7 +71,9 @@ def test_every_depth_frame_is_an_image_and_points_and_every_paired_one_a_grid(re
     cloud = rec.get(E.CLOUD).column("Points3D:positions")
     assert all(0 < len(c) <= 40 * 30 for c in cloud)  # every 8th pixel each way
     assert rec.get(E.CAMERA).count == frames
-    assert rec.get(E.CAMERA).column("Pinhole:image_from_camera")[0] is not None
+    fx, _, _, _, fy, _, cx, cy, _ = rec.get(E.CAMERA).static["Pinhole:image_from_camera"][0]
+    assert (cx, cy) == (159.5, 119.5) and fx == pytest.approx(228.5, abs=0.1)
+    assert fy == pytest.approx(230.5, abs=0.1)  # the L515 at 320 x 240
 
 
 def test_estimates_in_the_recording_are_the_runs(recorded):
@@ -90,7 +92,6 @@ def test_estimates_in_the_recording_are_the_runs(recorded):
 def test_poses_match_the_runs_trajectory(recorded):
     r, _, _, rec = recorded
     traj = r["trajectory"]
-    assert rec.get(E.PATH_EST).count == rec.get(E.PATH_TRUE).count == len(traj)
     by_time = {}
     for path in (E.EST, E.TRUE):
         e = rec.get(path)
@@ -99,6 +100,18 @@ def test_poses_match_the_runs_trajectory(recorded):
     for t, tx, ty, _, ex, ey, _ in traj:
         assert by_time[E.EST][round(t, 3)][:2] == pytest.approx([ex, ey], abs=2e-4)
         assert by_time[E.TRUE][round(t, 3)][:2] == pytest.approx([tx, ty], abs=2e-4)
+    samples, due = [], 0.0  # the paths: a point at the first tick of every second
+    for t in rec.get(E.EST).times:
+        if t >= due:
+            samples.append(round(t, 3))
+            due = t + 1.0
+    for path, pose in ((E.PATH_EST, E.EST), (E.PATH_TRUE, E.TRUE)):
+        rows = rec.get(path)
+        assert [round(t, 3) for t in rows.times] == samples, path
+        last = rows.column("LineStrips3D:strips")[-1][0]
+        assert len(last) == len(samples)
+        for t, p in zip(samples, last, strict=True):
+            assert p[:2] == pytest.approx(by_time[pose][t][:2], abs=1e-5)
     legs = rec.get(E.TRUE_LEGS).column("LineStrips3D:strips")[0]
     assert len(legs) == 6 and all(len(leg) == 4 for leg in legs)  # coxa, femur, knee, foot
     assert rec.get(E.EST_LEGS).count == 0  # drawn once, on the true body in a simulator
