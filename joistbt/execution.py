@@ -158,7 +158,7 @@ class MissionExecutor:
                     break
                 if backend.now() - t_ticks > self.time_limit_s:
                     self._halt()
-                    status, reason = Status.FAILURE, f"time limit {self.time_limit_s:.0f} s reached"
+                    status, reason = Status.FAILURE, f"time limit {self.time_limit_s:g} s reached"
                     break
                 runner.step()
                 backend.advance(self.dt)

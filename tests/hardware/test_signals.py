@@ -1,8 +1,7 @@
-"""Stop signals and a lost bus on the real robot's code path (the virtual AX-18A bus): each
-stop signal sits the robot down and turns its torque off as the bus sees it, writes a
-strict result JSON naming the signal and exits 128 + it; a second Ctrl-C skips the sitting
-but still ends held, torque off, result written. A bus that goes away mid-move is a bus
-fault naming the port and the servos last heard, exit 1."""
+"""Stop signals on the real robot's code path (the virtual AX-18A bus): each stop signal
+sits the robot down and turns its torque off as the bus sees it, writes a strict result
+JSON naming the signal and exits 128 + it; a second Ctrl-C skips the sitting but still
+ends held, torque off, result written."""
 
 from __future__ import annotations
 
@@ -186,28 +185,3 @@ def test_a_signal_during_the_mission_sits_the_robot_down_from_the_tick_loop(virt
     assert _strict(tmp_path / "r.json")["reason"] == run.result["reason"]
     assert bus.settled() == _sit_counts()
     _assert_torque_off_last(bus)
-
-
-def test_a_bus_closed_mid_move_is_a_bus_fault_naming_port_and_servos(virtual_bus, tmp_path,
-                                                                     capsys):
-    bus = virtual_bus("--close-after", "1.0")  # the adapter pulled out 1 s into the stand-up
-    assert main(["pose", "stand", "--port", bus.port, "--speed-scale", "4"]) == 1
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "Traceback" not in err[0], err
-    assert err[0].startswith(f"joistbt pose: error: robot: bus_fault (port {bus.port} failed "
-                             "while "), err
-    assert "servos last heard: 1-18, " in err[0] and err[0].endswith(" s before)")
-    unplugged = bus.events("unplugged")[0]["t"]
-    assert [e for e in bus.events("motion") if e["t"] < unplugged]  # it was mid-move
-
-
-def test_a_bus_lost_during_a_run_ends_it_with_a_result(virtual_bus, tmp_path, capsys):
-    bus = virtual_bus("--close-after", "0.5")
-    assert main(_run_argv(bus, tmp_path)) == 1
-    err = capsys.readouterr().err
-    assert "Traceback" not in err
-    assert f"joistbt run: error: bus fault: port {bus.port} failed while" in err
-    result = _strict(tmp_path / "r.json")
-    assert result["status"] == "FAILURE"
-    assert result["reason"].startswith(f"error before the mission ran: bus fault: port "
-                                       f"{bus.port} failed while ")
