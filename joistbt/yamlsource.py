@@ -31,6 +31,8 @@ MAX_FILE_BYTES = 1 << 20
 MAX_NODES = 20_000
 MAX_DEPTH = 200
 MAX_RECOVERIES = 10
+# libyaml's parser when PyYAML has it (the same events, ten times faster), else PyYAML's own.
+_LOADER: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _MERGE_TAG = "tag:yaml.org,2002:merge"
 
 
@@ -156,7 +158,7 @@ class _Open:
 class _Composer:
     """Builds located nodes from PyYAML events with an explicit stack (no recursion)."""
 
-    def __init__(self, name: str, loader: yaml.SafeLoader, max_nodes: int, max_depth: int,
+    def __init__(self, name: str, loader: Any, max_nodes: int, max_depth: int,
                  skipped: set[int]) -> None:
         self.name = name
         self.loader = loader
@@ -378,9 +380,16 @@ _Attempt = tuple["YNode | None", list[Problem], "yaml.MarkedYAMLError | None"]
 
 
 def _compose_once(text: str, name: str, max_nodes: int, max_depth: int,
-                  skipped: set[int]) -> _Attempt:
+                  skipped: set[int], loader_class: Any = None) -> _Attempt:
+    bad = yaml.reader.Reader.NON_PRINTABLE.search(text)
+    if bad is not None:  # what PyYAML's reader refuses, for either parser
+        before = text[: bad.start()]
+        mark = Mark(name, before.count("\n") + 1, bad.start() - (before.rfind("\n") + 1) + 1)
+        return None, [Problem(mark, f"expected YAML text, found the control character "
+                              f"#x{ord(bad.group()):04x}, which YAML does not allow (a binary "
+                              "file?)")], None
     try:
-        loader = yaml.SafeLoader(text)  # refuses control characters at once (ReaderError)
+        loader = (loader_class or _LOADER)(text)
     except yaml.reader.ReaderError as exc:
         return None, [_reader_problem(name, text, exc)], None
     composer = _Composer(name, loader, max_nodes, max_depth, skipped)
@@ -454,12 +463,18 @@ def _lines_to_drop(exc: yaml.MarkedYAMLError, count: int) -> set[int]:
     context = exc.context_mark.line + 1 if exc.context_mark is not None else None
     spans = any(word in (exc.context or "") for word in ("flow", "quoted", "scanning"))
     if context is not None and problem is not None and spans and context < problem:
-        return set(range(context, min(problem, count) + 1)) if problem > count or \
-            not lines_after(exc) else set(range(context, problem))
+        return {context}
     line = problem if problem is not None else context
     if line is None or line > count:
         return set() if context is None or context > count else {context}
     return {line}
+
+
+def _where(exc: yaml.MarkedYAMLError) -> yaml.Mark | None:
+    """Where to report a syntax error: an unclosed bracket or quote where it opens."""
+    if not lines_after(exc) and exc.context_mark is not None:
+        return exc.context_mark
+    return exc.problem_mark or exc.context_mark
 
 
 def lines_after(exc: yaml.MarkedYAMLError) -> bool:
@@ -488,15 +503,23 @@ def parse_all(text: str | bytes, name: str = "<string>", max_nodes: int = MAX_NO
     lines = text.split("\n")
     skipped: set[int] = set()
     syntax: list[Problem] = []
+    loader_class = _LOADER
     for _ in range(MAX_RECOVERIES + 1):
         root, problems, exc = _compose_once("\n".join(lines), name, max_nodes, max_depth,
-                                            skipped)
+                                            skipped, loader_class)
+        if exc is not None and loader_class is not yaml.SafeLoader:
+            loader_class = yaml.SafeLoader  # PyYAML's own parser says more about the error
+            root, problems, exc = _compose_once("\n".join(lines), name, max_nodes, max_depth,
+                                                skipped, loader_class)
         if exc is None:
             if root is None and not problems and not skipped:
                 problems = [Problem(Mark(name, 1, 1), "expected a mapping, found an empty file")]
             return Parsed(root, syntax + problems, recovered=bool(skipped))
-        where = exc.problem_mark or exc.context_mark
+        where = _where(exc)
         what = exc.problem or exc.context or "malformed YAML"
+        if where is exc.context_mark and exc.context:
+            opened = exc.context.replace("while parsing ", "").replace("while scanning ", "")
+            what = f"{opened} that is not closed ({what})"
         syntax.append(Problem(_mark(name, where), f"YAML syntax error: {what}"))
         drop = _lines_to_drop(exc, len(lines))
         if not drop or drop & skipped or len(skipped) >= MAX_RECOVERIES:

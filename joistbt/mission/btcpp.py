@@ -232,6 +232,8 @@ class _Writer:
             return ET.SubElement(parent, "ScriptCondition", code=code)
         if isinstance(node, SubtreeNode):
             el = ET.SubElement(parent, "SubTree", ID=node.ref)
+            if node.name:
+                el.set("name", node.name)
             sub = self.mission.subtrees[node.ref]
             for name, arg in node.args.items():
                 if isinstance(arg, str) and sub.parameters[name].type == "string" \
@@ -307,8 +309,10 @@ class _Writer:
                     port.set("default", literal(param.default))
                 port.text = param.doc or None
         m = self.mission
-        if m.tree is not None:
-            el = ET.SubElement(model, "SubTree", ID=m.name)
+        if m.tree is not None or m.declarations or m.variables or m.description:
+            el = ET.SubElement(model, "SubTree", ID=m.name)  # a library's names no tree
+            if m.tree is None and m.description:
+                el.set("description", m.description)
             for name, decl in m.declarations.items():
                 self.port(el, "input_port", decl, None, m.parameters[name])
             for decl in m.variables.values():

@@ -551,6 +551,8 @@ class FileChecker:
                              f"(expected: {', '.join(allowed)}){did_you_mean(key, allowed)}",
                              path)
         self.arguments(ymap, options, out.options, out.option_marks, kind, path)
+        if out.options.get("policy") == "on_completion":
+            del out.options["policy"]  # the default, in its one spelling
         if "duration_s" in ymap and kind in ("timeout", "delay"):
             self.seconds(ymap, "duration_s", "msec", out.options, out.option_marks, kind, path)
         for param in options:

@@ -161,6 +161,7 @@ class _Loader:
         self.files: dict[Path, FileSpec] = {}
         self.order: list[Path] = []
         self.problems: list[Problem] = []
+        self.bad_args: set[tuple[int, str]] = set()  # (call, argument) already reported
         self.allowed: list[Path] = []
         for folder in [*allow_include, *_CLI_INCLUDE_DIRS]:
             p = Path(folder)
@@ -362,7 +363,7 @@ class _Loader:
     def check_names(self, top: FileSpec, decls: dict[str, ParameterDecl],
                     variables: dict[str, ParameterDecl], subtrees: dict[str, SubtreeDef]) -> None:
         """Names that would collide in BehaviorTree.CPP XML (one namespace of tree IDs, ports)."""
-        if top.tree is not None and top.name in subtrees:
+        if top.name in subtrees:
             sub = subtrees[top.name]
             self.problems.append(Problem(sub.mark, f"subtree '{top.name}' has the mission's "
                                          "name; rename one (BehaviorTree.CPP needs one ID per "
@@ -534,7 +535,7 @@ class _Loader:
             why = FileChecker.value_problem(decl.as_param(), arg)
             if why:
                 self.problems.append(Problem(node.arg_marks[name], f"{where}: {why}"))
-                del node.args[name]
+                self.bad_args.add((id(node), name))
             else:
                 node.args[name] = normal_value(decl.type, arg)
         for name, decl in sub.parameters.items():
@@ -564,10 +565,13 @@ class _Loader:
                 bound: dict[str, Binding] = {}
                 for name, decl in sub.parameters.items():
                     arg = node.args.get(name, REQUIRED)
+                    if (id(node), name) in self.bad_args:
+                        break  # reported at the call
                     if isinstance(arg, ParamRef):
                         outer = scope.get(arg.name)
-                        if outer is None or outer.value is REQUIRED:
-                            break
+                        if outer is None or outer.value is REQUIRED or \
+                                FileChecker.value_problem(decl.as_param(), outer.value):
+                            break  # reported at the call
                         bound[name] = Binding(normal_value(decl.type, outer.value),
                                               f"{outer.origin}, passed by the call at "
                                               f"{node.arg_marks[name]}", outer.mark)

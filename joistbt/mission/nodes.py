@@ -55,7 +55,7 @@ class _Clocked:
         self.clock = _clock_of(kwargs.get("context")) or time.monotonic
 
 
-class Parallel(py_trees.composites.Composite):
+class Parallel(py_trees.composites.Parallel):
     """BT.CPP's ``Parallel``: a finished child is not ticked again until the parallel finishes.
 
     SUCCESS once ``success_count`` children have succeeded (-1: all), FAILURE once
@@ -65,7 +65,9 @@ class Parallel(py_trees.composites.Composite):
 
     def __init__(self, name: str, success_count: int, failure_count: int,
                  children: list[Behaviour]) -> None:
-        super().__init__(name, children)
+        # py_trees' policy is unused (tick below is BT.CPP's); it is what dumps show
+        policy = py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=True)
+        super().__init__(name, policy, children)
         self.success_count = success_count
         self.failure_count = failure_count
         self.completed: set[int] = set()
@@ -119,10 +121,10 @@ class Parallel(py_trees.composites.Composite):
                 child.stop(Status.INVALID)
         if new_status == Status.INVALID:
             self._clear()
-        super().stop(new_status)
+        py_trees.composites.Composite.stop(self, new_status)
 
 
-class IfThenElse(py_trees.composites.Composite):
+class IfThenElse(py_trees.composites.Selector):
     """BT.CPP's ``IfThenElse``: the condition (first child) picks the second or third child.
 
     The condition is ticked until it is not RUNNING; the branch it picks is then ticked
@@ -131,7 +133,7 @@ class IfThenElse(py_trees.composites.Composite):
     """
 
     def __init__(self, name: str, children: list[Behaviour]) -> None:
-        super().__init__(name, children)
+        super().__init__(name, memory=True, children=children)  # a selector in dumps
         self.branch = 0
 
     def tick(self) -> Iterator[Behaviour]:
@@ -169,7 +171,7 @@ class IfThenElse(py_trees.composites.Composite):
     def stop(self, new_status: Status = Status.INVALID) -> None:
         if new_status == Status.INVALID:
             self.branch = 0
-        super().stop(new_status)
+        py_trees.composites.Composite.stop(self, new_status)
 
 
 class _Looping(_OwnTick, py_trees.decorators.Decorator):

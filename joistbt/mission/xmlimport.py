@@ -208,6 +208,16 @@ class _Translator:
         out: dict[str, YNode] = {}
         if main:
             out["name"] = self.scalar(root.mark, main)
+        elif models:  # a library: the parameters are a model of no tree
+            orphan = [m.attrs["ID"] for m in models[0].children
+                      if m.tag == "SubTree" and m.attrs.get("ID") and m.attrs["ID"] not in ids]
+            if orphan:
+                main = orphan[0]
+                out["name"] = self.scalar(root.mark, main)
+                model_el = next(m for m in models[0].children if m.attrs.get("ID") == main)
+                if model_el.attrs.get("description"):
+                    out["description"] = self.scalar(model_el.mark,
+                                                     model_el.attrs["description"])
         main_model, sub_models = self.read_models(models[0] if models else None, main)
         params = [p for p in main_model if p[0] == "input_port"]
         variables = [p for p in main_model if p[0] == "inout_port"]
@@ -232,6 +242,8 @@ class _Translator:
             out["include"] = YSeq(includes[0].mark, includes)
         subtrees: dict[str, YNode] = {}
         keys: dict[str, Mark] = {}
+        if main and main not in ids:
+            main = None  # a library's name: no tree of that name
         for tree in trees:
             tid = tree.attrs.get("ID")
             if not tid:

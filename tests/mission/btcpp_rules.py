@@ -118,6 +118,9 @@ class _Check:
         main = root.attrs.get("main_tree_to_execute")
         if main is not None and main not in self.trees:
             self.fail(root, "R1", f"main_tree_to_execute '{main}' is no tree")
+        if main is None:  # a library: its parameters are the model of no tree
+            main = next((i for i, m in self.models.items()
+                         if m.tag == "SubTree" and i not in self.trees), None)
         main_model = self.models.get(main or "")
         self.globals = {p.attrs["name"]: p.attrs.get("type", "")
                         for p in (main_model.children if main_model is not None else [])

@@ -22,7 +22,7 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import py_trees
 import yaml
@@ -44,10 +44,10 @@ STATUS = {"S": Status.SUCCESS, "F": Status.FAILURE, "R": Status.RUNNING}
 class Run:
     """The state scripted leaves share during one run: scripts, steps, the trace."""
 
-    script: dict[str, list[str]] = {}
-    step: dict[str, int] = {}
+    script: ClassVar[dict[str, list[str]]] = {}
+    step: ClassVar[dict[str, int]] = {}
     tick = 0
-    trace: list[str] = []
+    trace: ClassVar[list[str]] = []
 
     @classmethod
     def next(cls, name: str) -> str:
@@ -228,7 +228,9 @@ def main() -> int:
           f"(seed {args.seed}; {sum(len(r['btcpp']) for r in recorded)} trace lines)")
     for i, case, ours, theirs in differ[:args.show]:
         print(f"--- case {i}: {json.dumps(case)}")
-        pairs = list(zip(ours + [""] * len(theirs), theirs + [""] * len(ours)))
+        width = max(len(ours), len(theirs))
+        pairs = list(zip(ours + [""] * (width - len(ours)), theirs + [""] * (width - len(theirs)),
+                         strict=True))
         first = next(k for k, (a, b) in enumerate(pairs) if a != b)
         for a, b in pairs[max(0, first - 4):first + 6]:
             if a or b:

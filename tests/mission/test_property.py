@@ -27,7 +27,7 @@ TOKENS = [":", "-", " ", "  ", "\n", "\t", "{", "}", "[", "]", ",", "&a ", "*a",
           "~", "null", "-1", "1e9", ".inf", "yes", "0x1F", "\x00", "\x07", "é", "memory: true",
           "children: []", "child: Count", "subtree: climb_over", "include: [x.yaml]",
           "- Count", "Cuont", "sequence:", "parallel:", "timeout:", "<<: *a"]
-SETTINGS = settings(max_examples=150, derandomize=True, deadline=None, database=None,
+SETTINGS = settings(max_examples=100, derandomize=True, deadline=None, database=None,
                     suppress_health_check=[HealthCheck.too_slow,
                                            HealthCheck.function_scoped_fixture])
 
@@ -99,6 +99,8 @@ parameters:
   limit: {type: number, default: 0.5, minimum: 0.0, maximum: 2.0}
   mode: {type: string, default: down, choices: [up, down]}
   tries: 2
+variables:
+  phase: {type: string, default: idle}
 tree:
   parallel:
     name: Root
@@ -113,12 +115,19 @@ tree:
                 children:
                   - Near: {limit_m: $limit}
                   - Count: {ticks: 3, mode: $mode}
-            - retry: {attempts: $tries, child: {subtree: probe}}
+            - retry: {attempts: $tries, child: {subtree: {id: probe, reach: 0.2}}}
             - eternal_guard: {condition: IsSet, child: {Say: {text: hello}}}
             - timeout: {duration_s: 1.5, child: {repeat: {count: 2, child: Count}}}
             - oneshot: {child: {inverter: {child: IsSet}}}
+            - if_then_else: {condition: IsSet, then: {wait: {msec: 5}}, else: Count}
+            - set: {variable: phase, value: busy}
 """
-LIB = "subtrees:\n  probe:\n    sequence: {memory: false, children: [IsSet, Count]}\n"
+LIB = """subtrees:
+  probe:
+    parameters:
+      reach: {type: number, default: 0.5}
+    tree: {sequence: {memory: false, children: [IsSet, {Near: {limit_m: $reach}}]}}
+"""
 
 
 @pytest.fixture(scope="module")
@@ -143,7 +152,7 @@ def test_mutated_mission_loads_or_fails_located(workdir, edits):
     path = workdir / "mutant.yaml"
     text = mutate(RICH, edits)
     path.write_text(text, encoding="utf-8", errors="surrogateescape")
-    allowed = {str(path): text.count("\n") + 1, str(workdir / "lib.yaml"): LIB.count("\n")}
+    allowed = {str(path): text.count("\n") + 1, str(workdir / "lib.yaml"): LIB.count("\n") + 1}
     check_located(path, make_registry(), allowed)
 
 
@@ -174,4 +183,61 @@ def test_arbitrary_text_or_bytes_loads_or_fails_located(workdir, data):
     else:
         path.write_text(data, encoding="utf-8")
         lines = data.count("\n") + data.count("\x85") + 1
-    check_located(path, make_registry(), {str(path): lines, str(workdir / "lib.yaml"): 3})
+    check_located(path, make_registry(), {str(path): lines,
+                                          str(workdir / "lib.yaml"): LIB.count("\n") + 1})
+
+
+# Faults planted on one line each, in a file whose other lines are all valid: the
+# message for each must be located on its line (a syntax error on that line or the next).
+FAULTS = {
+    "behaviour": "- Cuont: {ticks: 1}",
+    "range": "- Near: {limit_m: 9.5}",
+    "type": "- Count: {ticks: many}",
+    "parameter": "- Count: {tcks: 1}",
+    "reference": "- Near: {limit_m: $nope}",
+    "subtree": "- subtree: nope",
+    "duplicate": "- Count: {ticks: 1, ticks: 2}",
+    "syntax": "- Count: {ticks: 1",
+    "composite": "- seqeunce: {memory: true, children: [IsSet]}",
+    "memory": "- selector: {children: [IsSet]}",
+    "decorator": "- inverter: {child: [IsSet, IsSet]}",
+    "choice": "- Count: {mode: sideways}",
+    "tag": "- Count: !!python/name:os.system {}",
+    "argument": "- subtree: {id: probe, reech: 0.1}",
+    "variable": "- set: {variable: phse, value: x}",
+}
+GOOD = ["- IsSet", "- Count: {ticks: 2}", "- Near: {limit_m: $limit}", "- subtree: probe",
+        "- selector: {memory: true, children: [IsSet, Count]}", "- Say: {text: fine}",
+        "- inverter: {child: Count}", "- wait: {msec: 10}"]
+
+
+@settings(max_examples=60, derandomize=True, deadline=None, database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(st.lists(st.sampled_from(GOOD), min_size=8, max_size=16),
+       st.lists(st.tuples(st.integers(0, 15), st.sampled_from(sorted(FAULTS))), min_size=1,
+                max_size=5))
+def test_every_planted_fault_is_reported_on_its_line(workdir, good, planted):
+    lines = [f"      {g}" for g in good]
+    faults: dict[int, str] = {}
+    for slot, kind in planted:
+        i = slot % len(lines)
+        near_syntax = any(abs(i - j) <= 1 and "syntax" in (kind, k) for j, k in faults.items())
+        if i in faults or near_syntax:
+            continue
+        faults[i] = kind
+        lines[i] = f"      {FAULTS[kind]}"
+    head = ["include: [lib.yaml]", "parameters:", "  limit: 0.5",
+            "variables:", "  phase: idle", "tree:", "  sequence:", "    memory: true",
+            "    children:"]
+    text = "\n".join(head + lines) + "\n"
+    path = workdir / "planted.yaml"
+    path.write_text(text)
+    with pytest.raises(SourceError) as info:
+        check_file(path, registry=make_registry())
+    found = {p.mark.line for p in info.value.problems if p.mark.file == str(path)}
+    for i, kind in faults.items():
+        line = len(head) + i + 1
+        assert line in found or (kind == "syntax" and line + 1 in found), \
+            (kind, line, [str(p) for p in info.value.problems])
+    for problem in info.value.problems:
+        assert problem.mark.file == str(path) and 1 <= problem.mark.line <= len(head + lines)

@@ -23,7 +23,8 @@ def test_yaml_syntax_error(files):
             children: [Count
     """)
     assert len(msgs) == 1
-    assert msgs[0].startswith("m.yaml:5:1: YAML syntax error:")
+    assert msgs[0] == ("m.yaml:4:15: YAML syntax error: a flow sequence that is not closed "
+                       "(expected ',' or ']', but got '<stream end>')")
 
 
 def test_empty_file(files):

@@ -1,33 +1,50 @@
-"""Property: for random valid trees, load -> dump yaml -> load gives the same tree."""
+"""Property: for random valid trees, YAML -> XML -> YAML is the identity, and so is YAML ->
+normal YAML -> YAML; every export keeps BT.CPP's rules (btcpp_rules.py)."""
 
 from __future__ import annotations
 
 import yaml
+from btcpp_rules import rule_problems
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from mission_leaves import make_registry
 
 from joistbt.mission import check_file
+from joistbt.mission.btcpp import mission_xml
 from joistbt.mission.normal import mission_data, mission_yaml
 
-LEAVES = st.one_of(
+NAMES = st.text("ABCdef_ <&>\"'.:", min_size=1, max_size=8).filter(str.strip)
+CONDITIONS = st.one_of(
     st.just("IsSet"),
     st.builds(lambda v: {"Near": {"limit_m": v}}, st.floats(0.0, 3.0, allow_nan=False)),
-    st.builds(lambda t, m: {"Count": {"ticks": t, "mode": m}}, st.integers(0, 1000),
-              st.sampled_from(["up", "down"])),
-    st.builds(lambda s, n: {"Say": {"text": s, "name": n}},
-              st.text("abc xyz", min_size=1, max_size=8).filter(str.strip),
-              st.text("ABCdef_", min_size=1, max_size=6)),
     st.just({"Near": {"limit_m": "$reach"}}),
+    st.builds(lambda v: {"check": {"variable": "phase", "equals": v}},
+              st.sampled_from(["idle", "busy"])),
+)
+LEAVES = st.one_of(
+    CONDITIONS,
+    st.builds(lambda t, m: {"Count": {"ticks": t, "mode": m}}, st.integers(0, 1000),
+              st.sampled_from(["up", "down", "$mode"])),
+    st.builds(lambda s, n: {"Say": {"name": n, "text": s}},
+              st.text("abc xyz<&", min_size=1, max_size=8).filter(str.strip), NAMES),
+    st.builds(lambda ms: {"wait": {"msec": ms}}, st.integers(0, 5000)),
+    st.builds(lambda v: {"set": {"variable": "phase", "value": v}},
+              st.sampled_from(["idle", "busy"])),
+    st.builds(lambda r, n: {"subtree": {"id": "part", "name": n, "r": r}},
+              st.floats(0.0, 3.0, allow_nan=False), NAMES),
+    st.just({"subtree": "part"}),
+    st.just({"subtree": {"id": "part", "r": "$reach"}}),
 )
 
 
 def _composite(children):
+    n = len(children)
+    counts = st.integers(-n, n).filter(lambda c: c != 0)
     return st.one_of(
         st.builds(lambda m, k: {k: {"memory": m, "children": children}}, st.booleans(),
                   st.sampled_from(["sequence", "selector"])),
-        st.builds(lambda p: {"parallel": {"policy": p, "children": children}},
-                  st.sampled_from(["success_on_all", "success_on_one"])),
+        st.builds(lambda s, f: {"parallel": {"success_count": s, "failure_count": f,
+                                             "children": children}}, counts, counts),
     )
 
 
@@ -36,49 +53,75 @@ def _decorate(child):
         st.just({"inverter": {"child": child}}),
         st.builds(lambda n: {"retry": {"attempts": n, "child": child}}, st.integers(1, 9)),
         st.builds(lambda n: {"repeat": {"count": n, "child": child}}, st.integers(1, 9)),
-        st.builds(lambda d: {"timeout": {"duration_s": d, "child": child}},
-                  st.floats(0.01, 100.0, allow_nan=False)),
-        st.builds(lambda p: {"oneshot": {"policy": p, "child": child}},
-                  st.sampled_from(["on_completion", "on_successful_completion"])),
-        st.just({"eternal_guard": {"condition": "IsSet", "child": child}}),
-        st.sampled_from(["running_is_failure", "failure_is_success", "success_is_running"])
-        .map(lambda k: {k: {"child": child}}),
+        st.builds(lambda d: {"timeout": {"msec": d, "child": child}}, st.integers(1, 10**6)),
+        st.builds(lambda d: {"delay": {"msec": d, "child": child}}, st.integers(1, 10**6)),
+        st.just({"oneshot": {"child": child}}),
+        st.sampled_from(["failure_is_success", "success_is_failure", "success_is_running",
+                         "failure_is_running"]).map(lambda k: {k: {"child": child}}),
+        st.builds(lambda c, e: {"if_then_else": {"condition": c, "then": child, "else": e}},
+                  CONDITIONS, LEAVES),
+        st.builds(lambda c: {"if_then_else": {"condition": c, "then": child}}, CONDITIONS),
     )
 
 
 TREES = st.recursive(
-    LEAVES | st.just({"subtree": "part"}),
+    LEAVES,
     lambda inner: st.one_of(st.lists(inner, min_size=1, max_size=3).flatmap(_composite),
                             inner.flatmap(_decorate)),
     max_leaves=12,
 )
 
 
+def unique_call_names(node, seen=None):
+    """Named subtree calls get distinct names (BT.CPP needs one path per instance)."""
+    seen = set() if seen is None else seen
+    if isinstance(node, dict):
+        call = node.get("subtree")
+        if isinstance(call, dict) and "name" in call:
+            while call["name"] in seen:
+                call["name"] += "_"
+            seen.add(call["name"])
+        for value in node.values():
+            unique_call_names(value, seen)
+    elif isinstance(node, list):
+        for item in node:
+            unique_call_names(item, seen)
+    return node
+
+
 @settings(max_examples=100, derandomize=True, deadline=None, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
-@given(TREES, st.floats(0.0, 3.0, allow_nan=False))
-def test_random_trees_round_trip(tmp_path, tree, reach):
-    doc = {"name": "random", "parameters": {"reach": {"type": "number", "default": reach}},
-           "subtrees": {"part": {"sequence": {"memory": True, "children": ["IsSet"]}}},
-           "tree": tree}
+@given(TREES, st.floats(0.0, 3.0, allow_nan=False), st.sampled_from(["up", "down"]))
+def test_random_trees_round_trip_through_xml(tmp_path, tree, reach, mode):
+    doc = {"name": "random",
+           "parameters": {"reach": {"type": "number", "default": reach, "maximum": 3.0},
+                          "mode": {"type": "string", "default": mode,
+                                   "choices": ["up", "down"], "doc": "a <choice> & more"}},
+           "variables": {"phase": {"type": "string", "default": "idle"}},
+           "subtrees": {"part": {"parameters": {"r": {"type": "number", "default": 1.5,
+                                                      "maximum": 3.0}},
+                                 "tree": {"sequence": {"memory": True, "children": [
+                                     {"Near": {"limit_m": "$r"}}, "IsSet"]}}}},
+           "tree": unique_call_names(tree)}
+    registry = make_registry()
     first = tmp_path / "first.yaml"
     first.write_text(yaml.safe_dump(doc, sort_keys=False))
-    registry = make_registry()
     mission = check_file(first, registry=registry)
     assert mission_data(mission) == doc  # the generator writes the canonical form
-    text = mission_yaml(mission)
-    second = tmp_path / "second.yaml"
-    second.write_text(text)
-    again = check_file(second, registry=registry)
-    assert mission_data(again) == mission_data(mission)
-    assert mission_yaml(again) == text
+    xml = mission_xml(mission)
+    assert rule_problems(xml) == []
+    (tmp_path / "m.xml").write_text(xml)
+    from_xml = check_file(tmp_path / "m.xml", registry=registry)
+    assert mission_data(from_xml) == doc
+    assert mission_xml(from_xml) == xml
+    (tmp_path / "normal.yaml").write_text(mission_yaml(from_xml))
+    again = check_file(tmp_path / "normal.yaml", registry=registry)
+    assert mission_data(again) == doc
 
     def shape(b):
-        policy = getattr(b, "policy", None)
-        detail = {k: getattr(b, k, None) for k in ("memory", "num_failures", "num_success",
-                                                   "duration_s")}
+        detail = {k: getattr(b, k, None) for k in ("memory", "attempts", "count", "duration_s",
+                                                   "success_count", "failure_count")}
         return (type(b).__name__, b.name, getattr(b, "params", None), detail,
-                getattr(policy, "name", type(policy).__name__) if policy is not None else None,
-                getattr(policy, "synchronise", None), [shape(c) for c in b.children])
+                [shape(c) for c in b.children])
 
     assert shape(again.build()) == shape(mission.build())

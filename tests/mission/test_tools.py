@@ -9,6 +9,7 @@ import xml.etree.ElementTree as ET
 import jsonschema
 import pytest
 import yaml
+from btcpp_rules import rule_problems
 
 from joistbt.cli import main
 from joistbt.errors import JoistbtError
@@ -26,6 +27,8 @@ parameters:
   limit: {type: number, default: 0.5, minimum: 0.0, maximum: 2.0, doc: how near (m)}
   mode: {type: string, default: down, choices: [up, down]}
   tries: 2
+variables:
+  phase: {type: string, default: idle}
 tree:
   parallel:
     name: Root
@@ -43,14 +46,23 @@ tree:
                   - Count: {ticks: 3, mode: $mode}
             - retry: {attempts: $tries, child: {subtree: probe}}
             - eternal_guard: {condition: IsSet, child: {Say: {text: hello, name: greet}}}
-            - oneshot: {policy: on_successful_completion, child: Count}
+            - oneshot: {child: Count}
             - timeout: {duration_s: 1.5, child: {repeat: {count: 2, child: Count}}}
             - failure_is_running: {child: {inverter: {child: IsSet}}}
+            - if_then_else: {condition: IsSet, then: {wait: {msec: 20}},
+                             else: {set: {variable: phase, value: busy}}}
+            - delay: {msec: 10, child: {check: {variable: phase, equals: busy}}}
+            - retry: {attempts: 3, backoff_msec: 100,
+                      child: {subtree: {id: probe, name: again, reach: 0.25}}}
 """
 LIB = """
 subtrees:
   probe:
-    sequence: {memory: false, children: [IsSet, {success_is_failure: {child: Count}}]}
+    parameters:
+      reach: {type: number, default: 0.5, maximum: 1.0}
+    tree:
+      sequence: {memory: false, children: [{Near: {limit_m: $reach}},
+                                           {success_is_failure: {child: Count}}]}
 """
 
 
@@ -77,17 +89,68 @@ def test_schema_accepts_the_format_and_refuses_what_the_loader_refuses(files, re
         "tree: Count\nextra: 1",
         "tree: {Count: {mode: sideways}}",
         "parameters: {x: {minimum: 0}}\ntree: Count",  # no default
+        "tree: {Count: {}, IsSet: {}}",  # two keys
+        "tree: {parallel: {policy: success_on_some, children: [Count]}}",
     ]
     for text in bad:
         assert list(validator.iter_errors(yaml.safe_load(text))), text
 
 
-def test_schema_lists_every_registered_behaviour(registry):
-    forms = mission_schema(registry)["definitions"]["node"]["anyOf"]
-    keyed = {next(iter(f["properties"])) for f in forms if "properties" in f}
-    assert set(registry.names()) <= keyed
-    assert {"sequence", "selector", "parallel", "retry", "timeout", "eternal_guard",
-            "subtree"} <= keyed
+KNOWN = {"$schema", "$id", "$ref", "title", "description", "type", "properties", "required",
+         "additionalProperties", "minProperties", "maxProperties", "definitions", "anyOf",
+         "oneOf", "const", "enum", "minimum", "maximum", "pattern", "minLength", "items",
+         "minItems", "default", "propertyNames"}
+OBJECT_ONLY = {"properties", "required", "additionalProperties", "minProperties",
+               "maxProperties", "propertyNames"}
+
+
+def strict_problems(node, path="#"):
+    """ajv's strict mode as far as this schema uses keywords: none unknown, no union types,
+    object keywords only beside type object, every required key declared beside it."""
+    out = []
+    if isinstance(node, dict):
+        unknown = set(node) - KNOWN
+        if unknown:
+            out.append(f"{path}: unknown keywords {sorted(unknown)}")
+        if isinstance(node.get("type"), list):
+            out.append(f"{path}: a union type")
+        if OBJECT_ONLY & set(node) and node.get("type") != "object":
+            out.append(f"{path}: object keywords without type object")
+        missing = set(node.get("required", [])) - set(node.get("properties", {}))
+        if missing:
+            out.append(f"{path}: required but not declared: {sorted(missing)}")
+        for key, value in node.items():
+            if key in ("properties", "definitions"):
+                for name, sub in value.items():
+                    out += strict_problems(sub, f"{path}/{key}/{name}")
+            elif key not in ("enum", "const", "default", "required"):
+                out += strict_problems(value, f"{path}/{key}")
+    elif isinstance(node, list):
+        for i, item in enumerate(node):
+            out += strict_problems(item, f"{path}/{i}")
+    return out
+
+
+def test_schema_has_an_id_and_keeps_ajvs_strict_rules(registry):
+    schema = mission_schema(registry)
+    assert schema["$id"].startswith("urn:joistbt:mission-schema:")
+    assert strict_problems(schema) == []
+
+
+def test_schema_lists_every_node_with_a_description(registry):
+    schema = mission_schema(registry)
+    bare, keyed = schema["definitions"]["node"]["anyOf"]
+    assert {c["const"] for c in bare["oneOf"]} == {"Count", "IsSet", "Near"}  # no Say: required
+    assert all(c["description"] for c in bare["oneOf"])
+    kinds = keyed["properties"]
+    assert set(registry.names()) <= set(kinds)
+    assert {"sequence", "selector", "parallel", "if_then_else", "retry", "timeout", "delay",
+            "eternal_guard", "wait", "set", "check", "subtree"} <= set(kinds)
+    assert all(k.get("description") for k in kinds.values())
+    assert keyed["maxProperties"] == 1 and keyed["additionalProperties"] is False
+    validator = jsonschema.Draft7Validator(schema)
+    (error,) = validator.iter_errors({"tree": {"Cuont": None}})
+    assert "'Cuont' was unexpected" in str(error.context[-1].message)
 
 
 def test_yaml_round_trip_gives_the_same_tree(files, rich):
@@ -110,7 +173,9 @@ def test_yaml_dump_keeps_overrides_as_defaults(files, rich):
 
 
 def test_btcpp_xml_has_trees_subtrees_and_a_node_model(rich):
-    root = ET.fromstring(mission_xml(rich))
+    xml = mission_xml(rich)
+    assert rule_problems(xml) == []
+    root = ET.fromstring(xml)
     assert root.tag == "root"
     assert root.attrib == {"BTCPP_format": "4", "main_tree_to_execute": "rich"}
     trees = {t.get("ID"): t for t in root.findall("BehaviorTree")}
@@ -120,27 +185,41 @@ def test_btcpp_xml_has_trees_subtrees_and_a_node_model(rich):
         "success_count": "-1", "failure_count": "1", "name": "Root"})
     task = main_tree[1]
     assert [c.tag for c in task] == ["ReactiveFallback", "RetryUntilSuccessful",
-                                     "ReactiveSequence", "OneShotOnSuccess", "Timeout",
-                                     "FailureIsRunning"]
-    assert task[0][0].attrib == {"limit_m": "0.5"}  # the parameter's value in force
-    assert task[0][1].attrib == {"ticks": "3", "mode": "down"}
-    assert task[1].attrib == {"num_attempts": "2"} and task[1][0].attrib == {"ID": "probe"}
+                                     "ReactiveSequence", "RunOnce", "Timeout",
+                                     "RetryUntilSuccessful", "IfThenElse", "Delay",
+                                     "RetryUntilSuccessful"]
+    assert task[0][0].attrib == {"limit_m": "{@limit}"}
+    assert task[0][1].attrib == {"ticks": "3", "mode": "{@mode}"}
+    assert task[1].attrib == {"num_attempts": "{@tries}"} and task[1][0].attrib == {"ID": "probe"}
+    assert task[3].attrib == {"then_skip": "false"}
     assert task[4].attrib == {"msec": "1500"} and task[4][0].attrib == {"num_cycles": "2"}
-    assert [c.tag for c in trees["probe"][0]] == ["IsSet", "ForceFailure"]
+    assert task[5].attrib == {"num_attempts": "-1"}
+    assert [c.tag for c in task[6]] == ["IsSet", "Sleep", "Script"]
+    assert task[6][2].attrib == {"code": "@phase := 'busy'"}
+    assert task[7][0].attrib == {"code": "@phase == 'busy'"}
+    backoff = task[8][0]  # the child, then on its failure a wait, then the next try
+    assert [c.tag for c in backoff] == ["SubTree", "ForceFailure"]
+    assert backoff.tag == "Fallback" and backoff[1][0].attrib == {"msec": "100"}
+    assert [c.tag for c in trees["probe"][0]] == ["Near", "ForceFailure"]
     model = root.find("TreeNodesModel")
     declared = {(m.tag, m.get("ID")) for m in model}
     assert declared == {("Action", "Count"), ("Action", "Say"), ("Condition", "IsSet"),
-                        ("Condition", "Near"), ("Decorator", "OneShotOnSuccess"),
-                        ("Decorator", "FailureIsRunning")}
+                        ("Condition", "Near"), ("SubTree", "rich"), ("SubTree", "probe")}
     near = next(m for m in model if m.get("ID") == "Near")
     assert near.find("input_port").attrib == {"name": "limit_m", "type": "double",
                                               "default": "0.55"}
+    ports = {p.get("name"): (p.tag, p.get("type"), p.get("default"))
+             for p in next(m for m in model if m.get("ID") == "rich")}
+    assert ports == {"limit": ("input_port", "double", "0.5"),
+                     "mode": ("input_port", "std::string", "down"),
+                     "tries": ("input_port", "int", "2"),
+                     "phase": ("inout_port", "std::string", "idle")}
 
 
 def test_text_dumps_show_the_tree_and_its_blackboard_keys(rich):
     text = dump(rich, "unicode")
     assert "Root" in text and "Near(limit_m=0.5)" in text and "greet" in text
-    assert "probe (subtree)" in text
+    assert "probe (subtree)" in text and "again (subtree)" in text
     assert "/test/count  written by Count; read by Near" in text
     assert "/test/flag   read by IsSet" in text
     assert dump(rich, "ascii").isascii()
@@ -203,7 +282,7 @@ def test_cli_dump_and_schema(tmp_path, capsys, monkeypatch):
                                      "{distance_m: $d}}\n")
     assert main(["dump", "m.yaml", "--format", "btcpp-xml", "--set", "d=0.7"]) == 0
     leaf = ET.fromstring(capsys.readouterr().out).find("BehaviorTree/JoistWithin")
-    assert leaf is not None and leaf.get("distance_m") == "0.7"
+    assert leaf is not None and leaf.get("distance_m") == "{@d}"
     assert main(["dump", "m.yaml", "--set", "d=-1"]) == 2
     assert capsys.readouterr().err == (
         "m.yaml:2:34: at tree/JoistWithin: JoistWithin.distance_m = $d (--set d=-1): "

@@ -19,7 +19,7 @@ FILES = sorted(TREES.rglob("*.yaml"))
 
 def test_there_are_trees():
     names = {p.relative_to(TREES).as_posix() for p in FILES}
-    assert {"cross_joist.yaml", "lib/climb.yaml"} <= names
+    assert {"cross_joist.yaml", "traverse_attic.yaml", "patrol.yaml", "lib/climb.yaml"} <= names
 
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: p.relative_to(TREES).as_posix())
@@ -54,7 +54,7 @@ def test_cross_joist_carries_the_reports_numbers():
 
 def test_cross_joist_shape():
     root = load_mission(TREES / "cross_joist.yaml").build()
-    assert isinstance(root, py_trees.composites.Parallel)
+    assert isinstance(root, py_trees.composites.Sequence) and root.memory is False
     update, task = root.children
     assert update.name == "UpdatePerception"
     walk, decide = task.children
@@ -90,3 +90,13 @@ def test_real_leaves_refuse_negative_distances_and_heights_the_camera_cannot_see
                        "expected a value >= 0.0, found -0.5")
     assert msgs[2].startswith("m.yaml:7:34: at tree/sequence/WalkStraight: "
                               "WalkStraight.stride_m: expected a value <= ")
+
+
+def test_the_patrol_crosses_at_two_headings_with_one_subtree():
+    mission = load_mission(TREES / "patrol.yaml")
+    assert mission.subtrees["cross_at"].parameters["heading_deg"].type == "number"
+    crossings = mission.build().children[1]
+    headings = [next(b for b in call.iterate() if b.name == "TurnToHeading").params
+                ["heading_deg"] for call in crossings.children]
+    assert [c.name for c in crossings.children] == ["Ahead (subtree)", "ToTheLeft (subtree)"]
+    assert headings == [0.0, 90.0]

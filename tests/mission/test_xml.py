@@ -1,0 +1,236 @@
+"""BehaviorTree.CPP v4 XML in: the same checks as YAML, located in the XML, refusals of what
+could hurt (DOCTYPE, entities, external references, depth), and round trips both ways."""
+
+from __future__ import annotations
+
+import shutil
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from btcpp_rules import rule_problems
+
+from joistbt.cli import main
+from joistbt.errors import SourceError
+from joistbt.mission import check_file, load_mission
+from joistbt.mission.btcpp import ExportError, mission_xml
+from joistbt.mission.normal import mission_data
+
+TREES = Path(__file__).resolve().parents[2] / "trees"
+
+HAND = """<?xml version="1.0" encoding="UTF-8"?>
+<root BTCPP_format="4" main_tree_to_execute="MainTree">
+  <BehaviorTree ID="MainTree">
+    <ReactiveSequence>
+      <Action ID="Count" ticks="2"/>
+      <Sequence name="Task">
+        <ReactiveFallback>
+          <Condition ID="Near" limit_m="{reach}"/>
+          <Count mode="down"/>
+        </ReactiveFallback>
+        <IfThenElse>
+          <IsSet/>
+          <SubTree ID="Probe" name="probe" limit="{@tol}"/>
+          <Say text="no"/>
+        </IfThenElse>
+        <Timeout msec="8000">
+          <KeepRunningUntilFailure>
+            <ForceSuccess><Count/></ForceSuccess>
+          </KeepRunningUntilFailure>
+        </Timeout>
+        <Parallel success_count="1" failure_count="2"><IsSet/><Count/></Parallel>
+        <RetryUntilSuccessful num_attempts="-1"><IsSet/></RetryUntilSuccessful>
+        <Delay delay_msec="100"><Sleep msec="50"/></Delay>
+        <RunOnce then_skip="false">
+          <Inverter><ForceFailure><Count/></ForceFailure></Inverter>
+        </RunOnce>
+        <Repeat num_cycles="3"><ScriptCondition code="@phase == 'start'"/></Repeat>
+      </Sequence>
+    </ReactiveSequence>
+  </BehaviorTree>
+  <BehaviorTree ID="Probe">
+    <Sequence>
+      <Near limit_m="{limit}"/>
+      <Script code="@phase := 'done'"/>
+    </Sequence>
+  </BehaviorTree>
+  <TreeNodesModel>
+    <SubTree ID="MainTree">
+      <input_port name="reach" type="double" default="0.55">stop this close (m)</input_port>
+      <input_port name="tol" default="2.5"/>
+      <inout_port name="phase" type="std::string" default="start"/>
+    </SubTree>
+    <SubTree ID="Probe"><input_port name="limit" default="1.0"/></SubTree>
+  </TreeNodesModel>
+</root>
+"""
+
+
+def problems_of(files, name: str, text: str) -> list[str]:
+    files.write(name, text)
+    with pytest.raises(SourceError) as info:
+        load_mission(files.root / name, registry=files.registry)
+    return [str(p).replace(str(files.root) + "/", "") for p in info.value.problems]
+
+
+def test_a_hand_written_btcpp_file_loads_with_every_supported_node(files):
+    files.write("hand.xml", HAND)
+    mission = load_mission(files.root / "hand.xml", registry=files.registry)
+    assert (mission.name, mission.parameters) == ("MainTree", {"reach": 0.55, "tol": 2.5})
+    assert mission.variables["phase"].default == "start"
+    data = mission_data(mission)
+    task = data["tree"]["sequence"]["children"][1]["sequence"]
+    kinds = [next(iter(c)) for c in task["children"]]
+    assert kinds == ["selector", "if_then_else", "timeout", "parallel", "failure_is_running",
+                     "delay", "oneshot", "repeat"]
+    assert task["children"][1]["if_then_else"]["then"] == {
+        "subtree": {"id": "Probe", "name": "probe", "limit": "$tol"}}
+    assert data["subtrees"]["Probe"]["parameters"]["limit"] == {"type": "number",
+                                                                "default": 1.0}
+    mission.build()
+
+
+def test_xml_to_yaml_to_xml_gives_the_same_tree(files):
+    files.write("hand.xml", HAND)
+    first = load_mission(files.root / "hand.xml", registry=files.registry)
+    files.write("again.yaml", yaml.safe_dump(mission_data(first), sort_keys=False))
+    second = load_mission(files.root / "again.yaml", registry=files.registry)
+    xml = mission_xml(second)
+    assert rule_problems(xml) == []
+    files.write("third.xml", xml)
+    third = load_mission(files.root / "third.xml", registry=files.registry)
+    assert mission_data(third) == mission_data(first)
+    assert mission_xml(third) == xml
+
+
+@pytest.mark.parametrize("path", sorted(TREES.rglob("*.yaml")),
+                         ids=lambda p: p.relative_to(TREES).as_posix())
+def test_every_tree_goes_to_xml_and_back_unchanged(tmp_path, path):
+    mission = check_file(path)
+    xml = mission_xml(mission)
+    assert rule_problems(xml) == []
+    (tmp_path / "m.xml").write_text(xml)
+    back = check_file(tmp_path / "m.xml")
+    assert mission_data(back) == mission_data(mission)
+
+
+def test_bad_xml_is_refused_with_its_line(files):
+    msgs = problems_of(files, "bad.xml", """<root BTCPP_format="4" main_tree_to_execute="M">
+  <BehaviorTree ID="M">
+    <Sequence>
+      <Cuont ticks="1"/>
+      <Near limit="0.5"/>
+      <Near limit_m="far"/>
+      <Count ticks="{nope}"/>
+      <WhileDoElse><IsSet/><Count/></WhileDoElse>
+      <Inverter><IsSet/><IsSet/></Inverter>
+      <Sequence _skipIf="true"><IsSet/></Sequence>
+      <SubTree ID="Gone"/>
+      <Script code="x = 1"/>
+      <RunOnce><IsSet/></RunOnce>
+    </Sequence>
+  </BehaviorTree>
+  <Metadata/>
+</root>
+""")
+    assert msgs == [
+        "bad.xml:4:7: at tree/Sequence/Cuont: unknown node <Cuont>; did you mean 'Count'? "
+        "(`joistbt behaviours` lists the leaves)",
+        "bad.xml:5:7: at tree/sequence/Near: unknown parameter 'limit' of Near (expected: "
+        "limit_m); did you mean 'limit_m'?",
+        "bad.xml:6:7: at tree/Sequence/Near: 'far': expected number",
+        "bad.xml:6:7: at tree/sequence/Near: Near.limit_m: expected number, found the string "
+        "'far'",
+        "bad.xml:7:7: at tree/Sequence/Count: blackboard key '{nope}': expected a mission "
+        "parameter (a port of the main tree's model); joistbt reads blackboard keys only as "
+        "parameters",
+        "bad.xml:7:7: at tree/sequence/Count: Count.ticks = $nope: unknown mission parameter "
+        "'nope' (declared: none)",
+        "bad.xml:8:7: at tree/Sequence/WhileDoElse: BehaviorTree.CPP's WhileDoElse has no "
+        "joistbt equivalent (joistbt reads: Sequence, ReactiveSequence, Fallback, "
+        "ReactiveFallback, Parallel, IfThenElse, Inverter, ForceSuccess, ForceFailure, "
+        "KeepRunningUntilFailure, RetryUntilSuccessful, Repeat, Timeout, Delay, RunOnce, "
+        "Sleep, Script, ScriptCondition, SubTree)",
+        "bad.xml:9:7: at tree/Sequence/Inverter: the node 'Inverter' must have exactly 1 "
+        "child, found 2",
+        "bad.xml:10:7: at tree/Sequence/Sequence: attribute '_skipIf': joistbt has no pre- or "
+        "post-conditions, nor automatic remapping (pass subtree arguments explicitly)",
+        "bad.xml:11:7: at tree/sequence/Gone: unknown subtree 'Gone' (defined: none)",
+        "bad.xml:12:7: at tree/Sequence/Script: Script code=\"x = 1\": joistbt reads only "
+        "'@variable := value' (a mission variable and a literal or parameter)",
+        "bad.xml:13:7: at tree/Sequence/RunOnce: RunOnce then_skip=\"true\" (the default) "
+        "returns SKIPPED after the first run, which joistbt has no status for; write "
+        "then_skip=\"false\"",
+        "bad.xml:16:3: unknown element <Metadata> under <root> (expected: BehaviorTree, "
+        "TreeNodesModel, include)",
+    ]
+
+
+@pytest.mark.parametrize("text, found", [
+    ('<?xml version="1.0"?>\n<!DOCTYPE root [<!ENTITY a "aaaa">]>\n<root/>',
+     "bomb.xml:2:16: expected XML without a DOCTYPE, found one"),
+    ('<?xml version="1.0"?>\n<!DOCTYPE lolz [\n <!ENTITY lol "lol">\n'
+     + "".join(f' <!ENTITY lol{i} "{"&lol" + str(i - 1) + ";" if i > 1 else "&lol;"}' * 10
+               + '">\n' for i in range(1, 10)) + ']>\n<root>&lol9;</root>\n',
+     "bomb.xml:2:16: expected XML without a DOCTYPE, found one"),
+    ('<root BTCPP_format="4">\n  <x>&xxe;</x>\n</root>\n',
+     "bomb.xml:2:6: XML syntax error: undefined entity"),
+    ("<root>" + "<Sequence>" * 300 + "</Sequence>" * 300 + "</root>",
+     "bomb.xml:1:1997: expected at most 200 levels of XML nesting, found deeper"),
+    ('<root BTCPP_format="4"><BehaviorTree ID="a">',
+     "bomb.xml:1:45: XML syntax error: no element found"),
+])
+def test_dangerous_xml_is_refused_before_anything_expands(files, text, found):
+    start = time.perf_counter()
+    msgs = problems_of(files, "bomb.xml", text)
+    assert time.perf_counter() - start < 1.0
+    assert len(msgs) == 1 and msgs[0].startswith(found), msgs
+
+
+def test_an_external_entity_is_never_fetched(files, tmp_path):
+    secret = tmp_path / "secret.txt"
+    secret.write_text("TOP SECRET")
+    text = (f'<?xml version="1.0"?>\n<!DOCTYPE root [<!ENTITY x SYSTEM "file://{secret}">]>\n'
+            '<root BTCPP_format="4"><BehaviorTree ID="m"><Say text="&x;"/></BehaviorTree></root>')
+    msgs = problems_of(files, "xxe.xml", text)
+    assert msgs == ["xxe.xml:2:16: expected XML without a DOCTYPE, found one (a DTD can declare "
+                    "entities that expand without bound or fetch files; it is refused)"]
+    assert "SECRET" not in " ".join(msgs)
+
+
+def test_exports_refuse_what_btcpp_cannot_say(files):
+    mission = files.load("m.yaml", """
+        tree:
+          sequence:
+            memory: true
+            children:
+              - running_is_failure: {child: Count}
+              - oneshot: {policy: on_successful_completion, child: Count}
+    """)
+    with pytest.raises(ExportError) as info:
+        mission_xml(mission)
+    assert str(info.value).splitlines() == [
+        "cannot write BehaviorTree.CPP XML:",
+        "at tree/sequence/running_is_failure: running_is_failure: BehaviorTree.CPP has no node "
+        "that turns RUNNING into FAILURE",
+        "at tree/sequence/oneshot: oneshot with policy on_successful_completion: "
+        "BehaviorTree.CPP's RunOnce latches a failure too",
+    ]
+
+
+def test_convert_validate_and_dump_take_xml(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    shutil.copytree(TREES, tmp_path / "trees")
+    assert main(["convert", "trees/cross_joist.yaml", "cj.xml"]) == 0
+    assert main(["validate", "cj.xml"]) == 0
+    assert capsys.readouterr().out == "cj.xml: ok (mission 'cross_joist')\n"
+    assert main(["convert", "cj.xml", "cj.yaml"]) == 0
+    assert main(["convert", "cj.yaml", "cj2.xml"]) == 0
+    assert (tmp_path / "cj2.xml").read_text() == (tmp_path / "cj.xml").read_text()
+    assert main(["dump", "cj.xml", "--format", "ascii"]) == 0
+    assert "CrossJoist" in capsys.readouterr().out
+    assert main(["convert", "cj.xml", "cj.txt"]) == 2
+    assert "cj.txt: expected a .yaml, .yml or .xml file to write" in capsys.readouterr().err
+    assert main(["convert", "trees/lib/climb.yaml", "-", "--to", "xml"]) == 0
+    assert capsys.readouterr().out.count("<BehaviorTree ID=") == 3
