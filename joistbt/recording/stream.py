@@ -1,15 +1,17 @@
 """Where a recording goes: a .rrd file, a live viewer, or both; and the viewer's layout.
 
-A live view is one of three things. ``--view`` with a display spawns rerun's native viewer;
+A live view is one of three things. ``--view`` streams to the viewer already listening on
+127.0.0.1:9876 if there is one; else, with a display, it spawns rerun's native viewer, and
 without one (a robot's computer, CI) it serves the recording over gRPC on 127.0.0.1 for a
-viewer to connect to (``rerun --connect URL``); ``--view URL`` streams to a viewer that is
-already running, e.g. ``rerun+http://laptop:9876/proxy`` from the robot to a laptop.
+viewer to connect to (``rerun --connect URL``). ``--view URL`` streams to a viewer that is
+already running elsewhere, e.g. ``rerun+http://laptop:9876/proxy`` from the robot.
 """
 
 from __future__ import annotations
 
 import os
 import shutil
+import socket
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -57,8 +59,17 @@ def live_view(target: str | None, env: dict[str, str] | None = None,
             raise JoistbtError(f"--view: expected a viewer URL like "
                                f"rerun+http://HOST:{DEFAULT_PORT}/proxy, found '{target}'")
         return LiveView("connect", target)
-    mode = "spawn" if has_display(env) else "serve"
-    return LiveView(mode, f"rerun+http://127.0.0.1:{port}/proxy")
+    url = f"rerun+http://127.0.0.1:{port}/proxy"
+    if listening(port):  # a viewer (or a run serving one) is already there: stream to it
+        return LiveView("connect", url)
+    return LiveView("spawn" if has_display(env) else "serve", url)
+
+
+def listening(port: int, host: str = "127.0.0.1") -> bool:
+    """Whether something accepts connections on ``host:port`` (a running viewer)."""
+    with socket.socket() as s:
+        s.settimeout(0.5)
+        return s.connect_ex((host, port)) == 0
 
 
 def blueprint() -> Any:
@@ -134,5 +145,9 @@ def open_stream(path: Path | None, view: LiveView | None, recording_id: str | No
             sinks.append(rr.GrpcServerSink(bind_ip="127.0.0.1", port=port))
         else:
             sinks.append(rr.GrpcSink(view.url))
-    rec.set_sinks(*sinks, default_blueprint=blueprint())
+    try:
+        rec.set_sinks(*sinks, default_blueprint=blueprint())
+    except RuntimeError as exc:  # e.g. the port taken between the check and the bind
+        where = f"--view {view.url}" if view is not None else f"--record {path}"
+        raise JoistbtError(f"{where}: {str(exc).splitlines()[0]}") from exc
     return rec

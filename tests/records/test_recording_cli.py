@@ -75,12 +75,17 @@ def test_replay_without_a_display_says_what_to_do(capsys, monkeypatch, tmp_path)
 
 
 def test_view_spawns_with_a_display_serves_without_and_connects_to_a_url():
+    port = _free_port()
+    local = f"rerun+http://127.0.0.1:{port}/proxy"
     assert live_view(None) is None
-    assert live_view("", {"DISPLAY": ":0"}) == LiveView(
-        "spawn", "rerun+http://127.0.0.1:9876/proxy")
-    assert live_view("", {}).mode == "serve"
+    assert live_view("", {"DISPLAY": ":0"}, port) == LiveView("spawn", local)
+    assert live_view("", {}, port) == LiveView("serve", local)
     url = "rerun+http://laptop:9876/proxy"
     assert live_view(url, {}) == LiveView("connect", url)
+    with socket.socket() as s:  # a viewer already listening: --view streams to it
+        s.bind(("127.0.0.1", port))
+        s.listen()
+        assert live_view("", {}, port) == LiveView("connect", local)
 
 
 def test_temperatures_come_from_a_backend_that_reads_them():
