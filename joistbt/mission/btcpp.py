@@ -309,14 +309,13 @@ class _Writer:
                     port.set("default", literal(param.default))
                 port.text = param.doc or None
         m = self.mission
-        if m.tree is not None or m.declarations or m.variables or m.description:
-            el = ET.SubElement(model, "SubTree", ID=m.name)  # a library's names no tree
-            if m.tree is None and m.description:
-                el.set("description", m.description)
-            for name, decl in m.declarations.items():
-                self.port(el, "input_port", decl, None, m.parameters[name])
-            for decl in m.variables.values():
-                self.port(el, "inout_port", decl, None)
+        el = ET.SubElement(model, "SubTree", ID=m.name)  # a library's names no tree
+        if m.tree is None and m.description:
+            el.set("description", m.description)
+        for name, decl in m.declarations.items():
+            self.port(el, "input_port", decl, None, m.parameters[name])
+        for decl in m.variables.values():
+            self.port(el, "inout_port", decl, None)
         for name, sub in m.subtrees.items():
             el = ET.SubElement(model, "SubTree", ID=name)
             for decl in sub.parameters.values():

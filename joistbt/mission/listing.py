@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from joistbt.behaviours.base import Param
 from joistbt.mission.registry import BehaviourSpec, Registry
-from joistbt.mission.spec import DECORATOR_DOCS, DECORATORS
+from joistbt.mission.spec import BUILTIN_DOCS, BUILTINS, DECORATOR_DOCS, DECORATORS, SUGAR
 
 
 def _default(param: Param) -> str:
@@ -91,15 +91,28 @@ def behaviours_markdown(registry: Registry) -> str:
                 out += [f"- `{k.key}`" + (f": {k.doc}" if k.doc else "") for k in keys]
                 out.append("")
     out += ["## Composites and decorators", "",
+            "Each ticks as the BehaviorTree.CPP node it exports to (missions.md has the "
+            "table).", "",
             "| node | options | what it does |", "| --- | --- | --- |",
             "| `sequence` | `memory` (required), `children` | children in order until one fails |",
             "| `selector` | `memory` (required), `children` | children in order until one "
             "succeeds |",
-            "| `parallel` | `policy` (success_on_all / success_on_one), `synchronise`, "
-            "`children` | every child every tick; FAILURE when one fails |"]
+            "| `parallel` | `policy` (success_on_all / success_on_one) or `success_count`, "
+            "`failure_count`; `children` | the children not yet finished, in order, until "
+            "enough succeeded or failed |",
+            "| `if_then_else` | `condition`, `then`, `else` (optional) | the condition picks "
+            "the branch |",
+            f"| `eternal_guard` | `condition`, `child` | {_cell(SUGAR['eternal_guard'])} |"]
     for kind, opts in DECORATORS.items():
-        names = ["`condition`"] if kind == "eternal_guard" else []
-        names += [f"`{p.name}`" for p in opts] + ["`child`"]
+        names = [f"`{p.name}`" for p in opts] + ["`child`"]
+        if kind in ("timeout", "delay"):
+            names.insert(0, "`duration_s`")
+        if kind == "retry":
+            names.insert(1, "`backoff_msec` / `backoff_s`")
         out.append(f"| `{kind}` | {', '.join(names)} | {_cell(DECORATOR_DOCS[kind])} |")
-    out += ["| `subtree` | a subtree name | the named subtree, expanded in place |", ""]
+    for kind, opts in BUILTINS.items():
+        names = [f"`{p.name}`" for p in opts] + (["`duration_s`"] if kind == "wait" else [])
+        out.append(f"| `{kind}` | {', '.join(names)} | {_cell(BUILTIN_DOCS[kind])} |")
+    out += ["| `subtree` | a subtree name, or `id` and its arguments | the named subtree, "
+            "expanded in place |", ""]
     return "\n".join(out)

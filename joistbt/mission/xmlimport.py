@@ -198,9 +198,11 @@ class _Translator:
         for extra in models[1:]:
             self.problem(extra.mark, "expected one <TreeNodesModel>, found another")
         main = root.attrs.get("main_tree_to_execute")
-        if main is None and len(trees) == 1:
-            main = trees[0].attrs.get("ID", "")
         ids = [t.attrs.get("ID") for t in trees]
+        orphans = [m.attrs["ID"] for m in (models[0].children if models else [])
+                   if m.tag == "SubTree" and m.attrs.get("ID") and m.attrs["ID"] not in ids]
+        if main is None and len(trees) == 1 and not orphans:
+            main = trees[0].attrs.get("ID", "")  # BT.CPP's rule: the only tree is the main one
         if main is not None and main not in ids:
             self.problem(root.mark, f"main_tree_to_execute=\"{main}\": expected the ID of a "
                          f"<BehaviorTree>, found none{did_you_mean(main, [i for i in ids if i])}")
@@ -208,16 +210,12 @@ class _Translator:
         out: dict[str, YNode] = {}
         if main:
             out["name"] = self.scalar(root.mark, main)
-        elif models:  # a library: the parameters are a model of no tree
-            orphan = [m.attrs["ID"] for m in models[0].children
-                      if m.tag == "SubTree" and m.attrs.get("ID") and m.attrs["ID"] not in ids]
-            if orphan:
-                main = orphan[0]
-                out["name"] = self.scalar(root.mark, main)
-                model_el = next(m for m in models[0].children if m.attrs.get("ID") == main)
-                if model_el.attrs.get("description"):
-                    out["description"] = self.scalar(model_el.mark,
-                                                     model_el.attrs["description"])
+        elif orphans:  # a library: its name and parameters are a model of no tree
+            main = orphans[0]
+            out["name"] = self.scalar(root.mark, main)
+            model_el = next(m for m in models[0].children if m.attrs.get("ID") == main)
+            if model_el.attrs.get("description"):
+                out["description"] = self.scalar(model_el.mark, model_el.attrs["description"])
         main_model, sub_models = self.read_models(models[0] if models else None, main)
         params = [p for p in main_model if p[0] == "input_port"]
         variables = [p for p in main_model if p[0] == "inout_port"]

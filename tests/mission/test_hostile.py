@@ -217,3 +217,12 @@ def test_the_real_missions_still_load_quickly():
     for path in (TREES / "cross_joist.yaml", TREES / "traverse_attic.yaml"):
         load_mission(path).build()
     assert time.perf_counter() - start < 3.0
+
+
+def test_the_run_reads_its_parameters_with_the_same_ranges():
+    from joistbt.mission.runparams import RUN_PARAMETERS
+    from joistbt.session import DETECTOR_PARAMETERS
+
+    assert set(DETECTOR_PARAMETERS) == set(RUN_PARAMETERS)
+    for name, (_, low, high) in DETECTOR_PARAMETERS.items():
+        assert (RUN_PARAMETERS[name].minimum, RUN_PARAMETERS[name].maximum) == (low, high)

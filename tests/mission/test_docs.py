@@ -1,0 +1,59 @@
+"""docs/missions.md stays true: every YAML example loads, exports to XML that keeps BT.CPP's
+rules and comes back the same, and the semantics table is the export's."""
+
+from __future__ import annotations
+
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+from btcpp_rules import rule_problems
+
+from joistbt.mission import check_file
+from joistbt.mission.btcpp import EXPORT_TABLE
+from joistbt.mission.normal import mission_data
+from joistbt.mission.spec import PY_TREES_ONLY
+
+ROOT = Path(__file__).resolve().parents[2]
+DOC = (ROOT / "docs" / "missions.md").read_text()
+EXAMPLES = [e for e in re.findall(r"```yaml\n(.*?)```", DOC, re.S)
+            if re.search(r"^(tree|subtrees):", e, re.M)]  # whole files, not fragments
+
+
+def test_the_page_has_its_examples():
+    assert len(EXAMPLES) >= 5
+
+
+@pytest.mark.parametrize("index", range(len(EXAMPLES)))
+def test_every_example_loads_exports_and_comes_back(tmp_path, index):
+    shutil.copytree(ROOT / "trees", tmp_path / "trees")
+    path = tmp_path / "trees" / f"example_{index}.yaml"
+    path.write_text(EXAMPLES[index])
+    mission = check_file(path)
+    from joistbt.mission.btcpp import mission_xml
+
+    xml = mission_xml(mission)
+    assert rule_problems(xml) == []
+    back = path.with_suffix(".xml")
+    back.write_text(xml)
+    assert mission_data(check_file(back)) == mission_data(mission)
+    if mission.tree is not None:
+        mission.build()
+
+
+def test_the_semantics_table_is_the_exports():
+    section = DOC.split("## Semantics: one meaning in both formats")[1].split("\n## ")[0]
+    rows = re.findall(r"^\| `([^`]+)` \| ([^|]+) \|", section, re.M)
+    assert len(rows) >= 20
+    for joistbt, btcpp in rows:
+        btcpp = btcpp.strip()
+        if btcpp == "refused":
+            assert joistbt in PY_TREES_ONLY, joistbt
+            continue
+        node = re.match(r"`(\w+)", btcpp).group(1)
+        key = joistbt.split(" ")[0] if joistbt.split(" ")[0] in EXPORT_TABLE else joistbt
+        assert EXPORT_TABLE[key] == node, (joistbt, btcpp)
+    covered = {j for j, _ in rows}
+    assert set(PY_TREES_ONLY) <= covered
+    assert {k for k in EXPORT_TABLE if " " not in k} <= {j.split(" ")[0] for j in covered}
