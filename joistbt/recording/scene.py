@@ -31,20 +31,19 @@ def leg_strips(robot: RobotModel, joints: np.ndarray) -> np.ndarray:
     """(6, 4, 3) polylines in ``base_link``: coxa joint, femur joint, knee, foot of each leg."""
     q = np.asarray(joints, dtype=float).reshape(6, 3)
     pos, rot = leg_frames(robot)
-    q0, q1, q2 = q[:, 0], q[:, 1], q[:, 2]
-    c0, s0 = np.cos(q0), np.sin(q0)
-    r_knee = robot.coxa + robot.femur * np.cos(q1)
-    z_knee = robot.femur * np.sin(q1)
-    r_foot = r_knee + robot.tibia * np.sin(q1 + q2)
-    z_foot = z_knee - robot.tibia * np.cos(q1 + q2)
-    zero = np.zeros(6)
-    local = np.stack([
-        np.stack([zero, zero, zero], axis=-1),
-        np.stack([robot.coxa * c0, robot.coxa * s0, zero], axis=-1),
-        np.stack([r_knee * c0, r_knee * s0, z_knee], axis=-1),
-        np.stack([r_foot * c0, r_foot * s0, z_foot], axis=-1),
-    ], axis=1)  # (6, 4, 3) in each leg's frame
-    return np.einsum("kij,kpj->kpi", rot, local) + pos[:, None, :]
+    c0, s0 = np.cos(q[:, 0]), np.sin(q[:, 0])
+    a1, a12 = q[:, 1], q[:, 1] + q[:, 2]
+    # radial reach and height of each point along the leg: (6, 4)
+    r = np.empty((6, 4))
+    z = np.zeros((6, 4))
+    r[:, 0] = 0.0
+    r[:, 1] = robot.coxa
+    r[:, 2] = robot.coxa + robot.femur * np.cos(a1)
+    r[:, 3] = r[:, 2] + robot.tibia * np.sin(a12)
+    z[:, 2] = robot.femur * np.sin(a1)
+    z[:, 3] = z[:, 2] - robot.tibia * np.cos(a12)
+    local = np.stack([r * c0[:, None], r * s0[:, None], z], axis=-1)  # (6, 4, 3) leg frames
+    return local @ rot.transpose(0, 2, 1) + pos[:, None, :]
 
 
 def subsampled_cloud(frame: DepthFrame, camera_pose: np.ndarray,
