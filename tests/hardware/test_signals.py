@@ -98,11 +98,19 @@ def test_sigterm_sits_the_robot_down_turns_torque_off_and_writes_the_result(virt
     _assert_torque_off_last(bus)
 
 
+def _main_thread_only() -> None:
+    """A signal sent to this process reaches its handler in the main thread only."""
+    if threading.current_thread() is not threading.main_thread():
+        pytest.skip("the tests run outside the main thread: a signal would stop them")
+
+
 def _in_process(argv: list[str], bus, sends: list[tuple[int, float]]) -> tuple[int, str]:
     """``joistbt ARGV`` in this process; ``sends`` are (signal, seconds after the previous,
     the first after the stand-up began), delivered to this process by a real kill."""
     import contextlib
     import io
+
+    _main_thread_only()
 
     err = io.StringIO()
     done = threading.Event()
@@ -161,6 +169,7 @@ def test_a_signal_during_the_mission_sits_the_robot_down_from_the_tick_loop(virt
                                                                             tmp_path):
     """The signal lands in the executor (its calibration, the first second of ticking):
     the loop holds, then the backend sits and turns its torque off."""
+    _main_thread_only()
     q = stand_pose(ROBOT)  # the horns start standing: the stand-up is short
     stand = ",".join(f"{ROBOT.servos[n].id}:{ROBOT.servos[n].to_counts(q[i], ROBOT.servo)}"
                      for i, n in enumerate(ROBOT.joint_names))
