@@ -366,6 +366,8 @@ class DynamixelBackend:
         finally:
             self._recover_port()
             self.torque_off()
+        if self.bus.lost is not None:
+            done = "nothing sent: the bus is lost (each servo stays at its last goal)"
         return done
 
     def _recover_port(self) -> None:
