@@ -470,13 +470,6 @@ def _lines_to_drop(exc: yaml.MarkedYAMLError, count: int) -> set[int]:
     return {line}
 
 
-def _where(exc: yaml.MarkedYAMLError) -> yaml.Mark | None:
-    """Where to report a syntax error: an unclosed bracket or quote where it opens."""
-    if not lines_after(exc) and exc.context_mark is not None:
-        return exc.context_mark
-    return exc.problem_mark or exc.context_mark
-
-
 def lines_after(exc: yaml.MarkedYAMLError) -> bool:
     """True when the parser stopped on a real token (not at the end of the text)."""
     return "end of stream" not in (exc.problem or "") and "<stream end>" not in (exc.problem or "")
@@ -515,11 +508,14 @@ def parse_all(text: str | bytes, name: str = "<string>", max_nodes: int = MAX_NO
             if root is None and not problems and not skipped:
                 problems = [Problem(Mark(name, 1, 1), "expected a mapping, found an empty file")]
             return Parsed(root, syntax + problems, recovered=bool(skipped))
-        where = _where(exc)
+        where = exc.problem_mark or exc.context_mark
         what = exc.problem or exc.context or "malformed YAML"
-        if where is exc.context_mark and exc.context:
+        if not lines_after(exc) and exc.context_mark is not None and exc.context:
             opened = exc.context.replace("while parsing ", "").replace("while scanning ", "")
-            what = f"{opened} that is not closed ({what})"
+            opened = opened.removeprefix("a ").removeprefix("an ")
+            ctx = exc.context_mark
+            what = f"{what}: the {opened} opened at line {ctx.line + 1}, column " \
+                   f"{ctx.column + 1} is not closed"
         syntax.append(Problem(_mark(name, where), f"YAML syntax error: {what}"))
         drop = _lines_to_drop(exc, len(lines))
         if not drop or drop & skipped or len(skipped) >= MAX_RECOVERIES:

@@ -57,3 +57,21 @@ def test_the_semantics_table_is_the_exports():
     covered = {j for j, _ in rows}
     assert set(PY_TREES_ONLY) <= covered
     assert {k for k in EXPORT_TABLE if " " not in k} <= {j.split(" ")[0] for j in covered}
+
+
+def test_the_error_run_on_the_page_is_what_validate_prints(tmp_path, capsys, monkeypatch):
+    from joistbt.cli import main
+
+    source = DOC.split("where `bad_mission.yaml`, beside `trees/lib`, is\n\n```\n")[1]
+    shown = DOC.split("$ joistbt validate bad_mission.yaml\n")[1].split("\n```")[0]
+    shutil.copytree(ROOT / "trees" / "lib", tmp_path / "lib")
+    (tmp_path / "bad_mission.yaml").write_text(source.split("```")[0])
+    monkeypatch.chdir(tmp_path)
+    assert main(["validate", "bad_mission.yaml"]) == 1
+    assert capsys.readouterr().out.strip() == shown
+    monkeypatch.chdir(ROOT)
+    command = "$ joistbt validate trees/cross_joist.yaml --set yaw_tolerance_deg=60 --set " \
+              "crop_forward=12\n"
+    shown = [line.strip() for line in DOC.split(command)[1].split("```")[0].splitlines()]
+    assert main(command[2:].split()[1:]) == 1
+    assert capsys.readouterr().out.splitlines() == [line for line in shown if line]

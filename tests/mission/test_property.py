@@ -235,9 +235,11 @@ def test_every_planted_fault_is_reported_on_its_line(workdir, good, planted):
     with pytest.raises(SourceError) as info:
         check_file(path, registry=make_registry())
     found = {p.mark.line for p in info.value.problems if p.mark.file == str(path)}
+    messages = " ".join(p.message for p in info.value.problems)
     for i, kind in faults.items():
         line = len(head) + i + 1
-        assert line in found or (kind == "syntax" and line + 1 in found), \
+        opened = f"opened at line {line}," in messages  # a bracket left open there
+        assert line in found or (kind == "syntax" and (line + 1 in found or opened)), \
             (kind, line, [str(p) for p in info.value.problems])
     for problem in info.value.problems:
         assert problem.mark.file == str(path) and 1 <= problem.mark.line <= len(head + lines)

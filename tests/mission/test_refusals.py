@@ -23,8 +23,9 @@ def test_yaml_syntax_error(files):
             children: [Count
     """)
     assert len(msgs) == 1
-    assert msgs[0] == ("m.yaml:4:15: YAML syntax error: a flow sequence that is not closed "
-                       "(expected ',' or ']', but got '<stream end>')")
+    assert msgs[0] == ("m.yaml:5:1: YAML syntax error: expected ',' or ']', but got "
+                       "'<stream end>': the flow sequence opened at line 4, column 15 is not "
+                       "closed")
 
 
 def test_empty_file(files):
