@@ -57,6 +57,10 @@ def write_output(data: str | bytes, out: str | None) -> None:
     except OSError as exc:
         raise JoistbtError(f"-o {out}: cannot write there ({exc.strerror})") from None
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        mode = target.stat().st_mode & 0o7777 if target.exists() else 0o666 & ~umask
+        os.fchmod(fd, mode)  # as open() would have made it, not mkstemp's 0600
         with os.fdopen(fd, "wb") as fh:
             fh.write(data if isinstance(data, bytes) else data.encode())
         os.replace(tmp, target)
