@@ -124,7 +124,9 @@ def detector_config(parameters: Mapping[str, Any], camera_x: float,
 
 def run_mission(settings: RunSettings,
                 on_tick: Callable[[MissionExecutor], None] | None = None) -> RunResult:
-    """Run one mission against one backend and world; bad input raises JoistbtError first."""
+    """Run one mission against one backend and world; bad input raises JoistbtError first.
+    A run ended by a stop signal raises ``joistbt.signals.Interrupted`` (a KeyboardInterrupt)
+    once the robot is safe and the result written; its ``run`` is the RunResult."""
     mission = load_mission(settings.mission, dict(settings.overrides))
     world = load_world(settings.world)
     detector_settings = detector_config(
@@ -226,7 +228,8 @@ class _ResultWriter:
     """Writes the result JSON however the run ends: finished, by a fault, an error or a stop
     signal (then a result saying so, status FAILURE or INVALID); only input refused before
     the mission ran (exit 2) leaves none. From ``finished()`` on, a stop signal waits until
-    the records and the result are written (joistbt.signals)."""
+    the records and the result are written (joistbt.signals); a run a stop signal ended
+    then raises it on (``Interrupted`` with ``.run``), so whatever called it stops too."""
 
     def __init__(self, settings: RunSettings, mission: str, world: str, wall0: float) -> None:
         self.settings = settings
@@ -254,6 +257,12 @@ class _ResultWriter:
                 if exc is None and self.report is not None and self.result is not None:
                     sig.run = RunResult(self.report, self.result)
                 raise
+        if exc is None and self.report is not None and self.report.signal:
+            # the run ended on a stop signal, safely and written: the caller stops too
+            # (``run`` prints the summary from ``.run``; a batch of runs ends here)
+            sig = signals.Interrupted(self.report.signal)
+            sig.run = RunResult(self.report, self.result or {})
+            raise sig
 
     def _write(self, exc: BaseException | None) -> None:
         path = self.settings.result_path

@@ -246,7 +246,7 @@ def main(args: argparse.Namespace) -> int:
     failure: JoistbtError | None = None
     try:
         run = run_mission(settings, on_tick=status)
-    except KeyboardInterrupt as exc:  # a stop signal while the result was written
+    except KeyboardInterrupt as exc:  # a run a stop signal ended, safely and written
         if getattr(exc, "run", None) is None:
             raise
         run = exc.run

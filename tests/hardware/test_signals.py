@@ -186,9 +186,10 @@ def test_a_signal_during_the_mission_sits_the_robot_down_from_the_tick_loop(virt
                            backend_options={"port": bus.port,
                                             "pose_params": scaled_pose_params(4)},
                            result_path=tmp_path / "r.json", estimator_tap=tap)
-    with signals.handled():
-        run = run_mission(settings)
-    assert run.report.signal == signal.SIGTERM
+    with signals.handled(), pytest.raises(signals.Interrupted) as stopped:
+        run_mission(settings)  # raised on once the robot sat and the result was written
+    run = stopped.value.run
+    assert stopped.value.exit_code == 143 and run.report.signal == signal.SIGTERM
     assert run.result["reason"] == ("interrupted (SIGTERM): robot stopped and sat down, "
                                     "torque off")
     assert _strict(tmp_path / "r.json")["reason"] == run.result["reason"]
