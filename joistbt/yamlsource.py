@@ -201,7 +201,7 @@ class _Composer:
         if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
             if len(self.stack) >= self.max_depth:
                 self.fatal(mark, f"expected at most {self.max_depth} levels of nesting, found "
-                           "deeper (split the file, or use subtrees)")
+                           "deeper")
             self.counted(mark, 1)
             node: YMap | YSeq = YMap(mark) if isinstance(event, yaml.MappingStartEvent) \
                 else YSeq(mark)
@@ -446,7 +446,7 @@ def _flow_depth_problem(text: str, name: str, max_depth: int) -> Problem | None:
             depth += 1
             if depth > max_depth:
                 return Problem(Mark(name, line, col), f"expected at most {max_depth} levels "
-                               "of nesting, found deeper (split the file, or use subtrees)")
+                               "of nesting, found deeper")
         elif c in "]}" and depth:
             depth -= 1
         i += 1

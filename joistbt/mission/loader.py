@@ -363,6 +363,8 @@ class _Loader:
     def check_names(self, top: FileSpec, decls: dict[str, ParameterDecl],
                     variables: dict[str, ParameterDecl], subtrees: dict[str, SubtreeDef]) -> None:
         """Names that would collide in BehaviorTree.CPP XML (one namespace of tree IDs, ports)."""
+        while top.name in subtrees and top.name_mark is None:
+            top.name += "_mission"  # named after its file, which a subtree shares
         if top.name in subtrees:
             sub = subtrees[top.name]
             self.problems.append(Problem(sub.mark, f"subtree '{top.name}' has the mission's "

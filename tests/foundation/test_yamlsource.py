@@ -57,3 +57,56 @@ def test_alias_bomb_is_refused_quickly():
     (msg,) = problems(bomb)
     assert time.perf_counter() - start < 2.0
     assert "expected at most 20000 values, found more (an alias bomb" in msg
+
+
+def test_nesting_is_bounded_while_parsing_without_recursion():
+    from joistbt.yamlsource import MAX_DEPTH, parse_all
+
+    for text in ("a: " + "[" * 5000 + "]" * 5000, "- " * 3000 + "x",
+                 "".join("  " * i + "k:\n" for i in range(1000)) + "  " * 1000 + "v\n"):
+        start = time.perf_counter()
+        result = parse_all(text, "d.yaml")
+        assert time.perf_counter() - start < 2.0
+        (problem,) = result.problems
+        assert result.root is None
+        assert str(problem).startswith("d.yaml:")
+        assert problem.message == f"expected at most {MAX_DEPTH} levels of nesting, found deeper"
+    assert parse("a: " + "[" * 150 + "]" * 150, "ok.yaml").plain()["a"] is not None
+
+
+def test_the_rest_of_the_file_is_read_after_a_syntax_error():
+    from joistbt.yamlsource import parse_all
+
+    result = parse_all("a: [1, 2\nb: 3\nc:\n - x\n - y\n   bad: 1\nd: 4\n", "m.yaml")
+    assert [str(p) for p in result.problems] == [
+        "m.yaml:2:2: YAML syntax error: expected ',' or ']', but got ':'",
+        "m.yaml:6:7: YAML syntax error: mapping values are not allowed here"]
+    assert result.recovered and result.root.plain() == {"b": 3, "c": ["x", "y"], "d": 4}
+
+
+def test_merge_keys_and_refused_values_are_left_out():
+    from joistbt.yamlsource import is_damaged, parse_all
+
+    tree = parse("base: &b {x: 1, y: 2}\nuse: {<<: *b, y: 3}\n", "m.yaml")
+    assert tree.plain()["use"] == {"x": 1, "y": 3}
+    result = parse_all("a: 1\nb: !!python/name:os.system x\nc: 3\n", "m.yaml")
+    assert result.root.plain() == {"a": 1, "c": 3}
+    assert is_damaged(result.root)
+
+
+def test_only_regular_files_are_read_and_never_more_than_the_limit(tmp_path):
+    import os
+
+    from joistbt.yamlsource import read_source
+
+    fifo = tmp_path / "p.yaml"
+    os.mkfifo(fifo)
+    for path, kind in ((fifo, "a named pipe (FIFO)"), ("/dev/zero", "a character device"),
+                       (tmp_path, "a directory")):
+        with pytest.raises(SourceError) as info:
+            read_source(path)
+        assert str(info.value) == f"{path}:1:1: expected a regular file, found {kind}"
+    big = tmp_path / "big.yaml"
+    big.write_bytes(b"#" * 2000)
+    with pytest.raises(SourceError, match="expected a file under 1000 bytes, found 2000 bytes"):
+        read_source(big, max_bytes=1000)
