@@ -243,3 +243,30 @@ def test_every_planted_fault_is_reported_on_its_line(workdir, good, planted):
             (kind, line, [str(p) for p in info.value.problems])
     for problem in info.value.problems:
         assert problem.mark.file == str(path) and 1 <= problem.mark.line <= len(head + lines)
+
+
+XML_TOKENS = ["<", ">", "/>", "</Sequence>", "<Sequence>", '"', "=", "&", "&amp;", "&x;",
+              "<!DOCTYPE r>", "{", "}", "{@limit}", "{x}", "ID", "name", " ", "\n", "-1",
+              "<SubTree ID=\"probe\"/>", "<Cuont/>", "<![CDATA[x]]>", "<?pi?>", "\x00"]
+xml_edit = st.one_of(
+    st.tuples(st.just("delete"), st.integers(0, 10_000), st.integers(1, 12)),
+    st.tuples(st.just("insert"), st.integers(0, 10_000), st.sampled_from(XML_TOKENS)),
+    st.tuples(st.just("dropline"), st.integers(0, 500)),
+    st.tuples(st.just("dupline"), st.integers(0, 500)),
+    st.tuples(st.just("swaplines"), st.integers(0, 500), st.integers(0, 500)),
+    st.tuples(st.just("word"), st.integers(0, 10_000), st.sampled_from(XML_TOKENS)),
+)
+
+
+@settings(max_examples=80, derandomize=True, deadline=None, database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(st.lists(xml_edit, min_size=1, max_size=4))
+def test_mutated_xml_loads_or_fails_located(workdir, edits):
+    from joistbt.mission.btcpp import mission_xml
+
+    (workdir / "rich.yaml").write_text(RICH)
+    base = mission_xml(check_file(workdir / "rich.yaml", registry=make_registry()))
+    path = workdir / "mutant.xml"
+    text = mutate(base, edits)
+    path.write_text(text, encoding="utf-8", errors="surrogateescape")
+    check_located(path, make_registry(), {str(path): text.count("\n") + 1})
