@@ -454,8 +454,9 @@ class _Loader:
         note = " (BehaviorTree.CPP keeps one type per blackboard entry: declare it " \
                "type: number)" if expected == "number" and found == "integer" else ""
         line = f" (declared at line {mark.line})" if mark is not None else ""
-        self.problems.append(Problem(ref.mark, f"{where}: expected {expected}, found a "
-                                     f"{found} parameter{line}{note}"))
+        article = "an" if found[:1] in "aeiou" else "a"
+        self.problems.append(Problem(ref.mark, f"{where}: expected {expected}, found "
+                                     f"{article} {found} parameter{line}{note}"))
 
     def check_refs(self, node: Node, owner: str, params: tuple[Param, ...],
                    args: dict[str, Any], types: Mapping[str, str],
