@@ -162,7 +162,7 @@ def test_an_action_as_the_only_condition_of_if_then_else(files):
 
 def test_a_number_option_takes_only_a_number_parameter(files):
     assert files.problems("m.yaml", "parameters:\n  n: 3\ntree: {Near: {limit_m: $n}}\n") == [
-        "m.yaml:3:25: at tree/Near: Near.limit_m = $n: expected number, found an integer "
+        "m.yaml:3:24: at tree/Near: Near.limit_m = $n: expected number, found an integer "
         "parameter (declared at line 2) (BehaviorTree.CPP keeps one type per blackboard "
         "entry: declare it type: number)"]
     assert files.load("ok.yaml", "parameters:\n  n: 3.0\ntree: {Near: {limit_m: $n}}\n")
