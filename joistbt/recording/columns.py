@@ -13,7 +13,7 @@ from joistbt.recording.entities import SIM_TIME, TICK
 
 @dataclass
 class _Rows:
-    kind: str  # transform, matrix, points, strips, scalars, text, graph
+    kind: str  # transform, matrix, points, (coloured) strips, scalars, text, graph
     times: list[float] = field(default_factory=list)
     ticks: list[int] = field(default_factory=list)
     values: list[Any] = field(default_factory=list)
@@ -31,8 +31,9 @@ class ColumnBuffer:
 
     def add(self, path: str, kind: str, t: float, tick: int, value: Any) -> None:
         """One row of ``path``: a transform (translation, quaternion) or a "matrix" one
-        (translation, 3x3), points (positions, colours), line strips (k, P, 3), a scalar
-        vector, a text, or graph nodes (ids, colours)."""
+        (translation, 3x3), points (positions, colours), line strips (k, P, 3), two-point
+        strips with colours ((k, 2, 3), (k, 3)), a scalar vector, a text, or graph nodes
+        (ids, colours)."""
         rows = self._rows.get(path)
         if rows is None:
             rows = self._rows[path] = _Rows(kind)
@@ -70,6 +71,13 @@ class ColumnBuffer:
             if strips and len({s.shape for s in strips}) == 1:
                 strips = np.stack(strips)  # one (k, P, 3) array converts at numpy speed
             cols = rr.LineStrips3D.columns(strips=strips).partition(lengths)
+        elif rows.kind == "coloured strips":
+            lengths = [len(r[0]) for r in v]
+            pts = [np.asarray(p, dtype=np.float32) for r in v for p in r[0]]
+            cols = rr.LineStrips3D.columns(
+                strips=np.stack(pts) if pts else np.empty((0, 2, 3), dtype=np.float32),
+                colors=np.asarray([c for r in v for c in r[1]], dtype=np.uint8).reshape(-1, 3)
+            ).partition(lengths)
         elif rows.kind == "scalars":
             lengths = [len(r) for r in v]
             cols = rr.Scalars.columns(scalars=np.concatenate([np.asarray(r, dtype=float)

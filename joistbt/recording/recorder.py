@@ -159,9 +159,11 @@ class RerunRecorder:
         for path, colour, radius in ((E.EST_LEGS, (70, 140, 230), 0.004),
                                      (E.TRUE_LEGS, (235, 235, 235), 0.005),
                                      (E.EST_JOIST, (255, 170, 0), 0.008),
-                                     (E.DETECTED, (255, 120, 0), 0.006)):
-            self._log(path, rr.LineStrips3D.from_fields(colors=[colour], radii=[radius]),
-                      static=True)
+                                     (E.DETECTED, (255, 120, 0), 0.006),
+                                     (E.LINES_3D, None, 0.003)):
+            style = (rr.LineStrips3D.from_fields(radii=[radius]) if colour is None else
+                     rr.LineStrips3D.from_fields(colors=[colour], radii=[radius]))
+            self._log(path, style, static=True)
         self._log(E.CLOUD, rr.Points3D.from_fields(radii=[0.004]), static=True)
         self._log(E.TREE_GRAPH, rr.GraphNodes.from_fields(  # per tick: ids and colours
             positions=[(n.x, n.y) for n in self.nodes], labels=[n.label for n in self.nodes],
@@ -329,11 +331,10 @@ class RerunRecorder:
             colours.append((255, 170, 0))
             radii.append(1.5)
         self._log(E.GRID_LINES, rr.LineStrips2D(strips, colors=colours, radii=radii))
-        self._log(E.LINES_3D, rr.LineStrips3D(
-            [[[*ln.p0, ln.top], [*ln.p1, ln.top]] for ln in lines],
-            colors=[_BLUE if ln.kept else _RED for ln in lines], radii=[0.003]))
+        add = self.columns.add
+        add(E.LINES_3D, "coloured strips", stamp, self._tick,
+            ([[[*ln.p0, ln.top], [*ln.p1, ln.top]] for ln in lines], colours[:len(lines)]))
         if est is not None:
-            add = self.columns.add
             add(E.DETECTED, "strips", stamp, self._tick, [edge_strip(est)])
             add(E.ESTIMATE, "scalars", stamp, self._tick, [est.distance, est.yaw_deg, est.height])
 
