@@ -227,7 +227,8 @@ class _Composer:
             found = self.anchors.get(event.anchor)
             if found is None:
                 self.fatal(mark, f"YAML syntax error: found undefined alias '{event.anchor}'")
-            node_, size, height = found  # type: ignore[misc]
+                raise AssertionError  # fatal() raised
+            node_, size, height = found
             self.counted(mark, size)
             if len(self.stack) + height > self.max_depth:
                 self.fatal(mark, f"expected at most {self.max_depth} levels of nesting, found "

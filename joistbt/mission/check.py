@@ -13,7 +13,7 @@ import re
 from pathlib import Path
 from typing import Any
 
-from joistbt.behaviours.base import Param
+from joistbt.behaviours.base import REQUIRED, Param
 from joistbt.errors import Mark, Problem, did_you_mean
 from joistbt.mission.names import (
     port_name_problem,
@@ -52,7 +52,6 @@ MAX_DEPTH = 64
 DECL_KEYS = ("type", "default", "minimum", "maximum", "choices", "doc")
 NESTED = ("children", "child", "condition", "then", "else")  # where nodes sit in a body
 _XML_BAD = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f\ufffe\uffff]")
-REQUIRED = Param("x", int).default  # the "no default" marker of behaviours.base
 
 
 def _article(word: str) -> str:
@@ -231,12 +230,12 @@ class FileChecker:
                 return None
             kind = given
         if kind is None:
-            if required:
+            if default_node is None:
                 self.missing(body, body.mark, f"{where}: expected 'type:' (a subtree "
                              "parameter without a default needs its type)", path)
             else:
-                self.problem(default_node.mark, f"{where}: expected a default (a number, "  # type: ignore[union-attr]
-                             f"integer, boolean or string), found {kind_name(default_node)}",  # type: ignore[arg-type]
+                self.problem(default_node.mark, f"{where}: expected a default (a number, "
+                             f"integer, boolean or string), found {kind_name(default_node)}",
                              path)
             return None
         decl = ParameterDecl(name, kind, default, mark)

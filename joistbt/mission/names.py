@@ -8,6 +8,7 @@ are applied at validate time, each with the rule in the message.
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
 
 IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 PORT_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -82,9 +83,9 @@ def string_value_problem(value: str) -> str | None:
     return None
 
 
-def listing(names: object, limit: int = 12) -> str:
+def listing(names: Iterable[str], limit: int = 12) -> str:
     """Names for a message: all of them when few, else the first ``limit`` and the count."""
-    items = [str(n) for n in names]  # type: ignore[attr-defined]
+    items = [str(n) for n in names]
     if not items:
         return "none"
     if len(items) <= limit:
