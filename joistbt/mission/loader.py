@@ -162,6 +162,7 @@ class _Loader:
         self.order: list[Path] = []
         self.problems: list[Problem] = []
         self.bad_args: set[tuple[int, str]] = set()  # (call, argument) already reported
+        self.lost_include = False  # an include could not be read: its names are unknown
         self.allowed: list[Path] = []
         for folder in [*allow_include, *_CLI_INCLUDE_DIRS]:
             p = Path(folder)
@@ -202,6 +203,7 @@ class _Loader:
             refused = self.include_refused(path)
             if refused:
                 self.problems.append(Problem(where, refused))
+                self.lost_include = True
                 return None
             try:
                 missing = not path.exists()
@@ -213,6 +215,7 @@ class _Loader:
                 self.problems.append(Problem(where, f"expected a mission file to include, "
                                              f"found no file {display_path(path)}"
                                              f"{did_you_mean(path.name, siblings)}"))
+                self.lost_include = True
                 return None
         if path.suffix.lower() == ".xml":
             from joistbt.mission.xmlimport import read_xml
@@ -220,11 +223,13 @@ class _Loader:
             spec, problems = read_xml(path, label, self.registry)
             self.problems.extend(problems)
             if spec is None:
+                self.lost_include = where is not None
                 return None
         else:
             parsed = load_all(path, name=label)
             self.problems.extend(parsed.problems)
             if parsed.root is None:
+                self.lost_include = where is not None
                 return None
             checker = FileChecker(path, self.registry)
             spec = checker.check_file(parsed.root, parsed.recovered)
@@ -442,11 +447,14 @@ class _Loader:
                     else:
                         call_names[node.name] = node
 
+    def unread(self) -> str:
+        return "; an include was not read" if self.lost_include else ""
+
     def unknown_ref(self, ref: ParamRef, where: str, types: Mapping[str, str]) -> None:
         if ref.name in self.broken or any(b.endswith(f".{ref.name}") for b in self.broken):
             return  # its declaration is already reported
         self.problems.append(Problem(ref.mark, f"{where}: unknown mission parameter "
-                                     f"'{ref.name}' (declared: {listing(types)})"
+                                     f"'{ref.name}' (declared: {listing(types)}{self.unread()})"
                                      f"{did_you_mean(ref.name, types)}"))
 
     def type_mismatch(self, ref: ParamRef, where: str, expected: str, found: str,
@@ -518,7 +526,8 @@ class _Loader:
             return  # defined with problems, which are reported
         if sub is None:
             self.problems.append(Problem(node.mark, f"at {node.path}: unknown subtree "
-                                         f"'{node.ref}' (defined: {listing(subtrees)})"
+                                         f"'{node.ref}' (defined: {listing(subtrees)}"
+                                         f"{self.unread()})"
                                          f"{did_you_mean(node.ref, subtrees)}"))
             return
         for name in list(node.args):

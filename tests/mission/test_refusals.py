@@ -272,7 +272,8 @@ def test_include_problems(files):
         "you mean 'climb.yaml'?",
         "m.yaml:1:26: expected a library of subtrees to include, found a mission with 'tree:' "
         "(other.yaml); move its tree into 'subtrees:'",
-        "m.yaml:2:17: at tree/upp: unknown subtree 'upp' (defined: up); did you mean 'up'?",
+        "m.yaml:2:17: at tree/upp: unknown subtree 'upp' (defined: up; an include was not "
+        "read); did you mean 'up'?",
     ]
 
 
