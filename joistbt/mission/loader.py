@@ -70,8 +70,8 @@ def allow_includes_from(folders: Iterable[str | Path]) -> None:
 
 def library_dirs() -> list[Path]:
     """The mission library shipped with joistbt (``trees/lib`` beside the package)."""
-    here = Path(__file__).resolve().parent
-    return [p for p in (here.parent.parent / "trees" / "lib", here / "library") if p.is_dir()]
+    lib = Path(__file__).resolve().parents[2] / "trees" / "lib"
+    return [lib] if lib.is_dir() else []
 
 
 @dataclass
