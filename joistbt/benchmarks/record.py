@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
                 print(f"{i:<10}{'yes' if rec else 'no':<10}{r['outcome']:<13}"
                       f"{r['sim_time_s']:7.1f}{r['ticks']:7d}{r['perception']['frames']:8d}"
                       f"{r['wall_time_s']:8.1f}{cpu[rec][-1]:8.1f}"
-                      f"{mb if rec else float('nan'):7.1f}", flush=True)
+                      f"{f'{mb:.1f}' if rec else '-':>7}", flush=True)
         entities = len(read_recording(path).entities)
     base, with_rec = statistics.median(plain), statistics.median(recorded)
     overhead = with_rec / base - 1.0
