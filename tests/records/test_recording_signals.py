@@ -18,7 +18,7 @@ from joistbt.recording import entities as E
 from joistbt.recording import read_recording, summary_lines
 
 ROOT = Path(__file__).resolve().parents[2]
-WALKING_S = 4.0  # sim time by which the robot walks towards the joist
+WALKING_S = 3.0  # sim time by which the robot walks towards the joist
 
 
 def _start(path: Path) -> subprocess.Popen:
