@@ -80,13 +80,14 @@ def level_rotation(accel: np.ndarray, heading: float = 0.0) -> np.ndarray:
 class AttitudeConfig:
     """Gains of the filter. ``kp`` (1/s) pulls toward gravity; the accelerometer is trusted
     only within ``accel_gate`` (fraction of g) of 1 g; the gyro bias follows the readings
-    taken standing still with time constant ``bias_tau_s``."""
+    taken standing still: their running mean until ``bias_tau_s`` of them are in, then a
+    moving average over that long (the bias drifts slowly; the noise averages out)."""
 
     kp: float = 0.5
     kp_still: float = 5.0  # standing still, the accelerometer reads gravity alone: trust it
     accel_gate: float = 0.1
     reset_angle: float = math.radians(30.0)  # standing, a tilt error beyond this realigns
-    bias_tau_s: float = 1.0
+    bias_tau_s: float = 10.0
     max_gap_s: float = 0.05  # a longer gap between samples is not integrated (a stall)
 
 
@@ -123,10 +124,10 @@ class AttitudeFilter:
         self.samples += 1
         cfg = self.config
         if still:
-            k = min(1.0, dt / cfg.bias_tau_s) if dt > 0 else 0.0
+            self.still_samples += 1
+            k = max(1.0 / self.still_samples, min(1.0, dt / cfg.bias_tau_s))
             b = self.bias
             self.bias = [b[0] + k * (gx - b[0]), b[1] + k * (gy - b[1]), b[2] + k * (gz - b[2])]
-            self.still_samples += 1
         if dt <= 0 or dt > cfg.max_gap_s:
             return
         wx, wy, wz = gx - self.bias[0], gy - self.bias[1], gz - self.bias[2]

@@ -200,6 +200,7 @@ class _Crawl:
         self.land_x = far + params.land_margin  # nearest foothold past it
         self.front_land_x = far + params.front_land_margin
         self.middle_land_x = far + params.middle_land_margin
+        self.start_clearances: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     # --- queries -------------------------------------------------------------------------
     def beyond(self, leg: int) -> bool:
@@ -210,7 +211,10 @@ class _Crawl:
 
     def violation(self, m: Motion) -> str | None:
         """What a trial breaks (clearance, stability, torque), or None when it is acceptable."""
-        return check_sample_set(self.robot, m, self.box, self.p)
+        if self.start_clearances is None:  # the first trial starts where the stage does
+            foot, femur, tibia, _ = leg_clearances(self.robot, m, self.box)
+            self.start_clearances = (foot[0], femur[0], tibia[0])
+        return check_sample_set(self.robot, m, self.box, self.p, self.start_clearances)
 
     def attempt(self, duration: float, **move) -> str | None:
         """Add the phase ``plan.move(duration, **move)``; keep it if IK and checks pass, else
@@ -440,11 +444,13 @@ class _Crawl:
                                f"{self.p.max_cycles} crawl cycles ({last})", kind="crawl")
 
     def settle(self) -> None:
-        """Press the body up ``settle_press`` and back so all six feet carry it (gait.settle)."""
+        """Press the body up ``settle_press`` and back so all six feet carry it (gait.settle);
+        skipped where a leg resting near the joist leaves no room for the press."""
         b = self.plan.body
         if self.p.settle_press > 0:
-            for h in (float(b[2]) + self.p.settle_press, float(b[2])):
-                reason = self.body_to(float(b[0]), float(b[1]), h, float(b[4]))
+            x, y, h, pitch = float(b[0]), float(b[1]), float(b[2]), float(b[4])
+            if self.body_to(x, y, h + self.p.settle_press, pitch) is None:
+                reason = self.body_to(x, y, h, pitch)
                 if reason is not None:
                     raise self.refuse(f"cannot settle the body: {reason}")
 
@@ -483,33 +489,54 @@ def _frozen(value: object) -> object:
     return value
 
 
-def check_sample_set(robot: RobotModel, m: Motion, box: Box2D, p: ClimbParams) -> str | None:
-    """The first rule a sampled motion breaks near the joist ``box``, or None. Rules: lifted
-    foot spheres ``clearance`` from the box, femur and tibia surfaces ``leg_clearance``, the
-    body box ``body_clearance``, CoM ``stability_margin`` inside the standing feet, static
-    servo torque at most ``max_static_torque``."""
+START_SLACK = 2e-4  # m: a leg back where the stage began measures this much nearer (IK)
+
+
+def leg_clearances(robot: RobotModel, m: Motion, box: Box2D
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per sample and leg (N, 6): foot sphere, femur and tibia surface distances (m) to the
+    joist ``box``; and the leg points (N, 6, 4, 3) they were measured on."""
     col = robot.collision
     pts = leg_points_in_plan(robot, m.body, m.positions)  # (N, 6, 4, 3)
     sphere = pts[:, :, 3].copy()
     sphere[..., 2] += col.foot_radius
     side = sphere[..., [0, 2]]
-    lifted = ~m.contact
-    if lifted.any():
-        d = point_box_distance(box, side[lifted]) - col.foot_radius
-        if d.min() < p.clearance - 1e-9:
-            j = int(np.argwhere(lifted)[int(np.argmin(d))][1])
-            return (f"{LEG_NAMES[j]} foot passes {d.min():.3f} m from the joist "
-                    f"(needs {p.clearance:.3f} m)")
+    foot = point_box_distance(box, side.reshape(-1, 2)).reshape(side.shape[:2]) - col.foot_radius
     # femur (femur joint to knee) and tibia (knee to foot sphere) in one call: (N, 6, 2)
     ends = np.stack([pts[:, :, 2], sphere], axis=2)[..., [0, 2]]
     legs = segment_box_distance(box, pts[:, :, 1:3][..., [0, 2]], ends)
-    femur = legs[..., 0] - col.femur_radius
-    tibia = legs[..., 1] - col.tibia_radius
-    for name, d in (("femur", femur), ("tibia", tibia)):
-        if d.min() < p.leg_clearance - 1e-9:
-            j = int(np.unravel_index(int(np.argmin(d)), d.shape)[1])
-            return (f"{LEG_NAMES[j]} {name} passes {d.min():.3f} m from the joist "
-                    f"(needs {p.leg_clearance:.3f} m)")
+    return foot, legs[..., 0] - col.femur_radius, legs[..., 1] - col.tibia_radius, pts
+
+
+def check_sample_set(robot: RobotModel, m: Motion, box: Box2D, p: ClimbParams,
+                     start: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+                     ) -> str | None:
+    """The first rule a sampled motion breaks near the joist ``box``, or None. Rules: lifted
+    foot spheres ``clearance`` from the box, femur and tibia surfaces ``leg_clearance``,
+    the body box ``body_clearance``, CoM ``stability_margin`` inside the standing feet,
+    static servo torque at most ``max_static_torque``.
+
+    ``start``: the (6,) foot, femur and tibia clearances where the legs stood when the
+    stage began (default: the motion's first sample). A leg that stood nearer than its
+    margin (its foot landed short of the estimate, which is about 1 cm off) may move from
+    there, never nearer; a lifted foot at least ``leg_clearance`` from the box."""
+    foot, femur, tibia, pts = leg_clearances(robot, m, box)
+    foot0, femur0, tibia0 = start if start is not None else (foot[0], femur[0], tibia[0])
+    lifted = ~m.contact
+    if lifted.any():
+        need = np.maximum(np.minimum(foot0 - START_SLACK, p.clearance), p.leg_clearance)
+        short = np.where(lifted, foot - need[None, :], np.inf)
+        if short.min() < -1e-9:
+            i, j = np.unravel_index(int(np.argmin(short)), short.shape)
+            return (f"{LEG_NAMES[j]} foot passes {foot[i, j]:.3f} m from the joist "
+                    f"(needs {need[j]:.3f} m)")
+    for name, d, d0 in (("femur", femur, femur0), ("tibia", tibia, tibia0)):
+        need = np.minimum(d0 - START_SLACK, p.leg_clearance)
+        short = d - need[None, :]
+        if short.min() < -1e-9:
+            i, j = np.unravel_index(int(np.argmin(short)), short.shape)
+            return (f"{LEG_NAMES[j]} {name} passes {d[i, j]:.3f} m from the joist "
+                    f"(needs {need[j]:.3f} m)")
     d = body_box_distances(robot, box, m.body)
     if d.min() < p.body_clearance - 1e-9:
         return f"body passes {d.min():.3f} m from the joist (needs {p.body_clearance:.3f} m)"
@@ -530,19 +557,28 @@ def check_sample_set(robot: RobotModel, m: Motion, box: Box2D, p: ClimbParams) -
     return None
 
 
+def beyond_gap(robot: RobotModel, p: ClimbParams) -> float:
+    """How far (m) a landed foot's centre must stand past the far face for a stage to start
+    from it: its sphere clear by ``leg_clearance``. A foot landed ``land_margin`` past the
+    estimate stands a little nearer or farther than planned (the estimate is about 1 cm
+    off, the feet slip); one that stays put need not clear the face by a swing's margin."""
+    return robot.collision.foot_radius + p.leg_clearance
+
+
 def _expect_sides(c: _Crawl, beyond: tuple[int, ...]) -> None:
     """Refuse when the feet do not stand where this stage starts (a clear reason). Each
     foot is held to the joist's faces at its own lateral offset: the swept box, right for
     planning swings, would move a yawed joist's far face toward a foot on its near end."""
     gap = c.p.clearance + c.robot.collision.foot_radius
+    landed = beyond_gap(c.robot, c.p)
     for leg in range(6):
         x, y = float(c.plan.feet[leg][0]), float(c.plan.feet[leg][1])
         near, far = c.joist.faces_at(y)
         if leg in beyond:
-            if x < far + gap - 1e-9:
+            if x < far + landed - 1e-9:
                 raise c.refuse(
                     f"{LEG_NAMES[leg]} foot is at x={x:.3f} m, expected past the joist's far "
-                    f"face at {far:.3f} m by {gap:.3f} m: joist distance "
+                    f"face at {far:.3f} m by {landed:.3f} m: joist distance "
                     f"{c.joist.distance:.3f} m is out of range for this stage")
         elif x > near - gap + 1e-9:
             raise c.refuse(
@@ -566,8 +602,8 @@ def stage_distance_range(robot: RobotModel, stage: str, start: np.ndarray | None
     # each foot against the joist's faces at its own lateral offset (as _expect_sides)
     slope = math.tan(yaw)
     lo = float(max(feet[j][0] + feet[j][1] * slope for j in behind)) + gap
-    hi = (float(min(feet[j][0] + feet[j][1] * slope for j in beyond)) - width - gap if beyond
-          else p.max_start_distance)
+    hi = (float(min(feet[j][0] + feet[j][1] * slope for j in beyond)) - width
+          - beyond_gap(robot, p) if beyond else p.max_start_distance)
     if stage == "front":
         hi = min(hi, p.max_start_distance)
     return lo, hi
@@ -680,8 +716,8 @@ def climb_middle(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
 
     Expects the front feet past the far face and the others before the near face, so the
     near face lies between the middle and the front feet: ``joist.distance`` within
-    ``stage_distance_range(robot, "middle", start, width)``: nominally 0.10-0.20 m after
-    climb_front from 0.25 m, accepted from 0.04 m nearer to 0.02 m farther than that. Ends
+    ``stage_distance_range(robot, "middle", start, width)``: after climb_front from 0.25 m
+    (10 cm high, 4 cm wide) 0.15 m, accepted 0.055-0.204 m. Ends
     standing with front and middle feet past the joist, body level at the climb height and
     leaned ``lean_forward`` m forward."""
     return _with_finer_steps(_climb_middle, robot, joist, start, params)
@@ -695,8 +731,7 @@ def climb_back(robot: RobotModel, joist: JoistGeometry, start: np.ndarray,
     Expects front and middle feet past the far face and the back feet before the near face:
     the near face lies between the back and the middle feet, ``joist.distance`` within
     ``stage_distance_range(robot, "back", start, width)``: under or behind the body centre,
-    nominally -0.065..0.02 m after the default climb_middle, accepted from 0.04 m nearer to
-    0.01 m farther than that."""
+    -0.03 m after the two stages before from 0.25 m, accepted -0.187..0.024 m."""
     return _with_finer_steps(_climb_back, robot, joist, start, params)
 
 

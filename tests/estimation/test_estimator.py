@@ -55,6 +55,25 @@ def test_gyro_bias_is_learnt_standing_still_and_a_turn_integrates_to_its_angle()
     assert turned == pytest.approx(90.0, abs=0.2)
 
 
+def test_a_short_still_spell_learns_the_whole_bias_and_then_averages_its_noise():
+    # 0.7 s still (a mission's calibration less the settling): the running mean has all of
+    # the bias, where a 1 s moving average from zero would hold half of it
+    f = AttitudeFilter()
+    bias = math.radians(0.1)
+    f.update(rest_sample(0.0))  # initialises
+    for k in range(1, 141):
+        f.update(rest_sample(k * 0.005, bias=bias), still=True)
+    up_in_optical = optical([0.0, 0.0, 1.0])
+    assert float(np.dot(f.bias, up_in_optical)) == pytest.approx(bias, rel=1e-9)
+    # past bias_tau_s of still samples, one reading moves the bias by dt / tau only
+    for k in range(141, 141 + 2000):
+        f.update(rest_sample(k * 0.005, bias=bias), still=True)
+    before = float(np.dot(f.bias, up_in_optical))
+    f.update(rest_sample(2141 * 0.005, bias=bias + 1.0), still=True)
+    after = float(np.dot(f.bias, up_in_optical))
+    assert after - before == pytest.approx(1.0 * 0.005 / f.config.bias_tau_s, rel=1e-6)
+
+
 def test_an_uninitialised_filter_waits_for_a_reading_near_one_g():
     f = AttitudeFilter()
     f.update(ImuSample(0.0, np.array([0.0, 0.1, 0.0]), np.zeros(3)))  # dropping: ~0 g

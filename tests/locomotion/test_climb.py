@@ -19,6 +19,7 @@ from joistbt.locomotion import (
     stage_distance_range,
     stand_pose,
 )
+from joistbt.locomotion.climb import FRONT, MIDDLE
 from joistbt.locomotion.plan import rotations
 from joistbt.locomotion.stability import centre_of_mass, leg_points_in_plan, margins
 from joistbt.locomotion.statics import static_torques
@@ -142,6 +143,35 @@ def test_middle_stage_accepts_its_range_and_refuses_outside(robot, after_front):
         climb_middle(robot, JoistGeometry(hi + 0.02, 0.10, 0.04), front.end)
     with pytest.raises(ClimbRefused, match="expected before the joist's near face"):
         climb_middle(robot, JoistGeometry(lo - 0.02, 0.10, 0.04), front.end)
+
+
+def _tibia_clearance(robot, m, joist):
+    """(N, 6) tibia surface distance to the joist's cross-section, densely sampled."""
+    col = robot.collision
+    pts = leg_points_in_plan(robot, m.body, m.positions)
+    sphere = pts[:, :, 3] + [0.0, 0.0, col.foot_radius]
+    t = np.linspace(0.0, 1.0, 25)[None, None, :, None]
+    a = pts[:, :, 2]
+    seg = a[:, :, None, :] + t * (sphere - a)[:, :, None, :]
+    d = _box_distance(joist.width, joist.height, _across(joist, seg), seg[..., 2])
+    return d.min(axis=2) - col.tibia_radius
+
+
+def test_middle_stage_starts_from_front_feet_landed_short_of_the_estimate(robot, after_front):
+    # the joist re-measured up to the range's far end: the front feet stand only just past
+    # its far face and their tibias lean on its far corner (in the estimate); the stage
+    # moves them off it, never nearer, and brings the middle legs over
+    front, nominal = after_front
+    _, hi = stage_distance_range(robot, "middle", front.end, 0.04)
+    for d in (nominal + 0.04, hi):
+        joist = JoistGeometry(d, 0.10, 0.04)
+        m = climb_middle(robot, joist, front.end)
+        tibia = _tibia_clearance(robot, m, joist)
+        start = tibia[0]
+        assert start[list(FRONT)].min() < P.leg_clearance  # the front tibias start too near
+        assert np.all(tibia >= np.minimum(start, P.leg_clearance) - 1e-3)
+        feet_x = m.feet[-1][list(FRONT + MIDDLE), 0]  # front and middle end past the far face
+        assert feet_x.min() > d + 0.04
 
 
 def test_back_stage_accepts_its_range(robot, after_front):

@@ -32,13 +32,7 @@ ATTICS = {  # world -> what the robot must do with each joist, in order of the w
 # (deterministic: the same world and seed give the same run). Strict: one that starts to pass
 # fails the suite until it is taken off this list.
 KNOWN_FAILURES: dict[str, str] = {
-    "faults:paper-test-1": "honest sensing with faults: ClimbMiddle refuses, the held joist "
-                           "10 cm further than the feet (2 s delay, 30 % frames dropped)",
-    "faults:paper-test-5": "honest sensing with faults: ClimbMiddle refuses (left_front foot "
-                           "short of the far-face margin)",
     "faults:paper-test-6": "honest sensing with faults: AlignYaw leaves 5.5 deg after 4 turns",
-    "attic:attic-three": "honest sensing: climbs the first joist, then ClimbFront cannot bring "
-                         "the front feet over the second (left_front femur past its limit)",
 }
 
 
