@@ -113,20 +113,21 @@ def test_includes_stay_inside_the_missions_folder_and_the_library(tmp_path, caps
     (tmp_path / "other" / "parts.yaml").write_text("subtrees:\n  far: UpdatePerception\n")
     (tmp_path / "m" / "lib" / "near.yaml").write_text("subtrees:\n  near: UpdatePerception\n")
     (tmp_path / "m" / "lib" / "pw.yaml").symlink_to("/etc/passwd")
+    up = "../" * 40  # past the root, wherever the test's folder is
     (tmp_path / "m" / "mission.yaml").write_text(
-        "include: [/etc/shadow, ../../../../../etc/passwd, ../other/parts.yaml, lib/pw.yaml,\n"
-        f"          lib/near.yaml, {TREES / 'lib' / 'climb.yaml'}]\n"
+        f"include:\n  - /etc/shadow\n  - {up}etc/passwd\n  - ../other/parts.yaml\n"
+        f"  - lib/pw.yaml\n  - lib/near.yaml\n  - {TREES / 'lib' / 'climb.yaml'}\n"
         "tree: {sequence: {memory: true, children: [{subtree: near}, {subtree: climb_over}]}}\n")
     code, out, _ = run_validate(capsys, "m/mission.yaml")
     assert code == 1
     assert out == [
-        "m/mission.yaml:1:11: include refused: /etc/shadow is not a mission file (.yaml, .yml "
+        "m/mission.yaml:2:5: include refused: /etc/shadow is not a mission file (.yaml, .yml "
         "or .xml)",
-        "m/mission.yaml:1:24: include refused: /etc/passwd is not a mission file (.yaml, .yml "
+        "m/mission.yaml:3:5: include refused: /etc/passwd is not a mission file (.yaml, .yml "
         "or .xml)",
-        "m/mission.yaml:1:51: include refused: other/parts.yaml is outside the mission's "
+        "m/mission.yaml:4:5: include refused: other/parts.yaml is outside the mission's "
         "folder (m) and the mission library; `--allow-include DIR` allows another folder",
-        "m/mission.yaml:1:72: include refused: /etc/passwd is not a mission file (.yaml, .yml "
+        "m/mission.yaml:5:5: include refused: /etc/passwd is not a mission file (.yaml, .yml "
         "or .xml)",
     ]
     assert not any("root" in line for line in out)  # nothing of /etc/passwd is quoted
