@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from joistbt.cli import main
+from joistbt.errors import SourceError
 from joistbt.mission import check_file, load_mission
 from joistbt.mission.limits import MAX_SUBTREE_NESTING, MAX_TREE_NODES
 from joistbt.yamlsource import MAX_DEPTH
@@ -100,9 +101,10 @@ def test_a_fifo_a_device_and_a_directory_are_refused_without_reading(tmp_path, c
     sub.mkdir()
     (sub / "x.yaml").symlink_to("/dev/zero")
     (tmp_path / "m.yaml").write_text("include: [lib/x.yaml]\ntree: IsSet\n")
-    with pytest.raises(Exception) as info:
+    with pytest.raises(SourceError) as info:
         check_file(tmp_path / "m.yaml")
-    assert "include refused" in str(info.value) or "regular file" in str(info.value)
+    assert str(info.value) == f"{tmp_path}/m.yaml:1:11: include refused: /dev/zero is not a " \
+                              "mission file (.yaml, .yml or .xml)"
 
 
 def test_includes_stay_inside_the_missions_folder_and_the_library(tmp_path, capsys,
