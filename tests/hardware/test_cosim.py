@@ -211,9 +211,12 @@ def test_a_compliance_write_the_physics_does_not_model_is_logged():
 
 @pytest.mark.parametrize("world, outcome", [
     ("paper-test-3", "sidestepped"),
+    # not strict: the virtual bus and the servo threads run on the wall clock, so the run
+    # depends on the machine's load (like the robot's own loop)
     pytest.param("paper-test-1", "climbed", marks=pytest.mark.xfail(
-        strict=True, reason="the co-simulated bus: ClimbMiddle cannot settle the body (the "
-                            "held joist off by about 1.5 cm after the front stage)")),
+        strict=False, reason="the co-simulated bus on a loaded machine: the walk turned the "
+                             "body up to 17 deg and ApproachJoist lost the joist; unloaded, "
+                             "ClimbMiddle refused with the held joist 1.5 cm off")),
 ])
 def test_the_real_robots_code_path_ends_the_paper_test_as_the_simulator_does(world, outcome):
     # the Dynamixel backend over Protocol 1.0 bytes to servos that are the physics' joints,
