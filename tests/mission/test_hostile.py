@@ -100,7 +100,7 @@ def test_a_fifo_a_device_and_a_directory_are_refused_without_reading(tmp_path, c
     sub = tmp_path / "lib"
     sub.mkdir()
     (sub / "x.yaml").symlink_to("/dev/zero")
-    (tmp_path / "m.yaml").write_text("include: [lib/x.yaml]\ntree: IsSet\n")
+    (tmp_path / "m.yaml").write_text("include: [lib/x.yaml]\ntree: UpdatePerception\n")
     with pytest.raises(SourceError) as info:
         check_file(tmp_path / "m.yaml")
     assert str(info.value) == f"{tmp_path}/m.yaml:1:11: include refused: /dev/zero is not a " \
