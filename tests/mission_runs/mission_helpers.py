@@ -32,7 +32,8 @@ ATTICS = {  # world -> what the robot must do with each joist, in order of the w
 # (deterministic: the same world and seed give the same run). Strict: one that starts to pass
 # fails the suite until it is taken off this list.
 KNOWN_FAILURES: dict[str, str] = {
-    "faults:paper-test-6": "honest sensing with faults: AlignYaw leaves 5.5 deg after 4 turns",
+    "faults:paper-test-6": "honest sensing with faults: ClimbBack refuses (right_front foot "
+                           "0.6 cm past the far face, needs 1.6 cm)",
 }
 
 
