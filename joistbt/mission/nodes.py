@@ -181,6 +181,35 @@ class _Looping(_OwnTick, py_trees.decorators.Decorator):
         super().__init__(name=name, child=child)
         self.done = 0
 
+    def loop(self, limit: int, ends: Status) -> Iterator[Behaviour]:
+        """Tick the child until it returns ``ends`` (that result, at once) or has returned the
+        other result ``limit`` times (-1: never; then the other result). A child that
+        returned the other result in the tick it started runs again on the next tick; one
+        that had been running is started again at once, in the same tick."""
+        if self.status != Status.RUNNING:
+            self.done = 0
+        child = self.decorated
+        result = Status.FAILURE if ends == Status.SUCCESS else Status.SUCCESS
+        while limit == -1 or self.done < limit:
+            started_now = child.status != Status.RUNNING
+            yield from child.tick()
+            if child.status == ends:
+                self.done = 0
+                _reset(child)
+                result = ends
+                break
+            if child.status == Status.RUNNING:
+                result = Status.RUNNING
+                break
+            self.done += 1
+            _reset(child)
+            if started_now and (limit == -1 or self.done < limit):
+                result = Status.RUNNING
+                break
+        else:
+            self.done = 0
+        yield from self.finish(result)
+
     def finish(self, result: Status) -> Iterator[Behaviour]:
         if result == Status.RUNNING:
             self.status = Status.RUNNING
@@ -206,29 +235,7 @@ class Retry(_Looping):
         self.attempts = attempts
 
     def tick(self) -> Iterator[Behaviour]:
-        if self.status != Status.RUNNING:
-            self.done = 0
-        child = self.decorated
-        result = Status.FAILURE
-        while self.attempts == -1 or self.done < self.attempts:
-            started_now = child.status != Status.RUNNING
-            yield from child.tick()
-            if child.status == Status.SUCCESS:
-                self.done = 0
-                _reset(child)
-                result = Status.SUCCESS
-                break
-            if child.status == Status.RUNNING:
-                result = Status.RUNNING
-                break
-            self.done += 1
-            _reset(child)
-            if started_now and (self.attempts == -1 or self.done < self.attempts):
-                result = Status.RUNNING
-                break
-        else:
-            self.done = 0
-        yield from self.finish(result)
+        yield from self.loop(self.attempts, ends=Status.SUCCESS)
 
 
 class Repeat(_Looping):
@@ -243,29 +250,7 @@ class Repeat(_Looping):
         self.count = count
 
     def tick(self) -> Iterator[Behaviour]:
-        if self.status != Status.RUNNING:
-            self.done = 0
-        child = self.decorated
-        result = Status.SUCCESS
-        while self.done < self.count:
-            started_now = child.status != Status.RUNNING
-            yield from child.tick()
-            if child.status == Status.FAILURE:
-                self.done = 0
-                _reset(child)
-                result = Status.FAILURE
-                break
-            if child.status == Status.RUNNING:
-                result = Status.RUNNING
-                break
-            self.done += 1
-            _reset(child)
-            if started_now and self.done < self.count:
-                result = Status.RUNNING
-                break
-        else:
-            self.done = 0
-        yield from self.finish(result)
+        yield from self.loop(self.count, ends=Status.FAILURE)
 
 
 class Timeout(_OwnTick, _Clocked, py_trees.decorators.Decorator):
