@@ -18,7 +18,6 @@ import dataclasses
 import math
 import sys
 import threading
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import TracebackType
@@ -35,6 +34,7 @@ from joistbt.sensors import ImuSample
 from joistbt_dynamixel import control_table as ct
 from joistbt_dynamixel.bus import BusLost, DynamixelBus, Reply
 from joistbt_dynamixel.camera import CameraSource, camera_failure
+from joistbt_dynamixel.clock import BackendClock, WallClock
 from joistbt_dynamixel.port import latency_timer_warning
 from joistbt_dynamixel.watchdog import Watchdog
 
@@ -72,7 +72,8 @@ class DynamixelBackend:
                  pose_params: Any = None, torque_ramp_s: float = 0.5,
                  warn_voltage: float = 10.5,
                  warn_temperature_c: int = 65,
-                 warn: Callable[[str], None] | None = None, **options: Any) -> None:
+                 warn: Callable[[str], None] | None = None,
+                 clock: BackendClock | None = None, **options: Any) -> None:
         unknown = [k for k in options if k not in IGNORED_OPTIONS]
         if unknown:
             raise JoistbtError(f"dynamixel backend: unknown option(s) {', '.join(unknown)}")
@@ -92,7 +93,9 @@ class DynamixelBackend:
         self.warn_temperature_c = warn_temperature_c
         self._warned: set[tuple[str, int]] = set()
         self.warn = warn or (lambda msg: print(f"warning: {msg}", file=sys.stderr))
-        self.bus = DynamixelBus(port, baud, retries=retries, on_status=self._on_status)
+        self.clock: BackendClock = clock or WallClock()
+        self.bus = DynamixelBus(port, baud, retries=retries, on_status=self._on_status,
+                                clock=self.clock)
         self.names = self.robot.joint_names
         self.channels = [self.robot.servos[n] for n in self.names]
         self.ids = [c.id for c in self.channels]
@@ -113,18 +116,18 @@ class DynamixelBackend:
         self._last_goal_q: np.ndarray | None = None
         self._cursor = 0
         self._health_cursor = 0
-        self._t0 = time.monotonic()
+        self._t0 = self.clock.now()
         self._deadline: float | None = None
         self._opened = False
         self._torque = False
         self._halt_lock = threading.Lock()
         self._camera_lost = False
-        self.watchdog = Watchdog(watchdog_s, self._watchdog_trip)
+        self.watchdog = Watchdog(watchdog_s, self._watchdog_trip, clock=self.clock.now)
         self.halted_at: float | None = None
 
     # --- the protocol ---
     def now(self) -> float:
-        return time.monotonic() - self._t0
+        return self.clock.now() - self._t0
 
     def open(self) -> None:
         """Start-up: camera, port, ping all, model check, return delay 0, compliance, torque
@@ -198,7 +201,7 @@ class DynamixelBackend:
             raise ValueError(f"advance: dt must be positive, found {dt}")
         if not self._opened:
             raise JoistbtError("dynamixel backend: not open (use it as a context manager)")
-        start = time.monotonic()
+        start = self.clock.now()
         self.watchdog.kick()
         try:
             if not self._faults and self._pending is not None:
@@ -216,9 +219,7 @@ class DynamixelBackend:
         if deadline < start:
             deadline = start + dt
         self._deadline = deadline
-        pause = deadline - time.monotonic()
-        if pause > 0:
-            time.sleep(pause)
+        self.clock.sleep(deadline - self.clock.now())
         self.watchdog.kick()
 
     def command(self, targets: JointTargets) -> None:
@@ -311,8 +312,8 @@ class DynamixelBackend:
         """Tick without new goals until every servo is still (Present Speed 0) within
         ``tolerance`` counts of its goal (a loaded AX stops a few counts short)."""
         dt = 1.0 / self.rate_hz
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
+        end = self.clock.now() + timeout
+        while self.clock.now() < end:
             self.advance(dt)
             if self._faults:
                 raise BackendFault(self.faults())
@@ -504,7 +505,7 @@ class DynamixelBackend:
             limit = round(1023 * k / steps)
             self.bus.sync_write(ct.TORQUE_LIMIT.address, 2,
                                 {i: limit.to_bytes(2, "little") for i in self.ids})
-            time.sleep(seconds / steps)
+            self.clock.sleep(seconds / steps)
         for sid in self.ids:
             self._read_state(sid)
         self._raise_faults()
@@ -540,7 +541,7 @@ class DynamixelBackend:
             if sid not in self._faulted_ids:
                 self._read_state(sid)
                 self.watchdog.kick()  # the loop is alive, however slow the bus
-            if self._faults or time.monotonic() > until:
+            if self._faults or self.clock.now() > until:
                 break
         if not self._faults:
             sid = self.ids[self._health_cursor]

@@ -31,6 +31,7 @@ from dynamixel_sdk import (
 
 from joistbt.errors import JoistbtError
 from joistbt_dynamixel import control_table as ct
+from joistbt_dynamixel.clock import BackendClock, WallClock, wire_time
 from joistbt_dynamixel.port import OpenPort, open_port
 
 StatusHook = Callable[[int, int], None]
@@ -38,6 +39,7 @@ PORT_ERRORS = (OSError, termios.error)  # pyserial's SerialException is an OSErr
 _T = TypeVar("_T")
 FLUSH_S = 0.003  # s to let a late reply arrive (and be dropped) before a retry
 MIN_SDK = (4, 0, 5)  # earlier releases did not clear the input buffer after a timeout
+SDK_TIMEOUT_S = 0.034  # how long the SDK waits for a status packet (2 x 16 ms + 2 ms)
 
 
 def check_sdk_version() -> None:
@@ -111,7 +113,7 @@ def _guarded(doing: str) -> Callable[[Callable[..., _T]], Callable[..., _T]]:
             except PORT_ERRORS as exc:
                 what = doing.format(*args) if "{0}" in doing else doing
                 self.lost = BusLost(self.port_name, what, exc, self.last_heard,
-                                    time.monotonic())
+                                    self.clock.now())
                 raise self.lost from None
         return guarded
     return wrap
@@ -150,8 +152,10 @@ class DynamixelBus:
     """One Protocol 1.0 bus; all I/O is serialised by a lock (the watchdog shares it)."""
 
     def __init__(self, port: str, baud: int = ct.DEFAULT_BAUD, retries: int = 2,
-                 on_status: StatusHook | None = None) -> None:
+                 on_status: StatusHook | None = None, clock: BackendClock | None = None
+                 ) -> None:
         self.port_name = port
+        self.clock = clock or WallClock()
         self.baud = baud
         self.retries = retries
         self.on_status = on_status
@@ -160,14 +164,38 @@ class DynamixelBus:
         self.lock = threading.RLock()
         self._port: OpenPort | None = None
         self._sync: dict[tuple[int, int], GroupSyncWrite] = {}
-        self.last_heard: dict[int, float] = {}  # servo ID: monotonic time of its last status
+        self.last_heard: dict[int, float] = {}  # servo ID: clock time of its last status
         self.lost: BusLost | None = None
+        self.bytes_sent = 0  # every byte written to the port, for a co-simulation's barrier
+        self.bytes_received = 0
+        # a wall-clock wait for each status packet instead of the SDK's 34 ms: only for a
+        # lock-stepped co-simulation, whose wire time is modelled (``spend``), not waited
+        self.wire_timeout_s: float | None = None
 
     # --- life cycle ---
     def open(self) -> None:
         check_sdk_version()
         self._port = open_port(self.port_name, self.baud)
         self.lost = None
+        self._count_bytes(self._port.handler)
+        if self.wire_timeout_s is not None:
+            handler, millis = self._port.handler, self.wire_timeout_s * 1000.0
+            handler.setPacketTimeout = lambda _length: handler.setPacketTimeoutMillis(millis)
+
+    def _count_bytes(self, handler: Any) -> None:
+        write, read = handler.writePort, handler.readPort
+
+        def counted_write(packet: Any) -> int:
+            n = write(packet)
+            self.bytes_sent += n if isinstance(n, int) else len(packet)
+            return n
+
+        def counted_read(length: int) -> Any:
+            data = read(length)
+            self.bytes_received += len(data)
+            return data
+
+        handler.writePort, handler.readPort = counted_write, counted_read
 
     def close(self) -> None:
         if self._port is not None:
@@ -203,15 +231,17 @@ class DynamixelBus:
                 if attempt:
                     self._flush()
                 self.stats.transactions += 1
+                sent, received = self.bytes_sent, self.bytes_received
                 try:
                     data, result, error = call()
                 except IndexError:  # the SDK indexes a reply too short for its request
                     data, result, error = None, COMM_RX_CORRUPT, 0
+                self._spend(sent, received, waited=result == COMM_RX_TIMEOUT)
                 if (result == COMM_SUCCESS and length is not None and not error
                         and len(data or b"") != length):
                     result = COMM_RX_CORRUPT
                 if result == COMM_SUCCESS:
-                    self.last_heard[servo_id] = time.monotonic()
+                    self.last_heard[servo_id] = self.clock.now()
                     if self.on_status is not None:
                         self.on_status(servo_id, error)
                     if error & ct.ERROR_CHECKSUM:  # the servo saw our packet corrupted
@@ -230,8 +260,16 @@ class DynamixelBus:
                 self._count_retry(servo_id, attempt)
         return Reply(servo_id, None, 0, failure, attempts)
 
+    def _spend(self, sent: int, received: int, waited: bool = False) -> None:
+        """Tell the clock how long the exchange since (``sent``, ``received``) bytes held
+        the wire; a timed-out one also waited out the SDK's timeout."""
+        rx = self.bytes_received - received
+        self.clock.spend(wire_time(self.bytes_sent - sent, rx, 1 if rx else 0, self.baud)
+                         + (SDK_TIMEOUT_S if waited else 0.0))
+
     def _flush(self) -> None:
-        time.sleep(FLUSH_S)
+        time.sleep(FLUSH_S)  # on the wire's time: a late reply arrives in wall time
+        self.clock.spend(FLUSH_S)
         self.handler.is_using = False
         self.handler.clearPort()
 
@@ -282,7 +320,10 @@ class DynamixelBus:
             for sid, payload in data.items():
                 group.addParam(sid, list(payload))
             self.stats.sync_writes += 1
-            return group.txPacket() == COMM_SUCCESS
+            sent = self.bytes_sent
+            ok = group.txPacket() == COMM_SUCCESS
+            self._spend(sent, self.bytes_received)
+            return ok
 
     @_guarded("probing BULK_READ")
     def probe_bulk_read(self, ids: list[int], address: int, length: int) -> bool:

@@ -58,8 +58,12 @@ IMU_BATCH_S = 0.02  # IMU samples go to the backend's process this often
 SPEED_WINDOW_S = 0.1  # the firmware's speed measurement: counts moved over this window
 SPEED_DEADBAND_COUNTS = 2  # fewer counts over the window read as still (encoder jitter)
 START_TIMEOUT_S = 60.0
+LOCKSTEP_WIRE_TIMEOUT_S = 2.0  # s of wall time the SDK waits for a reply in lock step
+BARRIER_TIMEOUT_S = 5.0  # s the lock-stepped world waits for the bus to take the bytes sent
 REQUEST_TIMEOUT_S = 5.0
 IMU_BUFFER = 4000
+_DRIVE_FIRST = ct.TORQUE_ENABLE.address  # the registers that decide a joint's target
+_DRIVE_END = ct.TORQUE_LIMIT.address + ct.TORQUE_LIMIT.size
 BUS_PRIORITY = 10  # SCHED_FIFO priority of the world process's bus thread, where allowed
 
 
@@ -104,9 +108,13 @@ class CoSimServo(VirtualServo):
     heat_c: float = 30.0  # winding temperature, continuous
 
     def update(self, now: float, motion_start: float | None) -> None:
-        """The physics moved the horn (``PhysicsBus.refresh``); only injected faults are due."""
+        """The physics moved the horn (``PhysicsBus.refresh``); only injected faults and
+        the overheating alarm are due."""
         self.last_update = now
-        self.apply_injected(now, motion_start)
+        if self.faults:
+            self.apply_injected(now, motion_start)
+        elif self.temperature_c > self.table[ct.TEMPERATURE_LIMIT.address]:
+            self._alarm()
 
     def observe(self, counts: int, speed_units: int, load_units: int, now: float) -> None:
         """Present Position, Speed and Load as the physics gives them at ``now``."""
@@ -125,9 +133,9 @@ class CoSimServo(VirtualServo):
 
 
 class PhysicsBus:
-    """The bus model joining the virtual servos to the real-time world (world process side)."""
+    """The bus model joining the virtual servos to the physics world (world process side)."""
 
-    def __init__(self, robot: RobotModel, world: RealTimeWorld, heat: HeatModel | None = None,
+    def __init__(self, robot: RobotModel, world: PhysicsWorld, heat: HeatModel | None = None,
                  event: Callable[..., None] | None = None) -> None:
         self.robot = robot
         self.world = world
@@ -146,6 +154,7 @@ class PhysicsBus:
         self._refreshed: PhysicsState | None = None
         self._seen_faults = 0
         self._posted: tuple[tuple[int, int], ...] | None = None
+        self._regs: tuple[bytes, ...] = ()
         self._checked_compliance: set[int] = set()
         kt = self.spec.stall_torque_nm / self.heat.stall_current_a
         self._per_nm = 1.0 / kt  # A per N m
@@ -189,6 +198,12 @@ class PhysicsBus:
 
     def applied(self, now: float) -> None:
         """Post the joints' targets when a packet changed a goal, a speed or the torque."""
+        # torque enable (24) to torque limit (34-35): unchanged bytes post nothing new
+        regs = tuple(bytes(self.servos[ch.id].table[_DRIVE_FIRST:_DRIVE_END])
+                     for ch in self.channels)
+        if regs == self._regs and self._posted is not None:
+            return
+        self._regs = regs
         goals: list[tuple[int, int]] = []
         for ch in self.channels:
             servo = self.servos[ch.id]
@@ -225,21 +240,20 @@ class PhysicsBus:
             self.event("compliance_differs", id=sid, written=list(got), physics=list(want))
 
 
-class RealTimeWorld:
-    """The physics stepped in real time in a background thread; sensors go to ``send``."""
+class PhysicsWorld:
+    """The physics and what the bus and the backend's process see of it: the joints' state
+    after each step, targets posted by the bus, sensors sent on with ``send``."""
 
     def __init__(self, physics: Any, send: Callable[[tuple], None], rad_per_count: float,
-                 step_s: float = STEP_S) -> None:
+                 step_s: float = STEP_S, origin: float = 0.0) -> None:
         self.physics = physics
         self.rad_per_count = rad_per_count
         self.send = send
         self.step_s = step_s
         self._imu = getattr(physics, "imu_samples", None)  # the honest-sensing protocol's
         self._pending: JointTargets | None = None
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
         self._window: deque[tuple[float, np.ndarray]] = deque()
-        self._origin = time.monotonic() - physics.now()
+        self._origin = origin  # time.monotonic() at physics time 0 (real time); 0 in lock step
         self._last_frame: DepthFrame | None = physics.depth_frame()
         self._imu_rows: list[tuple[float, np.ndarray, np.ndarray]] = []
         self._imu_sent = 0.0
@@ -248,47 +262,23 @@ class RealTimeWorld:
         self.error: str | None = None
         self.state = self._snapshot()
 
-    def start(self) -> None:
-        self._origin = time.monotonic() - self.physics.now()
-        self._thread = threading.Thread(target=self._run, name="cosim-physics", daemon=True)
-        self._thread.start()
-
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)
-
     def post(self, targets: JointTargets) -> None:
         """New joint targets, applied before the next physics step (from the bus thread)."""
         self._pending = targets
 
     def mono(self, stamp: float) -> float:
-        """time.monotonic() of physics time ``stamp``."""
+        """Physics time ``stamp`` on the clock the backend's process restamps from."""
         return self._origin + stamp
 
-    def _run(self) -> None:
-        try:
-            while not self._stop.is_set():
-                # a step is taken once its end is due, so no state comes from the future
-                ahead = self.mono(self.physics.now() + self.step_s) - time.monotonic()
-                if ahead > 0:
-                    self._stop.wait(ahead)
-                elif -ahead > MAX_LAG_S:
-                    self.lost_s += -ahead
-                    self._origin += -ahead
-                self.max_lag = max(self.max_lag, -ahead)
-                targets, self._pending = self._pending, None
-                if targets is not None:
-                    try:
-                        self.physics.command(targets)
-                    except JoistbtError as exc:
-                        self.send(("event", "command_refused", {"detail": str(exc)}))
-                self.physics.advance(self.step_s)
-                self.state = self._snapshot()
-                self._forward_sensors()
-        except Exception:
-            self.error = traceback.format_exc()
-            self.send(("error", f"co-sim physics stopped: {self.error}"))
+    def _step(self) -> None:
+        targets, self._pending = self._pending, None
+        if targets is not None:
+            try:
+                self.physics.command(targets)
+            except JoistbtError as exc:
+                self.send(("event", "command_refused", {"detail": str(exc)}))
+        self.physics.advance(self.step_s)
+        self.state = self._snapshot()
 
     def _snapshot(self) -> PhysicsState:
         js = self.physics.joint_state()
@@ -306,7 +296,7 @@ class RealTimeWorld:
         return PhysicsState(self.mono(now), now, js.positions, speeds, js.efforts,
                             tuple(self.physics.faults()))
 
-    def _forward_sensors(self) -> None:
+    def _forward_sensors(self, flush: bool = False) -> None:
         frame = self.physics.depth_frame()
         if frame is not None and frame is not self._last_frame:
             self._last_frame = frame
@@ -315,7 +305,7 @@ class RealTimeWorld:
             self._imu_rows.extend((self.mono(s.stamp), np.asarray(s.accel), np.asarray(s.gyro))
                                   for s in self._imu())
         now = time.monotonic()
-        if self._imu_rows and now - self._imu_sent >= IMU_BATCH_S:
+        if self._imu_rows and (flush or now - self._imu_sent >= IMU_BATCH_S):
             self._imu_sent = now
             rows, self._imu_rows = self._imu_rows, []
             self.send(("imu", rows))
@@ -323,6 +313,70 @@ class RealTimeWorld:
     def ground_truth(self) -> GroundTruth | None:
         truth = getattr(self.physics, "ground_truth", None)
         return truth() if truth is not None else None
+
+
+class RealTimeWorld(PhysicsWorld):
+    """The physics stepped in real time in a background thread (a live co-simulation)."""
+
+    def __init__(self, physics: Any, send: Callable[[tuple], None], rad_per_count: float,
+                 step_s: float = STEP_S) -> None:
+        super().__init__(physics, send, rad_per_count, step_s,
+                         origin=time.monotonic() - physics.now())
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def start(self) -> None:
+        self._origin = time.monotonic() - self.physics.now()
+        self._thread = threading.Thread(target=self._run, name="cosim-physics", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+
+    def _run(self) -> None:
+        try:
+            while not self._stop.is_set():
+                # a step is taken once its end is due, so no state comes from the future
+                ahead = self.mono(self.physics.now() + self.step_s) - time.monotonic()
+                if ahead > 0:
+                    self._stop.wait(ahead)
+                elif -ahead > MAX_LAG_S:
+                    self.lost_s += -ahead
+                    self._origin += -ahead
+                self.max_lag = max(self.max_lag, -ahead)
+                self._step()
+                self._forward_sensors()
+        except Exception:
+            self.error = traceback.format_exc()
+            self.send(("error", f"co-sim physics stopped: {self.error}"))
+
+
+class LockstepWorld(PhysicsWorld):
+    """The physics stepped only when the backend's clock says so (``advance_to``): the
+    backend's process waits, so a run is the same however loaded the machine is."""
+
+    bus: VirtualBus | None = None  # set once the bus exists: its bytes are the barrier
+
+    def start(self) -> None:
+        pass
+
+    def stop(self) -> None:
+        pass
+
+    def advance_to(self, target: float, sent_bytes: int) -> float:
+        """Step the physics up to ``target`` s, once the bus has acted on the first
+        ``sent_bytes`` bytes the backend wrote (so goals written before land first)."""
+        bus = self.bus
+        if bus is not None and not bus.wait_handled(sent_bytes, BARRIER_TIMEOUT_S):
+            raise JoistbtError(f"co-simulation: the bus did not take the backend's bytes "
+                               f"within {BARRIER_TIMEOUT_S:.0f} s")
+        while self.physics.now() + self.step_s <= target + 1e-9:
+            self._step()
+            self._forward_sensors()
+        self._forward_sensors(flush=True)
+        return self.physics.now()
 
 
 # --- the world process ----------------------------------------------------------------
@@ -342,7 +396,7 @@ def serve(conn: Connection) -> int:
         return 1
     log: IO[str] | None = None
     bus: VirtualBus | None = None
-    world: RealTimeWorld | None = None
+    world: RealTimeWorld | LockstepWorld | None = None
     physics: Any = None
     try:
         with contextlib.suppress(OSError):
@@ -355,20 +409,26 @@ def serve(conn: Connection) -> int:
                                   camera=config["camera"], realtime=False,
                                   **config.get("physics", {}))
         physics.open()
-        world = RealTimeWorld(physics, send, robot.servo.rad_per_count)
+        lockstep = config.get("lockstep", True)
+        if lockstep:
+            world = LockstepWorld(physics, send, robot.servo.rad_per_count)
+        else:
+            world = RealTimeWorld(physics, send, robot.servo.rad_per_count)
         log = open(config["log"], "w") if config.get("log") else None  # noqa: SIM115
         faults = [InjectedFault.parse(f) for f in config.get("faults", ())]
         model = PhysicsBus(robot, world, event=lambda ev, **kw: bus._event(ev, **kw)
                            if bus is not None else None)
         bus = VirtualBus(baud=config["baud"], faults=faults, log=log, servos=model.servos,
-                         model=model)
+                         model=model, clock=physics.now if lockstep else None)
+        if isinstance(world, LockstepWorld):
+            world.bus = bus
         port = bus.open()
         serving = threading.Thread(target=_serve_bus, args=(bus,), name="cosim-bus",
                                    daemon=True)
         serving.start()
         bus._thread = serving  # stopped and joined by bus.stop()
         world.start()
-        send(("ready", port))
+        send(("ready", port, physics.now()))
     except Exception as exc:
         send(("error", f"co-sim world cannot start: {type(exc).__name__}: {exc}"))
         _shutdown(bus, world, physics, log)
@@ -383,8 +443,12 @@ def serve(conn: Connection) -> int:
             if kind == "stop":
                 break
             if kind == "request":
-                _, req_id, what = message
-                send(("reply", req_id, _answer(what, world, physics)))
+                _, req_id, what, arg = message
+                try:
+                    answer = _answer(what, world, physics, arg)
+                except Exception as exc:  # said to the backend, which stops the robot
+                    answer = RequestFailed(f"{type(exc).__name__}: {exc}")
+                send(("reply", req_id, answer))
     finally:
         _shutdown(bus, world, physics, log)
     return 0
@@ -398,22 +462,32 @@ def _serve_bus(bus: VirtualBus) -> None:
     bus.serve()
 
 
-def _answer(what: str, world: RealTimeWorld, physics: Any) -> Any:
+@dataclass(frozen=True)
+class RequestFailed:
+    """The world process's answer when a request raised: what went wrong."""
+
+    detail: str
+
+
+def _answer(what: str, world: PhysicsWorld, physics: Any, arg: Any = None) -> Any:
+    if what == "advance" and isinstance(world, LockstepWorld):
+        target, sent_bytes = arg
+        return world.advance_to(float(target), int(sent_bytes))
     if what == "ground_truth":
         return world.ground_truth()
     if what == "joints":
         return world.state
     if what == "timing":
         return {"max_lag_s": world.max_lag, "lost_s": world.lost_s,
-                "physics_s": physics.now()}
+                "physics_s": physics.now(), "lockstep": isinstance(world, LockstepWorld)}
     return None
 
 
-def _shutdown(bus: VirtualBus | None, world: RealTimeWorld | None, physics: Any,
+def _shutdown(bus: VirtualBus | None, world: PhysicsWorld | None, physics: Any,
               log: IO[str] | None) -> None:
     if bus is not None:
         bus.stop()
-    if world is not None:
+    if isinstance(world, RealTimeWorld | LockstepWorld):
         world.stop()
     if physics is not None:
         with contextlib.suppress(Exception):
@@ -435,10 +509,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 class CoSimCamera:
     """The simulated L515 as a ``CameraSource``: depth frames and IMU samples from the world
-    process, restamped from monotonic time onto the backend's clock."""
+    process, restamped from the world's clock onto the backend's."""
 
     def __init__(self) -> None:
         self.clock: Clock | None = None
+        # now on the clock the world stamps with: time.monotonic() in real time, the
+        # lock-stepped physics' time otherwise
+        self.world_now: Clock = time.monotonic
         self._latest: DepthFrame | None = None
         self._imu: deque[ImuSample] = deque(maxlen=IMU_BUFFER)
         self._lock = threading.Lock()
@@ -466,7 +543,7 @@ class CoSimCamera:
 
     def _restamp(self, mono: float) -> float | None:
         clock = self.clock
-        return None if clock is None else clock() - (time.monotonic() - mono)
+        return None if clock is None else clock() - (self.world_now() - mono)
 
     def deliver_depth(self, mono: float, depth: np.ndarray, intrinsics: CameraIntrinsics
                       ) -> None:
@@ -479,7 +556,7 @@ class CoSimCamera:
         clock = self.clock
         if clock is None:
             return
-        offset = clock() - time.monotonic()
+        offset = clock() - self.world_now()
         with self._lock:
             self._imu.extend(ImuSample(mono + offset, accel, gyro) for mono, accel, gyro in rows)
 
@@ -496,8 +573,10 @@ class CoSimWorld:
     log: Path | None = None
     baud: int = ct.DEFAULT_BAUD
     physics: Mapping[str, Any] = field(default_factory=dict)
+    lockstep: bool = True
     sensors: CoSimCamera = field(default_factory=CoSimCamera)
     port: str = ""
+    physics_start: float = 0.0  # the physics' time when the world became ready
     events: list[tuple[str, dict]] = field(default_factory=list)
     error: str = ""
 
@@ -539,7 +618,7 @@ class CoSimWorld:
         self._send({"world": self.world, "robot": self.robot, "seed": self.seed,
                     "camera": self.camera, "faults": list(self.faults),
                     "log": str(self.log) if self.log else None, "baud": self.baud,
-                    "physics": dict(self.physics)})
+                    "physics": dict(self.physics), "lockstep": self.lockstep})
         self._reader = threading.Thread(target=self._read, name="cosim-reader", daemon=True)
         self._reader.start()
         if not self._ready.wait(timeout) or not self.port:
@@ -572,7 +651,7 @@ class CoSimWorld:
                     self._replies[message[1]] = message[2]
                     self._reply_cv.notify_all()
             elif kind == "ready":
-                self.port = message[1]
+                self.port, self.physics_start = message[1], message[2]
                 self._ready.set()
             elif kind == "error":
                 self.error = message[1]
@@ -586,12 +665,14 @@ class CoSimWorld:
         with self._reply_cv:
             self._reply_cv.notify_all()
 
-    def request(self, what: str, timeout: float = REQUEST_TIMEOUT_S) -> Any:
-        """Ask the world process: "ground_truth", "joints" (a PhysicsState) or "timing"."""
+    def request(self, what: str, arg: Any = None, timeout: float = REQUEST_TIMEOUT_S) -> Any:
+        """Ask the world process: "ground_truth", "joints" (a PhysicsState), "timing", or
+        in lock step "advance" (``arg``: target time and bytes sent; answers the time
+        reached)."""
         with self._reply_cv:
             self._next_id += 1
             req_id = self._next_id
-        self._send(("request", req_id, what))
+        self._send(("request", req_id, what, arg))
         end = time.monotonic() + timeout
         with self._reply_cv:
             while req_id not in self._replies:
@@ -600,7 +681,11 @@ class CoSimWorld:
                     raise JoistbtError(f"co-simulation: no answer to '{what}' from the world "
                                        "process" + (f" ({self.error})" if self.error else ""))
                 self._reply_cv.wait(min(left, 0.1))
-            return self._replies.pop(req_id)
+            answer = self._replies.pop(req_id)
+        if isinstance(answer, RequestFailed):
+            raise JoistbtError(f"co-simulation: '{what}' failed in the world process: "
+                               f"{answer.detail}")
+        return answer
 
     def stop(self) -> None:
         """Stop the world process (bus and physics); safe to call twice."""
@@ -623,6 +708,42 @@ class CoSimWorld:
             self._reader = None
 
 
+class LockstepClock:
+    """The lock-stepped physics' time as the backend's clock: sleeping steps the physics
+    to the time slept to; bus time spent steps it once a physics step's worth is due, so
+    a reply reads the joints at most one step before its stamp."""
+
+    def __init__(self, advance: Callable[[float], float], step_s: float = STEP_S) -> None:
+        self._advance = advance  # steps the physics to a target time, returns time reached
+        self.step_s = step_s
+        self._now = 0.0
+        self._physics = 0.0
+        self._lock = threading.RLock()
+
+    def start(self, physics_now: float) -> None:
+        """The world is up, its physics at ``physics_now``."""
+        with self._lock:
+            self._now = max(self._now, physics_now)
+            self._physics = physics_now
+
+    def now(self) -> float:
+        return self._now
+
+    def sleep(self, seconds: float) -> None:
+        with self._lock:
+            self._now += max(0.0, seconds)
+            self._sync()
+
+    def spend(self, seconds: float) -> None:
+        with self._lock:
+            self._now += max(0.0, seconds)
+            self._sync()
+
+    def _sync(self) -> None:
+        if self._now - self._physics >= self.step_s - 1e-9:
+            self._physics = self._advance(self._now)
+
+
 _DYNAMIXEL_OPTIONS = frozenset(inspect.signature(DynamixelBackend.__init__).parameters) - {
     "self", "port", "robot", "camera", "options"}
 
@@ -636,22 +757,34 @@ class CoSimBackend(DynamixelBackend):
                  robot: str | RobotModel = DEFAULT_ROBOT, seed: int = 0,
                  camera: bool | None = None, faults: Sequence[str] = (),
                  bus_log: str | Path | None = None, physics: Mapping[str, Any] | None = None,
-                 **options: Any) -> None:
+                 realtime: bool = False, **options: Any) -> None:
         robot_model = robot if isinstance(robot, RobotModel) else load_robot(robot)
-        own = {k: v for k, v in options.items() if k in _DYNAMIXEL_OPTIONS}
+        own = {k: v for k, v in options.items() if k in _DYNAMIXEL_OPTIONS - {"clock"}}
         self.world_link = CoSimWorld(load_world(world), robot_model, seed=seed, camera=camera,
                                      faults=tuple(faults),
                                      log=Path(bus_log) if bus_log else None,
                                      baud=own.get("baud", ct.DEFAULT_BAUD),
-                                     physics=dict(physics or {}))
+                                     physics=dict(physics or {}), lockstep=not realtime)
+        self.lockstep = None if realtime else LockstepClock(self._advance_world)
+        if self.lockstep is not None:
+            self.world_link.sensors.world_now = self.lockstep.now
         super().__init__(port="(co-sim pty, made on open)", robot=robot_model,
-                         camera=self.world_link.sensors, **own)
+                         camera=self.world_link.sensors, clock=self.lockstep, **own)
+        if self.lockstep is not None:
+            # a reply's wall-clock delay says nothing of the modelled wire: a machine busy
+            # elsewhere must not turn into a servo timeout
+            self.bus.wire_timeout_s = LOCKSTEP_WIRE_TIMEOUT_S
+
+    def _advance_world(self, target: float) -> float:
+        return float(self.world_link.request("advance", (target, self.bus.bytes_sent)))
 
     def open(self) -> None:
         """Start the world process and its bus, then the Dynamixel start-up on its pty."""
         if not self.world_link.running:
             self.port = self.world_link.start()
             self.bus.port_name = self.port
+            if self.lockstep is not None:
+                self.lockstep.start(self.world_link.physics_start)
         try:
             super().open()
         except BaseException:
@@ -683,12 +816,15 @@ def cosim_backend(world: World | str | Path = "paper-test-1",
                   **options: Any) -> CoSimBackend:
     """The entry point: ``create_backend("cosim", world=..., seed=...)``. Dynamixel backend
     options (``rate_hz``, ``pose_params``, ...) and co-sim ones (``camera``, ``faults``,
-    ``bus_log``, ``physics``) are taken; other keywords (``gui``, ...) are ignored."""
+    ``bus_log``, ``physics``, ``realtime``) are taken; other keywords (``gui``, ...) are
+    ignored. By default the physics runs in lock step with the backend's clock;
+    ``realtime=True`` runs it on the wall clock, as the robot's would (a live demo)."""
     return CoSimBackend(world=world, robot=robot, seed=seed, **options)
 
 
 __all__ = ["CoSimBackend", "CoSimCamera", "CoSimServo", "CoSimWorld", "HeatModel",
-           "PhysicsBus", "PhysicsState", "RealTimeWorld", "cosim_backend"]
+           "LockstepClock", "LockstepWorld", "PhysicsBus", "PhysicsState", "PhysicsWorld",
+           "RealTimeWorld", "cosim_backend"]
 
 if __name__ == "__main__":
     # run the imported module's serve, so what it pickles names joistbt_dynamixel.cosim

@@ -25,7 +25,7 @@ import termios
 import threading
 import time
 import tty
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import IO, Any, Protocol
 
@@ -70,7 +70,8 @@ class VirtualBus:
                  faults: Sequence[InjectedFault] = (), log: IO[str] | None = None,
                  seed: int = 0, start_counts: dict[int, int] | None = None,
                  servos: Mapping[int, VirtualServo] | None = None,
-                 model: BusModel | None = None) -> None:
+                 model: BusModel | None = None,
+                 clock: Callable[[], float] | None = None) -> None:
         rng = random.Random(seed)
         self.baud = baud
         self.model = model
@@ -87,6 +88,9 @@ class VirtualBus:
         self._buf = bytearray()
         self._last_rx = 0.0
         self._t0 = time.monotonic()
+        self._clock = clock  # the servos' time (a co-simulation's physics), else wall time
+        self.bytes_handled = 0  # bytes read from the pty and acted on
+        self.handled = threading.Condition()
         self.motion_start: float | None = None
         self._was_moving = False
         self._stop = threading.Event()
@@ -129,7 +133,17 @@ class VirtualBus:
         self.master = self.slave = -1
 
     def now(self) -> float:
-        return time.monotonic() - self._t0
+        return self._clock() if self._clock is not None else time.monotonic() - self._t0
+
+    def wait_handled(self, count: int, timeout: float) -> bool:
+        """Wait until ``count`` bytes in all have been read and acted on; False on timeout."""
+        with self.handled:
+            return self.handled.wait_for(lambda: self.bytes_handled >= count, timeout)
+
+    def _handled(self, n: int) -> None:
+        with self.handled:
+            self.bytes_handled += n
+            self.handled.notify_all()
 
     def _unplugged(self) -> bool:
         """True once ``close_after`` has passed: the bus then goes away, as an adapter
@@ -163,6 +177,7 @@ class VirtualBus:
                 self.stats["dropped"] += len(chunk)
                 self._event("garbage", bytes=len(chunk), reason="baud rate mismatch",
                             client_baud=self._client_baud())
+                self._handled(len(chunk))
                 continue
             now = time.monotonic()
             if self._buf and now - self._last_rx > PACKET_TIMEOUT_S:
@@ -171,6 +186,7 @@ class VirtualBus:
             self._last_rx = now
             self._buf.extend(chunk)
             self._parse()
+            self._handled(len(chunk))
 
     # --- framing ---
     def _client_baud(self) -> int:
@@ -283,6 +299,8 @@ class VirtualBus:
         late = servo.active("late", now, self.motion_start)
         if late is not None:  # the host has given up on it by the time it comes
             late.used += 1
+            if self._clock is not None:
+                return  # on a modelled clock the host's wait is not wall time: it never comes
             delay = LATE_S
         if delay:
             time.sleep(delay)

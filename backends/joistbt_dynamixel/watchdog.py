@@ -16,11 +16,12 @@ from collections.abc import Callable
 
 class Watchdog:
     def __init__(self, timeout: float, on_trip: Callable[[float], bool],
-                 poll: float = 0.02) -> None:
+                 poll: float = 0.02, clock: Callable[[], float] = time.monotonic) -> None:
         self.timeout = timeout
+        self.clock = clock  # silence is measured on the backend's clock
         self.poll = poll
         self.on_trip = on_trip
-        self._last = time.monotonic()
+        self._last = self.clock()
         self._armed = False
         self.tripped = False
         self._stop = threading.Event()
@@ -40,10 +41,10 @@ class Watchdog:
         self._thread = None
 
     def kick(self) -> None:
-        self._last = time.monotonic()
+        self._last = self.clock()
 
     def arm(self) -> None:
-        self._last = time.monotonic()
+        self._last = self.clock()
         self._armed = True
 
     def disarm(self) -> None:
@@ -55,7 +56,7 @@ class Watchdog:
 
     def _run(self) -> None:
         while not self._stop.wait(self.poll):
-            silent = time.monotonic() - self._last
+            silent = self.clock() - self._last
             if self._armed and not self.tripped and silent > self.timeout:
                 self._armed = False
                 self.tripped = self.on_trip(silent)

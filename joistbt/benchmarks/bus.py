@@ -30,9 +30,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def wire_time(baud: int, latency_s: float) -> tuple[float, float]:
     """Seconds on the wire: (sync write of 18 x 4 bytes, 18 state reads of 6 bytes)."""
-    byte = 10.0 / baud
-    sync = (8 + 18 * 5) * byte  # FF FF FE LEN 83 30 04 (ID + 4 bytes) x 18 CHK
-    read = (8 + 12) * byte + latency_s  # READ 8 bytes, status 6 + 6 data; return delay 0
+    from joistbt_dynamixel.clock import wire_time as exchange
+
+    sync = exchange(8 + 18 * 5, 0, 0, baud)  # FF FF FE LEN 83 30 04 (ID + 4 bytes) x 18 CHK
+    read = exchange(8, 12, 1, baud, latency_s)  # READ 8 bytes, status 6 + 6 data
     return sync, 18 * read
 
 

@@ -100,8 +100,8 @@ def depth_frames_and_imu_samples_arrive_on_the_backend_clock(cosim: CoSimBackend
     now = cosim.now()
     world = cosim.world_link.world
     assert frame is not None and frame.depth.shape == (world.camera.height, world.camera.width)
-    # a frame every 1/3 s; a world behind real time on a loaded machine delivers it later
-    assert now - 1.0 / world.camera.rate_hz - 0.7 < frame.stamp <= now
+    # a frame every 1/3 s, delivered its latency after capture, stamped on the backend clock
+    assert now - 1.0 / world.camera.rate_hz - world.latency_s - 1e-6 < frame.stamp <= now
     assert np.isfinite(frame.depth).mean() > 0.5  # the floor ahead, in metres
     samples = cosim.imu_samples()
     stamps = np.array([s.stamp for s in samples])
@@ -209,15 +209,19 @@ def test_a_compliance_write_the_physics_does_not_model_is_logged():
                                               "physics": [1, 1, 32, 32, 32]})]
 
 
-@pytest.mark.parametrize("world, outcome", [
-    ("paper-test-3", "sidestepped"),
-    # not strict: the virtual bus and the servo threads run on the wall clock, so the run
-    # depends on the machine's load (like the robot's own loop)
-    pytest.param("paper-test-1", "climbed", marks=pytest.mark.xfail(
-        strict=False, reason="the co-simulated bus on a loaded machine: the walk turned the "
-                             "body up to 17 deg and ApproachJoist lost the joist; unloaded, "
-                             "ClimbMiddle refused with the held joist 1.5 cm off")),
-])
+def test_a_real_time_cosim_stands_on_the_wall_clock():
+    backend = cosim_backend(world="paper-test-3", seed=0, torque_ramp_s=0.1, realtime=True,
+                            camera=False)
+    with backend:
+        assert backend.lockstep is None and backend.timing()["lockstep"] is False
+        state = backend.joint_state()
+        assert np.allclose(state.positions, stand_pose(ROBOT), atol=5 * ROBOT.servo.rad_per_count)
+        assert backend.faults() == []
+
+
+# in lock step (the default) the run is the same however loaded the machine is
+@pytest.mark.parametrize("world, outcome", [("paper-test-3", "sidestepped"),
+                                            ("paper-test-1", "climbed")])
 def test_the_real_robots_code_path_ends_the_paper_test_as_the_simulator_does(world, outcome):
     # the Dynamixel backend over Protocol 1.0 bytes to servos that are the physics' joints,
     # the simulated L515 through the camera path, the estimator and tree as on the robot
