@@ -69,7 +69,7 @@ class Fault:
 
 @dataclass(frozen=True)
 class JoistTruth:
-    """Ground truth for one joist, as the result file reports it (DESIGN.md section 5)."""
+    """Ground truth for one joist, as the result file reports it (docs/design.md section 5)."""
 
     index: int
     crossed: bool

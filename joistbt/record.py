@@ -1,4 +1,4 @@
-"""Run records: the result JSON (DESIGN.md section 5), the rerun recording (joistbt.recording),
+"""Run records: the result JSON (docs/design.md section 5), the rerun recording (joistbt.recording),
 a JSON-lines tick log flushed per line, perception figures of every Nth frame
 (joistbt.perception.figures), the tree with its final statuses, and a GIF of the run from a
 third-person camera. ``open_recorders`` builds what a run's settings ask for.
@@ -62,7 +62,7 @@ def true_near_face(world: Any, pose: Pose2D) -> list[dict[str, float]]:
 def result_json(*, mission: str, world: str, backend: str, report: Any, detections: list,
                 truth: Any, final_pose: Pose2D | None, truths: dict[float, Any] | None = None,
                 extras: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The result object of DESIGN.md section 5 (its keys first, in its order), plus extras.
+    """The result object of docs/design.md section 5 (its keys first, in its order), plus extras.
 
     ``truths`` maps a detection's frame stamp to the ground truth at that moment (simulator)."""
     truths = truths or {}

@@ -1,4 +1,6 @@
-"""Worlds: the joists, clutter, sensors and noise a simulated run happens in (DESIGN.md section 3).
+"""Worlds: the joists, clutter, sensors and noise a simulated run happens in.
+
+The world file contract is docs/design.md section 3.
 
 A world file is YAML read through ``joistbt.yamlsource``, so every problem is
 reported as ``file:line:col: message``; unknown keys are errors with a

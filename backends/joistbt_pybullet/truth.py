@@ -1,6 +1,6 @@
 """Ground truth only a simulator knows: the true pose, falls, and what touched which joist.
 
-Per joist (DESIGN.md section 5): ``crossed`` when the body centre went over the joist
+Per joist (docs/design.md section 5): ``crossed`` when the body centre went over the joist
 and now it and all six feet are beyond its far face (far from where the robot
 started). "Went over": the centre's path, sampled at each ``update``, last passed the
 joist's centre line going away from the start, between the joist's ends, with the

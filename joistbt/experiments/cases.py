@@ -26,7 +26,7 @@ MATCH_DISTANCE_M = 0.10
 @dataclass(frozen=True)
 class Case:
     """A joist whose near face crosses the robot's heading ``ahead`` m in front of
-    ``base_footprint`` (the report's "joist at 1 m"), at ``yaw_deg`` (DESIGN.md section 2)."""
+    ``base_footprint`` (the report's "joist at 1 m"), at ``yaw_deg`` (docs/design.md section 2)."""
 
     ahead: float
     yaw_deg: float

@@ -1,7 +1,7 @@
 """Running whole simulated missions for the experiments, one per worker task.
 
 A task is a plain dict (picklable, printable); the answer is the mission's
-result JSON of DESIGN.md section 5 trimmed to what the experiments read.
+result JSON of docs/design.md section 5 trimmed to what the experiments read.
 ``run_mission`` in ``joistbt.session`` is the same entry point ``joistbt run``
 uses, so these numbers are what a person running the command would see.
 """

@@ -1,4 +1,4 @@
-"""One mission's result (the result JSON of DESIGN.md section 5) summed up against the
+"""One mission's result (the result JSON of docs/design.md section 5) summed up against the
 simulator's ground truth: the first estimate, the estimates' errors, shin contacts and what
 the simulator says happened. Used by the results page's per-test table and its tests."""
 

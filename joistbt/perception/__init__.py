@@ -1,6 +1,6 @@
 """joistbt.perception: depth frame -> points -> elevation grid -> filled grid -> lines -> joist.
 
-The contract of DESIGN.md section 4::
+The contract of docs/design.md section 4::
 
     from joistbt.perception import JoistDetector, DetectorConfig
     est = JoistDetector(DetectorConfig()).detect(points)   # JoistEstimate | None

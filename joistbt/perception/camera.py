@@ -1,6 +1,6 @@
 """The depth camera's model: pinhole intrinsics, its mount on the body, and a depth frame.
 
-Frames (DESIGN.md section 2): the optical frame is OpenCV's (x right, y down,
+Frames (docs/design.md section 2): the optical frame is OpenCV's (x right, y down,
 z along the view). ``pitch`` is 0 looking straight down and pi/2 looking ahead.
 """
 
@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# The L515's depth field of view and the report's mount (DESIGN.md section 2).
+# The L515's depth field of view and the report's mount (docs/design.md section 2).
 L515_HFOV_DEG = 70.0
 L515_VFOV_DEG = 55.0
 L515_MIN_RANGE_M = 0.25

@@ -84,7 +84,7 @@ def compensate(est: JoistEstimate, pose_at_capture: Pose2D, pose_now: Pose2D) ->
 
 @dataclass(frozen=True)
 class DetectorConfig:
-    """The detector's settings; the defaults are the report's (DESIGN.md section 4).
+    """The detector's settings; the defaults are the report's (docs/design.md section 4).
 
     The crop starts at the camera's ground projection ``camera_x`` and spans
     ``forward`` x ``lateral`` x ``max_height`` (m) on cells of ``resolution``;
