@@ -122,9 +122,8 @@ class LocomotionMoves:
 
         With ``press`` > 0 the stage starts by raising the body that much and lowering it
         back (down and up when the body is at its maximum height), so all six feet carry the
-        load before the first lift: introduced when the simulated servos were rigid and the
-        tripod set down last barely touched; kept, as it costs 0.3 s and the real robot's
-        feet also settle unevenly after a walk (docs/simulation.md).
+        load before the first lift: feet settle unevenly after a walk, and the tripod set
+        down last may barely touch; it costs 0.3 s (docs/simulation.md).
         """
         from joistbt.locomotion.climb import JoistGeometry, climb_back, climb_front, climb_middle
 

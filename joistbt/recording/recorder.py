@@ -1,6 +1,6 @@
 """``RerunRecorder``: one run logged to rerun on the simulation clock, as it happens.
 
-The session calls ``start`` before the first tick, ``on_tick`` after every tick, ``on_frame``
+The mission run calls ``start`` before the first tick, ``on_tick`` after every tick, ``on_frame``
 for every processed depth frame (logged at its capture stamp), ``finish`` with the result,
 and ``close`` in every case. The recording is flushed to its sinks at least every
 ``flush_every_s`` of wall time, so a killed run leaves a file rerun opens up to then.

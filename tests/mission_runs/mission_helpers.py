@@ -1,5 +1,5 @@
 """Shared helpers for the simulated mission runs: one place that runs a mission and
-returns its result JSON. Issue 6's fault variant and Test 7's crop are the library's
+returns its result JSON. The fault variant and Test 7's crop are the library's
 (``joistbt.experiments.paper_tests``), so the tests run what the results page runs."""
 
 from __future__ import annotations

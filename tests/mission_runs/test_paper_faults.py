@@ -1,4 +1,4 @@
-"""The report's seven tests with issue 6's faults on: 30 % of frames dropped, 2 s perception
+"""The report's seven tests with faults on: 30 % of frames dropped, 2 s perception
 latency (the report's grid map delay), 2 % odometry drift. The mission must still do what
 the report's robot did, judged by ground truth (never touching the joist with the body)."""
 

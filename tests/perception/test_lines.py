@@ -87,8 +87,8 @@ def test_the_top_is_read_without_the_bias_of_noisy_maxima():
     h[45:48] = np.array([0.10, 0.06, 0.03])[:, None]  # the face's ramp
     seg = np.array([[10.0, 47.0, 110.0, 47.0]])
     (p,) = cross_profiles(h, seg, raw=h)
-    # the highest cell per position is 0.137-0.143 m, their 95th percentile 0.1419 m (the
-    # old reading was 4 mm high)
+    # the highest cell per position is 0.137-0.143 m, their 95th percentile 0.1419 m (4 mm
+    # high)
     highest = h[40:45, 11:110].max(axis=0)
     assert np.percentile(highest, 95) > 0.1415
     assert abs(p.minus_near - 0.138) < 0.0005

@@ -1,4 +1,4 @@
-"""The issue's must-show scripted runs: a 10 cm joist climbed physically, an 18 cm one refused."""
+"""Scripted runs in the simulator: a 10 cm joist climbed physically, an 18 cm one refused."""
 
 from __future__ import annotations
 
