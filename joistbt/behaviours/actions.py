@@ -17,8 +17,14 @@ from py_trees.common import Status
 
 from joistbt.behaviours import keys
 from joistbt.behaviours.base import Param, StatefulAction
-from joistbt.behaviours.pipeline import distance_along_x, in_corridor
-from joistbt.mission.registry import register
+from joistbt.behaviours.registry import register
+from joistbt.perception.placement import (
+    choose_side,
+    distance_along_x,
+    in_corridor,
+    lateral_to_centre,
+    lateral_to_clear,
+)
 from joistbt.pose import wrap_angle
 
 
@@ -312,19 +318,6 @@ class BackUpToSee(MoveAction):
         return Status.SUCCESS
 
 
-def lateral_to_centre(est: Any, half_width: float) -> float:
-    """Sideways step (m, + left) that puts the corridor |y| <= half_width inside the seen near
-    edge's lateral extent, or onto its middle when the seen part is shorter than the corridor."""
-    lo, hi = _blocked_span(est)
-    if hi - lo <= 2.0 * half_width:
-        return (lo + hi) / 2.0
-    if lo + half_width > 0.0:
-        return lo + half_width
-    if hi - half_width < 0.0:
-        return hi - half_width
-    return 0.0
-
-
 @register
 class AlignYaw(MoveAction):
     """Turn in place until the joist lies perpendicular to the heading (within tolerance_deg).
@@ -467,31 +460,6 @@ class ClimbBack(ClimbStage):
     """A tripod cycle, lean forward, back legs over, body and legs reset (Figure 2.12, last)."""
 
     STAGE = "back"
-
-
-def _blocked_span(est: Any) -> tuple[float, float]:
-    """The lateral extent (y_min, y_max) of the joist's near edge in base_footprint."""
-    (_, y0), (_, y1) = est.p0, est.p1
-    return (min(y0, y1), max(y0, y1))
-
-
-def choose_side(est: Any, half_width: float, direction: str) -> int:
-    """+1 for left, -1 for right: the given direction, or (auto) the shorter way past the end."""
-    if direction == "left":
-        return 1
-    if direction == "right":
-        return -1
-    if est is None:
-        return 1
-    lo, hi = _blocked_span(est)
-    return 1 if hi <= -lo + 1e-9 else -1
-
-
-def lateral_to_clear(est: Any, half_width: float, side: int) -> float:
-    """How far (m) to step to ``side`` until the corridor of half_width is past the joist's end."""
-    lo, hi = _blocked_span(est)
-    need = hi + half_width if side > 0 else half_width - lo
-    return max(0.0, need)
 
 
 @register

@@ -11,9 +11,9 @@ import math
 
 from joistbt.behaviours import keys
 from joistbt.behaviours.base import Condition, Param
-from joistbt.behaviours.pipeline import camera_distance, in_corridor
-from joistbt.mission.registry import register
+from joistbt.behaviours.registry import register
 from joistbt.perception.camera import CameraMount
+from joistbt.perception.placement import camera_distance, in_corridor
 
 
 @register

@@ -143,7 +143,7 @@ def _climb_rows(seeds: int) -> list[tuple[str, int, str, tuple[float, ...]]]:
     from joistbt.estimation import EstimatorConfig
     from joistbt.locomotion import load_robot
     from joistbt.perception.camera import CameraMount
-    from joistbt.session import RunSettings, run_mission
+    from joistbt.runtime.session import RunSettings, run_mission
     from joistbt.world import load_world
 
     rows = []

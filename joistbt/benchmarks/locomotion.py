@@ -24,7 +24,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from joistbt.commands.plot_climb import stage_summary
     from joistbt.errors import JoistbtError
     from joistbt.locomotion import (
         ClimbRefused,
@@ -38,6 +37,7 @@ def run(args: argparse.Namespace) -> int:
         walk,
     )
     from joistbt.locomotion.statics import static_torques
+    from joistbt.locomotion.summary import stage_summary
 
     robot = load_robot()
     print("gait      walk m/s  turn deg/s  sidestep m/s  peak static torque walking (N m)")

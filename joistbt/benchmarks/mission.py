@@ -153,7 +153,7 @@ def _name(world: Any) -> str:
 
 
 def _settings(world: Any, mission: str, out: Path, tag: str) -> Any:
-    from joistbt.session import RunSettings
+    from joistbt.runtime.session import RunSettings
 
     name = _name(world)
     return RunSettings(mission=mission, world=world, record_gif=False,
@@ -176,7 +176,7 @@ def _jobs(args: argparse.Namespace) -> list[tuple[Any, str, str]]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from joistbt.session import run_mission
+    from joistbt.runtime.session import run_mission
 
     runs: list[Run] = []
     jobs = _jobs(args)

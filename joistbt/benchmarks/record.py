@@ -34,7 +34,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from joistbt.recording import read_recording
-    from joistbt.session import RunSettings, run_mission
+    from joistbt.runtime.session import RunSettings, run_mission
 
     plain, recorded, sizes, sims = [], [], [], []
     cpu: dict[bool, list[float]] = {False: [], True: []}

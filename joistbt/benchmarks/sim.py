@@ -33,8 +33,8 @@ def run(args: argparse.Namespace) -> int:
     import cv2
     from joistbt_pybullet import PyBulletBackend
 
-    from joistbt.commands.sim_climb import print_run, scripted_climb
     from joistbt.perception import DetectorConfig, JoistDetector, depth_to_points
+    from joistbt.runtime.scripted import print_run, scripted_climb
     from joistbt.world import load_world
 
     cv2.setNumThreads(1)  # one core: the detector's OpenCV calls run in this thread

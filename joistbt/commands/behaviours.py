@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+from joistbt.behaviours.registry import default_registry
 from joistbt.commands._missionargs import write_output
 from joistbt.mission.listing import behaviours_markdown, behaviours_text
-from joistbt.mission.registry import default_registry
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from joistbt.errors import JoistbtError
+from joistbt.locomotion.summary import stage_summary
 
 COLOURS = {"front": "tab:red", "middle": "tab:green", "back": "tab:blue"}
 
@@ -26,33 +27,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--robot", default="phantomx_ax18", help="robot file name or path")
     p.add_argument("-o", "--output", default="docs/img/climb.png", help="PNG to write")
     p.set_defaults(func=run)
-
-
-def stage_summary(robot, motion, joist) -> dict[str, float]:
-    """Checked numbers of one stage: duration, clearances, stability margin, peak torque."""
-    from joistbt.locomotion.clearance import Box2D, point_box_distance, segment_box_distance
-    from joistbt.locomotion.stability import centre_of_mass, leg_points_in_plan, margins
-    from joistbt.locomotion.statics import static_torques
-
-    box = Box2D(joist.distance, joist.far, 0.0, joist.height)
-    col = robot.collision
-    pts = leg_points_in_plan(robot, motion.body, motion.positions)
-    sphere = pts[:, :, 3] + [0.0, 0.0, col.foot_radius]
-    lifted = ~motion.contact
-    foot = point_box_distance(box, sphere[..., [0, 2]][lifted]) - col.foot_radius
-    knee = pts[:, :, 2][..., [0, 2]]
-    tibia = segment_box_distance(box, knee, sphere[..., [0, 2]]) - col.tibia_radius
-    femur = segment_box_distance(box, pts[:, :, 1][..., [0, 2]], knee) - col.femur_radius
-    com = centre_of_mass(robot, motion.body, motion.positions)
-    return {
-        "duration": motion.duration,
-        "foot_clearance": float(foot.min()) if foot.size else float("nan"),
-        "leg_clearance": float(min(tibia.min(), femur.min())),
-        "stability": float(margins(motion.feet, motion.contact, com[:, :2]).min()),
-        "torque": float(static_torques(robot, motion, stride=2).max()),
-        "torque_uneven": float(static_torques(robot, motion, stride=2, share_factor=2.0).max()),
-        "body_height": float(motion.body[:, 2].max()),
-    }
 
 
 def run(args: argparse.Namespace) -> int:

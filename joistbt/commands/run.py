@@ -31,7 +31,7 @@ MIN_FREE_BYTES = 1 << 20  # the result (tens of kB) and a record's first lines n
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from joistbt.session import DEFAULT_BACKEND, DEFAULT_MISSION, DEFAULT_WORLD
+    from joistbt.runtime.session import DEFAULT_BACKEND, DEFAULT_MISSION, DEFAULT_WORLD
 
     parser = sub.add_parser("run", help="run a mission against a backend (simulator by default)",
                             description="Run a mission file against a backend and world.")
@@ -75,7 +75,7 @@ class StatusLine:
         self._width = 0
 
     def __call__(self, executor: Any) -> None:
-        from joistbt.execution import running_leaf
+        from joistbt.runtime.execution import running_leaf
 
         leaf = running_leaf(executor.root)
         name = leaf.name if leaf is not None else "-"
@@ -205,7 +205,7 @@ def check_inputs(settings: Any) -> None:
     """Load the mission and the world and check the detector's parameters, as the run does
     first: each problem raises its located error."""
     from joistbt.mission.loader import load_mission
-    from joistbt.session import detector_config
+    from joistbt.runtime.session import detector_config
     from joistbt.world import load_world
 
     mission = load_mission(settings.mission, dict(settings.overrides))
@@ -217,7 +217,7 @@ def check_inputs(settings: Any) -> None:
 
 def main(args: argparse.Namespace) -> int:
     from joistbt.commands.pose import scaled_pose_params
-    from joistbt.session import ResultNotWritten, RunSettings, run_mission
+    from joistbt.runtime.session import ResultNotWritten, RunSettings, run_mission
 
     check_arguments(args)
     options: dict[str, Any] = {k: v for k, v in (("port", args.port), ("camera", args.camera))

@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from joistbt.behaviours.registry import default_registry
 from joistbt.commands._missionargs import write_output
-from joistbt.mission.registry import default_registry
 from joistbt.mission.schema import mission_schema
 
 

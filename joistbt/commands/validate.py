@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from joistbt.behaviours.registry import default_registry
 from joistbt.commands._missionargs import add_set_argument, allowed_includes, overrides
 from joistbt.errors import SourceError
 from joistbt.mission import check_file
-from joistbt.mission.registry import default_registry
 
 SUFFIXES = ("*.yaml", "*.yml", "*.xml")
 

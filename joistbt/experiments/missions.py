@@ -2,7 +2,7 @@
 
 A task is a plain dict (picklable, printable); the answer is the mission's
 result JSON of docs/design.md section 5 trimmed to what the experiments read.
-``run_mission`` in ``joistbt.session`` is the same entry point ``joistbt run``
+``run_mission`` in ``joistbt.runtime.session`` is the same entry point ``joistbt run``
 uses, so these numbers are what a person running the command would see.
 """
 
@@ -31,7 +31,7 @@ def unavailable() -> str | None:
     try:
         import joistbt_pybullet  # noqa: F401
 
-        from joistbt import session  # noqa: F401
+        from joistbt.runtime import session  # noqa: F401
     except ImportError as exc:
         return f"the simulated mission is not installed ({exc})"
     if not mission_path().exists():
@@ -46,7 +46,7 @@ def run_world(task: dict[str, Any]) -> dict[str, Any]:
     seconds the run took (its wall time grows when the machine is shared; this does not)."""
     import cv2
 
-    from joistbt.session import RunSettings, run_mission
+    from joistbt.runtime.session import RunSettings, run_mission
 
     cv2.setNumThreads(1)
     settings = RunSettings(mission=mission_path(), world=task["world"],

@@ -21,9 +21,9 @@ import re
 import xml.etree.ElementTree as ET
 from typing import TYPE_CHECKING, Any
 
+from joistbt.behaviours.registry import BehaviourSpec
 from joistbt.errors import JoistbtError
 from joistbt.mission.check import REQUIRED
-from joistbt.mission.registry import BehaviourSpec
 from joistbt.mission.spec import (
     PY_TREES_ONLY,
     BuiltinNode,

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from joistbt.behaviours.base import REQUIRED, Param
+from joistbt.behaviours.registry import Registry
 from joistbt.errors import Mark, Problem, did_you_mean
 from joistbt.mission.names import (
     port_name_problem,
@@ -21,7 +22,6 @@ from joistbt.mission.names import (
     string_value_problem,
     tree_name_problem,
 )
-from joistbt.mission.registry import Registry
 from joistbt.mission.spec import (
     BUILTINS,
     COMPOSITES,

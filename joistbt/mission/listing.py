@@ -7,7 +7,7 @@ reference is generated from the same specs the loader and the schema use.
 from __future__ import annotations
 
 from joistbt.behaviours.base import Param
-from joistbt.mission.registry import BehaviourSpec, Registry
+from joistbt.behaviours.registry import BehaviourSpec, Registry
 from joistbt.mission.spec import BUILTIN_DOCS, BUILTINS, DECORATOR_DOCS, DECORATORS, SUGAR
 
 

@@ -25,11 +25,11 @@ import py_trees
 import yaml
 
 from joistbt.behaviours.base import Param
+from joistbt.behaviours.registry import Registry, default_registry
 from joistbt.errors import JoistbtError, Mark, Problem, SourceError, did_you_mean
 from joistbt.mission.check import REQUIRED, FileChecker, normal_value
 from joistbt.mission.limits import check_expansion, check_recursion
 from joistbt.mission.names import listing
-from joistbt.mission.registry import Registry, default_registry
 from joistbt.mission.runparams import RUN_PARAMETERS
 from joistbt.mission.spec import (
     BUILTINS,

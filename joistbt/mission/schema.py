@@ -19,8 +19,8 @@ from typing import Any
 
 from joistbt import __version__
 from joistbt.behaviours.base import Param
+from joistbt.behaviours.registry import BehaviourSpec, Registry
 from joistbt.mission.check import TOP_KEYS
-from joistbt.mission.registry import BehaviourSpec, Registry
 from joistbt.mission.spec import (
     BUILTIN_DOCS,
     BUILTINS,

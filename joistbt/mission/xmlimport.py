@@ -17,10 +17,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from joistbt.behaviours.registry import Registry
 from joistbt.errors import Mark, Problem, SourceError, did_you_mean
 from joistbt.mission.check import FileChecker
 from joistbt.mission.names import BTCPP_BUILTIN_NODES, BTCPP_RESERVED_ATTRIBUTES
-from joistbt.mission.registry import Registry
 from joistbt.mission.spec import FileSpec
 from joistbt.yamlsource import MAX_NODES, YMap, YNode, YScalar, YSeq, read_source
 

@@ -84,4 +84,4 @@ def test_no_history_narration() -> None:
 
 def test_the_history_check_would_catch_it() -> None:
     assert HISTORY.search("measured in Sess" + "ion 4") and HISTORY.search("see iss" + "ue 3")
-    assert not HISTORY.search("joistbt.session.run_mission")
+    assert not HISTORY.search("joistbt.runtime.session.run_mission")

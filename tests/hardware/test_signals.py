@@ -21,7 +21,7 @@ from joistbt import signals
 from joistbt.cli import main
 from joistbt.commands.pose import scaled_pose_params
 from joistbt.locomotion import load_robot, sit_pose, stand_pose
-from joistbt.session import RunSettings, run_mission
+from joistbt.runtime.session import RunSettings, run_mission
 
 ROBOT = load_robot()
 SYNC = ct.INST_SYNC_WRITE

@@ -10,7 +10,7 @@ import pytest
 from hostile_harness import assert_refused
 
 from joistbt.errors import JoistbtError, Mark, SourceError
-from joistbt.session import detector_config
+from joistbt.runtime.session import detector_config
 
 RUN = ("run", "walk.yaml", "--result", "r.json", "--record", "rec")
 

@@ -32,9 +32,9 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from joistbt.behaviours.base import Condition, StatefulAction  # noqa: E402
+from joistbt.behaviours.registry import Registry  # noqa: E402
 from joistbt.mission import load_mission  # noqa: E402
 from joistbt.mission.btcpp import mission_xml  # noqa: E402
-from joistbt.mission.registry import Registry  # noqa: E402
 
 MAX_TICKS = 60
 LETTER = {Status.SUCCESS: "S", Status.FAILURE: "F", Status.RUNNING: "R"}

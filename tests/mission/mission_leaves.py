@@ -5,7 +5,7 @@ from __future__ import annotations
 from py_trees.common import Status
 
 from joistbt.behaviours.base import Condition, Key, Param, StatefulAction
-from joistbt.mission.registry import Registry
+from joistbt.behaviours.registry import Registry
 
 COUNTER = Key("/test/count", "ticks counted by Count")
 FLAG = Key("/test/flag", "what IsSet reads")

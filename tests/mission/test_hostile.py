@@ -224,7 +224,7 @@ def test_the_real_missions_still_load_quickly():
 
 def test_the_run_reads_its_parameters_with_the_same_ranges():
     from joistbt.mission.runparams import RUN_PARAMETERS
-    from joistbt.session import DETECTOR_PARAMETERS
+    from joistbt.runtime.session import DETECTOR_PARAMETERS
 
     assert set(DETECTOR_PARAMETERS) == set(RUN_PARAMETERS)
     for name, (_, low, high) in DETECTOR_PARAMETERS.items():

@@ -17,9 +17,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from mission_leaves import make_registry
 
+from joistbt.behaviours.registry import default_registry
 from joistbt.errors import SourceError
 from joistbt.mission import check_file
-from joistbt.mission.registry import default_registry
 
 TREES = Path(__file__).resolve().parents[2] / "trees"
 TOKENS = [":", "-", " ", "  ", "\n", "\t", "{", "}", "[", "]", ",", "&a ", "*a", "!", "!!str ",

@@ -9,8 +9,8 @@ import py_trees
 import pytest
 import yaml
 
+from joistbt.behaviours.registry import default_registry
 from joistbt.mission import check_file, load_mission
-from joistbt.mission.registry import default_registry
 from joistbt.mission.schema import mission_schema
 
 TREES = Path(__file__).resolve().parents[2] / "trees"

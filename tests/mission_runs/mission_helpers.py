@@ -12,7 +12,7 @@ from typing import Any
 import pytest
 
 from joistbt.experiments.paper_tests import detector_for
-from joistbt.session import RunSettings, run_mission
+from joistbt.runtime.session import RunSettings, run_mission
 from joistbt.world import World
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -15,8 +15,8 @@ import time
 import pytest
 from mission_helpers import ATTICS, CROSS_JOIST, ROOT, TRAVERSE, cases, describe, run
 
+from joistbt.runtime.session import RunSettings, run_mission
 from joistbt.servo import OverloadRule
-from joistbt.session import RunSettings, run_mission
 from joistbt.world import load_world
 
 JOISTBT = [sys.executable, "-m", "joistbt"]

@@ -11,11 +11,11 @@ import pytest
 from py_trees.common import Status
 
 from joistbt.behaviours.actions import ClimbBack, ClimbFront, ClimbMiddle
-from joistbt.behaviours.context import MissionContext
-from joistbt.behaviours.moves import LocomotionMoves
 from joistbt.locomotion import load_robot, stand_pose
 from joistbt.locomotion.geometry import JOINT_NAMES
 from joistbt.locomotion.ik import feet_in_body
+from joistbt.runtime.context import MissionContext
+from joistbt.runtime.moves import LocomotionMoves
 
 ROBOT = load_robot()
 STAND = stand_pose(ROBOT)

@@ -29,11 +29,11 @@ from joistbt.behaviours.conditions import (
     PerceptionFresh,
     YawAligned,
 )
-from joistbt.behaviours.context import MissionContext
-from joistbt.behaviours.pipeline import camera_distance, distance_along_x
-from joistbt.execution import MissionExecutor
 from joistbt.perception.camera import CameraMount
+from joistbt.perception.placement import camera_distance, distance_along_x
 from joistbt.pose import Pose2D, StampedPose
+from joistbt.runtime.context import MissionContext
+from joistbt.runtime.execution import MissionExecutor
 
 
 @dataclass
@@ -562,7 +562,7 @@ def test_approach_first_steps_in_front_of_a_joist_seen_off_to_one_side():
     (-0.3, 0.4, -0.3 + 0.4 - 0.28),
     (0.5, 0.1, 0.5)])  # shorter than the corridor: onto its middle
 def test_lateral_to_centre(centre_y, half_length, expected):
-    from joistbt.behaviours.actions import lateral_to_centre
+    from joistbt.perception.placement import lateral_to_centre
 
     est = Est.line(0.5, half_length=half_length, centre_y=centre_y)
     assert lateral_to_centre(est, 0.28) == pytest.approx(expected)

@@ -12,12 +12,13 @@ import numpy as np
 import pytest
 from py_trees.common import Status
 
-from joistbt.behaviours.pipeline import PerceptionPipeline, in_corridor
-from joistbt.execution import RunReport
 from joistbt.perception import JoistEstimate
 from joistbt.perception.camera import CameraIntrinsics, CameraMount, DepthFrame
+from joistbt.perception.placement import in_corridor
 from joistbt.pose import Pose2D, StampedPose
 from joistbt.record import TickLog, result_json, true_near_face
+from joistbt.runtime.execution import RunReport
+from joistbt.runtime.pipeline import PerceptionPipeline
 
 
 def edge(x: float, half: float = 0.4, y: float = 0.0, stamp: float = 0.0) -> JoistEstimate:

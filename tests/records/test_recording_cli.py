@@ -18,7 +18,7 @@ from joistbt.recording import entities as E
 from joistbt.recording import read_recording
 from joistbt.recording.recorder import servo_temperatures
 from joistbt.recording.stream import LiveView, live_view
-from joistbt.session import RunSettings, run_mission
+from joistbt.runtime.session import RunSettings, run_mission
 
 ROOT = Path(__file__).resolve().parents[2]
 MISSION = ROOT / "trees" / "cross_joist.yaml"

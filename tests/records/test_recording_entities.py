@@ -13,7 +13,7 @@ import pytest
 from joistbt.recording import entities as E
 from joistbt.recording import read_recording, summary_lines
 from joistbt.recording.tree import layout
-from joistbt.session import RunSettings, run_mission
+from joistbt.runtime.session import RunSettings, run_mission
 from joistbt.world import load_world
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from joistbt_pybullet import PyBulletBackend
 
-from joistbt.commands.sim_climb import scripted_climb
+from joistbt.runtime.scripted import scripted_climb
 from joistbt.world import load_world, parse_world
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import errno
 import json
 
-import joistbt.session
+import joistbt.runtime.session
 from joistbt.cli import main
 
 WALK = """\
@@ -27,7 +27,7 @@ def test_a_full_disk_at_the_end_prints_the_result_instead(tmp_path, monkeypatch,
     def full(path, data):
         raise OSError(errno.ENOSPC, "No space left on device", str(path))
 
-    monkeypatch.setattr(joistbt.session, "write_json", full)
+    monkeypatch.setattr(joistbt.runtime.session, "write_json", full)
     code = main(["run", str(tmp_path / "walk.yaml"), "--world", "paper-test-1",
                  "--time-limit", "0.5", "--result", str(tmp_path / "r.json")])
     out, err = capsys.readouterr()

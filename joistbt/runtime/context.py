@@ -11,9 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from joistbt.behaviours.pipeline import PerceptionPipeline
 from joistbt.perception.camera import CameraMount
 from joistbt.pose import Pose2D, StampedPose
+from joistbt.runtime.pipeline import PerceptionPipeline
 
 
 @dataclass

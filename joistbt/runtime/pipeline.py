@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from joistbt.perception.camera import L515_HFOV_DEG, L515_VFOV_DEG, CameraMount, DepthFrame
+from joistbt.perception.placement import distance_along_x, in_corridor
 from joistbt.pose import StampedPose
 
 
@@ -58,45 +59,6 @@ class PipelineStats:
     detect_time_s: float = 0.0
     update_time_s: float = 0.0
     detections_log: list[Detection] = field(default_factory=list)
-
-
-def camera_distance(estimate: Any, mount: CameraMount) -> float:
-    """Perpendicular distance (m) from the camera's ground point to the estimate's near edge line.
-
-    The report's approach rule (0.55 m) is measured from the camera, not from the body centre.
-    """
-    (x0, y0), (x1, y1) = estimate.p0, estimate.p1
-    dx, dy = x1 - x0, y1 - y0
-    length = math.hypot(dx, dy)
-    if length < 1e-6:
-        return float(estimate.distance) - mount.x
-    return abs((mount.x - x0) * dy - (mount.y - y0) * dx) / length
-
-
-def distance_along_x(estimate: Any) -> float:
-    """Distance (m) from base_footprint along +X to the near edge line (what a climb plans with).
-
-    For a joist nearly parallel to the heading (|yaw| > 75 deg) the line meets the X axis far
-    away or never, so the perpendicular distance is returned instead.
-    """
-    (x0, y0), (x1, y1) = estimate.p0, estimate.p1
-    dx, dy = x1 - x0, y1 - y0
-    length = math.hypot(dx, dy)
-    if length < 1e-6 or abs(dy) < 0.26 * length:
-        return float(estimate.distance)
-    return float(x0 - y0 * dx / dy)
-
-
-def in_corridor(estimate: Any, half_width: float) -> bool:
-    """Whether the joist's near edge crosses the strip |y| <= half_width ahead of the robot."""
-    (x0, y0), (x1, y1) = estimate.p0, estimate.p1
-    if abs(y1 - y0) < 1e-9:
-        return abs(y0) <= half_width and max(x0, x1) > 0.0
-    ta, tb = (-half_width - y0) / (y1 - y0), (half_width - y0) / (y1 - y0)
-    lo, hi = max(0.0, min(ta, tb)), min(1.0, max(ta, tb))
-    if lo > hi:
-        return False
-    return max(x0 + lo * (x1 - x0), x0 + hi * (x1 - x0)) > 0.0
 
 
 class PerceptionPipeline:

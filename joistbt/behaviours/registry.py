@@ -92,7 +92,7 @@ def default_registry() -> Registry:
         import joistbt.behaviours as package
 
         for info in pkgutil.iter_modules(package.__path__):
-            if not info.name.startswith("_") and info.name != "base":
+            if not info.name.startswith("_") and info.name not in ("base", "registry"):
                 importlib.import_module(f"{package.__name__}.{info.name}")
         for ep in entry_points(group=ENTRY_POINT_GROUP):
             loaded = ep.load()  # a module (its @register decorators ran) or a leaf class
