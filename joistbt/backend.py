@@ -142,6 +142,25 @@ class Backend(Protocol):
         """Stop all motion now: every joint holds its present position."""
 
 
+class RobotIO(Protocol):
+    """The robot-side part of the protocol: what a ``RobotPort`` forwards (no time stepping,
+    no ground truth). The motion runner, the estimator and the pipeline need no more."""
+
+    def now(self) -> float: ...
+
+    def command(self, targets: JointTargets) -> None: ...
+
+    def joint_state(self) -> JointState: ...
+
+    def depth_frame(self) -> DepthFrame | None: ...
+
+    def imu_samples(self) -> list[ImuSample]: ...
+
+    def faults(self) -> list[Fault]: ...
+
+    def hold(self) -> None: ...
+
+
 @runtime_checkable
 class TruthSource(Protocol):
     """What only a simulator offers: ground truth, to judge and record a run, never to steer it."""

@@ -18,6 +18,7 @@ from py_trees.common import Status
 from joistbt.behaviours import keys
 from joistbt.behaviours.base import Param, StatefulAction
 from joistbt.behaviours.registry import register
+from joistbt.locomotion.refusal import MotionRefused
 from joistbt.perception.placement import (
     choose_side,
     distance_along_x,
@@ -89,9 +90,7 @@ class MoveAction(StatefulAction):
         except PlanRefused as exc:
             self.feedback_message = str(exc)
             return Status.FAILURE
-        except Exception as exc:  # a planner's refusal (ClimbRefused, KinematicsError)
-            if type(exc).__name__ not in self.context.moves.refusals:
-                raise
+        except MotionRefused as exc:  # the planner's refusal (ClimbRefused, KinematicsError)
             self.feedback_message = f"{type(exc).__name__}: {exc}"
             return Status.FAILURE
         finally:

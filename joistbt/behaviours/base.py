@@ -11,8 +11,9 @@ the two shapes a leaf takes.
 
 Every leaf declares ``PARAMS`` (``Param`` specs that feed the mission loader, the JSON
 Schema and the docs), and ``READS`` / ``WRITES`` (``Key`` specs of blackboard entries).
-The mission context (backend, robot, motion runner, perception) reaches a leaf through
-``tree.setup(context=...)``, as py_trees passes setup keywords down the tree.
+The mission context (``joistbt.behaviours.interfaces.LeafContext``: the clock, the motion
+runner, the planner, perception) reaches a leaf through ``tree.setup(context=...)``, as
+py_trees passes setup keywords down the tree.
 """
 
 from __future__ import annotations
@@ -20,10 +21,13 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import py_trees
 from py_trees.common import Access, Status
+
+if TYPE_CHECKING:
+    from joistbt.behaviours.interfaces import LeafContext
 
 REQUIRED: Any = object()
 """The default of a parameter a mission must give."""
@@ -105,7 +109,8 @@ class Leaf(py_trees.behaviour.Behaviour):
     def __init__(self, name: str = "", **params: Any) -> None:
         super().__init__(name=name or type(self).__name__)
         self.params: dict[str, Any] = self.resolve_params(params)
-        self.context: Any = None
+        # set by setup(context=...); None until then
+        self.context: LeafContext = cast("LeafContext", None)
         self.blackboard = self.attach_blackboard_client(name=self.name)
         for key in self.READS:
             self.blackboard.register_key(key=key.key, access=Access.READ)

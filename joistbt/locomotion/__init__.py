@@ -2,6 +2,7 @@
 
 Nothing here knows py_trees, PyBullet or Dynamixel: a move turns "walk 0.3 m" or "climb
 the front legs over this joist" into a Motion, and MotionRunner plays it on a Backend.
+A move that cannot be made raises MotionRefused.
 """
 
 from joistbt.locomotion.body import body_move
@@ -20,6 +21,7 @@ from joistbt.locomotion.geometry import RobotModel, load_robot
 from joistbt.locomotion.ik import BodyPose, KinematicsError, body_fk, body_ik, leg_fk, leg_ik
 from joistbt.locomotion.motion import Motion, concat
 from joistbt.locomotion.params import GaitParams, PoseParams
+from joistbt.locomotion.refusal import MotionRefused
 from joistbt.locomotion.runner import MotionRunner
 from joistbt.locomotion.stance import sit_down, sit_pose, stand_pose, stand_up
 
@@ -31,6 +33,7 @@ __all__ = [
     "JoistGeometry",
     "KinematicsError",
     "Motion",
+    "MotionRefused",
     "MotionRunner",
     "PoseParams",
     "RobotModel",

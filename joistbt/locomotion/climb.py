@@ -21,7 +21,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from joistbt.errors import JoistbtError
 from joistbt.locomotion.clearance import (
     Box2D,
     body_box_distances,
@@ -32,6 +31,7 @@ from joistbt.locomotion.geometry import LEG_NAMES, RobotModel
 from joistbt.locomotion.ik import KinematicsError
 from joistbt.locomotion.motion import Motion
 from joistbt.locomotion.plan import Planner
+from joistbt.locomotion.refusal import MotionRefused
 from joistbt.locomotion.stability import (
     centre_of_mass,
     centre_of_mass_of_points,
@@ -56,7 +56,7 @@ MIRRORED_ORDER = (_L["left_back"], _L["right_back"], _L["left_middle"], _L["righ
 STAGES = ("front", "middle", "back")
 
 
-class ClimbRefused(JoistbtError):
+class ClimbRefused(MotionRefused):
     """The joist cannot be climbed from here: ``reason`` says why (too high, out of range...)."""
 
     exit_code = 1

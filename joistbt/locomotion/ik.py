@@ -12,13 +12,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from joistbt.errors import JoistbtError
 from joistbt.locomotion.geometry import JOINT_KINDS, LEG_NAMES, RobotModel
+from joistbt.locomotion.refusal import MotionRefused
 
 _EPS = 1e-9
 
 
-class KinematicsError(JoistbtError):
+class KinematicsError(MotionRefused):
     """A foot target no leg pose reaches, or that needs a joint past its limit."""
 
     def __init__(self, leg: str, joint: str, message: str, sample: int = 0) -> None:

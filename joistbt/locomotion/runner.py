@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from joistbt.backend import Backend, JointTargets
+from joistbt.backend import JointTargets, RobotIO
 from joistbt.locomotion.geometry import RobotModel
 from joistbt.locomotion.motion import Motion
 
@@ -19,7 +19,7 @@ MIN_VELOCITY = 0.2  # rad/s: the slowest Moving Speed sent (a joint holding stil
 class MotionRunner:
     """Plays one Motion at a time: ``submit``, then ``step`` every control period."""
 
-    def __init__(self, backend: Backend, robot: RobotModel, rate_hz: float = 50.0,
+    def __init__(self, backend: RobotIO, robot: RobotModel, rate_hz: float = 50.0,
                  min_velocity: float = MIN_VELOCITY) -> None:
         if rate_hz <= 0:
             raise ValueError(f"rate_hz: expected a positive rate, found {rate_hz}")

@@ -9,10 +9,14 @@ blackboard, ask the context for a motion and hand it to the runner.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
+from joistbt.backend import RobotPort
+from joistbt.behaviours.interfaces import LeafContext
+from joistbt.estimation import StateEstimator
+from joistbt.locomotion import MotionRunner, RobotModel
 from joistbt.perception.camera import CameraMount
 from joistbt.pose import Pose2D, StampedPose
+from joistbt.runtime.moves import LocomotionMoves
 from joistbt.runtime.pipeline import PerceptionPipeline
 
 
@@ -26,12 +30,12 @@ class MissionContext:
     with the estimator's first pose to express its poses in the world frame.
     """
 
-    backend: Any  # a RobotPort
-    robot: Any
-    runner: Any
+    backend: RobotPort
+    robot: RobotModel
+    runner: MotionRunner
     perception: PerceptionPipeline
-    moves: Any
-    estimator: Any = None  # the StateEstimator the control loop updates
+    moves: LocomotionMoves
+    estimator: StateEstimator | None = None  # the one the control loop updates
     mount: CameraMount = field(default_factory=CameraMount)
     goal_x: float | None = None
     start_pose: Pose2D = field(default_factory=Pose2D)
@@ -51,3 +55,8 @@ class MissionContext:
             # world <- odom: the first sample is where the world file put the robot.
             self._odom_origin = self.start_pose.compose(sample.pose.inverse())
         return self._odom_origin.compose(sample.pose)
+
+
+def leaf_context(context: MissionContext) -> LeafContext:
+    """The context as the leaves see it; the type checker proves that it fits."""
+    return context

@@ -14,13 +14,14 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import py_trees
 from py_trees.common import Status
 
+from joistbt.backend import Backend
 from joistbt.behaviours import keys
 from joistbt.behaviours.base import StatefulAction
+from joistbt.runtime.context import MissionContext, leaf_context
 from joistbt.signals import describe, signum_of
 
 
@@ -75,7 +76,8 @@ class MissionExecutor:
     ``on_tick(executor)`` is called after every tick (recording, live status).
     """
 
-    def __init__(self, root: py_trees.behaviour.Behaviour, context: Any, backend: Any,
+    def __init__(self, root: py_trees.behaviour.Behaviour, context: MissionContext,
+                 backend: Backend,
                  rate_hz: float = 25.0, time_limit_s: float = 600.0, settle_s: float = 1.0,
                  calibrate_s: float = 1.0,
                  on_tick: Callable[[MissionExecutor], None] | None = None) -> None:
@@ -101,7 +103,7 @@ class MissionExecutor:
         """Hand the context to every leaf (``tree.setup(context=...)``)."""
         if not self._setup_done:
             for node in self.root.iterate():
-                node.setup(context=self.context)
+                node.setup(context=leaf_context(self.context))
             self._setup_done = True
 
     def outcome(self, default: str) -> str:

@@ -35,8 +35,6 @@ from joistbt.pose import Pose2D, StampedPose
 class LocomotionMoves:
     """Plans walk / turn / sidestep / stand / sit / climb stages for the mission's leaves."""
 
-    refusals = ("ClimbRefused", "KinematicsError")
-
     def __init__(self, robot: RobotModel, runner: Any, gait: GaitParams | None = None) -> None:
         self.robot = robot
         self.runner = runner

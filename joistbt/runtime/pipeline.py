@@ -22,6 +22,7 @@ import numpy as np
 
 from joistbt.perception.camera import L515_HFOV_DEG, L515_VFOV_DEG, CameraMount, DepthFrame
 from joistbt.perception.placement import distance_along_x, in_corridor
+from joistbt.perception.state import PerceptionState
 from joistbt.pose import StampedPose
 
 
@@ -34,19 +35,6 @@ class Detection:
     estimate: Any  # JoistEstimate in base_footprint at capture
     pose: StampedPose  # the estimated pose paired with the frame
     compensated: Any  # the same estimate moved to the pose at ``t``
-
-
-@dataclass(frozen=True)
-class PerceptionState:
-    """What one update leaves on the blackboard (see joistbt.behaviours.keys)."""
-
-    joist: Any  # JoistEstimate | None, compensated to the present pose
-    stamp: float | None  # capture stamp of the latest processed frame
-    age_s: float  # now - stamp (inf before the first frame)
-    paired: bool  # the latest frame had an estimated pose within max_pair_gap_s
-    paired_age_s: float  # now - capture stamp of the latest paired frame (inf before one)
-    pose: StampedPose | None  # the latest estimated pose
-    new_frame: bool  # this update processed a frame
 
 
 @dataclass

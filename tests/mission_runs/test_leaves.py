@@ -99,8 +99,6 @@ class FakeRunner:
 
 
 class FakeMoves:
-    refusals = ("ClimbRefused", "KinematicsError")
-
     def walk(self, d, stride):
         return FakeMotion("walk", abs(d) / 0.1, (d, stride))
 
