@@ -59,7 +59,7 @@ def true_near_face(world: Any, pose: Pose2D) -> list[dict[str, float]]:
     return out
 
 
-def result_json(*, mission: str, world: str, backend: str, report: Any, detections: list,
+def result_json(*, mission: str, world: str, backend: str, report: Any, detections: list[Any],
                 truth: Any, final_pose: Pose2D | None, truths: dict[float, Any] | None = None,
                 extras: dict[str, Any] | None = None) -> dict[str, Any]:
     """The result object of docs/design.md section 5 (its keys first, in its order), plus extras.

@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any
+from typing import Any, ClassVar
 
 from py_trees.common import Status
 
 from joistbt.behaviours import keys
-from joistbt.behaviours.base import Param, StatefulAction
+from joistbt.behaviours.base import Key, Param, StatefulAction
 from joistbt.behaviours.registry import register
 from joistbt.locomotion.refusal import MotionRefused
 from joistbt.perception.placement import (
@@ -36,7 +36,7 @@ class PlanRefused(Exception):
 class MoveAction(StatefulAction):
     """A StatefulAction that plays one or more planned motions on the context's runner."""
 
-    READS = (keys.JOIST, keys.AGE, keys.PAIRED, keys.POSE)
+    READS: ClassVar[tuple[Key, ...]] = (keys.JOIST, keys.AGE, keys.PAIRED, keys.POSE)
     _ended: float | None = None  # when the last motion ended (see odometry_caught_up)
 
     def plan(self) -> Any:

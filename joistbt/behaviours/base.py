@@ -145,7 +145,7 @@ class Leaf(py_trees.behaviour.Behaviour):
 
     def setup(self, **kwargs: Any) -> None:
         """Take the mission context (``tree.setup(context=...)``); leaves need nothing else."""
-        self.context = kwargs.get("context")
+        self.context = cast("LeafContext", kwargs.get("context"))
 
     def read(self, key: Key, default: Any = None) -> Any:
         """A declared key's value, or ``default`` when nobody has written it yet."""

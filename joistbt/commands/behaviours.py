@@ -9,7 +9,7 @@ from joistbt.commands._missionargs import write_output
 from joistbt.mission.listing import behaviours_markdown, behaviours_text
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("behaviours", help="list registered behaviours and parameters")
     parser.add_argument("--markdown", action="store_true",
                         help="Markdown, as docs/behaviours.md")

@@ -9,7 +9,7 @@ import pkgutil
 from joistbt import benchmarks
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("bench", help="run a benchmark and print its numbers")
     bench_sub = parser.add_subparsers(dest="benchmark", metavar="NAME", required=True)
     for info in sorted(pkgutil.iter_modules(benchmarks.__path__), key=lambda m: m.name):

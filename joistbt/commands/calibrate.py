@@ -15,7 +15,7 @@ from joistbt.errors import JoistbtError
 from joistbt.locomotion.geometry import DEFAULT_ROBOT, RobotModel, load_robot
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("calibrate", help="print present servo positions and the zero offsets "
                                          "they imply, for the robot file")
     p.add_argument("--port", required=True, help="serial port of the U2D2, e.g. /dev/ttyUSB0")

@@ -23,7 +23,7 @@ from joistbt.mission import check_file
 _FORMATS = {".yaml": "yaml", ".yml": "yaml", ".xml": "btcpp-xml"}
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("convert", help="convert a mission between YAML and "
                             "BehaviorTree.CPP XML (by the files' suffixes)")
     parser.add_argument("source", metavar="IN", help="a mission or library, .yaml or .xml")

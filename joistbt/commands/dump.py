@@ -15,7 +15,7 @@ from joistbt.mission import check_file, load_mission
 from joistbt.mission.dump import BINARY, FORMATS, LIBRARY_FORMATS, dump
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("dump", help="show a mission tree (text, dot, svg, png, "
                             "BT.CPP XML, normalised YAML)")
     parser.add_argument("file", metavar="FILE", help="a mission (.yaml or BT.CPP .xml)")

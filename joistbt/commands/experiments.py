@@ -18,7 +18,7 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from joistbt.experiments import EXPERIMENTS
     from joistbt.experiments.base import IMG_SUBDIR
     from joistbt.experiments.report import PAGE_NAME

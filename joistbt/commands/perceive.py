@@ -11,7 +11,7 @@ import numpy as np
 from joistbt.errors import JoistbtError
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("perceive", help="detect the closest joist in a cloud or a generated scene "
                        "and write Appendix-A style figures")
     src = p.add_mutually_exclusive_group()

@@ -18,7 +18,7 @@ from joistbt.locomotion.summary import stage_summary
 COLOURS = {"front": "tab:red", "middle": "tab:green", "back": "tab:blue"}
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("plot-climb", help="draw the planned climb over a joist (side view, PNG)")
     p.add_argument("--height", type=float, default=0.10, help="joist height, m (default 0.10)")
     p.add_argument("--width", type=float, default=0.04, help="joist width, m (default 0.04)")

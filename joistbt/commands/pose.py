@@ -19,7 +19,7 @@ from joistbt.errors import JoistbtError
 from joistbt.locomotion.geometry import DEFAULT_ROBOT
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("pose", help="stand up or sit down on the real robot, slowly")
     p.add_argument("pose", choices=("stand", "sit"))
     p.add_argument("--backend", default="dynamixel", choices=("dynamixel",),

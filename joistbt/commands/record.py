@@ -9,7 +9,7 @@ import argparse
 from pathlib import Path
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("record", help="read a run recording (.rrd) without a viewer",
                             description="Read a run recording written by "
                                         "`joistbt run --record FILE.rrd`.")

@@ -23,7 +23,7 @@ HEADLESS_PORT = 9877  # the offscreen viewer's gRPC port (loopback)
 LOAD_TIMEOUT_S = 300.0
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("replay", help="open a run recording (.rrd) in rerun's viewer",
                             description="Open a recording written by "
                                         "`joistbt run --record FILE.rrd` in rerun's viewer.")

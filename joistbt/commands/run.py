@@ -30,7 +30,7 @@ SEED_MAX = 2**32 - 1  # numpy's and PyBullet's seeds are unsigned 32-bit
 MIN_FREE_BYTES = 1 << 20  # the result (tens of kB) and a record's first lines need this
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from joistbt.runtime.session import DEFAULT_BACKEND, DEFAULT_MISSION, DEFAULT_WORLD
 
     parser = sub.add_parser("run", help="run a mission against a backend (simulator by default)",

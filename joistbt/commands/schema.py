@@ -10,7 +10,7 @@ from joistbt.commands._missionargs import write_output
 from joistbt.mission.schema import mission_schema
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("schema", help="print the JSON Schema of mission files")
     parser.add_argument("-o", "--output", metavar="OUT", help="write to OUT instead of stdout")
     parser.set_defaults(func=run)

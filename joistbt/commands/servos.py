@@ -8,7 +8,7 @@ import math
 from joistbt.locomotion.geometry import DEFAULT_ROBOT, load_robot
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("servos", help="ping and read the 18 servos: ID, joint, model, "
                                       "position, voltage, temperature, errors")
     p.add_argument("--port", required=True, help="serial port of the U2D2, e.g. /dev/ttyUSB0")

@@ -12,7 +12,7 @@ from joistbt.runtime.scripted import APPROACH_DISTANCE, PRESS, print_run, script
 from joistbt.world import load_world
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser(
         "sim-climb", help="scripted climb over a world's first joist in the simulator",
         description="Walk up to the first joist of WORLD and climb it (front, middle, back legs) "

@@ -13,7 +13,7 @@ from joistbt.mission import check_file
 SUFFIXES = ("*.yaml", "*.yml", "*.xml")
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("validate", help="check mission files; all problems, located")
     parser.add_argument("files", nargs="+", metavar="FILE",
                         help="mission or library files (.yaml, or BT.CPP .xml); a directory "

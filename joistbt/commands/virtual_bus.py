@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from joistbt_dynamixel import virtual_bus
 
     p = sub.add_parser("virtual-bus", help="serve 18 virtual AX-18A servos on a pseudo-terminal "

@@ -8,7 +8,7 @@ import math
 from joistbt.world import World, builtin_worlds, load_world
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("worlds", help="list the built-in worlds, or check world files",
                             description="List the built-in worlds (joistbt/worlds/*.yaml); "
                             "any of these names, or a path to a world file, is a valid --world. "

@@ -230,6 +230,7 @@ class StateEstimator:
         if fresh:
             self._last_joint_stamp = state.stamp
         elif now - (self._last_joint_stamp or now) > self.config.joints_timeout_s:
+            assert self._last_joint_stamp is not None  # else the difference above is 0
             self._problem("joints", f"no new state for {now - self._last_joint_stamp:.2f} s")
         if moving and now - self._last_joint_change > self.config.joints_timeout_s:
             self._problem("joints", f"reported positions frozen for "

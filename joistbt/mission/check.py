@@ -773,4 +773,5 @@ def normal_value(kind: str, value: Any) -> Any:
     return float(value) if kind == "number" and not isinstance(value, bool) else value
 
 
-__all__ = ["MAX_DEPTH", "MAX_MSEC", "TOP_KEYS", "FileChecker", "normal_value", "text_problem"]
+__all__ = ["MAX_DEPTH", "MAX_MSEC", "REQUIRED", "TOP_KEYS", "FileChecker", "normal_value",
+           "text_problem"]

@@ -44,13 +44,13 @@ def blackboard_table(mission: Mission) -> str:
         return ""
     lines = ["", "Blackboard:"]
     width = max(len(k) for k in keys)
-    for key in keys:
+    for name in keys:
         parts = []
-        if key in writers:
-            parts.append("written by " + ", ".join(sorted(writers[key])))
-        if key in readers:
-            parts.append("read by " + ", ".join(sorted(readers[key])))
-        lines.append(f"  {key.ljust(width)}  {'; '.join(parts)}")
+        if name in writers:
+            parts.append("written by " + ", ".join(sorted(writers[name])))
+        if name in readers:
+            parts.append("read by " + ", ".join(sorted(readers[name])))
+        lines.append(f"  {name.ljust(width)}  {'; '.join(parts)}")
     return "\n".join(lines) + "\n"
 
 

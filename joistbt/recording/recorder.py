@@ -94,7 +94,7 @@ class RerunRecorder:
         self.reads = leaf_reads(self.nodes)
         self._status: dict[str, str] = {}
         self._leaf: str | None = None
-        self._text_key: tuple = ()
+        self._text_key: tuple[Any, ...] = ()
         self._text = ""
         self._motion: Any = None
         self._path: dict[str, tuple[np.ndarray, int]] = {}
@@ -217,7 +217,7 @@ class RerunRecorder:
         self._last_flush = time.perf_counter()
         self.columns.flush()
 
-    def _log_path(self, path: str, pose: Pose2D | None, z: float, colour: tuple) -> None:
+    def _log_path(self, path: str, pose: Pose2D | None, z: float, colour: tuple[int, ...]) -> None:
         """The path so far, one point more (kept in a growing array: converting a slice of
         it costs microseconds, a list of points grew with the run)."""
         if pose is None:
@@ -249,9 +249,9 @@ class RerunRecorder:
                      if s == "RUNNING" and not n.node.children
                      and type(n.node).__name__ != "UpdatePerception"), None)  # running_leaf's
         name = leaf.name if leaf is not None else None
-        if name is not None and name != self._leaf:
+        if leaf is not None and name != self._leaf:
             msg = leaf.feedback_message
-            self._log(E.EVENTS, rr.TextLog(name + (f": {msg}" if msg else ""), level="INFO"))
+            self._log(E.EVENTS, rr.TextLog(leaf.name + (f": {msg}" if msg else ""), level="INFO"))
         self._leaf = name
 
     def _log_motion(self, ctx: Any, est: Pose2D | None) -> None:

@@ -13,6 +13,7 @@ import os
 import shutil
 import socket
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,10 +36,10 @@ def rerun_executable() -> str:
     return exe
 
 
-def has_display(env: dict[str, str] | None = None) -> bool:
+def has_display(env: Mapping[str, str] | None = None) -> bool:
     """Whether a native viewer window can open (an X11 or Wayland display is set)."""
-    env = os.environ if env is None else env
-    return bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))
+    environ: Mapping[str, str] = os.environ if env is None else env
+    return bool(environ.get("DISPLAY") or environ.get("WAYLAND_DISPLAY"))
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,7 @@ class RunReport:
     status: Status
     outcome: str
     reason: str
-    sim_time_s: float
+    sim_time_s: float | None  # None: the run ended before its backend kept time
     wall_time_s: float
     ticks: int
     tick_wall_s: float  # wall time inside tree ticks (perception update included)
@@ -122,10 +122,11 @@ class MissionExecutor:
         status, reason, faults = Status.INVALID, "", []
         interrupted_by: int | None = None
         try:
-            end = backend.now() + (self.calibrate_s if estimator is not None else 0.0)
-            while backend.now() < end - 1e-9:
-                estimator.update(port, moving=False)
-                backend.advance(self.dt)
+            if estimator is not None:  # stand still while the estimator learns the gyro bias
+                end = backend.now() + self.calibrate_s
+                while backend.now() < end - 1e-9:
+                    estimator.update(port, moving=False)
+                    backend.advance(self.dt)
             t_ticks = backend.now()  # the time limit counts the tree's ticks, not calibration
             while True:
                 faults = [str(f) for f in backend.faults()]

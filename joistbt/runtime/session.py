@@ -19,7 +19,7 @@ import time
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import py_trees
 from py_trees.common import Status
@@ -49,9 +49,10 @@ DEFAULT_BACKEND = "pybullet"
 # Mission parameters the run itself reads (besides those its leaves take through `$name`):
 # the DetectorConfig field each sets, within the range of joistbt.mission.runparams (the
 # same rule the loader applies to declarations and --set).
-DETECTOR_PARAMETERS = {name: (field_, RUN_PARAMETERS[name].minimum, RUN_PARAMETERS[name].maximum)
-                       for name, field_ in (("crop_forward", "forward"),
-                                            ("min_line_height", "min_line_height"))}
+DETECTOR_PARAMETERS: dict[str, tuple[str, float, float]] = {
+    name: (field_, cast(float, RUN_PARAMETERS[name].minimum),
+           cast(float, RUN_PARAMETERS[name].maximum))
+    for name, field_ in (("crop_forward", "forward"), ("min_line_height", "min_line_height"))}
 TRAJECTORY_PERIOD_S = 0.25  # result["trajectory"]: [t, true x, y, yaw_deg, estimated x, y, yaw_deg]
 
 
@@ -260,9 +261,9 @@ class _ResultWriter:
         if exc is None and self.report is not None and self.report.signal:
             # the run ended on a stop signal, safely and written: the caller stops too
             # (``run`` prints the summary from ``.run``; a batch of runs ends here)
-            sig = signals.Interrupted(self.report.signal)
-            sig.run = RunResult(self.report, self.result or {})
-            raise sig
+            stop = signals.Interrupted(self.report.signal)
+            stop.run = RunResult(self.report, self.result or {})
+            raise stop
 
     def _write(self, exc: BaseException | None) -> None:
         path = self.settings.result_path
@@ -329,7 +330,7 @@ def estimator_errors(trajectory: list[list[Any]]) -> dict[str, float | None]:
 def _trajectory_sample(t: float, backend: Any, ctx: MissionContext) -> list[Any]:
     """[t, true x, true y, true yaw_deg, estimated x, y, yaw_deg] (world frame; None if unknown)."""
     gt = ground_truth_of(backend)
-    odo = ctx.world_pose(ctx.estimator.latest())
+    odo = ctx.world_pose(ctx.estimator.latest() if ctx.estimator is not None else None)
     row: list[Any] = [round(t, 3)]
     for pose in (gt.pose if gt is not None else None, odo):
         row += ([round(pose.x, 4), round(pose.y, 4), round(pose.yaw_deg, 2)] if pose is not None

@@ -648,3 +648,38 @@ def test_approach_steps_sideways_again_when_a_sidestep_comes_out_short():
     assert [m.name for m in runner.submitted] == ["sidestep", "sidestep"]
     assert runner.submitted[1].args[0] == pytest.approx(-0.48)
     assert leaf.feedback_message.endswith("(sidestep 2)")
+
+
+class RefusingMoves(FakeMoves):
+    """A planner that refuses every climb, or fails with a bug."""
+
+    def __init__(self, error: Exception) -> None:
+        self.error = error
+
+    def climb_target(self, estimate, pose, fresh):
+        return estimate
+
+    def forget_climb_target(self):
+        pass
+
+    def climb(self, stage, distance, height, width, press=0.0, yaw=0.0):
+        raise self.error
+
+
+def test_a_planner_refusal_is_failure_with_its_message_and_a_bug_is_raised():
+    from joistbt.behaviours.actions import ClimbFront
+    from joistbt.locomotion import ClimbRefused, KinematicsError
+
+    put(joist=Est.line(0.3), pose=StampedPose(0.0, Pose2D()), age=0.0, paired=True)
+    for error in (ClimbRefused("front", "joist too high"),
+                  KinematicsError("left_front", "femur", "out of range")):
+        ctx = context()
+        ctx.moves = RefusingMoves(error)
+        leaf = ClimbFront()
+        assert tick(leaf, ctx) == Status.FAILURE
+        assert leaf.feedback_message == f"{type(error).__name__}: {error}"
+        assert ctx.runner.submitted == []
+    ctx = context()
+    ctx.moves = RefusingMoves(ValueError("a bug"))
+    with pytest.raises(ValueError, match="a bug"):
+        tick(ClimbFront(), ctx)
