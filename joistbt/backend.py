@@ -69,7 +69,7 @@ class Fault:
 
 @dataclass(frozen=True)
 class JoistTruth:
-    """Ground truth for one joist, as the result file reports it (DESIGN.md section 5)."""
+    """Ground truth for one joist, as the result file reports it (docs/design.md section 5)."""
 
     index: int
     crossed: bool
@@ -140,6 +140,25 @@ class Backend(Protocol):
 
     def hold(self) -> None:
         """Stop all motion now: every joint holds its present position."""
+
+
+class RobotIO(Protocol):
+    """The robot-side part of the protocol: what a ``RobotPort`` forwards (no time stepping,
+    no ground truth). The motion runner, the estimator and the pipeline need no more."""
+
+    def now(self) -> float: ...
+
+    def command(self, targets: JointTargets) -> None: ...
+
+    def joint_state(self) -> JointState: ...
+
+    def depth_frame(self) -> DepthFrame | None: ...
+
+    def imu_samples(self) -> list[ImuSample]: ...
+
+    def faults(self) -> list[Fault]: ...
+
+    def hold(self) -> None: ...
 
 
 @runtime_checkable

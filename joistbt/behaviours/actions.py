@@ -11,14 +11,21 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any
+from typing import Any, ClassVar
 
 from py_trees.common import Status
 
 from joistbt.behaviours import keys
-from joistbt.behaviours.base import Param, StatefulAction
-from joistbt.behaviours.pipeline import distance_along_x, in_corridor
-from joistbt.mission.registry import register
+from joistbt.behaviours.base import Key, Param, StatefulAction
+from joistbt.behaviours.registry import register
+from joistbt.locomotion.refusal import MotionRefused
+from joistbt.perception.placement import (
+    choose_side,
+    distance_along_x,
+    in_corridor,
+    lateral_to_centre,
+    lateral_to_clear,
+)
 from joistbt.pose import wrap_angle
 
 
@@ -29,7 +36,7 @@ class PlanRefused(Exception):
 class MoveAction(StatefulAction):
     """A StatefulAction that plays one or more planned motions on the context's runner."""
 
-    READS = (keys.JOIST, keys.AGE, keys.PAIRED, keys.POSE)
+    READS: ClassVar[tuple[Key, ...]] = (keys.JOIST, keys.AGE, keys.PAIRED, keys.POSE)
     _ended: float | None = None  # when the last motion ended (see odometry_caught_up)
 
     def plan(self) -> Any:
@@ -83,9 +90,7 @@ class MoveAction(StatefulAction):
         except PlanRefused as exc:
             self.feedback_message = str(exc)
             return Status.FAILURE
-        except Exception as exc:  # a planner's refusal (ClimbRefused, KinematicsError)
-            if type(exc).__name__ not in self.context.moves.refusals:
-                raise
+        except MotionRefused as exc:  # the planner's refusal (ClimbRefused, KinematicsError)
             self.feedback_message = f"{type(exc).__name__}: {exc}"
             return Status.FAILURE
         finally:
@@ -312,19 +317,6 @@ class BackUpToSee(MoveAction):
         return Status.SUCCESS
 
 
-def lateral_to_centre(est: Any, half_width: float) -> float:
-    """Sideways step (m, + left) that puts the corridor |y| <= half_width inside the seen near
-    edge's lateral extent, or onto its middle when the seen part is shorter than the corridor."""
-    lo, hi = _blocked_span(est)
-    if hi - lo <= 2.0 * half_width:
-        return (lo + hi) / 2.0
-    if lo + half_width > 0.0:
-        return lo + half_width
-    if hi - half_width < 0.0:
-        return hi - half_width
-    return 0.0
-
-
 @register
 class AlignYaw(MoveAction):
     """Turn in place until the joist lies perpendicular to the heading (within tolerance_deg).
@@ -467,31 +459,6 @@ class ClimbBack(ClimbStage):
     """A tripod cycle, lean forward, back legs over, body and legs reset (Figure 2.12, last)."""
 
     STAGE = "back"
-
-
-def _blocked_span(est: Any) -> tuple[float, float]:
-    """The lateral extent (y_min, y_max) of the joist's near edge in base_footprint."""
-    (_, y0), (_, y1) = est.p0, est.p1
-    return (min(y0, y1), max(y0, y1))
-
-
-def choose_side(est: Any, half_width: float, direction: str) -> int:
-    """+1 for left, -1 for right: the given direction, or (auto) the shorter way past the end."""
-    if direction == "left":
-        return 1
-    if direction == "right":
-        return -1
-    if est is None:
-        return 1
-    lo, hi = _blocked_span(est)
-    return 1 if hi <= -lo + 1e-9 else -1
-
-
-def lateral_to_clear(est: Any, half_width: float, side: int) -> float:
-    """How far (m) to step to ``side`` until the corridor of half_width is past the joist's end."""
-    lo, hi = _blocked_span(est)
-    need = hi + half_width if side > 0 else half_width - lo
-    return max(0.0, need)
 
 
 @register

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 
+from joistbt.behaviours.registry import default_registry
 from joistbt.commands._missionargs import write_output
 from joistbt.mission.listing import behaviours_markdown, behaviours_text
-from joistbt.mission.registry import default_registry
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("behaviours", help="list registered behaviours and parameters")
     parser.add_argument("--markdown", action="store_true",
                         help="Markdown, as docs/behaviours.md")

@@ -5,15 +5,15 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from joistbt.behaviours.registry import default_registry
 from joistbt.commands._missionargs import add_set_argument, allowed_includes, overrides
 from joistbt.errors import SourceError
 from joistbt.mission import check_file
-from joistbt.mission.registry import default_registry
 
 SUFFIXES = ("*.yaml", "*.yml", "*.xml")
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("validate", help="check mission files; all problems, located")
     parser.add_argument("files", nargs="+", metavar="FILE",
                         help="mission or library files (.yaml, or BT.CPP .xml); a directory "

@@ -29,11 +29,11 @@ from joistbt.behaviours.conditions import (
     PerceptionFresh,
     YawAligned,
 )
-from joistbt.behaviours.context import MissionContext
-from joistbt.behaviours.pipeline import camera_distance, distance_along_x
-from joistbt.execution import MissionExecutor
 from joistbt.perception.camera import CameraMount
+from joistbt.perception.placement import camera_distance, distance_along_x
 from joistbt.pose import Pose2D, StampedPose
+from joistbt.runtime.context import MissionContext
+from joistbt.runtime.execution import MissionExecutor
 
 
 @dataclass
@@ -99,8 +99,6 @@ class FakeRunner:
 
 
 class FakeMoves:
-    refusals = ("ClimbRefused", "KinematicsError")
-
     def walk(self, d, stride):
         return FakeMotion("walk", abs(d) / 0.1, (d, stride))
 
@@ -562,7 +560,7 @@ def test_approach_first_steps_in_front_of_a_joist_seen_off_to_one_side():
     (-0.3, 0.4, -0.3 + 0.4 - 0.28),
     (0.5, 0.1, 0.5)])  # shorter than the corridor: onto its middle
 def test_lateral_to_centre(centre_y, half_length, expected):
-    from joistbt.behaviours.actions import lateral_to_centre
+    from joistbt.perception.placement import lateral_to_centre
 
     est = Est.line(0.5, half_length=half_length, centre_y=centre_y)
     assert lateral_to_centre(est, 0.28) == pytest.approx(expected)
@@ -650,3 +648,38 @@ def test_approach_steps_sideways_again_when_a_sidestep_comes_out_short():
     assert [m.name for m in runner.submitted] == ["sidestep", "sidestep"]
     assert runner.submitted[1].args[0] == pytest.approx(-0.48)
     assert leaf.feedback_message.endswith("(sidestep 2)")
+
+
+class RefusingMoves(FakeMoves):
+    """A planner that refuses every climb, or fails with a bug."""
+
+    def __init__(self, error: Exception) -> None:
+        self.error = error
+
+    def climb_target(self, estimate, pose, fresh):
+        return estimate
+
+    def forget_climb_target(self):
+        pass
+
+    def climb(self, stage, distance, height, width, press=0.0, yaw=0.0):
+        raise self.error
+
+
+def test_a_planner_refusal_is_failure_with_its_message_and_a_bug_is_raised():
+    from joistbt.behaviours.actions import ClimbFront
+    from joistbt.locomotion import ClimbRefused, KinematicsError
+
+    put(joist=Est.line(0.3), pose=StampedPose(0.0, Pose2D()), age=0.0, paired=True)
+    for error in (ClimbRefused("front", "joist too high"),
+                  KinematicsError("left_front", "femur", "out of range")):
+        ctx = context()
+        ctx.moves = RefusingMoves(error)
+        leaf = ClimbFront()
+        assert tick(leaf, ctx) == Status.FAILURE
+        assert leaf.feedback_message == f"{type(error).__name__}: {error}"
+        assert ctx.runner.submitted == []
+    ctx = context()
+    ctx.moves = RefusingMoves(ValueError("a bug"))
+    with pytest.raises(ValueError, match="a bug"):
+        tick(ClimbFront(), ctx)

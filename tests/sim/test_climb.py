@@ -1,11 +1,11 @@
-"""The issue's must-show scripted runs: a 10 cm joist climbed physically, an 18 cm one refused."""
+"""Scripted runs in the simulator: a 10 cm joist climbed physically, an 18 cm one refused."""
 
 from __future__ import annotations
 
 import pytest
 from joistbt_pybullet import PyBulletBackend
 
-from joistbt.commands.sim_climb import scripted_climb
+from joistbt.runtime.scripted import scripted_climb
 from joistbt.world import load_world, parse_world
 
 

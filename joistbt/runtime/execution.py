@@ -14,13 +14,14 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import py_trees
 from py_trees.common import Status
 
+from joistbt.backend import Backend
 from joistbt.behaviours import keys
 from joistbt.behaviours.base import StatefulAction
+from joistbt.runtime.context import MissionContext, leaf_context
 from joistbt.signals import describe, signum_of
 
 
@@ -31,7 +32,7 @@ class RunReport:
     status: Status
     outcome: str
     reason: str
-    sim_time_s: float
+    sim_time_s: float | None  # None: the run ended before its backend kept time
     wall_time_s: float
     ticks: int
     tick_wall_s: float  # wall time inside tree ticks (perception update included)
@@ -75,7 +76,8 @@ class MissionExecutor:
     ``on_tick(executor)`` is called after every tick (recording, live status).
     """
 
-    def __init__(self, root: py_trees.behaviour.Behaviour, context: Any, backend: Any,
+    def __init__(self, root: py_trees.behaviour.Behaviour, context: MissionContext,
+                 backend: Backend,
                  rate_hz: float = 25.0, time_limit_s: float = 600.0, settle_s: float = 1.0,
                  calibrate_s: float = 1.0,
                  on_tick: Callable[[MissionExecutor], None] | None = None) -> None:
@@ -101,7 +103,7 @@ class MissionExecutor:
         """Hand the context to every leaf (``tree.setup(context=...)``)."""
         if not self._setup_done:
             for node in self.root.iterate():
-                node.setup(context=self.context)
+                node.setup(context=leaf_context(self.context))
             self._setup_done = True
 
     def outcome(self, default: str) -> str:
@@ -120,10 +122,11 @@ class MissionExecutor:
         status, reason, faults = Status.INVALID, "", []
         interrupted_by: int | None = None
         try:
-            end = backend.now() + (self.calibrate_s if estimator is not None else 0.0)
-            while backend.now() < end - 1e-9:
-                estimator.update(port, moving=False)
-                backend.advance(self.dt)
+            if estimator is not None:  # stand still while the estimator learns the gyro bias
+                end = backend.now() + self.calibrate_s
+                while backend.now() < end - 1e-9:
+                    estimator.update(port, moving=False)
+                    backend.advance(self.dt)
             t_ticks = backend.now()  # the time limit counts the tree's ticks, not calibration
             while True:
                 faults = [str(f) for f in backend.faults()]
