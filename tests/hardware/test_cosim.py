@@ -225,7 +225,7 @@ def test_a_real_time_cosim_stands_on_the_wall_clock():
 def test_the_real_robots_code_path_ends_the_paper_test_as_the_simulator_does(world, outcome):
     # the Dynamixel backend over Protocol 1.0 bytes to servos that are the physics' joints,
     # the simulated L515 through the camera path, the estimator and tree as on the robot
-    from joistbt.session import RunSettings, run_mission
+    from joistbt.runtime.session import RunSettings, run_mission
 
     r = run_mission(RunSettings(world=world, backend="cosim", record_gif=False)).result
     why = {k: r.get(k) for k in ("status", "outcome", "reason", "joists", "estimator")}
