@@ -45,6 +45,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                              "cluster (needs the optional 'ray' package)")
     parser.add_argument("--list", action="store_true", help="list the experiments and exit")
     parser.add_argument("--no-progress", action="store_true", help="no progress output")
+    parser.add_argument("--reuse-runs", type=Path, default=None, metavar="DIR",
+                        help="keep finished mission runs in DIR and reuse those made by the "
+                             "same code, world, seed and settings (re-rendering a page "
+                             "without simulating again)")
     parser.set_defaults(func=run)
 
 
@@ -53,6 +57,9 @@ def run(args: argparse.Namespace) -> int:
     from joistbt.experiments.parallel import ray_available
     from joistbt.experiments.report import write_page
 
+    if args.reuse_runs is not None and args.reuse_runs.exists() and not args.reuse_runs.is_dir():
+        raise JoistbtError(f"--reuse-runs {args.reuse_runs}: is a file; give a folder (it is "
+                           "made when missing)")
     if args.list:
         defaults = set(default_names())
         for name in EXPERIMENTS:
@@ -72,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     names = list(dict.fromkeys(args.names)) or default_names()
     ctx = Context(out_dir=args.out, quick=args.quick, workers=args.workers,
                   ray_address=args.ray_address, seed=args.seed, progress=not args.no_progress,
-                  worlds=args.worlds)
+                  worlds=args.worlds, run_cache=args.reuse_runs)
     start, cpu0 = time.monotonic(), _cpu_seconds()
     sections = run_experiments(names, ctx)
     page = write_page(sections, ctx, _command_line(args), time.monotonic() - start,

@@ -22,6 +22,7 @@ class Context:
     seed: int = 0
     progress: bool = True
     worlds: int | None = None  # size of the robustness study; None = its default
+    run_cache: Path | None = None  # finished mission runs to reuse (experiments.run_cache)
 
     @property
     def img_dir(self) -> Path:

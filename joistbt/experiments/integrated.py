@@ -81,14 +81,14 @@ def _runs(ctx: Context) -> list[tuple[str, PaperTest, bool, World]]:
 
 
 def _tasks(ctx: Context, runs: list[tuple[str, PaperTest, bool, World]]) -> list[dict[str, Any]]:
-    tasks = [{"label": label, "world": world, "seed": ctx.seed, "detector": test.detector}
-             for label, test, _, world in runs]
+    tasks = [{"label": label, "world": world, "seed": ctx.seed, "detector": test.detector,
+              "run_cache": ctx.run_cache} for label, test, _, world in runs]
     if not ctx.quick:
         t7 = TESTS[-1]
         slow = dataclasses.replace(load_world(t7.world), latency_s=REPORT_LATENCY_S,
                                    name=f"{t7.world} (latency {REPORT_LATENCY_S} s)")
         tasks.append({"label": SLOW_LABEL, "world": slow, "seed": ctx.seed,
-                      "detector": t7.detector})
+                      "detector": t7.detector, "run_cache": ctx.run_cache})
     return tasks
 
 

@@ -41,11 +41,13 @@ def unavailable() -> str | None:
 
 def run_world(task: dict[str, Any]) -> dict[str, Any]:
     """Run the report's mission in one world: ``task`` has ``world`` (name or World),
-    optional ``detector`` (DetectorConfig overrides), ``seed`` and ``time_limit_s``;
+    optional ``detector`` (DetectorConfig overrides), ``seed``, ``time_limit_s`` and
+    ``run_cache`` (a folder of finished runs to reuse, ``joistbt.experiments.run_cache``);
     the trimmed result comes back with the task's ``label`` and ``cpu_time_s``, the CPU
     seconds the run took (its wall time grows when the machine is shared; this does not)."""
     import cv2
 
+    from joistbt.experiments.run_cache import cached, run_key
     from joistbt.runtime.session import RunSettings, run_mission
 
     cv2.setNumThreads(1)
@@ -54,8 +56,12 @@ def run_world(task: dict[str, Any]) -> dict[str, Any]:
                            detector=dict(task.get("detector", {})),
                            time_limit_s=float(task.get("time_limit_s", 400.0)),
                            record_frames=False, record_gif=False)
+    cache = task.get("run_cache")
+    key = "" if cache is None else run_key(settings.mission, task["world"], settings.seed,
+                                            settings.detector, settings.time_limit_s)
     cpu0 = time.process_time()
-    result = run_mission(settings).result
+    result = cached(None if cache is None else Path(cache), key,
+                    lambda: run_mission(settings).result)
     out = {k: result.get(k) for k in _KEEP}
     out["cpu_time_s"] = time.process_time() - cpu0  # this process's CPU: a world's cost unshared
     out["label"] = task.get("label", "")

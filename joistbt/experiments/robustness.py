@@ -177,7 +177,7 @@ def run(ctx: Context) -> Section:
     n = ctx.worlds or (QUICK_WORLDS if ctx.quick else DEFAULT_WORLDS)
     pairs = worlds(n, ctx.seed)
     tasks = [{"label": w.name, "world": w, "seed": ctx.seed * 100_000 + d.index,
-              "time_limit_s": TIME_LIMIT_S} for d, w in pairs]
+              "time_limit_s": TIME_LIMIT_S, "run_cache": ctx.run_cache} for d, w in pairs]
     results = run_tasks(missions.run_world, tasks, workers=ctx.workers,
                         label="robustness: worlds", ray_address=ctx.ray_address,
                         progress=ctx.progress)

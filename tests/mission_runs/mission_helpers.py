@@ -12,6 +12,7 @@ from typing import Any
 import pytest
 
 from joistbt.experiments.paper_tests import detector_for
+from joistbt.experiments.run_cache import cached, run_key
 from joistbt.runtime.session import RunSettings, run_mission
 from joistbt.world import World
 
@@ -49,13 +50,18 @@ def cases(kind: str, worlds: Iterable[str]) -> list[Any]:
 
 def run(world: str | World, mission: Path = CROSS_JOIST, tag: str = "", **kw) -> dict:
     """Run a mission; with JOISTBT_RESULTS_DIR set, its result JSON is kept there as
-    ``<world><tag>.json`` (the contract's result file, to look at a failing run)."""
+    ``<world><tag>.json`` (the contract's result file, to look at a failing run). A run with
+    no extra settings is shared through the suite's run cache (tests/conftest.py)."""
     name = world if isinstance(world, str) else world.name
     keep = os.environ.get("JOISTBT_RESULTS_DIR")
     settings = RunSettings(mission=mission, world=world, detector=detector_for(name),
                            record_gif=False,
                            result_path=Path(keep) / f"{name}{tag}.json" if keep else None, **kw)
-    return run_mission(settings).result
+    cache = os.environ.get("JOISTBT_TEST_RUN_CACHE")
+    if kw or keep or not cache:
+        return run_mission(settings).result
+    key = run_key(mission, world, settings.seed, settings.detector, settings.time_limit_s)
+    return cached(Path(cache), key, lambda: run_mission(settings).result)
 
 
 def describe(result: dict) -> str:
