@@ -41,8 +41,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="random worlds in the robustness study (default: "
                              f"{DEFAULT_WORLDS}, quick: {QUICK_WORLDS})")
     parser.add_argument("--ray-address", metavar="ADDR", default=None,
-                        help="run the line-accuracy sweep and the robustness worlds on a Ray "
-                             "cluster (needs the optional 'ray' package)")
+                        help="run every experiment's sweep on the Ray cluster at ADDR "
+                             "(HOST:PORT of the head, ray://HOST:10001, or auto) instead of "
+                             "--workers local processes; needs joistbt[ray] "
+                             "(docs/experiments.md)")
     parser.add_argument("--list", action="store_true", help="list the experiments and exit")
     parser.add_argument("--no-progress", action="store_true", help="no progress output")
     parser.set_defaults(func=run)
@@ -50,7 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from joistbt.experiments import EXPERIMENTS, Context, default_names, load, run_experiments
-    from joistbt.experiments.parallel import ray_available
+    from joistbt.experiments.parallel import connect_ray
     from joistbt.experiments.report import write_page
 
     if args.list:
@@ -65,10 +67,8 @@ def run(args: argparse.Namespace) -> int:
         raise JoistbtError(f"--workers must be at least 1, got {args.workers}")
     if args.worlds is not None and args.worlds < 1:
         raise JoistbtError(f"--worlds must be at least 1, got {args.worlds}")
-    if args.ray_address and not ray_available():
-        raise JoistbtError(f"--ray-address {args.ray_address} needs the optional 'ray' package, "
-                           "which is not installed (pip install 'ray[default]'); without it, "
-                           "use --workers N to run on this machine")
+    if args.ray_address:
+        connect_ray(args.ray_address)  # before any work: a bad address or token is one line
     names = list(dict.fromkeys(args.names)) or default_names()
     ctx = Context(out_dir=args.out, quick=args.quick, workers=args.workers,
                   ray_address=args.ray_address, seed=args.seed, progress=not args.no_progress,

@@ -5,15 +5,20 @@ of how each experiment works."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
+
+from joistbt.experiments.parallel import run_tasks
 
 IMG_SUBDIR = Path("img") / "results"  # beside the page, results.md
 
 
 @dataclass(frozen=True)
 class Context:
-    """Where to write, how big a study to run, and how many processes may run it."""
+    """Where to write, how big a study to run, and where it runs: ``workers`` local
+    processes, or the Ray cluster at ``ray_address`` when one is given."""
 
     out_dir: Path
     quick: bool = False
@@ -26,6 +31,12 @@ class Context:
     @property
     def img_dir(self) -> Path:
         return self.out_dir / IMG_SUBDIR
+
+    def map(self, fn: Callable[[Any], Any], tasks: Sequence[Any], label: str) -> list[Any]:
+        """``[fn(t) for t in tasks]`` where this context says (``run_tasks``): every
+        experiment's sweep goes through here, so ``--ray-address`` reaches all of them."""
+        return run_tasks(fn, tasks, workers=self.workers, label=label,
+                         ray_address=self.ray_address, progress=self.progress)
 
     def figure_path(self, name: str) -> Path:
         """Where the figure ``name`` (without extension) is written; the folder is created."""

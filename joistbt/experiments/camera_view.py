@@ -133,13 +133,24 @@ def simulated_floor_band(pitch_deg: float, resolution: tuple[int, int] = (640, 4
     return float(ahead.min()), float(ahead.max())
 
 
+def _band_task(task: tuple[float, tuple[int, int]]) -> tuple[float, float]:
+    return simulated_floor_band(*task)
+
+
 def _simulated_bands(ctx: Context) -> dict[float, tuple[float, float]]:
+    """Each pitch's simulated floor band, one physics run per pitch (in parallel, or on Ray)."""
+    from joistbt.experiments.parallel import TaskError
+
     try:
         import joistbt_pybullet  # noqa: F401
     except ImportError:
         return {}
     res = (320, 240) if ctx.quick else (640, 480)
-    return {p: simulated_floor_band(p, res) for p in PITCHES_DEG}
+    bands = ctx.map(_band_task, [(p, res) for p in PITCHES_DEG], label="camera-view: pitches")
+    bad = [b for b in bands if isinstance(b, TaskError)]
+    if bad:
+        raise RuntimeError(f"simulated floor band failed: {bad[0]}")
+    return dict(zip(PITCHES_DEG, bands, strict=True))
 
 
 def _reading(h: dict[str, float]) -> list[str]:

@@ -20,7 +20,7 @@ import numpy as np
 
 from joistbt.experiments.base import Context, Section, Table, fmt
 from joistbt.experiments.cases import Case, Score, score
-from joistbt.experiments.parallel import TaskError, run_tasks
+from joistbt.experiments.parallel import TaskError
 from joistbt.perception.elevation import grid_from_points
 from joistbt.perception.joist import DetectorConfig, JoistDetector
 from joistbt.perception.lines import EdgeDrawingLines
@@ -194,8 +194,7 @@ def run(ctx: Context) -> Section:
     tables, headline, summaries = [], {}, {}
     errors = 0
     for label, tasks in sets.items():
-        results = run_tasks(evaluate, tasks, workers=ctx.workers,
-                            label=f"detectors: {label.split(' ')[0]}", progress=ctx.progress)
+        results = ctx.map(evaluate, tasks, label=f"detectors: {label.split(' ')[0]}")
         errors += sum(isinstance(r, TaskError) for r in results)
         ok = [r for r in results if not isinstance(r, TaskError)]
         rows = []

@@ -25,7 +25,7 @@ from joistbt.experiments import missions
 from joistbt.experiments.base import Context, Figure, Section, Table, fmt
 from joistbt.experiments.missions import CLIMB_LIMIT_M
 from joistbt.experiments.paper_tests import FAULTS_WORDS, TESTS, PaperTest, faulty_world
-from joistbt.experiments.parallel import TaskError, run_tasks
+from joistbt.experiments.parallel import TaskError
 from joistbt.experiments.run_summary import error_words, first_words, summarize, truth_words
 from joistbt.world import MG, World, load_world
 
@@ -187,8 +187,7 @@ def _honest_table(runs: list[tuple[str, PaperTest, bool, World]],
 def run(ctx: Context) -> Section:
     runs = _runs(ctx)
     tasks = _tasks(ctx, runs)
-    results = run_tasks(missions.run_world, tasks, workers=ctx.workers,
-                        label="integrated: missions", progress=ctx.progress)
+    results = ctx.map(missions.run_world, tasks, label="integrated: missions")
     by_label = dict(zip([t["label"] for t in tasks], results, strict=True))
     rows: list[list[str]] = []
     count = {False: [0, 0], True: [0, 0]}  # faults -> [run, passed]

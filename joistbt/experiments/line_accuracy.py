@@ -16,7 +16,7 @@ import numpy as np
 
 from joistbt.experiments.base import Context, Section, Table, fmt
 from joistbt.experiments.cases import Case, Score, score
-from joistbt.experiments.parallel import TaskError, run_tasks
+from joistbt.experiments.parallel import TaskError
 from joistbt.perception.joist import DetectorConfig, JoistDetector
 
 NAME = "line-accuracy"
@@ -65,8 +65,7 @@ def _table_rows(ctx: Context) -> tuple[list[list[str]], dict[str, float]]:
     keys = list(REPORT)
     tasks = [(Case(d, yaw, h, seed=ctx.seed * 100 + i), 1.0)
              for (yaw, h) in keys for i, d in enumerate(approach)]
-    scores = run_tasks(evaluate, tasks, workers=ctx.workers, label="line-accuracy: table",
-                       progress=ctx.progress)
+    scores = ctx.map(evaluate, tasks, label="line-accuracy: table")
     rows, errs_yaw, errs_h = [], [], []
     n = len(approach)
     for k, (yaw, h) in enumerate(keys):
@@ -89,14 +88,14 @@ def _table_rows(ctx: Context) -> tuple[list[list[str]], dict[str, float]]:
     return rows, head
 
 
-def _sweep(ctx: Context) -> list[tuple[Case, Score | TaskError]]:
+def sweep(ctx: Context) -> list[tuple[Case, Score | TaskError]]:
+    """The sweep beyond the report's table (275 cases, 12 with ``ctx.quick``): each case with
+    its score, in grid order, the noise seeded from ``ctx.seed``."""
     yaws, heights, dists = ((QUICK_YAWS, QUICK_HEIGHTS, QUICK_DISTANCES) if ctx.quick
                             else (SWEEP_YAWS, SWEEP_HEIGHTS, SWEEP_DISTANCES))
     cases = [Case(d, y, h, seed=ctx.seed * 10_000 + i)
              for i, (d, y, h) in enumerate(product(dists, yaws, heights))]
-    scores = run_tasks(evaluate, [(c, SWEEP_CROP_M) for c in cases], workers=ctx.workers,
-                       label="line-accuracy: sweep", ray_address=ctx.ray_address,
-                       progress=ctx.progress)
+    scores = ctx.map(evaluate, [(c, SWEEP_CROP_M) for c in cases], label="line-accuracy: sweep")
     return list(zip(cases, scores, strict=True))
 
 
@@ -117,19 +116,19 @@ def run(ctx: Context) -> Section:
               f"L515 frames with the joist's near face {', '.join(f'{d:g}' for d in APPROACH_M)} "
               "m ahead (noise, dropout, reflections on); '—' back: the back edge was in the "
               "joist's shadow in every frame."))
-    sweep = _sweep(ctx)
-    ok = [(c, s) for c, s in sweep if isinstance(s, Score)]
+    swept = sweep(ctx)
+    ok = [(c, s) for c, s in swept if isinstance(s, Score)]
     visible = [(c, s) for c, s in ok if c.ahead >= 1.0]
     matched = [(c, s) for c, s in visible if s.matched]
     headline.update({
-        "sweep_cases": float(len(sweep)),
+        "sweep_cases": float(len(swept)),
         "sweep_detect_rate": len(matched) / len(visible) if visible else math.nan,
         "sweep_p90_yaw_err_deg": _p90([s.yaw_err_deg for _, s in matched]),
         "sweep_p90_height_err_m": _p90([s.height_err for _, s in matched]),
         "sweep_p90_distance_err_m": _p90([s.distance_err for _, s in matched]),
     })
     by_d = []
-    for d in sorted({c.ahead for c, _ in sweep}):
+    for d in sorted({c.ahead for c, _ in swept}):
         at = [(c, s) for c, s in ok if c.ahead == d]
         m = [s for _, s in at if s.matched]
         key = f"{d:g}".replace(".", "p")
@@ -146,14 +145,14 @@ def run(ctx: Context) -> Section:
          "p90 distance err (m)"], by_d,
         note=(f"'matched': an estimate within {10} deg and 0.10 m of the joist. 3 m crop. "
               "Failures in the sweep: "
-              f"{sum(isinstance(s, TaskError) for _, s in sweep)} raised."))
+              f"{sum(isinstance(s, TaskError) for _, s in swept)} raised."))
     return Section(
         name=NAME, title=TITLE,
         method=("Ray-cast L515 frames (640 x 480, pitch 75 deg, noise on) of one 0.04 x 0.83 m "
                 "joist on the heading line, run through the whole detector (grid, fill, Edge "
                 "Drawing, height filter, closest near edge); the back edge is the kept line "
                 "parallel to and just behind the near edge."),
-        tables=[table, sweep_table], figures=[_plot(ctx, sweep)],
+        tables=[table, sweep_table], figures=[_plot(ctx, swept)],
         reading=_reading(headline), headline=headline,
         verdict=(f"better than the report in simulation: yaw within "
                  f"{headline['table_max_yaw_err_deg']:.1f} deg and height within "

@@ -3,16 +3,24 @@
 Sweeps (random worlds, scene grids) are embarrassingly parallel. ``run_tasks``
 keeps results in task order, turns an exception inside a task into a
 ``TaskError`` value (one bad world must not end a study of hundreds) and
-advances a progress bar as results come back. Ray is optional: it is imported
-only when an address is given, and its absence is a clear error, not a crash.
+advances a progress bar as results come back. Ray is optional (``joistbt[ray]``): it is
+imported only when an address is given, and its absence, an unreachable head or a refused
+token is a one-line error, not a crash.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
+import logging
 import multiprocessing
+import os
+import signal
+import socket
+import sys
+import threading
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -53,10 +61,13 @@ def run_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], *, workers: int = 
               progress: bool = True) -> list[Any]:
     """``[fn(t) for t in tasks]`` with ``workers`` processes (or Ray at ``ray_address``).
 
-    ``fn`` must be a module-level function and tasks picklable when ``workers > 1``.
-    A task that raises yields a ``TaskError`` in its place.
+    ``fn`` must be a module-level function and tasks picklable when ``workers > 1`` or on
+    Ray, whose nodes need joistbt installed. A task that raises yields a ``TaskError`` in
+    its place; results are in task order however they were run.
     """
     tasks = list(tasks)
+    if ray_address:
+        connect_ray(ray_address)  # before the progress bar: a bad address is one line
     results: list[Any] = [None] * len(tasks)
     bar = Progress(label, len(tasks)) if progress else None
     try:
@@ -93,25 +104,89 @@ def _run_pool(fn: Callable[[Any], Any], tasks: list[Any], results: list[Any], wo
                 bar.advance(failed=isinstance(results[i], TaskError))
 
 
-def ray_available() -> bool:
-    """True when the optional ``ray`` package can be imported."""
+RAY_MISSING = ("--ray-address {address} needs the optional 'ray' package, which is not "
+               "installed (pip install 'joistbt[ray]'); without it, use --workers N to run on "
+               "this machine")
+
+
+def _host_port(address: str) -> tuple[str, int] | None:
+    """``(host, port)`` of a head address (``host:port`` or ``ray://host:port``); None for
+    ``auto`` and ``local``, which Ray resolves itself."""
+    if address in ("auto", "local"):
+        return None
+    bare = address.removeprefix("ray://")
+    host, sep, port = bare.rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise JoistbtError(f"--ray-address {address} is not HOST:PORT, ray://HOST:PORT, auto or "
+                           "local (the head prints its address when `ray start --head` starts)")
+    return host.strip("[]"), int(port)
+
+
+def _ray_module(address: str) -> Any:
+    """The ``ray`` module, or the one-line error that says how to install it."""
     try:
-        import ray  # noqa: F401
+        import ray
     except ImportError:
-        return False
-    return True
+        raise JoistbtError(RAY_MISSING.format(address=address)) from None
+    return ray
+
+
+def connect_ray(address: str) -> None:
+    """Connect this process to the Ray cluster at ``address`` (once; later calls reuse it).
+
+    A missing ``ray`` package, a head nobody listens on, a missing or wrong token or a Ray
+    version the cluster does not run become one-line ``JoistbtError`` messages.
+    """
+    ray = _ray_module(address)
+    if ray.is_initialized():
+        return
+    hp = _host_port(address)
+    if hp is not None:
+        try:  # Ray retries an unreachable head for a long time; a refused port is known now
+            socket.create_connection(hp, timeout=5.0).close()
+        except OSError as exc:
+            raise JoistbtError(f"cannot reach a Ray cluster at {address} "
+                               f"({exc.strerror or exc}): start one with `ray start --head` "
+                               "(docs/experiments.md) or check the address and port") from None
+    try:
+        with _quiet_ray():
+            ray.init(address=address, log_to_driver=False, logging_level=logging.ERROR)
+    except Exception as exc:  # Ray's own errors: authentication, versions, a lost head
+        text = " ".join(str(exc).split()) or type(exc).__name__
+        raise JoistbtError(f"could not connect to the Ray cluster at {address}: {text}") from None
+
+
+@contextlib.contextmanager
+def _quiet_ray() -> Iterator[None]:
+    """Around ``ray.init``: Ray's log lines, its C++ core's included, off (a refusal becomes
+    our one line, which carries Ray's message), and this process's SIGTERM handler kept
+    (``ray.init`` installs its own, which would turn a SIGTERM into a silent exit instead
+    of the orderly stop of ``joistbt.signals``)."""
+    main = threading.current_thread() is threading.main_thread()
+    sigterm = signal.getsignal(signal.SIGTERM) if main else None
+    logging.getLogger("ray").setLevel(logging.ERROR)
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        if main and sigterm is not None:
+            signal.signal(signal.SIGTERM, sigterm)
+
+
+def _ray_task(fn: Callable[[Any], Any], task: Any) -> Any:
+    _init_worker()
+    return _guarded(fn, task)
 
 
 def _run_ray(fn: Callable[[Any], Any], tasks: list[Any], results: list[Any], address: str,
              bar: Progress | None) -> None:
-    try:
-        import ray
-    except ImportError:
-        raise JoistbtError(f"--ray-address {address} needs the optional 'ray' package, which is "
-                           "not installed (pip install 'ray[default]'); without it, use "
-                           "--workers N to run on this machine") from None
-    ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
-    remote = ray.remote(_guarded)
+    ray = _ray_module(address)  # connected by run_tasks
+    remote = ray.remote(_ray_task)
     refs = {remote.remote(fn, t): i for i, t in enumerate(tasks)}
     pending = list(refs)
     while pending:
@@ -121,6 +196,6 @@ def _run_ray(fn: Callable[[Any], Any], tasks: list[Any], results: list[Any], add
             try:
                 results[i] = ray.get(ref)
             except Exception as exc:  # a node lost, a task killed: still one failed task
-                results[i] = TaskError(type(exc).__name__, str(exc))
+                results[i] = TaskError(type(exc).__name__, " ".join(str(exc).split()))
             if bar:
                 bar.advance(failed=isinstance(results[i], TaskError))

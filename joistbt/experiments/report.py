@@ -66,9 +66,11 @@ def render(sections: Sequence[Section], ctx: Context, argv: Sequence[str],
         "",
         f"- command: `{' '.join(['joistbt', 'experiments', *argv])}`",
         f"- generated: {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}, "
-        f"{total_seconds:.0f} s wall time, {ctx.workers} worker process(es)"
+        f"{total_seconds:.0f} s wall time, "
+        + (f"sweeps on the Ray cluster at {ctx.ray_address}" if ctx.ray_address
+           else f"{ctx.workers} worker process(es)")
         + (f", {cpu_seconds:.0f} CPU-seconds (about {cpu_seconds / 2 / 60:.1f} min on two "
-           "free cores)" if cpu_seconds else "")
+           "free cores)" if cpu_seconds and not ctx.ray_address else "")
         + (", quick set" if ctx.quick else ""),
         "- versions: " + ", ".join(f"{k} {v}" for k, v in ver.items()),
         f"- machine: {platform.machine()}, {platform.system()} {platform.release()}, "

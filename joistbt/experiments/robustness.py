@@ -6,8 +6,7 @@ the path, and random depth noise, dropout, reflections, perception delay, a came
 mount pitch error and a gyro offset, neither known to the robot. The mission should
 climb a joist under 0.14 m and sidestep one above; the simulator's ground truth
 judges it, and every failure is put down to one cause. ``--workers`` runs worlds in
-parallel processes; ``--ray-address`` sends the same tasks to a Ray cluster when Ray
-is installed.
+parallel processes; ``--ray-address`` sends the same tasks to a Ray cluster.
 """
 
 from __future__ import annotations
@@ -24,7 +23,7 @@ import numpy as np
 from joistbt.experiments import missions
 from joistbt.experiments.base import Context, Section, Table, fmt
 from joistbt.experiments.missions import CLIMB_LIMIT_M
-from joistbt.experiments.parallel import TaskError, run_tasks
+from joistbt.experiments.parallel import TaskError
 from joistbt.world import (
     CameraSettings,
     Clutter,
@@ -178,9 +177,7 @@ def run(ctx: Context) -> Section:
     pairs = worlds(n, ctx.seed)
     tasks = [{"label": w.name, "world": w, "seed": ctx.seed * 100_000 + d.index,
               "time_limit_s": TIME_LIMIT_S} for d, w in pairs]
-    results = run_tasks(missions.run_world, tasks, workers=ctx.workers,
-                        label="robustness: worlds", ray_address=ctx.ray_address,
-                        progress=ctx.progress)
+    results = ctx.map(missions.run_world, tasks, label="robustness: worlds")
     draws = [d for d, _ in pairs]
     causes = [cause(d, r) for d, r in zip(draws, results, strict=True)]
     ok = [c == "" for c in causes]

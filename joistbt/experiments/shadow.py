@@ -147,10 +147,10 @@ def _pitch_task(task: tuple[float, int, bool]):
 
 
 def run(ctx: Context) -> Section:
-    from joistbt.experiments.parallel import TaskError, run_tasks
+    from joistbt.experiments.parallel import TaskError
 
-    out = run_tasks(_pitch_task, [(p, ctx.seed, ctx.quick) for p in PITCHES_DEG],
-                    workers=ctx.workers, label="shadow: pitches", progress=ctx.progress)
+    out = ctx.map(_pitch_task, [(p, ctx.seed, ctx.quick) for p in PITCHES_DEG],
+                  label="shadow: pitches")
     bad = [o for o in out if isinstance(o, TaskError)]
     if bad:
         raise RuntimeError(f"shadow approach failed: {bad[0]}")
