@@ -152,8 +152,19 @@ def connect_ray(address: str) -> None:
         with _quiet_ray():
             ray.init(address=address, log_to_driver=False, logging_level=logging.ERROR)
     except Exception as exc:  # Ray's own errors: authentication, versions, a lost head
-        text = " ".join(str(exc).split()) or type(exc).__name__
-        raise JoistbtError(f"could not connect to the Ray cluster at {address}: {text}") from None
+        raise JoistbtError(f"could not connect to the Ray cluster at {address}: "
+                           f"{_ray_reason(exc)}") from None
+
+
+def _ray_reason(exc: BaseException) -> str:
+    """Ray's own reason for a refused connection, on one line: the innermost cause, and of a
+    message that embeds a traceback (Ray's GCS errors do), only its last line."""
+    while exc.__cause__ is not None:
+        exc = exc.__cause__
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    if any("Traceback (most recent call last)" in line for line in lines):
+        lines = lines[-1:]
+    return " ".join(" ".join(lines).split()) or type(exc).__name__
 
 
 @contextlib.contextmanager

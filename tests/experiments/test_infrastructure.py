@@ -127,6 +127,18 @@ def test_page_has_command_versions_tables_and_figures(tmp_path, capsys):
     assert f"wrote {tmp_path / 'results.md'}" in capsys.readouterr().out
 
 
+def test_ray_reason_is_one_line_even_from_an_embedded_traceback():
+    inner = RuntimeError("Failed to connect to GCS. Last connection error: Traceback (most "
+                         "recent call last):\n  File \"node.py\", line 996, in _init\n"
+                         "ray.exceptions.AuthenticationError: RPC error: InvalidAuthToken")
+    outer = ConnectionError("Failed to connect to Ray cluster at 127.0.0.1:6379")
+    outer.__cause__ = inner
+    assert parallel._ray_reason(outer) == ("ray.exceptions.AuthenticationError: RPC error: "
+                                           "InvalidAuthToken")
+    assert parallel._ray_reason(ConnectionError("refused\n by  the head")) == (
+        "refused by the head")
+
+
 class _FakeRay:
     """Just enough of Ray's API (is_initialized, init, remote, wait, get) to drive the
     dispatch in run_tasks; the real cluster is tested in test_ray.py."""

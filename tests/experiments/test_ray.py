@@ -49,20 +49,21 @@ def ray_head():
     """The address of a fresh local Ray head: 2 CPUs, loopback only, its own token (Ray 2.61
     asks for one), its own ports and temp folder, none of the head's optional processes
     (dashboard, log monitor, autoscaler); stopped and removed afterwards."""
-    import ray
-    import ray._private.ray_constants as ray_constants
-
     # Ray's session sockets must fit in 107 bytes, which a pytest tmp_path does not leave
     # room for, so the head gets a short folder of its own, removed below.
     temp = tempfile.mkdtemp(prefix="jbray-")
     port = _free_port()
     mp = pytest.MonkeyPatch()
+    mp.setenv("RAY_AUTH_MODE", "token")  # the default from Ray 2.61; 2.60 needs it said
     mp.setenv("RAY_AUTH_TOKEN", secrets.token_hex(16))  # never ~/.ray/auth_token
     mp.setenv("RAY_USAGE_STATS_ENABLED", "0")
     # Ray maps 127.0.0.1 to the machine's outside address unless told the cluster is one
     # node; the head reads the variable, this driver the constant it was read into.
     mp.setenv("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
-    mp.setattr(ray_constants, "ENABLE_RAY_CLUSTER", False)
+    import ray  # after the environment: Ray reads RAY_AUTH_MODE when it is imported
+    import ray._private.ray_constants as ray_constants
+
+    mp.setattr(ray_constants, "ENABLE_RAY_CLUSTER", False)  # if Ray was imported before
     log_path = Path(temp) / "head.log"
     with open(log_path, "w") as log:
         head = subprocess.Popen(
