@@ -81,9 +81,10 @@ def render(sections: Sequence[Section], ctx: Context, argv: Sequence[str],
         "",
         f"- command: `{' '.join(['joistbt', 'experiments', *argv])}`",
         f"- code: {source_commit()}; {total_seconds:.0f} s wall time, "
-        f"{ctx.workers} worker process(es)"
+        + (f"sweeps on the Ray cluster at {ctx.ray_address}" if ctx.ray_address
+           else f"{ctx.workers} worker process(es)")
         + (f", {cpu_seconds:.0f} CPU-seconds (about {cpu_seconds / 2 / 60:.1f} min on two "
-           "free cores)" if cpu_seconds else "")
+           "free cores)" if cpu_seconds and not ctx.ray_address else "")
         + (", quick set" if ctx.quick else ""),
         "- versions: " + ", ".join(f"{k} {v}" for k, v in ver.items()),
         f"- machine: {platform.machine()}, {platform.system()} {platform.release()}, "
