@@ -33,11 +33,12 @@ RATIO_GOAL = 10.0  # and at least 10x real time
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--worlds", nargs="+", default=list(WORLDS), metavar="WORLD",
                    help="worlds to run (default the seven paper tests)")
-    p.add_argument("--mission", default="trees/cross_joist.yaml", help="mission file")
+    p.add_argument("--mission", default="cross_joist",
+                   help="a shipped mission's name or a mission file (default cross_joist)")
     p.add_argument("--faults", action="store_true",
                    help="also run each with " + FAULTS_WORDS.replace("%", "%%"))
     p.add_argument("--attics", action="store_true",
-                   help="also run the attic worlds with trees/traverse_attic.yaml")
+                   help="also run the attic worlds with the traverse_attic mission")
     p.add_argument("--repeat", type=_positive, default=3,
                    help="runs of each world, in rounds; the goals are judged on each "
                         "world's median (default 3)")
@@ -170,7 +171,7 @@ def _jobs(args: argparse.Namespace) -> list[tuple[Any, str, str]]:
     if args.attics:
         from joistbt.world import builtin_worlds
 
-        jobs += [(w, "trees/traverse_attic.yaml", "") for w in builtin_worlds()
+        jobs += [(w, "traverse_attic", "") for w in builtin_worlds()
                  if w.startswith("attic-")]
     return jobs
 

@@ -25,7 +25,8 @@ SIZE_GOAL_MB = 50.0  # and its recording of a 90 s mission is at most 50 MB
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--world", default="paper-test-1",
                    help="world to run (default paper-test-1, a 94 s climb)")
-    p.add_argument("--mission", default="trees/cross_joist.yaml", help="mission file")
+    p.add_argument("--mission", default="cross_joist",
+                   help="a shipped mission's name or a mission file (default cross_joist)")
     p.add_argument("--repeat", type=int, default=1, metavar="N",
                    help="pairs of runs (plain, recorded); medians are compared (default 1)")
     p.add_argument("--out", type=Path, default=None, metavar="FILE.rrd",

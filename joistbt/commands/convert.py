@@ -19,6 +19,7 @@ from joistbt.commands._missionargs import (
 )
 from joistbt.errors import JoistbtError
 from joistbt.mission import check_file
+from joistbt.mission.shipped import mission_file
 
 _FORMATS = {".yaml": "yaml", ".yml": "yaml", ".xml": "btcpp-xml"}
 
@@ -26,7 +27,8 @@ _FORMATS = {".yaml": "yaml", ".yml": "yaml", ".xml": "btcpp-xml"}
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("convert", help="convert a mission between YAML and "
                             "BehaviorTree.CPP XML (by the files' suffixes)")
-    parser.add_argument("source", metavar="IN", help="a mission or library, .yaml or .xml")
+    parser.add_argument("source", metavar="IN", help="a mission or library, .yaml or .xml, "
+                        "or a shipped mission's name")
     parser.add_argument("target", metavar="OUT", help="the file to write, .yaml or .xml "
                         "(- for stdout, as --to says)")
     parser.add_argument("--to", choices=("yaml", "xml"), help="the output format when OUT "
@@ -51,12 +53,13 @@ def run(args: argparse.Namespace) -> int:
     from joistbt.mission.normal import mission_yaml
 
     fmt = output_format(args.target, args.to)
-    if Path(args.source).suffix.lower() not in _FORMATS:
+    source = mission_file(args.source)
+    if source.suffix.lower() not in _FORMATS:
         raise JoistbtError(f"{args.source}: expected a .yaml, .yml or .xml mission")
-    mission = check_file(args.source, overrides(args), allow_include=allowed_includes(args))
+    mission = check_file(source, overrides(args), allow_include=allowed_includes(args))
     if fmt == "yaml":
         text = mission_yaml(mission, f"# {mission.name}: converted by `joistbt convert` from "
-                            f"{Path(args.source).name} (includes inlined)")
+                            f"{source.name} (includes inlined)")
     else:
         text = mission_xml(mission)
     write_output(text, None if args.target == "-" else args.target)

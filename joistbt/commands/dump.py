@@ -13,12 +13,15 @@ from joistbt.commands._missionargs import (
 from joistbt.errors import JoistbtError
 from joistbt.mission import check_file, load_mission
 from joistbt.mission.dump import BINARY, FORMATS, LIBRARY_FORMATS, dump
+from joistbt.mission.shipped import DEFAULT_MISSION
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("dump", help="show a mission tree (text, dot, svg, png, "
                             "BT.CPP XML, normalised YAML)")
-    parser.add_argument("file", metavar="FILE", help="a mission (.yaml or BT.CPP .xml)")
+    parser.add_argument("file", metavar="MISSION", nargs="?", default=DEFAULT_MISSION,
+                        help="a shipped mission's name or a mission file (.yaml or BT.CPP "
+                        f".xml; default {DEFAULT_MISSION})")
     parser.add_argument("--format", "-f", choices=FORMATS, default="unicode")
     parser.add_argument("-o", "--output", metavar="OUT", help="write to OUT instead of stdout")
     parser.add_argument("--blackboard", action="store_true",

@@ -23,6 +23,7 @@ from typing import Any, TextIO
 
 from joistbt.commands._missionargs import add_set_argument, overrides
 from joistbt.errors import JoistbtError
+from joistbt.mission.shipped import mission_file
 from joistbt.recording import options as recording_options
 
 TIME_LIMIT_MAX_S = 86_400.0  # a day of backend time: longer is a typo, not an attic
@@ -36,7 +37,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("run", help="run a mission against a backend (simulator by default)",
                             description="Run a mission file against a backend and world.")
     parser.add_argument("mission", nargs="?", default=DEFAULT_MISSION, metavar="MISSION",
-                        help=f"mission file (default {DEFAULT_MISSION})")
+                        help="a shipped mission's name (joistbt missions) or a mission file "
+                             f"(default {DEFAULT_MISSION})")
     parser.add_argument("--world", default=DEFAULT_WORLD,
                         help=f"built-in world name or world file (default {DEFAULT_WORLD})")
     parser.add_argument("--backend", default=DEFAULT_BACKEND,
@@ -144,11 +146,12 @@ def check_arguments(args: argparse.Namespace) -> None:
     if not 0 <= args.seed <= SEED_MAX:
         raise JoistbtError(f"--seed: expected a whole number from 0 to {SEED_MAX}, "
                            f"found {args.seed}")
-    mission = Path(args.mission)
+    mission = mission_file(args.mission)
     if not mission.exists():
         raise JoistbtError(f"no mission file '{args.mission}'")
     if not mission.is_file():
         raise JoistbtError(f"mission '{args.mission}' is not a regular file")
+    args.mission = str(mission)
 
 
 def _existing_folder(path: Path, option: str) -> Path:

@@ -7,17 +7,19 @@ from pathlib import Path
 
 from joistbt.behaviours.registry import default_registry
 from joistbt.commands._missionargs import add_set_argument, allowed_includes, overrides
-from joistbt.errors import SourceError
+from joistbt.errors import JoistbtError, SourceError
 from joistbt.mission import check_file
+from joistbt.mission.shipped import mission_file, missions_folder
 
 SUFFIXES = ("*.yaml", "*.yml", "*.xml")
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("validate", help="check mission files; all problems, located")
-    parser.add_argument("files", nargs="+", metavar="FILE",
-                        help="mission or library files (.yaml, or BT.CPP .xml); a directory "
-                        "means every such file in it")
+    parser.add_argument("files", nargs="*", metavar="FILE",
+                        help="mission or library files (.yaml, or BT.CPP .xml) or shipped "
+                        "missions' names; a directory means every such file in it (default: "
+                        "every shipped mission and library file)")
     add_set_argument(parser)
     parser.add_argument("-q", "--quiet", action="store_true", help="print problems only")
     parser.set_defaults(func=run)
@@ -28,9 +30,15 @@ def run(args: argparse.Namespace) -> int:
     given = overrides(args)
     allow = allowed_includes(args)
     bad = 0
-    for path in _expand(args.files):
+    for path in _expand(args.files or [str(missions_folder())]):
         try:
-            mission = check_file(path, given, registry, allow_include=allow)
+            target = mission_file(path)
+        except JoistbtError as exc:  # an unknown mission name: the others are still checked
+            bad += 1
+            print(exc, flush=True)
+            continue
+        try:
+            mission = check_file(target, given, registry, allow_include=allow)
         except SourceError as exc:
             bad += 1
             for problem in exc.problems:

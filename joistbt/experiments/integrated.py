@@ -238,9 +238,9 @@ def _method(ctx: Context) -> str:
     w = load_world(TESTS[0].world)  # the seven share camera, noise and IMU settings
     cam, imu = w.camera, w.imu
     return "\n".join([
-        "The report's mission (`trees/cross_joist.yaml`) in the PyBullet simulation, one run per "
-        "test and one more with faults; what happened is judged by the simulator's ground truth, "
-        "not by the robot's belief." + quick,
+        "The report's mission (`joistbt/missions/cross_joist.yaml`) in the PyBullet simulation, "
+        "one run per test and one more with faults; what happened is judged by the simulator's "
+        "ground truth, not by the robot's belief." + quick,
         "",
         "- World files `joistbt/worlds/paper-test-N.yaml` (the simulation's reading of Table "
         f"2.5: near face 1.0 / 1.5 / 2.7 m ahead along the heading), the L515 at "

@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-import joistbt
+from joistbt.mission.shipped import DEFAULT_MISSION, mission_file
 
 CLIMB_LIMIT_M = 0.14  # the mission's max_climb_height: lower joists are climbed, higher sidestepped
 _KEEP = ("world", "status", "outcome", "reason", "fell", "joists", "sim_time_s", "wall_time_s",
@@ -20,10 +20,8 @@ _KEEP = ("world", "status", "outcome", "reason", "fell", "joists", "sim_time_s",
 
 
 def mission_path() -> Path:
-    """The report's mission, ``trees/cross_joist.yaml``, found beside the package (a source
-    checkout) or in the working directory."""
-    here = Path(joistbt.__file__).resolve().parent.parent / "trees" / "cross_joist.yaml"
-    return here if here.exists() else Path("trees") / "cross_joist.yaml"
+    """The report's mission, the shipped ``cross_joist`` (``joistbt/missions/``)."""
+    return mission_file(DEFAULT_MISSION)
 
 
 def unavailable() -> str | None:

@@ -22,6 +22,7 @@ from joistbt.mission.names import (
     string_value_problem,
     tree_name_problem,
 )
+from joistbt.mission.shipped import library_folder, missions_folder
 from joistbt.mission.spec import (
     BUILTINS,
     COMPOSITES,
@@ -64,6 +65,18 @@ def text_problem(text: str) -> str | None:
     if bad is None:
         return None
     return f"expected text without control characters, found #x{ord(bad.group()):04x}"
+
+
+def include_path(folder: Path, text: str) -> Path:
+    """An include, relative to the including file's folder; a relative path missing there
+    that names a file of the shipped library (``lib/climb.yaml``) is that file, so a
+    mission in any folder includes the library as the shipped missions do."""
+    here = (folder / text).resolve()
+    if not Path(text).is_absolute() and not here.exists():
+        shipped = (missions_folder() / text).resolve()
+        if shipped.is_file() and shipped.is_relative_to(library_folder().resolve()):
+            return shipped
+    return here
 
 
 class FileChecker:
@@ -162,7 +175,7 @@ class FileChecker:
                              "over 1024 characters")
                 continue
             try:
-                spec.includes.append(((self.path.parent / text).resolve(), item.mark))
+                spec.includes.append((include_path(self.path.parent, text), item.mark))
             except (OSError, ValueError, RuntimeError) as exc:
                 self.problem(item.mark, f"expected a file path to include, found '{text}' "
                              f"({exc})")

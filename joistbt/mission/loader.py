@@ -31,6 +31,7 @@ from joistbt.mission.check import REQUIRED, FileChecker, normal_value
 from joistbt.mission.limits import check_expansion, check_recursion
 from joistbt.mission.names import listing
 from joistbt.mission.runparams import RUN_PARAMETERS
+from joistbt.mission.shipped import library_folder, mission_file, missions_folder
 from joistbt.mission.spec import (
     BUILTINS,
     DECORATORS,
@@ -69,8 +70,8 @@ def allow_includes_from(folders: Iterable[str | Path]) -> None:
 
 
 def library_dirs() -> list[Path]:
-    """The mission library shipped with joistbt (``trees/lib`` beside the package)."""
-    lib = Path(__file__).resolve().parents[2] / "trees" / "lib"
+    """The mission library shipped with joistbt (``joistbt/missions/lib``)."""
+    lib = library_folder().resolve()
     return [lib] if lib.is_dir() else []
 
 
@@ -130,9 +131,10 @@ class Mission:
 def load_mission(path: str | Path, overrides: Mapping[str, Any] | None = None,
                  registry: Registry | None = None,
                  allow_include: Iterable[str | Path] = ()) -> Mission:
-    """Load and check a mission (YAML or BT.CPP XML); one ``SourceError`` lists ALL problems."""
+    """Load and check a mission (YAML or BT.CPP XML), a file or a shipped mission's name
+    (``cross_joist``); one ``SourceError`` lists ALL problems."""
     loader = _Loader(registry or default_registry(), allow_include)
-    return loader.mission(Path(path), overrides or {}, require_tree=True)
+    return loader.mission(mission_file(path), overrides or {}, require_tree=True)
 
 
 def check_file(path: str | Path, overrides: Mapping[str, Any] | None = None,
@@ -140,7 +142,7 @@ def check_file(path: str | Path, overrides: Mapping[str, Any] | None = None,
                allow_include: Iterable[str | Path] = ()) -> Mission:
     """Like ``load_mission`` but a library of subtrees (no ``tree:``) is valid too."""
     loader = _Loader(registry or default_registry(), allow_include)
-    return loader.mission(Path(path), overrides or {}, require_tree=False)
+    return loader.mission(mission_file(path), overrides or {}, require_tree=False)
 
 
 def parse_override(text: str) -> tuple[str, str]:
@@ -248,7 +250,9 @@ class _Loader:
     # -- the passes ----------------------------------------------------------------------------
 
     def mission(self, path: Path, overrides: Mapping[str, Any], require_tree: bool) -> Mission:
-        self.top_name = str(path)
+        # a shipped mission is named as display_path shows it; any other file as given
+        shipped = path.is_absolute() and path.is_relative_to(missions_folder())
+        self.top_name = display_path(path) if shipped else str(path)
         try:
             self.root = path.resolve().parent
         except (OSError, RuntimeError):

@@ -31,6 +31,7 @@ from joistbt.estimation import EstimatorConfig, StateEstimator
 from joistbt.locomotion import MotionRunner, load_robot
 from joistbt.mission.loader import load_mission
 from joistbt.mission.runparams import RUN_PARAMETERS
+from joistbt.mission.shipped import DEFAULT_MISSION as SHIPPED_DEFAULT
 from joistbt.perception import DetectorConfig, JoistDetector
 from joistbt.perception.camera import CameraMount
 from joistbt.pose import Pose2D
@@ -42,7 +43,7 @@ from joistbt.runtime.pipeline import PerceptionPipeline
 from joistbt.signals import signal_name
 from joistbt.world import World, load_world
 
-DEFAULT_MISSION = "trees/cross_joist.yaml"
+DEFAULT_MISSION = SHIPPED_DEFAULT  # the shipped cross_joist, found from any folder
 DEFAULT_WORLD = "paper-test-1"
 DEFAULT_BACKEND = "pybullet"
 

@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parents[2]
 DOCS = sorted([ROOT / "README.md", *(ROOT / "docs").rglob("*.md")])
 # Text the history check reads: the docs, the library, the backends, the tests, the missions.
 TEXT_SUFFIXES = {".md", ".py", ".yaml", ".yml", ".toml", ".cfg", ".txt", ".cpp"}
-TEXT_DIRS = ("docs", "joistbt", "backends", "tests", "trees")
+TEXT_DIRS = ("docs", "joistbt", "backends", "tests")
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
 FENCE = re.compile(r"^(```|~~~).*?^\1", re.S | re.M)
 # Built from parts so that this file does not match itself.

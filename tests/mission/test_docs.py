@@ -4,7 +4,6 @@ rules and comes back the same, and the semantics table is the export's."""
 from __future__ import annotations
 
 import re
-import shutil
 from pathlib import Path
 
 import pytest
@@ -27,8 +26,7 @@ def test_the_page_has_its_examples():
 
 @pytest.mark.parametrize("index", range(len(EXAMPLES)))
 def test_every_example_loads_exports_and_comes_back(tmp_path, index):
-    shutil.copytree(ROOT / "trees", tmp_path / "trees")
-    path = tmp_path / "trees" / f"example_{index}.yaml"
+    path = tmp_path / f"example_{index}.yaml"  # lib/climb.yaml: the shipped library
     path.write_text(EXAMPLES[index])
     mission = check_file(path)
     from joistbt.mission.btcpp import mission_xml
@@ -62,15 +60,15 @@ def test_the_semantics_table_is_the_exports():
 def test_the_error_run_on_the_page_is_what_validate_prints(tmp_path, capsys, monkeypatch):
     from joistbt.cli import main
 
-    source = DOC.split("where `bad_mission.yaml`, beside `trees/lib`, is\n\n```\n")[1]
+    source = DOC.split("where `bad_mission.yaml` (in any folder: `lib/climb.yaml` is the "
+                       "shipped library) is\n\n```\n")[1]
     shown = DOC.split("$ joistbt validate bad_mission.yaml\n")[1].split("\n```")[0]
-    shutil.copytree(ROOT / "trees" / "lib", tmp_path / "lib")
     (tmp_path / "bad_mission.yaml").write_text(source.split("```")[0])
     monkeypatch.chdir(tmp_path)
     assert main(["validate", "bad_mission.yaml"]) == 1
     assert capsys.readouterr().out.strip() == shown
     monkeypatch.chdir(ROOT)
-    command = "$ joistbt validate trees/cross_joist.yaml --set yaw_tolerance_deg=60 --set " \
+    command = "$ joistbt validate cross_joist --set yaw_tolerance_deg=60 --set " \
               "crop_forward=12\n"
     shown = [line.strip() for line in DOC.split(command)[1].split("```")[0].splitlines()]
     assert main(command[2:].split()[1:]) == 1

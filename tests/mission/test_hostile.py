@@ -19,7 +19,7 @@ from joistbt.mission import check_file, load_mission
 from joistbt.mission.limits import MAX_SUBTREE_NESTING, MAX_TREE_NODES
 from joistbt.yamlsource import MAX_DEPTH
 
-TREES = Path(__file__).resolve().parents[2] / "trees"
+TREES = Path(__file__).resolve().parents[2] / "joistbt" / "missions"
 
 
 def deep_block(depth: int) -> str:

@@ -21,7 +21,7 @@ from joistbt.behaviours.registry import default_registry
 from joistbt.errors import SourceError
 from joistbt.mission import check_file
 
-TREES = Path(__file__).resolve().parents[2] / "trees"
+TREES = Path(__file__).resolve().parents[2] / "joistbt" / "missions"
 TOKENS = [":", "-", " ", "  ", "\n", "\t", "{", "}", "[", "]", ",", "&a ", "*a", "!", "!!str ",
           "!!python/object:os.system ", "$", "$nope", "'", '"', "#", "|", ">", "?", "%", "@",
           "~", "null", "-1", "1e9", ".inf", "yes", "0x1F", "\x00", "\x07", "é", "memory: true",

@@ -1,4 +1,5 @@
-"""Every mission in trees/ is valid against the real behaviour registry and the schema."""
+"""Every shipped mission (joistbt/missions/) is valid against the real behaviour registry
+and the schema."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from joistbt.behaviours.registry import default_registry
 from joistbt.mission import check_file, load_mission
 from joistbt.mission.schema import mission_schema
 
-TREES = Path(__file__).resolve().parents[2] / "trees"
+TREES = Path(__file__).resolve().parents[2] / "joistbt" / "missions"
 FILES = sorted(TREES.rglob("*.yaml"))
 
 

@@ -17,7 +17,7 @@ from joistbt.mission import check_file, load_mission
 from joistbt.mission.btcpp import ExportError, mission_xml
 from joistbt.mission.normal import mission_data
 
-TREES = Path(__file__).resolve().parents[2] / "trees"
+TREES = Path(__file__).resolve().parents[2] / "joistbt" / "missions"
 
 HAND = """<?xml version="1.0" encoding="UTF-8"?>
 <root BTCPP_format="4" main_tree_to_execute="MainTree">
@@ -221,8 +221,8 @@ def test_exports_refuse_what_btcpp_cannot_say(files):
 
 def test_convert_validate_and_dump_take_xml(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    shutil.copytree(TREES, tmp_path / "trees")
-    assert main(["convert", "trees/cross_joist.yaml", "cj.xml"]) == 0
+    shutil.copytree(TREES, tmp_path / "missions")
+    assert main(["convert", "missions/cross_joist.yaml", "cj.xml"]) == 0
     assert main(["validate", "cj.xml"]) == 0
     assert capsys.readouterr().out == "cj.xml: ok (mission 'cross_joist')\n"
     assert main(["convert", "cj.xml", "cj.yaml"]) == 0
@@ -232,5 +232,5 @@ def test_convert_validate_and_dump_take_xml(tmp_path, capsys, monkeypatch):
     assert "CrossJoist" in capsys.readouterr().out
     assert main(["convert", "cj.xml", "cj.txt"]) == 2
     assert "cj.txt: expected a .yaml, .yml or .xml file to write" in capsys.readouterr().err
-    assert main(["convert", "trees/lib/climb.yaml", "-", "--to", "xml"]) == 0
+    assert main(["convert", "missions/lib/climb.yaml", "-", "--to", "xml"]) == 0
     assert capsys.readouterr().out.count("<BehaviorTree ID=") == 3

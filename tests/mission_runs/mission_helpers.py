@@ -17,8 +17,8 @@ from joistbt.runtime.session import RunSettings, run_mission
 from joistbt.world import World
 
 ROOT = Path(__file__).resolve().parents[2]
-CROSS_JOIST = ROOT / "trees" / "cross_joist.yaml"
-TRAVERSE = ROOT / "trees" / "traverse_attic.yaml"
+CROSS_JOIST = ROOT / "joistbt" / "missions" / "cross_joist.yaml"
+TRAVERSE = ROOT / "joistbt" / "missions" / "traverse_attic.yaml"
 
 CLIMB_TESTS = ("paper-test-1", "paper-test-2", "paper-test-4", "paper-test-5", "paper-test-6")
 SIDESTEP_TESTS = ("paper-test-3", "paper-test-7")

@@ -1,4 +1,4 @@
-"""Attic traverses (trees/traverse_attic.yaml) and the safety behaviour of a real run:
+"""Attic traverses (the shipped traverse_attic) and the safety behaviour of a real run:
 a servo fault halts the tree, Ctrl-C ends INVALID with log and result, bad input exits 2."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The report's seven tests (Table 2.5) as simulated runs of trees/cross_joist.yaml, judged by
+"""The report's seven tests (Table 2.5) as simulated runs of the shipped cross_joist, judged by
 the simulator's ground truth: Tests 1, 2, 4, 5, 6 climbed, Tests 3 and 7 sidestepped."""
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ from joistbt.recording.stream import LiveView, live_view
 from joistbt.runtime.session import RunSettings, run_mission
 
 ROOT = Path(__file__).resolve().parents[2]
-MISSION = ROOT / "trees" / "cross_joist.yaml"
+MISSION = ROOT / "joistbt" / "missions" / "cross_joist.yaml"
 
 
 def run_cli(capsys, *argv: str) -> tuple[int, str, str]:

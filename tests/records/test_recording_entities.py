@@ -40,7 +40,7 @@ def recorded(tmp_path_factory):
         if not roots:
             roots.append(executor.root)
 
-    settings = RunSettings(mission=ROOT / "trees" / "cross_joist.yaml", world="paper-test-1",
+    settings = RunSettings(mission="cross_joist", world="paper-test-1",
                            time_limit_s=TIME_LIMIT_S, rrd_path=path, record_gif=False)
     result = run_mission(settings, on_tick=watch).result
     return result, motions, layout(roots[0]), read_recording(path)

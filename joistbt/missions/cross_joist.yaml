@@ -1,8 +1,8 @@
 # The report's mission: walk ahead until the closest joist is within 0.55 m of the
 # camera, then climb it when it is lower than 0.14 m, else sidestep past it.
-# Check it:   joistbt validate trees/cross_joist.yaml
-# Look at it: joistbt dump trees/cross_joist.yaml --format png -o cross_joist.png
-# Run it:     joistbt run trees/cross_joist.yaml --set approach_distance=0.6
+# Check it:   joistbt validate cross_joist
+# Look at it: joistbt dump cross_joist --format png -o cross_joist.png
+# Run it:     joistbt run cross_joist --set approach_distance=0.6
 # (crop_forward and min_line_height configure perception: joistbt run reads them too)
 name: cross_joist
 description: Approach the closest joist, then climb over it or sidestep past it.

@@ -2,8 +2,8 @@
 # several joists of mixed heights and orientations. Low joists are climbed (the report's
 # stages), high ones are gone around (sidestep until the joist's end is clear, then on);
 # a joist is only ever climbed after JoistClimbable said it is under max_climb_height.
-# Check it:  joistbt validate trees/traverse_attic.yaml
-# Run it:    joistbt run trees/traverse_attic.yaml --world attic-low-high
+# Check it:  joistbt validate traverse_attic
+# Run it:    joistbt run traverse_attic --world attic-low-high
 name: traverse_attic
 description: Walk to the goal line, climbing low joists and going around high ones.
 

@@ -1,7 +1,7 @@
 # Cross two joists at two headings with one subtree: `cross_at` takes the heading as an
 # argument, so the second crossing changes one number instead of copying the subtree.
-# Check it:  joistbt validate trees/patrol.yaml
-# Export it: joistbt convert trees/patrol.yaml patrol.xml   (BehaviorTree.CPP v4 XML)
+# Check it:  joistbt validate patrol
+# Export it: joistbt convert patrol patrol.xml   (BehaviorTree.CPP v4 XML)
 name: patrol
 description: Cross the joist ahead, then the one to the left, each at its own heading.
 
