@@ -1,16 +1,26 @@
-# Two commands: `make run` and `make test`. Each sets up .venv when it is missing.
+# `make run` and `make test`; `make docs` regenerates the shipped pages and figures (about
+# 30 min of experiments). Each sets up .venv when it is missing.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint setup sysdeps clean
+.PHONY: run test lint docs setup sysdeps clean
 
 run: $(STAMP)
 	$(BIN)/joistbt run
 
 test: $(STAMP)
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2 --dist loadfile
+
+# Commands write to ./out by default; only these explicit paths replace files in docs/.
+WORKERS ?= 2
+docs: $(STAMP)
+	$(BIN)/joistbt experiments --out docs --workers $(WORKERS)
+	$(BIN)/joistbt plot-climb -o docs/img/climb.png
+	$(BIN)/joistbt plot-climb --height 0.13 --width 0.08 -o docs/img/climb_0.13x0.08.png
+	$(BIN)/joistbt dump cross_joist --format png -o docs/img/cross_joist.png
+	$(BIN)/joistbt behaviours --markdown -o docs/behaviours.md
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -1,5 +1,6 @@
 """``joistbt experiments [NAME...]``: regenerate the report's chapter-2 tables and figures into
-the results page (docs/results.md)."""
+a results page, ``./out/results.md`` by default; ``--out docs`` (``make docs``) regenerates the
+shipped docs/results.md."""
 
 from __future__ import annotations
 
@@ -9,6 +10,8 @@ import time
 from pathlib import Path
 
 from joistbt.errors import JoistbtError
+
+DEFAULT_OUT = Path("out")  # generated output never lands in the shipped docs unless asked
 
 
 def _cores() -> int:
@@ -30,8 +33,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                     f"write DIR/{PAGE_NAME} with its figures under DIR/{IMG_SUBDIR}/.")
     parser.add_argument("names", nargs="*", metavar="NAME",
                         help=f"experiments to run: {', '.join(EXPERIMENTS)}")
-    parser.add_argument("--out", type=Path, default=Path("docs"), metavar="DIR",
-                        help="where the page and its figures go (default: docs)")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, metavar="DIR",
+                        help=f"where the page and its figures go (default: {DEFAULT_OUT}; "
+                             "--out docs regenerates the shipped page, as make docs does)")
     parser.add_argument("--workers", type=int, default=_cores(), metavar="N",
                         help="worker processes for the sweeps (default: the usable cores)")
     parser.add_argument("--quick", action="store_true",
@@ -106,7 +110,7 @@ def _cpu_seconds() -> float:
 def _command_line(args: argparse.Namespace) -> list[str]:
     """The arguments as given (names, then the options that were set), for the page header."""
     out = list(args.names)
-    if args.out != Path("docs"):
+    if args.out != DEFAULT_OUT:
         out += ["--out", str(args.out)]
     out += ["--workers", str(args.workers)]
     if args.quick:

@@ -15,6 +15,7 @@ import numpy as np
 from joistbt.errors import JoistbtError
 from joistbt.locomotion.summary import stage_summary
 
+DEFAULT_OUTPUT = "out/climb.png"
 COLOURS = {"front": "tab:red", "middle": "tab:green", "back": "tab:blue"}
 
 
@@ -25,7 +26,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--distance", type=float, default=0.25,
                    help="near face ahead of base_footprint at the start, m (default 0.25)")
     p.add_argument("--robot", default="phantomx_ax18", help="robot file name or path")
-    p.add_argument("-o", "--output", default="docs/img/climb.png", help="PNG to write")
+    p.add_argument("-o", "--output", default=DEFAULT_OUTPUT,
+                   help=f"PNG to write (default {DEFAULT_OUTPUT}; make docs writes docs/img/)")
     p.set_defaults(func=run)
 
 
