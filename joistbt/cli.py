@@ -24,10 +24,27 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+EXIT_CODES = """\
+exit codes, the same for every command:
+  0      done: the command did what it was asked (a mission ended SUCCESS, all files valid)
+  1      a mission or a check failed: the tree ended FAILURE, the backend faulted or lost
+         its bus while running, a servo is missing or faulty, the planner refused a climb,
+         a benchmark missed its goal, an experiment did not run
+  2      bad input or usage: a bad argument or number, a missing or invalid file (a mission
+         or world with problems), an unknown name, a port or device that is not there
+  128+N  stopped by signal N (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP)
+
+missions: joistbt missions lists the shipped ones; MISSION is one of their names or a file.
+output: generated files go to ./out unless --out or -o says otherwise."""
+
+
 def build_parser() -> argparse.ArgumentParser:
+    """The ``joistbt`` parser with every subcommand of ``joistbt/commands/``."""
     parser = _Parser(
         prog="joistbt",
         description="Behaviour-tree missions for a hexapod that climbs attic joists.",
+        epilog=EXIT_CODES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"joistbt {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")

@@ -16,15 +16,18 @@ import sys
 import time
 from pathlib import Path
 
+from joistbt import arguments as num
+
 NAME = "bus"
 HELP = "time a sync write and a full state read of 18 servos (virtual bus or --port)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--port", help="a real bus; default: start a virtual AX-18A bus")
-    parser.add_argument("--baud", type=int, default=1_000_000)
-    parser.add_argument("--repeats", type=int, default=200, help="timed rounds (default 200)")
-    parser.add_argument("--latency-ms", type=float, default=1.0,
+    parser.add_argument("--baud", type=num.baud, default=1_000_000)
+    parser.add_argument("--repeats", type=num.positive_count, default=200,
+                        help="timed rounds (default 200)")
+    parser.add_argument("--latency-ms", type=num.real(0.0, 1000.0), default=1.0,
                         help="USB latency timer for the wire estimate (default 1 ms)")
 
 

@@ -19,6 +19,8 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any
 
+from joistbt import arguments as num
+
 NAME = "estimation"
 HELP = "estimator drift per metre, turn and climb against ground truth, per source set"
 
@@ -28,7 +30,8 @@ GOALS = "goal: <= 2 % of distance and <= 1 deg per metre walked; <= 1 cm and <= 
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seeds", type=int, default=2, help="runs per scenario (default 2)")
+    parser.add_argument("--seeds", type=num.whole(1, 1000), default=2,
+                        help="runs per scenario (default 2)")
     parser.add_argument("--scenarios", default="walk,turn,sidestep,climb",
                         help="comma-separated subset of walk,turn,sidestep,climb")
 

@@ -12,12 +12,14 @@ import argparse
 import math
 import time
 
+from joistbt import arguments as num
+
 NAME = "locomotion"
 HELP = "gait speeds, climb stage times, margins, static torques and planning time"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--distance", type=float, default=0.25,
+    parser.add_argument("--distance", type=num.real(0.0, 2.0, low_open=True), default=0.25,
                         help="near face ahead at the start of the climb, m (default 0.25)")
     parser.add_argument("--joists", default="0.06x0.03,0.10x0.04,0.13x0.03,0.13x0.08",
                         help="comma-separated HEIGHTxWIDTH in m")

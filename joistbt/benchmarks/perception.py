@@ -23,6 +23,8 @@ from collections.abc import Callable
 import cv2
 import numpy as np
 
+from joistbt import arguments as num
+
 NAME = "perception"
 HELP = "joist detector: per-stage median times on one frame (and --accuracy sweep)"
 
@@ -32,19 +34,23 @@ POSES = ("estimated", "nominal", "true")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--repeat", type=int, default=200, help="timed runs per stage (median)")
+    p.add_argument("--repeat", type=num.positive_count, default=200,
+                   help="timed runs per stage (median)")
     p.add_argument("--accuracy", action="store_true", help="also run the accuracy sweep")
-    p.add_argument("--scenes", type=int, default=40, help="scenes in the accuracy sweep")
-    p.add_argument("--seed", type=int, default=1, help="seed of the accuracy sweep")
-    p.add_argument("--forward", type=float, default=1.0, help="crop length ahead (m)")
-    p.add_argument("--ahead", type=float, nargs=2, default=(0.8, 1.3), metavar=("MIN", "MAX"),
+    p.add_argument("--scenes", type=num.positive_count, default=40,
+                   help="scenes in the accuracy sweep")
+    p.add_argument("--seed", type=num.seed, default=1, help="seed of the accuracy sweep")
+    p.add_argument("--forward", type=num.real(0.1, 9.0), default=1.0, help="crop length ahead (m)")
+    p.add_argument("--ahead", type=num.real(0.0, 9.0), nargs=2, default=(0.8, 1.3),
+                   metavar=("MIN", "MAX"),
                    help="range of the joist centres ahead of base_footprint (m)")
     p.add_argument("--camera", default="640x480", metavar="WxH",
                    help="depth image size of the accuracy sweep (the simulator's is 320x240)")
     p.add_argument("--pose", choices=POSES, default="estimated",
                    help="camera pose the accuracy sweep turns depth into points with: the "
                         "floor fit's (default), the nominal mount's, or the true one")
-    p.add_argument("--mount-pitch-error-deg", type=float, default=0.0, metavar="DEG",
+    p.add_argument("--mount-pitch-error-deg", type=num.real(-45.0, 45.0), default=0.0,
+                   metavar="DEG",
                    help="the camera really sits this much more pitched than the nominal "
                         "mount the robot assumes (accuracy sweep)")
 

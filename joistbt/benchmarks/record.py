@@ -15,6 +15,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from joistbt import arguments as num
+
 NAME = "record"
 HELP = "wall-time overhead and size of a run recording (.rrd) against an unrecorded run"
 
@@ -27,7 +29,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="world to run (default paper-test-1, a 94 s climb)")
     p.add_argument("--mission", default="cross_joist",
                    help="a shipped mission's name or a mission file (default cross_joist)")
-    p.add_argument("--repeat", type=int, default=1, metavar="N",
+    p.add_argument("--repeat", type=num.positive_count, default=1, metavar="N",
                    help="pairs of runs (plain, recorded); medians are compared (default 1)")
     p.add_argument("--out", type=Path, default=None, metavar="FILE.rrd",
                    help="keep the (last) recording here (default a temporary file)")

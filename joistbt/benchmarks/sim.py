@@ -12,6 +12,8 @@ from __future__ import annotations
 import argparse
 import time
 
+from joistbt import arguments as num
+
 NAME = "sim"
 HELP = "simulated seconds per wall second for the scripted climb, camera and perception on"
 
@@ -20,13 +22,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--world", default="paper-test-1", help="built-in name or world file")
     parser.add_argument("--no-perception", action="store_true",
                         help="render frames but do not run the detector on them")
-    parser.add_argument("--solver-iterations", type=int, default=None,
+    parser.add_argument("--solver-iterations", type=num.whole(1, 10_000), default=None,
                         help="PyBullet solver iterations (default: the backend's 50)")
     parser.add_argument("--solver", choices=("dantzig", "pgs"), default=None,
                         help="PyBullet constraint solver (default: the backend's dantzig)")
-    parser.add_argument("--physics-hz", type=int, default=None,
+    parser.add_argument("--physics-hz", type=num.whole(25, 10_000), default=None,
                         help="physics steps per second (default: the backend's 200)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=num.seed, default=0)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -11,6 +11,7 @@ import argparse
 import math
 import time
 
+from joistbt import arguments as num
 from joistbt.errors import JoistbtError
 from joistbt.locomotion.geometry import DEFAULT_ROBOT, RobotModel, load_robot
 
@@ -19,7 +20,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("calibrate", help="print present servo positions and the zero offsets "
                                          "they imply, for the robot file")
     p.add_argument("--port", required=True, help="serial port of the U2D2, e.g. /dev/ttyUSB0")
-    p.add_argument("--baud", type=int, default=1_000_000)
+    p.add_argument("--baud", type=num.baud, default=1_000_000)
     p.add_argument("--robot", default=DEFAULT_ROBOT, help="robot file (name or path)")
     p.add_argument("--relax", action="store_true",
                    help="torque off first so the legs can be moved by hand (support the body!)")

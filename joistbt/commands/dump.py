@@ -31,13 +31,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    load = check_file if args.format in LIBRARY_FORMATS else load_mission
-    mission = load(args.file, overrides(args), allow_include=allowed_includes(args))
-    data = dump(mission, args.format, blackboard=args.blackboard)
-    if args.format in BINARY and not args.output:
+    if args.format in BINARY and not args.output:  # refused before anything is loaded
         import sys
 
         if sys.stdout.isatty():
-            raise JoistbtError(f"--format {args.format} is binary: give -o OUT")
+            raise JoistbtError(f"--format {args.format} is binary and stdout is a terminal: "
+                               f"give -o FILE.{args.format} (or redirect stdout to a file)")
+    load = check_file if args.format in LIBRARY_FORMATS else load_mission
+    mission = load(args.file, overrides(args), allow_include=allowed_includes(args))
+    data = dump(mission, args.format, blackboard=args.blackboard)
     write_output(data, args.output)
     return 0

@@ -9,6 +9,7 @@ import os
 import time
 from pathlib import Path
 
+from joistbt import arguments as num
 from joistbt.errors import JoistbtError
 
 DEFAULT_OUT = Path("out")  # generated output never lands in the shipped docs unless asked
@@ -40,7 +41,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                         help="worker processes for the sweeps (default: the usable cores)")
     parser.add_argument("--quick", action="store_true",
                         help="small sizes, the CI set (a few minutes)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of every random draw")
+    parser.add_argument("--seed", type=num.seed, default=0, help="seed of every random draw")
     parser.add_argument("--worlds", type=int, default=None, metavar="N",
                         help="random worlds in the robustness study (default: "
                              f"{DEFAULT_WORLDS}, quick: {QUICK_WORLDS})")

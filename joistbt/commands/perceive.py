@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from joistbt import arguments as num
 from joistbt.errors import JoistbtError
 
 
@@ -19,16 +20,22 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                      "or .npz holding 'points' (or a single array)")
     src.add_argument("--scene", action="store_true",
                      help="ray-cast a floor with one joist (the default when no --cloud)")
-    p.add_argument("--x", type=float, default=1.0, help="joist centre ahead of base_footprint (m)")
-    p.add_argument("--y", type=float, default=0.0, help="joist centre to the left (m)")
-    p.add_argument("--yaw-deg", type=float, default=20.0, help="joist yaw (deg, 0 = across)")
-    p.add_argument("--height", type=float, default=0.10, help="joist height (m)")
-    p.add_argument("--width", type=float, default=0.04, help="joist width (m)")
-    p.add_argument("--length", type=float, default=0.83, help="joist length (m)")
-    p.add_argument("--seed", type=int, default=0, help="noise seed of the generated scene")
+    p.add_argument("--x", type=num.real(-10.0, 10.0), default=1.0,
+                   help="joist centre ahead of base_footprint (m)")
+    p.add_argument("--y", type=num.real(-10.0, 10.0), default=0.0,
+                   help="joist centre to the left (m)")
+    p.add_argument("--yaw-deg", type=num.real(-90.0, 90.0), default=20.0,
+                   help="joist yaw (deg, 0 = across)")
+    p.add_argument("--height", type=num.real(high=1.0), default=0.10,
+                   help="joist height (m)")
+    p.add_argument("--width", type=num.real(high=1.0), default=0.04,
+                   help="joist width (m)")
+    p.add_argument("--length", type=num.real(high=10.0), default=0.83,
+                   help="joist length (m)")
+    p.add_argument("--seed", type=num.seed, default=0, help="noise seed of the generated scene")
     p.add_argument("--fill", choices=("occlusion", "telea"), default="occlusion",
                    help="NaN fill (default occlusion-aware min-fill)")
-    p.add_argument("--forward", type=float, default=1.0, help="crop length ahead (m)")
+    p.add_argument("--forward", type=num.real(0.1, 9.0), default=1.0, help="crop length ahead (m)")
     p.add_argument("--out", metavar="DIR", default="out/perceive", help="where to write PNGs")
     p.set_defaults(func=run)
 

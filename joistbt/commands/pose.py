@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from joistbt import arguments as num
 from joistbt.backend import BackendFault, JointTargets
 from joistbt.errors import JoistbtError
 from joistbt.locomotion.geometry import DEFAULT_ROBOT
@@ -25,7 +26,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--backend", default="dynamixel", choices=("dynamixel",),
                    help="robot backend (only the hardware one has servos to pose)")
     p.add_argument("--port", required=True, help="serial port of the U2D2, e.g. /dev/ttyUSB0")
-    p.add_argument("--baud", type=int, default=1_000_000)
+    p.add_argument("--baud", type=num.baud, default=1_000_000)
     p.add_argument("--robot", default=DEFAULT_ROBOT, help="robot file (name or path)")
     p.add_argument("--rate", type=float, default=25.0, help="control rate in Hz (25-50)")
     p.add_argument("--speed-scale", type=float, default=1.0,

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from joistbt import arguments as num
 from joistbt.errors import JoistbtError
 from joistbt.recording.stream import rerun_executable
 
@@ -32,7 +33,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                         help="put the time cursor at S s on the run's clock, paused")
     parser.add_argument("--web", action="store_true",
                         help="serve rerun's web viewer over HTTP instead of opening a window")
-    parser.add_argument("--web-port", type=int, default=WEB_PORT, metavar="PORT",
+    parser.add_argument("--web-port", type=num.port, default=WEB_PORT, metavar="PORT",
                         help=f"port of the web viewer (default {WEB_PORT})")
     parser.add_argument("--screenshot", type=Path, metavar="PNG",
                         help="render the viewer offscreen and save this picture, then quit")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from joistbt import arguments as num
 from joistbt.locomotion.geometry import DEFAULT_ROBOT, load_robot
 
 
@@ -12,7 +13,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("servos", help="ping and read the 18 servos: ID, joint, model, "
                                       "position, voltage, temperature, errors")
     p.add_argument("--port", required=True, help="serial port of the U2D2, e.g. /dev/ttyUSB0")
-    p.add_argument("--baud", type=int, default=1_000_000, help="bus baud rate (default 1000000)")
+    p.add_argument("--baud", type=num.baud, default=1_000_000,
+                   help="bus baud rate (default 1000000)")
     p.add_argument("--robot", default=DEFAULT_ROBOT, help="robot file (name or path)")
     p.set_defaults(func=run)
 

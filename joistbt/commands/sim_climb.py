@@ -7,6 +7,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from joistbt import arguments as num
 from joistbt.errors import JoistbtError
 from joistbt.runtime.scripted import APPROACH_DISTANCE, PRESS, print_run, scripted_climb
 from joistbt.world import load_world
@@ -22,12 +23,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser.add_argument("--world", default="paper-test-1", help="built-in name or world file")
     parser.add_argument("--gif", type=Path, help="write a third-person recording (.gif or .mp4)")
     parser.add_argument("--gui", action="store_true", help="watch in the PyBullet window")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=num.seed, default=0, help="simulator seed, 0 to "
+                        f"{num.SEED_MAX} (default 0)")
     parser.add_argument("--camera", action="store_true",
                         help="render the L515 too (off by default: the script does not need it)")
-    parser.add_argument("--approach", type=float, default=APPROACH_DISTANCE,
+    parser.add_argument("--approach", type=num.real(0.0, 3.0, low_open=True),
+                        default=APPROACH_DISTANCE,
                         help="distance (m) to the near face where the climb starts")
-    parser.add_argument("--press", type=float, default=PRESS, metavar="M",
+    parser.add_argument("--press", type=num.real(0.0, 0.05), default=PRESS, metavar="M",
                         help="before each climb stage raise the body M metres and lower it "
                         f"back, so all six feet share the load (default {PRESS}; 0: off)")
     parser.add_argument("--climb-param", action="append", default=[], metavar="NAME=VALUE",

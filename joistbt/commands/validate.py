@@ -1,4 +1,5 @@
-"""``joistbt validate FILE...``: each problem as ``file:line:col: message``; 0 only if all valid."""
+"""``joistbt validate FILE...``: each problem as ``file:line:col: message``; exit 0 only if all
+are valid, 2 otherwise (an invalid mission is bad input, as for every command)."""
 
 from __future__ import annotations
 
@@ -49,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
                     else f"library of {len(mission.subtrees)} subtree"
                     f"{'' if len(mission.subtrees) == 1 else 's'}")
             print(f"{path}: ok ({what})", flush=True)
-    return 1 if bad else 0
+    return 2 if bad else 0
 
 
 def _expand(paths: list[str]) -> list[str]:

@@ -65,11 +65,11 @@ def test_the_error_run_on_the_page_is_what_validate_prints(tmp_path, capsys, mon
     shown = DOC.split("$ joistbt validate bad_mission.yaml\n")[1].split("\n```")[0]
     (tmp_path / "bad_mission.yaml").write_text(source.split("```")[0])
     monkeypatch.chdir(tmp_path)
-    assert main(["validate", "bad_mission.yaml"]) == 1
+    assert main(["validate", "bad_mission.yaml"]) == 2
     assert capsys.readouterr().out.strip() == shown
     monkeypatch.chdir(ROOT)
     command = "$ joistbt validate cross_joist --set yaw_tolerance_deg=60 --set " \
               "crop_forward=12\n"
     shown = [line.strip() for line in DOC.split(command)[1].split("```")[0].splitlines()]
-    assert main(command[2:].split()[1:]) == 1
+    assert main(command[2:].split()[1:]) == 2
     assert capsys.readouterr().out.splitlines() == [line for line in shown if line]

@@ -92,7 +92,7 @@ def test_a_fifo_a_device_and_a_directory_are_refused_without_reading(tmp_path, c
     fifo = tmp_path / "pipe.yaml"
     os.mkfifo(fifo)
     code, out, _ = run_validate(capsys, str(fifo), "/dev/zero", str(tmp_path / "nothing.yaml"))
-    assert code == 1
+    assert code == 2
     assert out == [f"{fifo}:1:1: expected a regular file, found a named pipe (FIFO)",
                    "/dev/zero:1:1: expected a regular file, found a character device",
                    f"{tmp_path}/nothing.yaml:1:1: cannot read the file: No such file or "
@@ -121,7 +121,7 @@ def test_includes_stay_inside_the_missions_folder_and_the_library(tmp_path, caps
         f"  - lib/pw.yaml\n  - lib/near.yaml\n  - {TREES / 'lib' / 'climb.yaml'}\n"
         "tree: {sequence: {memory: true, children: [{subtree: near}, {subtree: climb_over}]}}\n")
     code, out, _ = run_validate(capsys, "m/mission.yaml")
-    assert code == 1
+    assert code == 2
     assert out == [
         "m/mission.yaml:2:5: include refused: /etc/shadow is not a mission file (.yaml, .yml "
         "or .xml)",
@@ -136,7 +136,7 @@ def test_includes_stay_inside_the_missions_folder_and_the_library(tmp_path, caps
     (tmp_path / "m" / "ok.yaml").write_text(
         "include: [../other/parts.yaml, lib/near.yaml]\n"
         "tree: {sequence: {memory: true, children: [{subtree: near}, {subtree: far}]}}\n")
-    assert run_validate(capsys, "m/ok.yaml")[0] == 1
+    assert run_validate(capsys, "m/ok.yaml")[0] == 2
     code, out, _ = run_validate(capsys, "m/ok.yaml", "--allow-include", "other")
     assert (code, out) == (0, ["m/ok.yaml: ok (mission 'ok')"])
     code, _, err = run_validate(capsys, "m/ok.yaml", "--allow-include", "nowhere")

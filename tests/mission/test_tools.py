@@ -258,7 +258,7 @@ def test_cli_validate(tmp_path, capsys, monkeypatch):
     (tmp_path / "bad.yaml").write_text("tree:\n  sequence:\n    children: [Stnd]\n")
     assert main(["validate", "ok.yaml"]) == 0
     assert capsys.readouterr().out == "ok.yaml: ok (mission 'ok')\n"
-    assert main(["validate", "ok.yaml", "bad.yaml"]) == 1
+    assert main(["validate", "ok.yaml", "bad.yaml"]) == 2
     out = capsys.readouterr().out.splitlines()
     assert out == [
         "ok.yaml: ok (mission 'ok')",
