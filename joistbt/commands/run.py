@@ -28,6 +28,7 @@ from joistbt.recording import options as recording_options
 
 TIME_LIMIT_MAX_S = 86_400.0  # a day of backend time: longer is a typo, not an attic
 SEED_MAX = 2**32 - 1  # numpy's and PyBullet's seeds are unsigned 32-bit
+CAMERA_X = 0.25  # m ahead of the body centre: the report's camera offset (CameraMount.x)
 MIN_FREE_BYTES = 1 << 20  # the result (tens of kB) and a record's first lines need this
 
 
@@ -108,8 +109,30 @@ class StatusLine:
             self.stream.flush()
 
 
-def summary(result: dict[str, Any]) -> list[str]:
-    """A few lines a person reads: outcome, times, first estimate, ground truth."""
+def camera_distance(estimate: dict[str, Any], camera_x: float) -> float | None:
+    """An estimate's near edge line from the camera's ground point (the approach rule's
+    reference), perpendicular, m; None when the estimate has no edge points."""
+    p0, p1 = estimate.get("p0"), estimate.get("p1")
+    if not p0 or not p1:
+        return None
+    dx, dy = p1[0] - p0[0], p1[1] - p0[1]
+    length = math.hypot(dx, dy)
+    if length < 1e-6:
+        return float(estimate["distance"]) - camera_x
+    return abs((camera_x - p0[0]) * dy - (0.0 - p0[1]) * dx) / length
+
+
+def _distances(estimate: dict[str, Any], camera_x: float) -> str:
+    """'0.80 m from the body centre, 0.55 m from the camera'."""
+    text = f"{estimate['distance']:.2f} m from the body centre"
+    cam = camera_distance(estimate, camera_x)
+    return text if cam is None else f"{text}, {cam:.2f} m from the camera"
+
+
+def summary(result: dict[str, Any], camera_x: float = CAMERA_X) -> list[str]:
+    """A few lines a person reads: outcome, times, estimates, ground truth. Every distance
+    names its reference: the body centre (base_footprint) or the camera (``camera_x`` m
+    ahead of it, where the approach rule measures from)."""
     lines = [f"outcome: {result['outcome']} ({result['status']})"]
     if result.get("reason"):
         lines.append(f"reason: {result['reason']}")
@@ -120,20 +143,32 @@ def summary(result: dict[str, Any]) -> list[str]:
     est = result.get("estimates") or []
     if est:
         first, last = est[0], est[-1]
-        lines.append(f"first estimate at t {first['t']:.1f} s: distance {first['distance']:.2f} m, "
-                     f"yaw {first['yaw_deg']:+.1f} deg, height {first['height']:.3f} m"
-                     f" ({len(est)} estimates; last: {last['distance']:.2f} m, "
-                     f"{last['yaw_deg']:+.1f} deg, {last['height']:.3f} m)")
+        lines.append(f"first estimate at t {first['t']:.1f} s: near edge "
+                     f"{_distances(first, camera_x)}; yaw {first['yaw_deg']:+.1f} deg, "
+                     f"height {first['height']:.3f} m")
+        lines.append(f"last of {len(est)} estimates at t {last['t']:.1f} s: near edge "
+                     f"{_distances(last, camera_x)}; yaw {last['yaw_deg']:+.1f} deg, "
+                     f"height {last['height']:.3f} m")
     else:
         lines.append("estimates: none")
     for j in result.get("joists", []):
         lines.append(f"joist {j['index']}: {'crossed' if j['crossed'] else 'not crossed'}, "
                      f"body {'TOUCHED' if j['touched_by_body'] else 'never touched'} it, "
                      f"{j['shin_contacts']} shin contacts")
+    pose = result.get("final_pose") or {}
     if result.get("fell") is not None:
-        pose = result.get("final_pose") or {}
-        lines.append(f"fell: {'YES' if result['fell'] else 'no'}; final pose x {pose.get('x')} m, "
-                     f"y {pose.get('y')} m, yaw {pose.get('yaw_deg')} deg")
+        lines.append(f"fell: {'YES' if result['fell'] else 'no'}; final pose of the body centre "
+                     f"(world frame, ground truth): x {pose.get('x')} m, y {pose.get('y')} m, "
+                     f"yaw {pose.get('yaw_deg')} deg")
+        errors = result.get("estimator") or {}
+        if errors.get("final_position_m") is not None:
+            lines.append(f"estimator error against ground truth: final "
+                         f"{errors['final_position_m']:.3f} m, {errors['final_heading_deg']:.1f} "
+                         f"deg; worst {errors['worst_position_m']:.3f} m, "
+                         f"{errors['worst_heading_deg']:.1f} deg")
+    elif pose:
+        lines.append(f"final pose of the body centre (world frame, estimated): x {pose.get('x')} "
+                     f"m, y {pose.get('y')} m, yaw {pose.get('yaw_deg')} deg")
     return lines
 
 
@@ -152,6 +187,16 @@ def check_arguments(args: argparse.Namespace) -> None:
     if not mission.is_file():
         raise JoistbtError(f"mission '{args.mission}' is not a regular file")
     args.mission = str(mission)
+
+
+def _camera_x(world: Any) -> float:
+    """How far the world's camera sits ahead of the body centre (m), for the summary."""
+    from joistbt.world import load_world
+
+    try:
+        return float(load_world(world).camera.forward)
+    except JoistbtError:
+        return CAMERA_X
 
 
 def _existing_folder(path: Path, option: str) -> Path:
@@ -259,7 +304,7 @@ def main(args: argparse.Namespace) -> int:
         run, failure = exc.run, exc
     finally:
         status.close()
-    for line in summary(run.result):
+    for line in summary(run.result, _camera_x(settings.world)):
         print(line)
     if failure is not None:  # nothing lost: the result goes to stdout instead
         from joistbt.record import finite_json
