@@ -13,12 +13,15 @@ from joistbt.commands._missionargs import (
 from joistbt.errors import JoistbtError
 from joistbt.mission import check_file, load_mission
 from joistbt.mission.dump import BINARY, FORMATS, LIBRARY_FORMATS, dump
+from joistbt.mission.shipped import DEFAULT_MISSION
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("dump", help="show a mission tree (text, dot, svg, png, "
                             "BT.CPP XML, normalised YAML)")
-    parser.add_argument("file", metavar="FILE", help="a mission (.yaml or BT.CPP .xml)")
+    parser.add_argument("file", metavar="MISSION", nargs="?", default=DEFAULT_MISSION,
+                        help="a shipped mission's name or a mission file (.yaml or BT.CPP "
+                        f".xml; default {DEFAULT_MISSION})")
     parser.add_argument("--format", "-f", choices=FORMATS, default="unicode")
     parser.add_argument("-o", "--output", metavar="OUT", help="write to OUT instead of stdout")
     parser.add_argument("--blackboard", action="store_true",
@@ -28,13 +31,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    load = check_file if args.format in LIBRARY_FORMATS else load_mission
-    mission = load(args.file, overrides(args), allow_include=allowed_includes(args))
-    data = dump(mission, args.format, blackboard=args.blackboard)
-    if args.format in BINARY and not args.output:
+    if args.format in BINARY and not args.output:  # refused before anything is loaded
         import sys
 
         if sys.stdout.isatty():
-            raise JoistbtError(f"--format {args.format} is binary: give -o OUT")
+            raise JoistbtError(f"--format {args.format} is binary and stdout is a terminal: "
+                               f"give -o FILE.{args.format} (or redirect stdout to a file)")
+    load = check_file if args.format in LIBRARY_FORMATS else load_mission
+    mission = load(args.file, overrides(args), allow_include=allowed_includes(args))
+    data = dump(mission, args.format, blackboard=args.blackboard)
     write_output(data, args.output)
     return 0
