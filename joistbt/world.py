@@ -24,7 +24,8 @@ from typing import Any
 from joistbt import world_layout as layout
 from joistbt.errors import JoistbtError, Mark, Problem, SourceError, did_you_mean
 from joistbt.perception.camera import L515_HFOV_DEG, L515_VFOV_DEG
-from joistbt.yamlsource import YMap, YNode, YSeq, kind_name, load, parse
+from joistbt.yamlreader import Reader, finite
+from joistbt.yamlsource import YMap, YNode, kind_name, load, parse
 
 RESOLUTIONS: tuple[tuple[int, int], ...] = ((320, 240), (640, 480), (1024, 768))
 HALF_SIZE_M = 15.0  # positions (m) lie on the simulated floor, 30 m x 30 m about the origin
@@ -190,83 +191,12 @@ class World:
 
 # -- reading -------------------------------------------------------------------------------
 
-class _Reader:
-    """Collects every located problem of one file, so all are reported together."""
-
-    def __init__(self) -> None:
-        self.problems: list[Problem] = []
-
-    def fail(self, mark: Mark, message: str) -> None:
-        self.problems.append(Problem(mark, message))
-
-    def mapping(self, node: YNode, where: str, allowed: tuple[str, ...],
-                required: tuple[str, ...] = (), retired: dict[str, str] | None = None
-                ) -> YMap | None:
-        if not isinstance(node, YMap):
-            self.fail(node.mark, f"{where}: expected a mapping, found {kind_name(node)}")
-            return None
-        for key in node:
-            if retired and key in retired:
-                self.fail(node.keys[key], retired[key])
-            elif key not in allowed:
-                self.fail(node.keys[key], f"{where}: unknown key '{key}'"
-                          f"{did_you_mean(key, allowed)} (expected one of: {', '.join(allowed)})")
-        for key in required:
-            if key not in node:
-                self.fail(node.mark, f"{where}: missing key '{key}'")
-        return node
-
-    def number(self, m: YMap, key: str, where: str, default: float, *, low: float | None = None,
-               high: float | None = None, open_low: bool = False) -> float:
-        node = m.get(key)
-        if node is None:
-            return default
-        v = node.plain()
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v):
-            number = isinstance(v, (int, float)) and not isinstance(v, bool)
-            found = ("a number too large for a float" if isinstance(v, int) and number
-                     else kind_name(node))
-            self.fail(node.mark, f"{where}.{key}: expected a {'finite ' if number else ''}"
-                      f"number, found {found}")
-            return default
-        if low is not None and (v < low or (open_low and v == low)):
-            rel = ">" if open_low else ">="
-            self.fail(node.mark, f"{where}.{key}: expected a number {rel} {low}, found {v:g}")
-        if high is not None and v > high:
-            self.fail(node.mark, f"{where}.{key}: expected a number <= {high}, found {v:g}")
-        return float(v)
+class _Reader(Reader):
+    """A world file's reader: positions on the simulated floor and yaw angles besides."""
 
     def position(self, m: YMap, key: str, where: str, default: float = 0.0) -> float:
         """A coordinate (m) on the simulated floor."""
         return self.number(m, key, where, default, low=-HALF_SIZE_M, high=HALF_SIZE_M)
-
-    def optional_number(self, m: YMap, key: str, where: str, *, low: float | None = None,
-                        high: float | None = None) -> float | None:
-        """A number, or None when the key is absent or null."""
-        node = m.get(key)
-        if node is None or node.plain() is None:
-            return None
-        return self.number(m, key, where, 0.0, low=low, high=high)
-
-    def boolean(self, m: YMap, key: str, where: str, default: bool) -> bool:
-        node = m.get(key)
-        if node is None:
-            return default
-        v = node.plain()
-        if not isinstance(v, bool):
-            self.fail(node.mark, f"{where}.{key}: expected true or false, found {kind_name(node)}")
-            return default
-        return v
-
-    def string(self, m: YMap, key: str, where: str, default: str) -> str:
-        node = m.get(key)
-        if node is None:
-            return default
-        v = node.plain()
-        if not isinstance(v, str) or not v:
-            self.fail(node.mark, f"{where}.{key}: expected a name, found {kind_name(node)}")
-            return default
-        return v
 
     def yaw(self, m: YMap, where: str, joist: bool = False) -> float:
         deg = self.number(m, "yaw_deg", where, 0.0, low=None if joist else -360.0,
@@ -276,14 +206,6 @@ class _Reader:
             self.fail(node.mark, f"{where}.yaw_deg: expected an angle in (-90, 90], "
                       f"found {node.plain()}")
         return math.radians(deg)
-
-    def sequence(self, node: YNode | None, where: str) -> list[YNode]:
-        if node is None:
-            return []
-        if not isinstance(node, YSeq):
-            self.fail(node.mark, f"{where}: expected a list, found {kind_name(node)}")
-            return []
-        return list(node)
 
 
 _TOP = ("name", "description", "robot", "joists", "clutter", "goal", "camera", "noise",
@@ -325,7 +247,7 @@ def _read_clutter(r: _Reader, node: YNode, where: str) -> Clutter | None:
         size = size_node.plain() if size_node is not None else None
         if (not isinstance(size, list) or len(size) != 3
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                           and _finite(v) and 0 < v <= MAX_CLUTTER_SIZE_M for v in size)):
+                           and finite(v) and 0 < v <= MAX_CLUTTER_SIZE_M for v in size)):
             if size_node is not None:
                 found = (f"[{', '.join(_shown(v) for v in size)}]"
                          if isinstance(size, list) and len(size) <= 3 else kind_name(size_node))
@@ -443,19 +365,11 @@ def _read_friction(r: _Reader, node: YNode) -> FrictionSettings:
                               for k in FrictionSettings.__dataclass_fields__))
 
 
-def _finite(v: float) -> bool:
-    """A finite number (an integer too large for a float is not)."""
-    try:
-        return math.isfinite(v)
-    except OverflowError:
-        return False
-
-
 def _shown(v: object) -> str:
     """A size entry as a message shows it."""
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         return repr(v) if isinstance(v, str) and len(v) <= 20 else type(v).__name__
-    return f"{v:g}" if _finite(v) or isinstance(v, float) else "a huge number"
+    return f"{v:g}" if finite(v) or isinstance(v, float) else "a huge number"
 
 
 def _count(r: _Reader, nodes: list[YNode], seq: YNode | None, what: str, most: int,

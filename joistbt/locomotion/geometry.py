@@ -20,8 +20,9 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from joistbt.errors import JoistbtError, Mark, Problem, SourceError, did_you_mean
-from joistbt.yamlsource import YMap, YNode, kind_name, load
+from joistbt.errors import JoistbtError, SourceError, did_you_mean
+from joistbt.yamlreader import Reader
+from joistbt.yamlsource import YMap, load
 
 LEG_NAMES: tuple[str, ...] = (
     "left_front", "left_middle", "left_back", "right_front", "right_middle", "right_back",
@@ -200,45 +201,6 @@ def builtin_robots() -> list[str]:
                   if p.name.endswith(".yaml"))
 
 
-class _Reader:
-    """Collects located problems while reading a robot file."""
-
-    def __init__(self) -> None:
-        self.problems: list[Problem] = []
-
-    def fail(self, mark: Mark, message: str) -> None:
-        self.problems.append(Problem(mark, message))
-
-    def mapping(self, node: YNode | None, where: str, keys: tuple[str, ...],
-                parent: Mark, optional: tuple[str, ...] = ()) -> YMap | None:
-        if node is None:
-            self.fail(parent, f"{where}: expected a mapping, found nothing")
-            return None
-        if not isinstance(node, YMap):
-            self.fail(node.mark, f"{where}: expected a mapping, found {kind_name(node)}")
-            return None
-        for key in node:
-            if key not in keys:
-                self.fail(node.keys[key], f"{where}: unknown key '{key}'"
-                          f"{did_you_mean(key, keys)} (expected one of: {', '.join(keys)})")
-        for key in keys:
-            if key not in node and key not in optional:
-                self.fail(node.mark, f"{where}: missing key '{key}'")
-        return node
-
-    def number(self, node: YMap, key: str, where: str, positive: bool = False) -> float:
-        value = node.get(key)
-        if value is None:
-            return math.nan
-        v = value.plain()
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            self.fail(value.mark, f"{where}.{key}: expected a number, found {kind_name(value)}")
-            return math.nan
-        if positive and v <= 0:
-            self.fail(value.mark, f"{where}.{key}: expected a positive number, found {v}")
-        return float(v)
-
-
 def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
     """Load a robot file (a built-in name such as ``phantomx_ax18``, or a path)."""
     path = _robot_path(name_or_path)
@@ -247,27 +209,29 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
                            f"{did_you_mean(str(name_or_path), builtin_robots())} "
                            f"(built-in: {', '.join(builtin_robots())})")
     root = load(path)
-    r = _Reader()
-    optional = ("body", "stance", "collision")
-    top = r.mapping(root, "robot", ("name", "segments", "max_body_height", "legs",
-                                    "limits_deg", "servo", "servos", *optional), root.mark,
-                    optional=optional)
+    r = Reader()
+    required = ("name", "segments", "max_body_height", "legs", "limits_deg", "servo", "servos")
+    top = r.mapping(root, "robot", (*required, "body", "stance", "collision"), required,
+                    parent=root.mark)
     if top is None:
         raise SourceError(r.problems)
     body = _optional_spec(r, top, "body", BodySpec)
     stance = _optional_spec(r, top, "stance", StanceSpec)
     collision = _optional_spec(r, top, "collision", CollisionSpec)
-    seg = r.mapping(top.get("segments"), "segments", JOINT_KINDS, top.mark)
-    lengths = {k: r.number(seg, k, "segments", positive=True) for k in JOINT_KINDS} if seg else {}
-    legs_node = r.mapping(top.get("legs"), "legs", LEG_NAMES, top.mark)
+    seg = r.mapping(top.get("segments"), "segments", JOINT_KINDS, JOINT_KINDS,
+                    parent=top.mark)
+    lengths = {k: r.measure(seg, k, "segments", positive=True) for k in JOINT_KINDS} if seg else {}
+    legs_node = r.mapping(top.get("legs"), "legs", LEG_NAMES, LEG_NAMES, parent=top.mark)
     legs: list[LegMount] = []
     if legs_node is not None:
         for leg in LEG_NAMES:
-            m = r.mapping(legs_node.get(leg), f"legs.{leg}", ("x", "y", "yaw_deg"), legs_node.mark)
+            mount = ("x", "y", "yaw_deg")
+            m = r.mapping(legs_node.get(leg), f"legs.{leg}", mount, mount, parent=legs_node.mark)
             if m is not None:
-                legs.append(LegMount(leg, r.number(m, "x", leg), r.number(m, "y", leg),
-                                     math.radians(r.number(m, "yaw_deg", leg))))
-    lim_node = r.mapping(top.get("limits_deg"), "limits_deg", JOINT_KINDS, top.mark)
+                legs.append(LegMount(leg, r.measure(m, "x", leg), r.measure(m, "y", leg),
+                                     math.radians(r.measure(m, "yaw_deg", leg))))
+    lim_node = r.mapping(top.get("limits_deg"), "limits_deg", JOINT_KINDS, JOINT_KINDS,
+                         parent=top.mark)
     limits: dict[str, tuple[float, float]] = {}
     if lim_node is not None:
         for k in JOINT_KINDS:
@@ -281,8 +245,8 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
             limits[k] = (math.radians(v[0]), math.radians(v[1]))
     compliance_keys = ("compliance_margin", "compliance_slope", "punch")
     servo_keys = tuple(k for k in ServoSpec.__dataclass_fields__ if k not in compliance_keys)
-    s = r.mapping(top.get("servo"), "servo", (*servo_keys, *compliance_keys), top.mark,
-                  optional=compliance_keys)
+    s = r.mapping(top.get("servo"), "servo", (*servo_keys, *compliance_keys), servo_keys,
+                  parent=top.mark)
     spec = None
     if s is not None:
         raw = s.plain()
@@ -300,13 +264,15 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
             if not lo <= value <= hi:
                 r.fail(s.keys[key], f"servo.{key}: expected a register value {lo}..{hi} (the "
                                     f"AX-18A control table), found {value}")
-    servos_node = r.mapping(top.get("servos"), "servos", JOINT_NAMES, top.mark)
+    servos_node = r.mapping(top.get("servos"), "servos", JOINT_NAMES, JOINT_NAMES,
+                            parent=top.mark)
     servos: dict[str, ServoChannel] = {}
     seen_ids: dict[int, str] = {}
     if servos_node is not None:
         for joint in JOINT_NAMES:
-            m = r.mapping(servos_node.get(joint), f"servos.{joint}",
-                          ("id", "direction", "offset_deg"), servos_node.mark)
+            channel = ("id", "direction", "offset_deg")
+            m = r.mapping(servos_node.get(joint), f"servos.{joint}", channel, channel,
+                          parent=servos_node.mark)
             if m is None:
                 continue
             sid, direction = m.plain().get("id"), m.plain().get("direction")
@@ -320,27 +286,27 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
                 r.fail(m.mark, f"servos.{joint}.direction: expected 1 or -1, found {direction!r}")
                 continue
             servos[joint] = ServoChannel(joint, sid, direction,
-                                         math.radians(r.number(m, "offset_deg", joint)))
+                                         math.radians(r.measure(m, "offset_deg", joint)))
     if r.problems or spec is None:
         raise SourceError(r.problems)
     return RobotModel(
         name=str(top.plain()["name"]), coxa=lengths["coxa"], femur=lengths["femur"],
-        tibia=lengths["tibia"], max_body_height=r.number(top, "max_body_height", "robot", True),
+        tibia=lengths["tibia"], max_body_height=r.measure(top, "max_body_height", "robot", True),
         legs=tuple(legs), limits=limits, servo=spec, servos=servos, body=body, stance=stance,
         collision=collision,
     )
 
 
-def _optional_spec(r: _Reader, top: YMap, key: str, cls: type) -> object:
+def _optional_spec(r: Reader, top: YMap, key: str, cls: type) -> object:
     """Read an optional section of positive numbers into dataclass ``cls`` (defaults if absent)."""
     node = top.get(key)
     if node is None:
         return cls()
     fields = tuple(cls.__dataclass_fields__)
     yaml_keys = tuple(f.replace("mass", "mass_kg") if f.endswith("mass") else f for f in fields)
-    m = r.mapping(node, key, yaml_keys, top.mark, optional=yaml_keys)
+    m = r.mapping(node, key, yaml_keys, parent=top.mark)
     if m is None:
         return cls()
-    given = {f: r.number(m, k, key, positive=True) for f, k in zip(fields, yaml_keys, strict=True)
+    given = {f: r.measure(m, k, key, positive=True) for f, k in zip(fields, yaml_keys, strict=True)
              if k in m}
     return cls(**{f: v for f, v in given.items() if not math.isnan(v)})

@@ -12,7 +12,7 @@ PACKAGE = Path(__file__).resolve().parents[2] / "joistbt"
 # Lowest first. A unit (a subpackage or a top-level module) may import units of lower
 # layers; units of one layer may import each other as long as no cycle forms.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("joistbt", "errors", "pose", "sensors", "signals", "yamlsource"),
+    ("joistbt", "errors", "pose", "sensors", "signals", "yamlsource", "yamlreader"),
     ("perception",),
     ("backend",),
     ("locomotion", "servo"),
