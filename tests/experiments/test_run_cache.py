@@ -14,7 +14,7 @@ from joistbt.experiments.run_cache import cached, run_key
 from joistbt.world import load_world
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "mission_runs"))
-from mission_helpers import CROSS_JOIST  # noqa: E402
+from mission_helpers import CROSS_JOIST
 
 
 def test_the_key_changes_with_everything_that_decides_a_run():
