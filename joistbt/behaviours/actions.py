@@ -18,6 +18,7 @@ from py_trees.common import Status
 from joistbt.behaviours import keys
 from joistbt.behaviours.base import Key, Param, StatefulAction
 from joistbt.behaviours.registry import register
+from joistbt.locomotion.params import BODY_PRESS
 from joistbt.locomotion.refusal import MotionRefused
 from joistbt.perception.placement import (
     choose_side,
@@ -405,7 +406,7 @@ class ClimbStage(MoveAction):
     PARAMS = (Param("assumed_width_m", float, 0.06,
                     "joist width to plan with when perception gave none (m)", minimum=0.01,
                     maximum=0.3),
-              Param("press_m", float, 0.002,
+              Param("press_m", float, BODY_PRESS,
                     "raise the body this much and lower it back before the stage, so all six "
                     "feet carry the load (m; 0: no press)", minimum=0.0, maximum=0.01))
 

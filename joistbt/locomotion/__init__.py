@@ -5,7 +5,7 @@ the front legs over this joist" into a Motion, and MotionRunner plays it on a Ba
 A move that cannot be made raises MotionRefused.
 """
 
-from joistbt.locomotion.body import body_move
+from joistbt.locomotion.body import body_move, body_press
 from joistbt.locomotion.climb import (
     ClimbParams,
     ClimbRefused,
@@ -20,12 +20,13 @@ from joistbt.locomotion.gait import sidestep, turn, walk
 from joistbt.locomotion.geometry import RobotModel, load_robot
 from joistbt.locomotion.ik import BodyPose, KinematicsError, body_fk, body_ik, leg_fk, leg_ik
 from joistbt.locomotion.motion import Motion, concat
-from joistbt.locomotion.params import GaitParams, PoseParams
+from joistbt.locomotion.params import BODY_PRESS, GaitParams, PoseParams
 from joistbt.locomotion.refusal import MotionRefused
 from joistbt.locomotion.runner import MotionRunner
 from joistbt.locomotion.stance import sit_down, sit_pose, stand_pose, stand_up
 
 __all__ = [
+    "BODY_PRESS",
     "BodyPose",
     "ClimbParams",
     "ClimbRefused",
@@ -40,6 +41,7 @@ __all__ = [
     "body_fk",
     "body_ik",
     "body_move",
+    "body_press",
     "climb",
     "climb_back",
     "climb_front",

@@ -6,7 +6,7 @@ import numpy as np
 
 from joistbt.locomotion.geometry import RobotModel
 from joistbt.locomotion.motion import Motion
-from joistbt.locomotion.params import PoseParams
+from joistbt.locomotion.params import BODY_PRESS, PoseParams
 from joistbt.locomotion.plan import Planner
 from joistbt.locomotion.stance import body_time, infer_stance, resolve_start
 
@@ -28,3 +28,14 @@ def body_move(robot: RobotModel, height: float | None = None, roll: float = 0.0,
     plan = Planner(robot, "body_move", body, feet, start_joints=q0)
     plan.move(body_time(p, body, target), body=target)
     return plan.build()
+
+
+def body_press(robot: RobotModel, start: np.ndarray | None = None, press: float = BODY_PRESS,
+               params: PoseParams | None = None) -> tuple[Motion, Motion]:
+    """Raise the body ``press`` m over planted feet and lower it back (negative: down and up),
+    so all six feet carry the load again (``BODY_PRESS``). Returns the two moves."""
+    q0 = resolve_start(robot, start)
+    height = float(infer_stance(robot, q0)[0][2])
+    up = body_move(robot, height=height + press, start=q0, params=params)
+    down = body_move(robot, height=height, start=up.end, params=params)
+    return up, down

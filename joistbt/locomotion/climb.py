@@ -30,6 +30,7 @@ from joistbt.locomotion.clearance import (
 from joistbt.locomotion.geometry import LEG_NAMES, RobotModel
 from joistbt.locomotion.ik import KinematicsError
 from joistbt.locomotion.motion import Motion
+from joistbt.locomotion.params import BODY_PRESS
 from joistbt.locomotion.plan import Planner
 from joistbt.locomotion.refusal import MotionRefused
 from joistbt.locomotion.stability import (
@@ -130,7 +131,7 @@ class ClimbParams:
     advance: float = 0.05  # body travel per crawl cycle
     retry_advances: tuple[float, ...] = (0.03,)  # ... tried when the default finds no
     # way over (each a new plan of the stage: more body positions to cross from)
-    settle_press: float = 0.002  # m body press at each stage's start (see gait.settle)
+    settle_press: float = BODY_PRESS  # m body press at each stage's start (see settle)
     max_yaw: float = math.radians(10.0)  # rad of residual joist yaw accepted (swept box)
     half_span: float = 0.30  # m: lateral reach of feet and legs the swept box must cover
     lean_forward: float = 0.03  # body forward at the end of the middle stage (pose 5)
@@ -444,7 +445,7 @@ class _Crawl:
                                f"{self.p.max_cycles} crawl cycles ({last})", kind="crawl")
 
     def settle(self) -> None:
-        """Press the body up ``settle_press`` and back so all six feet carry it (gait.settle);
+        """Press the body up ``settle_press`` and back so all six feet carry it (BODY_PRESS);
         skipped where a leg resting near the joist leaves no room for the press."""
         b = self.plan.body
         if self.p.settle_press > 0:

@@ -106,10 +106,8 @@ def periodic(robot: RobotModel, name: str, delta: tuple[float, float, float],
 
 
 def settle(plan: Planner, press: float, duration: float) -> None:
-    """Raise the body ``press`` m over planted feet and lower it back: stiff position servos
-    leave the feet set down last hovering a fraction of a millimetre, so one tripod carries
-    the robot after a walk; the press puts all six feet on the floor again (measured in the
-    simulator: a 2 mm press spreads the load over six legs)."""
+    """Raise the body ``press`` m over planted feet and lower it back within ``plan``, so all
+    six feet are on the floor again after a walk (``params.BODY_PRESS``)."""
     if press <= 0:
         return
     up = plan.body.copy()

@@ -6,6 +6,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+# m the body rises over planted feet and falls back so all six feet carry the load: stiff
+# position servos leave the feet set down last hovering a fraction of a millimetre, so one
+# tripod carries the robot after a walk (measured in the simulator: 2 mm spreads the load)
+BODY_PRESS = 0.002
 
 @dataclass(frozen=True)
 class PoseParams:
@@ -32,5 +36,5 @@ class GaitParams:
     sidestep_per_cycle: float = 0.06  # m lateral per cycle
     duty_wave: float = 5.0 / 6.0  # fraction of the cycle each leg is down in the wave gait
     duty_ripple: float = 2.0 / 3.0  # fraction of the cycle each leg is down in the ripple gait
-    settle_press: float = 0.002  # m: end by raising the body this much and back (see gait.py)
+    settle_press: float = BODY_PRESS  # m: end by raising the body this much and back
     settle_time: float = 0.25  # s for each half of the press

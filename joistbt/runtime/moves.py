@@ -17,7 +17,7 @@ import numpy as np
 from joistbt.locomotion import (
     GaitParams,
     Motion,
-    body_move,
+    body_press,
     concat,
     sidestep,
     sit_down,
@@ -133,8 +133,7 @@ class LocomotionMoves:
             height_now = float(infer_stance(self.robot, start)[0][2])
             if height_now + press > self.robot.max_body_height:
                 press = -press  # no room above (a high joist's stance): press down instead
-            up = body_move(self.robot, height=height_now + press, start=start)
-            down = body_move(self.robot, height=height_now, start=up.end)
+            up, down = body_press(self.robot, start, press)
             parts, start = [up, down], down.end
         motion = planner(self.robot, joist, start)
         return concat(motion.name, [*parts, motion]) if parts else motion

@@ -20,11 +20,12 @@ from typing import Any
 import numpy as np
 
 from joistbt.errors import JoistbtError
+from joistbt.locomotion.params import BODY_PRESS
 from joistbt.pose import wrap_angle
 from joistbt.world import Joist
 
 APPROACH_DISTANCE = 0.30  # m from base_footprint to the near face where the climb starts
-PRESS = 0.002  # m the body rises and falls back before each stage, to share the load on 6 feet
+PRESS = BODY_PRESS  # m the body rises and falls back before each stage
 ALIGN_TOLERANCE = math.radians(1.0)  # rad: heading error left before walking to the joist
 
 
@@ -135,13 +136,10 @@ def scripted_climb(backend: Any, approach: float = APPROACH_DISTANCE, rate_hz: f
     def press_down(joints: Any, stage: str) -> Any:
         """Raise the body ``press`` m and lower it back: all six feet share the load again
         (stiff servos leave the tripod set down last unloaded). Returns the end joints."""
-        from joistbt.locomotion import body_move
-        from joistbt.locomotion.stance import infer_stance
+        from joistbt.locomotion import body_press
 
         base = joints if joints is not None else stand_pose(robot)
-        height = float(infer_stance(robot, base)[0][2])
-        up = plan(body_move, robot, height=height + press, start=base)
-        down = plan(body_move, robot, height=height, start=up.end)
+        up, down = plan(body_press, robot, base, press)
         peak = max(play(backend, runner, up, rate_hz, tick),
                    play(backend, runner, down, rate_hz, tick))
         report(f"press {1000 * press:.0f} mm before {stage}", down, peak)
