@@ -22,73 +22,22 @@ from joistbt.experiments.base import Context, Section, Table, fmt
 from joistbt.experiments.cases import Case, Score, score
 from joistbt.experiments.parallel import TaskError, run_tasks
 from joistbt.perception.elevation import grid_from_points
+from joistbt.perception.finders import FastLines, HoughLines, LsdLines
 from joistbt.perception.joist import DetectorConfig, JoistDetector
-from joistbt.perception.lines import EdgeDrawingLines
 
 NAME = "detectors"
 TITLE = "Experiment 5: Edge Drawing against Hough, LSD and FastLineDetector"
 DEFAULT = True
 
-MIN_LENGTH_PX = 10  # Edge Drawing's default minimum line length, given to every detector
-CANNY = (20, 60)  # an 8-bit step of 20 levels is 3 cm at the crop's 0.4 m scale
-
-
-class HoughLines:
-    """Canny edges, then the probabilistic Hough transform (``cv2.HoughLinesP``)."""
-
-    settings = (f"Canny {CANNY[0]}/{CANNY[1]}, rho 1 px, theta 1 deg, 15 votes, "
-                f"min length {MIN_LENGTH_PX} px, max gap 3 px")
-
-    def __init__(self) -> None:
-        self.guard_trips = 0
-
-    def detect(self, image: np.ndarray) -> np.ndarray:
-        edges = cv2.Canny(image, *CANNY)
-        lines = cv2.HoughLinesP(edges, 1.0, math.pi / 180.0, 15, minLineLength=MIN_LENGTH_PX,
-                                maxLineGap=3)
-        return np.zeros((0, 4)) if lines is None else lines.reshape(-1, 4).astype(float)
-
-
-class LsdLines:
-    """The Line Segment Detector (``cv2.createLineSegmentDetector``, standard refinement)."""
-
-    settings = f"LSD_REFINE_STD, OpenCV defaults; segments shorter than {MIN_LENGTH_PX} px dropped"
-
-    def __init__(self) -> None:
-        self.guard_trips = 0
-        self._lsd = cv2.createLineSegmentDetector(cv2.LSD_REFINE_STD)
-
-    def detect(self, image: np.ndarray) -> np.ndarray:
-        lines = self._lsd.detect(image)[0]
-        if lines is None:
-            return np.zeros((0, 4))
-        segs = lines.reshape(-1, 4).astype(float)
-        keep = np.hypot(segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1]) >= MIN_LENGTH_PX
-        return segs[keep]
-
-
-class FastLines:
-    """The Fast Line Detector (``cv2.ximgproc.createFastLineDetector``, Lee et al. 2014)."""
-
-    settings = (f"length >= {MIN_LENGTH_PX} px, distance 1.41 px, Canny {CANNY[0]}/{CANNY[1]} "
-                "aperture 3, merge on")
-
-    def __init__(self) -> None:
-        self.guard_trips = 0
-        self._fld = cv2.ximgproc.createFastLineDetector(MIN_LENGTH_PX, 1.41421356, CANNY[0],
-                                                        CANNY[1], 3, True)
-
-    def detect(self, image: np.ndarray) -> np.ndarray:
-        lines = self._fld.detect(image)
-        return np.zeros((0, 4)) if lines is None else lines.reshape(-1, 4).astype(float)
-
-
-class _EdgeDrawing(EdgeDrawingLines):
-    settings = "joistbt's defaults (gradient 20, anchor 0, sigma 1, min line 10 px, fit error 1)"
-
-
-DETECTORS: dict[str, type] = {"Edge Drawing": _EdgeDrawing, "HoughLinesP": HoughLines,
-                              "LSD": LsdLines, "FastLineDetector": FastLines}
+# the table's name of each finder -> its name in LINE_FINDERS and the settings it runs with
+DETECTORS: dict[str, tuple[str, str]] = {
+    "Edge Drawing": ("edge_drawing",
+                     "joistbt's defaults (gradient 20, anchor 0, sigma 1, min line 10 px, fit "
+                     "error 1)"),
+    "HoughLinesP": ("hough", HoughLines.settings),
+    "LSD": ("lsd", LsdLines.settings),
+    "FastLineDetector": ("fast_line_detector", FastLines.settings),
+}
 
 
 @dataclass(frozen=True)
@@ -121,8 +70,8 @@ class _Timed:
 
 @lru_cache(maxsize=8)
 def _detector(name: str, forward: float) -> JoistDetector:
-    det = JoistDetector(DetectorConfig(forward=forward))
-    det.edges = _Timed(DETECTORS[name]())
+    det = JoistDetector(DetectorConfig(forward=forward, line_finder=DETECTORS[name][0]))
+    det.edges = _Timed(det.edges)
     return det
 
 
@@ -216,7 +165,7 @@ def run(ctx: Context) -> Section:
              "yaw err p90 (deg)", "distance err p90 (cm)", "height err p90 (cm)",
              "line finding (ms, median)", "whole detector (ms, median)"], rows))
     tables.append(Table("Settings", ["line finder", "settings"],
-                        [[name, cls.settings] for name, cls in DETECTORS.items()],
+                        [[name, settings] for name, (_, settings) in DETECTORS.items()],
                         note=f"{errors} scene(s) raised." if errors else ""))
     return Section(
         name=NAME, title=TITLE,

@@ -17,8 +17,8 @@ from joistbt.perception.camera import DepthFrame
 from joistbt.perception.cloud import depth_to_points
 from joistbt.perception.elevation import ElevationGrid, ElevationMap, GridSpec, grid_from_points
 from joistbt.perception.fill import FILL_METHODS, fill_nan
+from joistbt.perception.finders import LINE_FINDERS, LineFinder, make_line_finder
 from joistbt.perception.lines import (
-    EdgeDrawingLines,
     EdgeDrawingSettings,
     cross_profiles,
     height_image,
@@ -94,7 +94,9 @@ class DetectorConfig:
     a near edge also needs ``min_seen`` of its lower stripe and ``min_side_seen``
     of one of the two (lines along the field of view's border have neither).
     ``fill`` is ``"occlusion"`` (default, measured better in docs/perception.md)
-    or ``"telea"`` (the report's).
+    or ``"telea"`` (the report's). ``line_finder`` names the finder of
+    ``joistbt.perception.finders.LINE_FINDERS`` (Edge Drawing, the report's, by
+    default), ``edge_drawing`` its settings.
     """
 
     forward: float = 1.0
@@ -115,6 +117,7 @@ class DetectorConfig:
     min_side_seen: float = 0.5
     chain_angle_deg: float = 15.0
     chain_gap: float = 0.05
+    line_finder: str = "edge_drawing"
     edge_drawing: EdgeDrawingSettings = field(default_factory=EdgeDrawingSettings)
 
     def __post_init__(self) -> None:
@@ -124,6 +127,9 @@ class DetectorConfig:
         if self.fill not in FILL_METHODS:
             raise ValueError(f"DetectorConfig.fill must be one of {', '.join(FILL_METHODS)}, "
                              f"found {self.fill!r}")
+        if self.line_finder not in LINE_FINDERS:
+            raise ValueError(f"DetectorConfig.line_finder must be one of "
+                             f"{', '.join(LINE_FINDERS)}, found {self.line_finder!r}")
 
     def grid_spec(self) -> GridSpec:
         return GridSpec(self.camera_x, self.forward, self.lateral, self.max_height,
@@ -164,7 +170,7 @@ class DetectionResult:
     grid: ElevationGrid
     filled: np.ndarray
     image: np.ndarray
-    segments_px: np.ndarray  # merged ED segments (col0, row0, col1, row1)
+    segments_px: np.ndarray  # merged line finder segments (col0, row0, col1, row1)
     lines: tuple[EdgeLine, ...]
     estimate: JoistEstimate | None
     guard_tripped: bool
@@ -176,7 +182,8 @@ class JoistDetector:
     def __init__(self, config: DetectorConfig | None = None) -> None:
         self.config = config or DetectorConfig()
         self.spec = self.config.grid_spec()
-        self.edges = EdgeDrawingLines(self.config.edge_drawing)
+        self.edges: LineFinder = make_line_finder(self.config.line_finder,
+                                                  self.config.edge_drawing)
 
     # --- entry points -------------------------------------------------------------------
     def detect(self, points: np.ndarray, stamp: float = 0.0) -> JoistEstimate | None:
