@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from joistbt.locomotion import JoistGeometry, KinematicsError, climb_front, leg_ik, stand_pose
-from joistbt.locomotion.climb import _Crawl
+from joistbt.locomotion.climb import Crawl
 from joistbt.locomotion.geometry import LEG_NAMES
 from joistbt.locomotion.ik import feet_in_body, joints_for_feet_in_body, leg_frames
 from joistbt.locomotion.statics import foot_forces
@@ -80,7 +80,7 @@ def test_stacked_foot_forces_match_one_lstsq_per_sample():
 def test_remembered_trials_change_nothing(robot, monkeypatch, height, width):
     joist = JoistGeometry(0.28, height, width)
     fast = climb_front(robot, joist)
-    monkeypatch.setattr(_Crawl, "_trial_key", lambda self, duration, move: object())  # no hits
+    monkeypatch.setattr(Crawl, "_trial_key", lambda self, duration, move: object())  # no hits
     slow = climb_front(robot, joist)
     for name in ("times", "positions", "body", "feet", "contact", "swing_start"):
         assert np.array_equal(getattr(fast, name), getattr(slow, name)), name
