@@ -265,7 +265,7 @@ def accuracy(scenes: int, seed: int, forward: float, camera: tuple[int, int] = (
     clouds = [depth_to_points(f, c) for f, c in zip(frames, poses, strict=True)]
     for fill in ("occlusion", "telea"):
         det = JoistDetector(DetectorConfig(fill=fill, forward=forward))
-        errs, widths, extents, missed = [], [], [], 0
+        errs, widths, extents = [], [], []
         for b, pts in zip(boxes, clouds, strict=True):
             res = det.analyse(pts)
             ext = _top_extent(res.filled, det.spec, b)
@@ -273,7 +273,6 @@ def accuracy(scenes: int, seed: int, forward: float, camera: tuple[int, int] = (
                 extents.append(ext - b.width)
             e = res.estimate
             if e is None:
-                missed += 1
                 continue
             dyaw = (math.degrees(e.yaw - b.yaw) + 90.0) % 180.0 - 90.0
             errs.append((abs(dyaw), abs(e.distance - b.near_edge_distance()),

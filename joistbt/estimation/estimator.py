@@ -149,7 +149,6 @@ class StateEstimator:
         self._optical_from_body = self._body_from_optical.T
         self._attitudes: deque[_Attitude] = deque(maxlen=200)
         self._heading0: float | None = None
-        self._imu_yaw: float | None = None
         self._last_imu: float | None = None
         self._last_joint_stamp: float | None = None
         self._last_joint_change: float | None = None

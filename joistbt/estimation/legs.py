@@ -78,7 +78,6 @@ class LegOdometry:
         self._stance: np.ndarray | None = None
         self._motion = Pose2D()
         self._load: np.ndarray | None = None
-        self._plan: np.ndarray | None = None
         self.steps = 0
         self.skipped = 0
 
@@ -146,7 +145,7 @@ class LegOdometry:
             self._motion = motion
             height = float(-feet[stance, 2].mean()) if stance.any() else float("nan")
             step = LegStep(motion, stance, height)
-        self._feet, self._stance, self._load, self._plan = feet, stance, load, plan
+        self._feet, self._stance, self._load = feet, stance, load
         return step
 
     def reset(self) -> None:

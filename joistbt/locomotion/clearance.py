@@ -60,24 +60,6 @@ def _clips(box: Box2D, a: np.ndarray, ab: np.ndarray) -> np.ndarray:
     return ok & (np.maximum(t0, 0.0) <= np.minimum(t1, 1.0))
 
 
-def box_box_distance(a: Box2D, b: Box2D) -> float:
-    """Distance between two rectangles (0 when they overlap)."""
-    dx = max(a.x0 - b.x1, b.x0 - a.x1, 0.0)
-    dz = max(a.z0 - b.z1, b.z0 - a.z1, 0.0)
-    return float(np.hypot(dx, dz))
-
-
-def body_outline(length: float, thickness: float, body: np.ndarray) -> np.ndarray:
-    """Side-view corners (4, 2) of the body box at body pose (x, y, z, roll, pitch, yaw)."""
-    x, z, pitch = body[0], body[2], body[4]
-    c, s = np.cos(pitch), np.sin(pitch)
-    hl, ht = length / 2.0, thickness / 2.0
-    local = np.array([[-hl, -ht], [hl, -ht], [hl, ht], [-hl, ht]])
-    # pitch rotates +x toward -z: x' = c x + s z, z' = -s x + c z
-    return np.column_stack([x + c * local[:, 0] + s * local[:, 1],
-                            z - s * local[:, 0] + c * local[:, 1]])
-
-
 def body_box_distances(robot, box: Box2D, body: np.ndarray) -> np.ndarray:
     """Side-view distance (N,) from the body box at poses (N, 6) to the joist box."""
     if len(body) > 1 and np.all(body[1:] == body[0]):  # the body holds still (a step)
@@ -97,15 +79,3 @@ def body_box_distances(robot, box: Box2D, body: np.ndarray) -> np.ndarray:
     rel = centre - corners
     inside = np.all(edge[..., 0] * rel[..., 1] - edge[..., 1] * rel[..., 0] >= 0, axis=1)
     return np.where(inside, 0.0, d)
-
-
-def outline_box_distance(box: Box2D, outline: np.ndarray) -> float:
-    """Distance from a closed convex outline (K, 2) to the box (0 if they touch or overlap)."""
-    a = outline
-    b = np.roll(outline, -1, axis=0)
-    d = float(segment_box_distance(box, a, b).min())
-    cx, cz = (box.x0 + box.x1) / 2, (box.z0 + box.z1) / 2
-    # the box inside the outline also counts as overlap
-    inside = all(((b[i] - a[i])[0] * (cz - a[i][1]) - (b[i] - a[i])[1] * (cx - a[i][0])) >= 0
-                 for i in range(len(a)))
-    return 0.0 if inside else d

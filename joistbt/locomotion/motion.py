@@ -107,12 +107,6 @@ class Motion:
 
         return halt_motion(self, t)
 
-    def sample_times(self, rate_hz: float) -> np.ndarray:
-        """Times 0, 1/rate, ... up to and including ``duration``."""
-        n = math.floor(self.duration * rate_hz + 1e-9)
-        ts = np.arange(n + 1) / rate_hz
-        return ts if ts[-1] >= self.duration - 1e-12 else np.append(ts, self.duration)
-
 
 def concat(name: str, motions: list[Motion]) -> Motion:
     """One motion playing ``motions`` back to back; each must start where the last ended.

@@ -34,7 +34,5 @@ class GaitParams:
     cycle_time: float = 1.0  # s per full gait cycle
     turn_per_cycle: float = math.radians(20.0)  # rad of yaw per cycle when turning in place
     sidestep_per_cycle: float = 0.06  # m lateral per cycle
-    duty_wave: float = 5.0 / 6.0  # fraction of the cycle each leg is down in the wave gait
-    duty_ripple: float = 2.0 / 3.0  # fraction of the cycle each leg is down in the ripple gait
     settle_press: float = BODY_PRESS  # m: end by raising the body this much and back
     settle_time: float = 0.25  # s for each half of the press

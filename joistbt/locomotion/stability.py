@@ -13,7 +13,6 @@ import numpy as np
 
 from joistbt.locomotion.geometry import RobotModel
 from joistbt.locomotion.ik import leg_frames
-from joistbt.locomotion.motion import Motion
 from joistbt.locomotion.plan import feet_from_link
 
 
@@ -131,14 +130,3 @@ def margins(feet: np.ndarray, contact: np.ndarray, com_xy: np.ndarray) -> np.nda
         c0 = contact[start]
         out[start:end] = polygon_margins(convex_hull(feet[start, c0, :2]), com_xy[start:end])
     return out
-
-
-def support_margin(feet_xy: np.ndarray, contact: np.ndarray, com_xy: np.ndarray) -> float:
-    """Margin of ``com_xy`` inside the hull of the feet (6, 2) that are in ``contact`` (6,)."""
-    return polygon_margin(convex_hull(feet_xy[contact]), com_xy)
-
-
-def stability_margins(robot: RobotModel, motion: Motion) -> np.ndarray:
-    """Static stability margin (m) on every sample of ``motion``."""
-    com = centre_of_mass(robot, motion.body, motion.positions)
-    return margins(motion.feet, motion.contact, com[:, :2])

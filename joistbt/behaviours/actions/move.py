@@ -90,7 +90,6 @@ class MoveAction(StatefulAction):
         if isinstance(motion, Status):
             return motion
         self.context.runner.submit(motion)
-        self.motion_name = motion.name
         return Status.RUNNING
 
     def odometry_caught_up(self) -> bool:
