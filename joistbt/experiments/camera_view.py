@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from joistbt.experiments.base import Context, Section, Table, fmt
+from joistbt.experiments.base import Context, Figure, Section, Table, fmt
 from joistbt.perception.camera import (
     L515_MAX_RANGE_M,
     L515_MIN_RANGE_M,
@@ -159,7 +159,7 @@ def _reading(h: dict[str, float]) -> list[str]:
     return text
 
 
-def _plot(ctx: Context):
+def _plot(ctx: Context) -> Figure:
     import matplotlib
 
     matplotlib.use("Agg")

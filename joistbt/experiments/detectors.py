@@ -18,7 +18,7 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
-from joistbt.experiments.base import Context, Section, Table, fmt
+from joistbt.experiments.base import Context, Figure, Section, Table, fmt
 from joistbt.experiments.cases import Case, Score, score
 from joistbt.experiments.parallel import TaskError, run_tasks
 from joistbt.perception.elevation import grid_from_points
@@ -224,7 +224,8 @@ def _verdict(summaries: dict[tuple[str, str], dict[str, float]], sets: list[str]
             + "; ".join(parts) + ").")
 
 
-def _plot(ctx: Context, summaries: dict[tuple[str, str], dict[str, float]], sets: list[str]):
+def _plot(ctx: Context, summaries: dict[tuple[str, str], dict[str, float]],
+          sets: list[str]) -> Figure:
     import matplotlib
 
     matplotlib.use("Agg")

@@ -9,8 +9,12 @@ the plan frame, and every leg segment, foot and the body box are projected on it
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from joistbt.locomotion.geometry import RobotModel
 
 
 @dataclass(frozen=True)
@@ -60,7 +64,7 @@ def _clips(box: Box2D, a: np.ndarray, ab: np.ndarray) -> np.ndarray:
     return ok & (np.maximum(t0, 0.0) <= np.minimum(t1, 1.0))
 
 
-def body_box_distances(robot, box: Box2D, body: np.ndarray) -> np.ndarray:
+def body_box_distances(robot: RobotModel, box: Box2D, body: np.ndarray) -> np.ndarray:
     """Side-view distance (N,) from the body box at poses (N, 6) to the joist box."""
     if len(body) > 1 and np.all(body[1:] == body[0]):  # the body holds still (a step)
         return np.repeat(body_box_distances(robot, box, body[:1]), len(body))

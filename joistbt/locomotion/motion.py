@@ -115,7 +115,12 @@ def concat(name: str, motions: list[Motion]) -> Motion:
     """
     if not motions:
         raise ValueError("concat: no motions")
-    parts_t, parts_q, parts_b, parts_f, parts_c, parts_s = [], [], [], [], [], []
+    parts_t: list[np.ndarray] = []
+    parts_q: list[np.ndarray] = []
+    parts_b: list[np.ndarray] = []
+    parts_f: list[np.ndarray] = []
+    parts_c: list[np.ndarray] = []
+    parts_s: list[np.ndarray] = []
     offset_t, offset_n = 0.0, 0
     frame = np.zeros(6)  # base_footprint of the part's start, in the first plan frame
     for k, m in enumerate(motions):

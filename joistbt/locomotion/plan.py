@@ -106,7 +106,7 @@ class Planner:
         self.time = 0.0
 
     def move(self, duration: float, body: Sequence[float] | np.ndarray | None = None,
-             swings: Mapping[int, Sequence[Sequence[float]]] | None = None,
+             swings: Mapping[int, Sequence[Sequence[float] | np.ndarray]] | None = None,
              body_profile: str = "smooth", swing_stops: bool = False) -> None:
         """One phase of ``duration`` s: the body goes to ``body`` (6,) (None = stays), each leg
         in ``swings`` lifts and follows the polyline from its foot through the given points,

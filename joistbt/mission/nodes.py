@@ -49,7 +49,7 @@ def _reset(node: Behaviour) -> None:
 class _Clocked:
     """Takes the mission context's clock at setup."""
 
-    clock: Callable[[], float] = staticmethod(time.monotonic)  # type: ignore[assignment]
+    clock: Callable[[], float] = staticmethod(time.monotonic)
 
     def setup(self, **kwargs: Any) -> None:
         self.clock = _clock_of(kwargs.get("context")) or time.monotonic

@@ -19,6 +19,7 @@ from joistbt.perception.elevation import ElevationGrid, ElevationMap, GridSpec, 
 from joistbt.perception.fill import FILL_METHODS, fill_nan
 from joistbt.perception.finders import LINE_FINDERS, LineFinder, make_line_finder
 from joistbt.perception.lines import (
+    CrossProfile,
     EdgeDrawingSettings,
     cross_profiles,
     height_image,
@@ -252,7 +253,8 @@ class JoistDetector:
             out.append(EdgeLine((ax, ay), (bx, by), low, high, top, front, kept, off, (ux, uy)))
         return out
 
-    def _edge_ends(self, segs: np.ndarray, profiles: list) -> tuple[np.ndarray, np.ndarray]:
+    def _edge_ends(self, segs: np.ndarray, profiles: list[CrossProfile]
+                   ) -> tuple[np.ndarray, np.ndarray]:
         """Every segment moved onto its profile's crossing, in ``base_footprint``, at once.
 
         Returns (K, 4) end points (x0, y0, x1, y1) and (K, 4) rows (ux, uy, offset,

@@ -18,10 +18,12 @@ such images itself.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from numpy.typing import ArrayLike
 
 _OFFSETS = np.arange(-8.0, 8.01, 0.5)  # cells across the line where the profile is sampled
 _TOP_REACH = 8.0  # cells behind an edge searched for the top (width + the face's noise ramp)
@@ -82,7 +84,7 @@ class EdgeDrawingLines:
         return np.zeros((0, 4)) if lines is None else lines.reshape(-1, 4).astype(float)
 
 
-def fit_segments(segments: list[np.ndarray], settings: EdgeDrawingSettings) -> np.ndarray:
+def fit_segments(segments: Sequence[ArrayLike], settings: EdgeDrawingSettings) -> np.ndarray:
     """Line segments fitted to edge chains: split where a chain bends, least squares per piece."""
     out = []
     for seg in segments:
