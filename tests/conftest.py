@@ -29,3 +29,30 @@ def shared_run_cache(tmp_path_factory: pytest.TempPathFactory):
     shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
     os.environ[RUN_CACHE_ENV] = str(shared / "mission-runs")
     yield shared / "mission-runs"
+
+
+# Modules whose tests are whole simulated runs (20-140 s each, no shared fixtures): each
+# test is scheduled on its own, the longest first, so the two workers finish together.
+# Every other module stays whole on one worker, its module fixtures made once.
+MISSION_MODULES = ("tests/mission_runs/test_attic_and_safety.py", "tests/hardware/test_cosim.py",
+                   "tests/mission_runs/test_paper_tests.py",
+                   "tests/mission_runs/test_paper_faults.py", "tests/sim/test_climb.py")
+LONGEST_FIRST = ("[attic-three]", "[paper-test-1-climbed]", "[attic-high-low]",
+                 "[attic-low-high]")  # the slowest runs, slowest first (make test --durations)
+
+
+def _mission_rank(item: pytest.Item) -> int:
+    for rank, tail in enumerate(LONGEST_FIRST):
+        if item.nodeid.endswith(tail):
+            return rank
+    return len(LONGEST_FIRST)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    def is_mission(item: pytest.Item) -> bool:
+        return item.nodeid.split("::")[0] in MISSION_MODULES
+
+    for item in items:
+        if not is_mission(item):
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
+    items.sort(key=lambda it: (not is_mission(it), _mission_rank(it) if is_mission(it) else 0))
