@@ -11,7 +11,7 @@ run: $(STAMP)
 	$(BIN)/joistbt run
 
 test: $(STAMP)
-	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2 --dist loadgroup
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2 --dist loadgroup --no-loadscope-reorder
 
 # Commands write to ./out by default; only these explicit paths replace files in docs/.
 WORKERS ?= 2

@@ -33,7 +33,8 @@ def shared_run_cache(tmp_path_factory: pytest.TempPathFactory):
 
 # Modules whose tests are whole simulated runs (20-140 s each, no shared fixtures): each
 # test is scheduled on its own, the longest first, so the two workers finish together.
-# Every other module stays whole on one worker, its module fixtures made once.
+# Every other module stays whole on one worker, its module fixtures made once. make test
+# runs ``--dist loadgroup --no-loadscope-reorder``, so xdist keeps this order.
 MISSION_MODULES = ("tests/mission_runs/test_attic_and_safety.py", "tests/hardware/test_cosim.py",
                    "tests/mission_runs/test_paper_tests.py",
                    "tests/mission_runs/test_paper_faults.py", "tests/sim/test_climb.py")

@@ -1,4 +1,5 @@
-"""Scripted runs in the simulator: a 10 cm joist climbed physically, an 18 cm one refused."""
+"""Scripted runs in the simulator: an 18 cm joist refused, a 10 cm joist at 60 deg turned
+square and climbed physically (the 10 cm joist straight ahead is paper-test-1's mission)."""
 
 from __future__ import annotations
 
@@ -7,18 +8,6 @@ from joistbt_pybullet import PyBulletBackend
 
 from joistbt.runtime.scripted import scripted_climb
 from joistbt.world import load_world, parse_world
-
-
-def test_scripted_climb_over_a_10_cm_joist():
-    with PyBulletBackend(load_world("paper-test-1"), camera=False) as b:
-        run = scripted_climb(b)
-        truth = b.ground_truth()
-    stages = [s.name.split(" (")[0] for s in run.stages if s.name.startswith("climb")]
-    assert stages == ["climb front", "climb middle", "climb back"]
-    assert run.outcome == "climbed", run
-    assert run.crossed and not run.fell and not run.touched_by_body and run.faults == []
-    assert truth.pose.x > 1.04 + 0.2  # the body centre well past the far face
-    assert truth.body_height == pytest.approx(0.15, abs=0.01)  # back on its stance
 
 
 def test_scripted_climb_refuses_an_18_cm_joist_at_the_planner():
@@ -40,8 +29,10 @@ def test_scripted_climb_over_a_60_deg_joist_turns_square_first():
                         "height: 0.10, width: 0.04, length: 0.83}\n")
     with PyBulletBackend(world, camera=False) as b:
         run = scripted_climb(b)
+        truth = b.ground_truth()
     assert run.stages[0].name.startswith("turn +60.0 deg")
     climbs = [s.name.split(" (")[0] for s in run.stages if s.name.startswith("climb")]
     assert climbs == ["climb front", "climb middle", "climb back"]
     assert run.outcome == "climbed", run
     assert run.crossed and not run.fell and not run.touched_by_body and run.faults == []
+    assert truth.body_height == pytest.approx(0.15, abs=0.01)  # back on its stance
