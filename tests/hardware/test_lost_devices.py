@@ -4,34 +4,18 @@ disappears is a camera_lost fault that stops the robot."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from joistbt_dynamixel import DynamixelBackend
 from joistbt_dynamixel.bus import heard_summary, id_ranges
 from joistbt_dynamixel.realsense import RealSenseCamera
+from run_files import WALK_MISSION, strict_json
 
 from joistbt.cli import main
 
-WALK = """\
-name: walk
-tree:
-  sequence:
-    memory: false
-    children:
-      - UpdatePerception
-      - WalkStraight: {distance_m: 3.0}
-"""
-
-
-def _strict(path: Path) -> dict:
-    def refuse(name: str) -> None:
-        raise ValueError(f"not JSON: {name}")
-    return json.loads(path.read_text(), parse_constant=refuse)
-
 
 def _run_argv(bus, tmp_path: Path) -> list[str]:
-    (tmp_path / "walk.yaml").write_text(WALK)
+    (tmp_path / "walk.yaml").write_text(WALK_MISSION)
     return ["run", str(tmp_path / "walk.yaml"), "--backend", "dynamixel", "--port", bus.port,
             "--speed-scale", "4", "--result", str(tmp_path / "r.json"), "--time-limit", "30"]
 
@@ -55,7 +39,7 @@ def test_a_bus_lost_during_a_run_ends_it_with_a_result(virtual_bus, tmp_path, ca
     err = capsys.readouterr().err
     assert "Traceback" not in err
     assert f"joistbt run: error: bus fault: port {bus.port} failed while" in err
-    result = _strict(tmp_path / "r.json")
+    result = strict_json((tmp_path / "r.json").read_text())
     assert result["status"] == "FAILURE"
     assert result["reason"].startswith(f"error before the mission ran: bus fault: port "
                                        f"{bus.port} failed while ")

@@ -5,7 +5,6 @@ ends held, torque off, result written."""
 
 from __future__ import annotations
 
-import json
 import os
 import signal
 import subprocess
@@ -16,6 +15,7 @@ from pathlib import Path
 
 import pytest
 from joistbt_dynamixel import control_table as ct
+from run_files import WALK_MISSION, strict_json
 
 from joistbt import signals
 from joistbt.cli import main
@@ -25,21 +25,6 @@ from joistbt.runtime.session import RunSettings, run_mission
 
 ROBOT = load_robot()
 SYNC = ct.INST_SYNC_WRITE
-WALK = """\
-name: walk
-tree:
-  sequence:
-    memory: false
-    children:
-      - UpdatePerception
-      - WalkStraight: {distance_m: 3.0}
-"""
-
-
-def _strict(path: Path) -> dict:
-    def refuse(name: str) -> None:
-        raise ValueError(f"not JSON: {name}")
-    return json.loads(path.read_text(), parse_constant=refuse)
 
 
 def _sit_counts() -> dict[int, int]:
@@ -68,7 +53,7 @@ def _assert_torque_off_last(bus) -> None:
 
 
 def _run_argv(bus, tmp_path: Path) -> list[str]:
-    (tmp_path / "walk.yaml").write_text(WALK)
+    (tmp_path / "walk.yaml").write_text(WALK_MISSION)
     return ["run", str(tmp_path / "walk.yaml"), "--backend", "dynamixel", "--port", bus.port,
             "--speed-scale", "4", "--result", str(tmp_path / "r.json"), "--time-limit", "30"]
 
@@ -91,7 +76,7 @@ def test_sigterm_sits_the_robot_down_turns_torque_off_and_writes_the_result(virt
     assert err.startswith("SIGTERM: stopping safely") and "Traceback" not in err
     assert "sitting down slowly, then torque off" in err
     assert err.rstrip().endswith("joistbt run: interrupted (SIGTERM)")
-    result = _strict(tmp_path / "r.json")
+    result = strict_json((tmp_path / "r.json").read_text())
     assert result["status"] == "INVALID" and result["signal"] == "SIGTERM"
     assert result["reason"].startswith("interrupted (SIGTERM)")
     assert bus.settled() == _sit_counts()  # seated, exactly
@@ -142,7 +127,7 @@ def test_sigint_and_sighup_do_the_same(virtual_bus, tmp_path, signum, name, labe
     code, err = _in_process(_run_argv(bus, tmp_path), bus, [(signum, 0.3)])
     assert code == 128 + signum, err
     assert "Traceback" not in err and f"interrupted ({label})" in err
-    result = _strict(tmp_path / "r.json")
+    result = strict_json((tmp_path / "r.json").read_text())
     assert result["status"] == "INVALID" and result["signal"] == name
     assert bus.settled() == _sit_counts()
     _assert_torque_off_last(bus)
@@ -155,7 +140,7 @@ def test_a_second_ctrl_c_skips_the_sitting_but_ends_held_torque_off_result_writt
                             [(signal.SIGINT, 0.3), (signal.SIGINT, 0.5)])
     assert code == 130, err
     assert "SIGINT again: still stopping safely" in err and "Traceback" not in err
-    result = _strict(tmp_path / "r.json")
+    result = strict_json((tmp_path / "r.json").read_text())
     assert result["status"] == "INVALID" and result["signal"] == "SIGINT"
     got, sit = bus.settled(), _sit_counts()
     assert max(abs(got[i] - sit[i]) for i in sit) > 20  # it did not finish sitting
@@ -174,7 +159,7 @@ def test_a_signal_during_the_mission_sits_the_robot_down_from_the_tick_loop(virt
     stand = ",".join(f"{ROBOT.servos[n].id}:{ROBOT.servos[n].to_counts(q[i], ROBOT.servo)}"
                      for i, n in enumerate(ROBOT.joint_names))
     bus = virtual_bus("--start", stand)
-    (tmp_path / "walk.yaml").write_text(WALK)
+    (tmp_path / "walk.yaml").write_text(WALK_MISSION)
     calls = [0]
 
     def tap(_reading) -> None:
@@ -192,6 +177,6 @@ def test_a_signal_during_the_mission_sits_the_robot_down_from_the_tick_loop(virt
     assert stopped.value.exit_code == 143 and run.report.signal == signal.SIGTERM
     assert run.result["reason"] == ("interrupted (SIGTERM): robot stopped and sat down, "
                                     "torque off")
-    assert _strict(tmp_path / "r.json")["reason"] == run.result["reason"]
+    assert strict_json((tmp_path / "r.json").read_text())["reason"] == run.result["reason"]
     assert bus.settled() == _sit_counts()
     _assert_torque_off_last(bus)

@@ -4,7 +4,6 @@ itself: strict JSON, written whole or not at all."""
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from pathlib import Path
@@ -12,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from hostile_harness import assert_refused
+from run_files import strict_json
 
 from joistbt.record import write_json
 
@@ -83,17 +83,11 @@ def test_force_refuses_a_device_it_would_replace(hostile):
                    "--record /dev/null", "not a regular file or folder")
 
 
-def _strict(text: str) -> object:
-    def refuse(name: str) -> None:
-        raise ValueError(f"not JSON: {name}")
-    return json.loads(text, parse_constant=refuse)
-
-
 def test_the_result_is_strict_json_even_from_nan_and_numpy(tmp_path):
     data = {"a": math.nan, "b": [math.inf, -math.inf, 1.5], "c": {"d": np.float64("nan")},
             "e": np.float32(2.5), "f": (1, math.nan), "g": "nan"}
     write_json(tmp_path / "r.json", data)
-    assert _strict((tmp_path / "r.json").read_text()) == {
+    assert strict_json((tmp_path / "r.json").read_text()) == {
         "a": None, "b": [None, None, 1.5], "c": {"d": None}, "e": 2.5, "f": [1, None],
         "g": "nan"}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.json"]  # no temporary left

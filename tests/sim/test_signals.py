@@ -5,7 +5,6 @@ signal, and the exit code 128 + the signal. (One Ctrl-C: tests/mission_runs.)"""
 
 from __future__ import annotations
 
-import json
 import os
 import signal
 import subprocess
@@ -14,29 +13,15 @@ import time
 from pathlib import Path
 
 import pytest
+from run_files import WALK_MISSION, strict_json
 
 ROOT = Path(__file__).resolve().parents[2]
-WALK = """\
-name: walk
-tree:
-  sequence:
-    memory: false
-    children:
-      - UpdatePerception
-      - WalkStraight: {distance_m: 3.0}
-"""
-
-
-def _strict(text: str) -> dict:
-    def refuse(name: str) -> None:
-        raise ValueError(f"not JSON: {name}")
-    return json.loads(text, parse_constant=refuse)
 
 
 def _run_and_signal(tmp_path: Path, signals: list[int]) -> tuple[int, str, str, dict]:
     """Start ``joistbt run`` on paper-test-1; once the robot walks, send ``signals``, each
     after the run has said it took the one before (so the second lands in the shutdown)."""
-    (tmp_path / "walk.yaml").write_text(WALK)
+    (tmp_path / "walk.yaml").write_text(WALK_MISSION)
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path), "PYTHONWARNINGS": "ignore"}
     proc = subprocess.Popen([sys.executable, "-m", "joistbt", "run", "walk.yaml", "--world",
                              "paper-test-1", "--result", "r.json", "--time-limit", "30"],
@@ -59,7 +44,7 @@ def _run_and_signal(tmp_path: Path, signals: list[int]) -> tuple[int, str, str, 
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    return proc.returncode, line + out, err, _strict((tmp_path / "r.json").read_text())
+    return proc.returncode, line + out, err, strict_json((tmp_path / "r.json").read_text())
 
 
 @pytest.mark.parametrize(("signum", "name"), [(signal.SIGTERM, "SIGTERM"),
