@@ -7,22 +7,14 @@ from __future__ import annotations
 import errno
 import json
 
+from run_files import WALK_MISSION
+
 import joistbt.runtime.session
 from joistbt.cli import main
 
-WALK = """\
-name: walk
-tree:
-  sequence:
-    memory: false
-    children:
-      - UpdatePerception
-      - WalkStraight: {distance_m: 3.0}
-"""
-
 
 def test_a_full_disk_at_the_end_prints_the_result_instead(tmp_path, monkeypatch, capsys):
-    (tmp_path / "walk.yaml").write_text(WALK)
+    (tmp_path / "walk.yaml").write_text(WALK_MISSION)
 
     def full(path, data):
         raise OSError(errno.ENOSPC, "No space left on device", str(path))
