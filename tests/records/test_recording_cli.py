@@ -3,6 +3,9 @@ exit 2; ``--view`` picks spawn, serve or connect; a live run streams to a runnin
 
 from __future__ import annotations
 
+import contextlib
+import os
+import signal
 import socket
 import subprocess
 import sys
@@ -107,9 +110,11 @@ def test_a_live_run_streams_to_a_running_viewer(tmp_path):
     """rerun's own server stands in for a viewer (no window): it saves what it receives."""
     port, saved = _free_port(), tmp_path / "received.rrd"
     exe = Path(sys.executable).with_name("rerun")
+    # its own process group: the `rerun` script runs the viewer binary as a child, which
+    # must end with it
     server = subprocess.Popen([str(exe), "--port", str(port), "--bind", "127.0.0.1",
                                "--save", str(saved)], stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL)
+                              stderr=subprocess.DEVNULL, start_new_session=True)
     try:
         deadline = time.monotonic() + 30.0
         while time.monotonic() < deadline:  # until it listens
@@ -126,7 +131,8 @@ def test_a_live_run_streams_to_a_running_viewer(tmp_path):
                 break
             time.sleep(0.2)
     finally:
-        server.terminate()
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=30)
     rec = read_recording(saved)
     assert rec.get(E.TREE_GRAPH).count == r["ticks"] > 40
