@@ -262,6 +262,12 @@ class PhysicsWorld:
         self.error: str | None = None
         self.state = self._snapshot()
 
+    def start(self) -> None:
+        """Begin stepping (a lock-stepped world steps only when asked)."""
+
+    def stop(self) -> None:
+        """Stop stepping; safe to call twice."""
+
     def post(self, targets: JointTargets) -> None:
         """New joint targets, applied before the next physics step (from the bus thread)."""
         self._pending = targets
@@ -358,12 +364,6 @@ class LockstepWorld(PhysicsWorld):
     backend's process waits, so a run is the same however loaded the machine is."""
 
     bus: VirtualBus | None = None  # set once the bus exists: its bytes are the barrier
-
-    def start(self) -> None:
-        pass
-
-    def stop(self) -> None:
-        pass
 
     def advance_to(self, target: float, sent_bytes: int) -> float:
         """Step the physics up to ``target`` s, once the bus has acted on the first
@@ -487,7 +487,7 @@ def _shutdown(bus: VirtualBus | None, world: PhysicsWorld | None, physics: Any,
               log: IO[str] | None) -> None:
     if bus is not None:
         bus.stop()
-    if isinstance(world, RealTimeWorld | LockstepWorld):
+    if world is not None:
         world.stop()
     if physics is not None:
         with contextlib.suppress(Exception):
@@ -735,9 +735,7 @@ class LockstepClock:
             self._sync()
 
     def spend(self, seconds: float) -> None:
-        with self._lock:
-            self._now += max(0.0, seconds)
-            self._sync()
+        self.sleep(seconds)  # in lock step, time on the wire passes as a sleep does
 
     def _sync(self) -> None:
         if self._now - self._physics >= self.step_s - 1e-9:
