@@ -27,14 +27,20 @@ from joistbt.pose import Pose2D
 
 
 class BoxLike(Protocol):
-    """Anything shaped like a box on the floor (``world.Joist`` is one)."""
+    """Anything shaped like a box on the floor (``world.Joist`` is one); read only."""
 
-    x: float
-    y: float
-    yaw: float
-    height: float
-    width: float
-    length: float
+    @property
+    def x(self) -> float: ...
+    @property
+    def y(self) -> float: ...
+    @property
+    def yaw(self) -> float: ...
+    @property
+    def height(self) -> float: ...
+    @property
+    def width(self) -> float: ...
+    @property
+    def length(self) -> float: ...
 
 
 @dataclass(frozen=True)
