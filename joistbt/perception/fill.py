@@ -21,6 +21,7 @@ from functools import lru_cache
 
 import cv2
 import numpy as np
+from numpy.typing import NDArray
 
 from joistbt.perception.elevation import ElevationGrid, GridSpec
 
@@ -45,9 +46,9 @@ def _telea(heights: np.ndarray, radius_cells: float) -> np.ndarray:
     # in as micrometres (1.4 um off; float32 still resolves 0.03 um at 0.4 m). A one-cell
     # replicated border takes the wrong fill that the image's own border cells would get.
     um = np.where(unknown, 0.0, h * _TELEA_UNITS_PER_M).astype(np.float32)
-    um = cv2.copyMakeBorder(um, 1, 1, 1, 1, cv2.BORDER_REPLICATE)
+    um_bordered = cv2.copyMakeBorder(um, 1, 1, 1, 1, cv2.BORDER_REPLICATE)
     mask = cv2.copyMakeBorder(unknown.astype(np.uint8), 1, 1, 1, 1, cv2.BORDER_REPLICATE)
-    out = cv2.inpaint(um, mask, float(radius_cells), cv2.INPAINT_TELEA)
+    out = cv2.inpaint(um_bordered, mask, float(radius_cells), cv2.INPAINT_TELEA)
     return (out[1:-1, 1:-1] / _TELEA_UNITS_PER_M).astype(np.float32)
 
 
@@ -184,19 +185,21 @@ def fill_occlusion(grid: ElevationGrid) -> np.ndarray:
     rays = _rays(grid.spec)
     cells = np.append(h.ravel(), np.float32(np.nan))
     padded = np.full(rays.padded, np.nan, np.float32)  # a NaN row at each end of each bundle
-    lower, before, beyond = [], [], []
+    lower_parts: list[NDArray[np.float32]] = []
+    before_parts: list[NDArray[np.signedinteger]] = []  # int16 or int32 steps
+    beyond_parts: list[NDArray[np.signedinteger]] = []
     for b in rays.bundles:
         n, m = b.sample_cell.shape
         v = padded[b.padded_offset:b.padded_offset + (n + 2) * m].reshape(n + 2, m)[1:-1]
         np.take(cells, b.sample_cell, out=v)
         known = ~np.isnan(v)
-        lower.append(_scan(np.fmin, v).ravel())  # NaN until the first known sample
+        lower_parts.append(_scan(np.fmin, v).ravel())  # NaN until the first known sample
         # the padded row of the last known sample, 0 if none; and n + 1 - the padded row
         # of the first known beyond
-        before.append(_scan(np.maximum, known * b.rise).ravel())
-        beyond.append(_scan(np.maximum, known * b.fall, reverse=True).ravel())
+        before_parts.append(_scan(np.maximum, known * b.rise).ravel())
+        beyond_parts.append(_scan(np.maximum, known * b.fall, reverse=True).ravel())
     lower, before, beyond = (x[0] if len(x) == 1 else np.concatenate(x)
-                             for x in (lower, before, beyond))
+                             for x in (lower_parts, before_parts, beyond_parts))
     at = rays.cell_sample
     row_before = before.take(at).astype(np.int64)
     row_beyond = rays.cell_steps + 1 - beyond.take(at).astype(np.int64)
