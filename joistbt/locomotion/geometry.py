@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import TypeVar
 
 from joistbt.errors import JoistbtError, SourceError, did_you_mean
 from joistbt.yamlreader import Reader
@@ -254,7 +255,11 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
             spec = ServoSpec(model=str(raw["model"]), model_number=int(raw["model_number"]),
                              counts=int(raw["counts"]), range_deg=float(raw["range_deg"]),
                              center=int(raw["center"]),
-                             **{k: float(raw[k]) for k in servo_keys[5:]},
+                             no_load_speed_rpm=float(raw["no_load_speed_rpm"]),
+                             stall_torque_nm=float(raw["stall_torque_nm"]),
+                             continuous_torque_nm=float(raw["continuous_torque_nm"]),
+                             speed_unit_rpm=float(raw["speed_unit_rpm"]),
+                             mass_kg=float(raw["mass_kg"]),
                              **{k: int(raw[k]) for k in compliance_keys if k in raw})
         except (KeyError, TypeError, ValueError):
             r.fail(s.mark, "servo: expected the servo facts as numbers (see phantomx_ax18.yaml)")
@@ -297,7 +302,10 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> RobotModel:
     )
 
 
-def _optional_spec(r: Reader, top: YMap, key: str, cls: type) -> object:
+_Spec = TypeVar("_Spec", BodySpec, StanceSpec, CollisionSpec)
+
+
+def _optional_spec(r: Reader, top: YMap, key: str, cls: type[_Spec]) -> _Spec:
     """Read an optional section of positive numbers into dataclass ``cls`` (defaults if absent)."""
     node = top.get(key)
     if node is None:
