@@ -10,6 +10,7 @@ import numpy as np
 
 from joistbt.locomotion.geometry import RobotModel
 from joistbt.locomotion.ik import leg_frames
+from joistbt.locomotion.motion import Motion
 from joistbt.perception.camera import CameraIntrinsics, DepthFrame
 from joistbt.perception.cloud import depth_to_points
 from joistbt.pose import Pose2D
@@ -71,7 +72,7 @@ class Plan:
     swings: list[np.ndarray]
 
 
-def motion_plan(motion: object, start: Pose2D) -> Plan:
+def motion_plan(motion: Motion, start: Pose2D) -> Plan:
     """Footholds (where a lifted foot comes down) and swing paths of ``motion``, its plan frame
     (base_footprint at its start) placed at the world pose ``start``."""
     feet = np.asarray(motion.feet, dtype=float)  # (N, 6, 3)
