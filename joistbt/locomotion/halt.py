@@ -18,6 +18,9 @@ def halt_motion(m: Motion, t: float) -> Motion:
     """The safe ending of ``m`` from time ``t`` (see Motion.halt)."""
     from joistbt.locomotion.ik import joints_for_feet_in_body
 
+    if m.robot is None:
+        raise ValueError(f"cannot halt '{m.name}': the motion has no robot model to solve IK on")
+    robot = m.robot
     t = min(max(float(t), 0.0), m.duration)
     i, a = m._locate(t)
     k = i + 1 if a > 0.0 else i  # the sample at or just after t: its contacts and swings apply
@@ -45,7 +48,7 @@ def halt_motion(m: Motion, t: float) -> Motion:
         contact[:-1, j] = False
         swing[:-1, j] = 0
     try:
-        q = joints_for_feet_in_body(m.robot, feet_to_link(body, feet))
+        q = joints_for_feet_in_body(robot, feet_to_link(body, feet))
     except KinematicsError as exc:
         raise KinematicsError(exc.leg, exc.joint, f"cannot set the foot back down when halting "
                               f"'{m.name}' at t={t:.2f} s") from None
@@ -59,4 +62,4 @@ def halt_motion(m: Motion, t: float) -> Motion:
     body_local[:, :3] = (body[:, :3] - origin) @ rot.T
     body_local[:, 5] = 0.0
     return Motion(f"{m.name}/halt", tau * duration, q, body_local, feet_local, contact, swing,
-                  m.robot)
+                  robot)

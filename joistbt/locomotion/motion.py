@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from joistbt.locomotion.geometry import LEG_NAMES
+from joistbt.locomotion.geometry import LEG_NAMES, RobotModel
 from joistbt.pose import Pose2D
 
 SAMPLE_DT = 0.01  # s: plans are sampled at 100 Hz and interpolated in between
@@ -37,7 +37,7 @@ class Motion:
     feet: np.ndarray
     contact: np.ndarray
     swing_start: np.ndarray
-    robot: object = field(repr=False, compare=False, default=None)
+    robot: RobotModel | None = field(repr=False, compare=False, default=None)
 
     @property
     def duration(self) -> float:
