@@ -19,10 +19,13 @@ from joistbt.locomotion.stability import centre_of_mass_of_points, leg_points_in
 
 GRAVITY = 9.81
 
+_lstsq: np.ufunc | None
 try:  # the stacked solver behind np.linalg.lstsq (which takes one system at a time)
-    from numpy.linalg._umath_linalg import lstsq as _lstsq
+    from numpy.linalg._umath_linalg import lstsq as _private_lstsq
 except ImportError:  # pragma: no cover - a numpy without it: one lstsq call per system
     _lstsq = None
+else:
+    _lstsq = _private_lstsq
 
 
 def _raise_lstsq(err: str, flag: int) -> None:
