@@ -9,7 +9,7 @@ motion, the time, the leg and the joint.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -78,12 +78,23 @@ def polyline_stops(points: np.ndarray, tau: np.ndarray) -> np.ndarray:
     return polyline(points, cum[k] + (cum[k + 1] - cum[k]) * min_jerk((t - cum[k]) / width))
 
 
-_PROFILES = {
+_PROFILES: dict[str, Callable[[np.ndarray], np.ndarray]] = {
     "smooth": min_jerk,  # rest to rest
     "linear": lambda s: s,  # constant speed
     "accel": lambda s: s * s,  # rest to the constant speed of a linear phase twice as long
     "decel": lambda s: 1.0 - (1.0 - s) ** 2,  # that speed down to rest
 }
+
+
+# Planner.checkpoint: phases and samples so far, time, body, feet
+Mark = tuple[int, int, float, np.ndarray, np.ndarray]
+# Planner.since: each phase list's entries after a mark (times, body, feet, contacts, swing
+# starts, joints: None where not solved yet), then the samples, time, body and feet after them
+Phases = tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...], tuple[np.ndarray, ...],
+               tuple[np.ndarray, ...], tuple[np.ndarray, ...], tuple[np.ndarray | None, ...]]
+Added = tuple[Phases, int, float, np.ndarray, np.ndarray]
+# Planner.state: name, body and feet bytes, time, samples
+PlannerState = tuple[str, bytes, bytes, float, int]
 
 
 class Planner:
@@ -159,60 +170,70 @@ class Planner:
 
     def last_joints(self) -> np.ndarray:
         """The joint vector (18,) of the last sample (solving the last phase if needed)."""
-        if self._q[-1] is None:
-            self._q[-1] = joints_for_feet_in_body(
-                self.robot, feet_to_link(self._b[-1], self._f[-1]))
-        return self._q[-1][-1].copy()
+        q = self._q[-1]
+        if q is None:
+            q = joints_for_feet_in_body(self.robot, feet_to_link(self._b[-1], self._f[-1]))
+            self._q[-1] = q
+        return q[-1].copy()
 
-    def checkpoint(self) -> tuple:
+    def checkpoint(self) -> Mark:
         """A mark to ``rollback`` to, or to ``build(since=mark)`` a trial of what follows."""
         return (len(self._t), self._n, self.time, self.body.copy(), self.feet.copy())
 
-    def rollback(self, mark: tuple) -> None:
+    def rollback(self, mark: Mark) -> None:
         """Forget every phase added after ``mark``."""
         k, self._n, self.time, body, feet = mark
         for lst in self._lists():
             del lst[k:]
         self.body, self.feet = body.copy(), feet.copy()
 
-    def state(self) -> tuple:
+    def state(self) -> PlannerState:
         """A hashable record of everything the next phase depends on: body, feet, time and
         sample count (equal states plan equal phases from equal commands)."""
         return self.name, self.body.tobytes(), self.feet.tobytes(), self.time, self._n
 
-    def since(self, mark: tuple) -> tuple:
+    def since(self, mark: Mark) -> Added:
         """What was added after ``mark`` and the state it ends in, for ``redo`` from that same
         state later (a trial worth keeping for the next time it is tried)."""
         k = mark[0]
-        added = tuple(tuple(lst[k:]) for lst in self._lists())
+        added = (tuple(self._t[k:]), tuple(self._b[k:]), tuple(self._f[k:]),
+                 tuple(self._c[k:]), tuple(self._s[k:]), tuple(self._q[k:]))
         return added, self._n, self.time, self.body.copy(), self.feet.copy()
 
-    def redo(self, added: tuple) -> None:
+    def redo(self, added: Added) -> None:
         """Add again what ``since`` recorded; the planner must be in the state it started from."""
-        phases, self._n, self.time, body, feet = added
-        for lst, more in zip(self._lists(), phases, strict=True):
-            lst.extend(more)
+        (t, b, f, c, st, q), self._n, self.time, body, feet = added
+        self._t.extend(t)
+        self._b.extend(b)
+        self._f.extend(f)
+        self._c.extend(c)
+        self._s.extend(st)
+        self._q.extend(q)
         self.body, self.feet = body.copy(), feet.copy()
 
-    def _lists(self) -> tuple[list, ...]:
+    def _lists(self) -> tuple[list[np.ndarray] | list[np.ndarray | None], ...]:
         return self._t, self._b, self._f, self._c, self._s, self._q
 
-    def build(self, since: tuple | None = None) -> Motion:
+    def build(self, since: Mark | None = None) -> Motion:
         """Solve IK on every sample and return the Motion; KinematicsError names when and where.
 
         With ``since`` (a checkpoint), only the phases added after it (a trial to check)."""
         first = 0 if since is None else since[0]
+        solved: list[np.ndarray] = []
         for k in range(first, len(self._q)):
-            if self._q[k] is None:
+            q = self._q[k]
+            if q is None:
                 link = feet_to_link(self._b[k], self._f[k])
                 try:
-                    self._q[k] = joints_for_feet_in_body(self.robot, link)
+                    q = joints_for_feet_in_body(self.robot, link)
                 except KinematicsError as exc:
                     i = min(exc.sample, len(self._t[k]) - 1)
                     raise KinematicsError(
                         exc.leg, exc.joint, f"{exc.detail} (in '{self.name}' at "
                         f"t={self._t[k][i]:.2f} s)", exc.sample) from None
+                self._q[k] = q
+            solved.append(q)
         sl = slice(first, None)
-        return Motion(self.name, np.concatenate(self._t[sl]), np.concatenate(self._q[sl]),
+        return Motion(self.name, np.concatenate(self._t[sl]), np.concatenate(solved),
                       np.concatenate(self._b[sl]), np.concatenate(self._f[sl]),
                       np.concatenate(self._c[sl]), np.concatenate(self._s[sl]), self.robot)
