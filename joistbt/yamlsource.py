@@ -21,7 +21,7 @@ import stat
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import yaml
 
@@ -132,7 +132,16 @@ def kind_name(node: YNode) -> str:
     return f"a {type(value).__name__}"
 
 
-def _mark(name: str, yaml_mark: yaml.Mark | None) -> Mark:
+class _YamlMark(Protocol):
+    """A position as PyYAML reports it (0-based): its own Mark, or libyaml's."""
+
+    @property
+    def line(self) -> int: ...
+    @property
+    def column(self) -> int: ...
+
+
+def _mark(name: str, yaml_mark: _YamlMark | None) -> Mark:
     if yaml_mark is None:
         return Mark(name, 1, 1)
     return Mark(name, yaml_mark.line + 1, yaml_mark.column + 1)
@@ -216,7 +225,7 @@ class _Composer:
             top = self.stack.pop()
             if isinstance(top.node, YMap):
                 self.apply_merges(top)
-            end_line = event.start_mark.line + 1
+            end_line = mark.line
             if any(top.start_line <= line <= end_line for line in self.skipped):
                 top.node.damaged = True
             value: YNode = _REFUSED if top.tagged else top.node
@@ -224,15 +233,16 @@ class _Composer:
                 self.anchors[top.anchor] = (value, top.size, top.height)
             return self.add(value, top.size, top.height)
         if isinstance(event, yaml.AliasEvent):
-            found = self.anchors.get(event.anchor)
-            if found is None:
-                self.fatal(mark, f"YAML syntax error: found undefined alias '{event.anchor}'")
+            anchor = event.anchor
+            found = None if anchor is None else self.anchors.get(anchor)
+            if anchor is None or found is None:
+                self.fatal(mark, f"YAML syntax error: found undefined alias '{anchor}'")
                 raise AssertionError  # fatal() raised
             node_, size, height = found
             self.counted(mark, size)
             if len(self.stack) + height > self.max_depth:
                 self.fatal(mark, f"expected at most {self.max_depth} levels of nesting, found "
-                           "deeper through the alias '*" + event.anchor + "'")
+                           "deeper through the alias '*" + anchor + "'")
             return self.add(node_, size, height)
         if isinstance(event, yaml.ScalarEvent):
             self.counted(mark, 1)
@@ -258,8 +268,9 @@ class _Composer:
         if tag == "!":
             return event.value
         resolved = self.loader.resolve(yaml.ScalarNode, event.value, event.implicit)
-        node = yaml.ScalarNode(resolved, event.value, event.start_mark, event.end_mark,
-                               event.style)
+        # the stub takes only PyYAML's Mark; libyaml's events carry its own, which works as well
+        node = yaml.ScalarNode(resolved, event.value, event.start_mark,  # type: ignore[arg-type]
+                               event.end_mark, event.style)  # type: ignore[arg-type]
         if resolved == _MERGE_TAG:
             return _Merge()
         try:
@@ -489,8 +500,8 @@ def parse_all(text: str | bytes, name: str = "<string>", max_nodes: int = MAX_NO
         elif len(text) > MAX_FILE_BYTES:
             raise SourceError([Problem(Mark(name, 1, 1), f"expected a file under "
                                        f"{MAX_FILE_BYTES} bytes, found {len(text)} characters")])
-    except SourceError as exc:
-        return Parsed(None, list(exc.problems))
+    except SourceError as err:
+        return Parsed(None, list(err.problems))
     if text.count("[") + text.count("{") > max_depth and \
             (deep := _flow_depth_problem(text, name, max_depth)) is not None:
         return Parsed(None, [deep])
