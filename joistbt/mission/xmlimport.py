@@ -224,7 +224,7 @@ class _Translator:
             out["parameters"] = self.declarations(params)
         if variables:
             out["variables"] = self.declarations(variables)
-        includes = []
+        includes: list[YNode] = []
         for el in root.children:
             if el.tag == "include":
                 path = el.attrs.get("path")
@@ -395,8 +395,8 @@ class _Translator:
             return self.wrap(el, kind, head)
         if tag == "Parallel":
             for key in ("success_count", "failure_count"):
-                text = attrs.pop(key, "-1" if key == "success_count" else "1")
-                head[key] = self.scalar(el.mark, _typed(text, "integer"))
+                count = attrs.pop(key, "-1" if key == "success_count" else "1")
+                head[key] = self.scalar(el.mark, _typed(count, "integer"))
             self.no_attrs(el, attrs, path)
             head["children"] = self.children(el, path)
             return self.wrap(el, "parallel", head)
