@@ -16,6 +16,7 @@ Every problem of every pass is raised together in one ``SourceError``.
 from __future__ import annotations
 
 import contextlib
+import operator
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -334,8 +335,7 @@ class _Loader:
             self.problems.append(Problem(decl.mark, f"{where} as a {decl.type}; keep the type "
                                          "to change only its default"))
             return None
-        for bound, wider in (("minimum", lambda new, old: new < old),
-                             ("maximum", lambda new, old: new > old)):
+        for bound, wider in (("minimum", operator.lt), ("maximum", operator.gt)):
             new, old = getattr(decl, bound), getattr(first, bound)
             if new is not None and old is not None and wider(new, old):
                 self.problems.append(Problem(decl.mark, f"{where}: expected a {bound} within "
@@ -392,11 +392,13 @@ class _Loader:
                         top_mark: Mark) -> dict[str, Any]:
         values = {name: normal_value(d.type, d.default) for name, d in decls.items()}
         self.origin = {name: f"default at {d.mark}" for name, d in decls.items()}
-        for name, decl in decls.items():  # what the run itself reads, from the file
+        for name, d in decls.items():  # what the run itself reads, from the file
             rule = RUN_PARAMETERS.get(name)
-            why = rule.check(values[name]) if rule is not None else None
+            if rule is None:
+                continue
+            why = rule.check(values[name])
             if why:
-                self.problems.append(Problem(decl.mark, f"parameter '{name}' is read by "
+                self.problems.append(Problem(d.mark, f"parameter '{name}' is read by "
                                              f"`joistbt run` ({rule.doc}): {why}"))
         for name, raw in overrides.items():
             decl = decls.get(name)
