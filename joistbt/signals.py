@@ -19,7 +19,10 @@ import threading
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from types import FrameType
-from typing import Any
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from joistbt.runtime.session import RunResult
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
@@ -30,7 +33,7 @@ class Interrupted(KeyboardInterrupt):
     def __init__(self, signum: int = signal.SIGINT) -> None:
         super().__init__(signal_name(signum))
         self.signum = signum
-        self.run: Any = None  # what was finished before it was raised (a RunResult), if any
+        self.run: RunResult | None = None  # what was finished before it was raised, if any
 
     @property
     def exit_code(self) -> int:

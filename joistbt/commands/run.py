@@ -266,6 +266,7 @@ def check_inputs(settings: Any) -> None:
 def main(args: argparse.Namespace) -> int:
     from joistbt.commands.pose import scaled_pose_params
     from joistbt.runtime.session import ResultNotWritten, RunSettings, run_mission
+    from joistbt.signals import Interrupted
 
     check_arguments(args)
     options: dict[str, Any] = {k: v for k, v in (("port", args.port), ("camera", args.camera))
@@ -294,8 +295,8 @@ def main(args: argparse.Namespace) -> int:
     failure: JoistbtError | None = None
     try:
         run = run_mission(settings, on_tick=status)
-    except KeyboardInterrupt as exc:  # a run a stop signal ended, safely and written
-        if getattr(exc, "run", None) is None:
+    except Interrupted as exc:  # a run a stop signal ended, safely and written
+        if exc.run is None:
             raise
         run = exc.run
     except ResultNotWritten as exc:
