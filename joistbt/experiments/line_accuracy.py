@@ -14,7 +14,7 @@ from itertools import product
 
 import numpy as np
 
-from joistbt.experiments.base import Context, Section, Table, fmt
+from joistbt.experiments.base import Context, Figure, Section, Table, fmt
 from joistbt.experiments.cases import Case, Score, score
 from joistbt.experiments.parallel import TaskError
 from joistbt.perception.joist import DetectorConfig, JoistDetector
@@ -201,7 +201,7 @@ def _reading(h: dict[str, float]) -> list[str]:
     return [t for t in text if t]
 
 
-def _plot(ctx: Context, sweep: list[tuple[Case, Score | TaskError]]):
+def _plot(ctx: Context, sweep: list[tuple[Case, Score | TaskError]]) -> Figure:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -228,10 +228,10 @@ def _plot(ctx: Context, sweep: list[tuple[Case, Score | TaskError]]):
     axes[0, 1].set_ylabel("median height error (cm)")
     axes[0, 1].axhline(0.0, color="k", lw=0.5)
     for d in dists:
-        at = [s for c, s in ok if c.ahead == d and s.matched]
-        if at:
-            axes[1, 0].boxplot([[s.distance_err * 100 for s in at]], positions=[d], widths=0.25,
-                               showfliers=False)
+        matched = [s for c, s in ok if c.ahead == d and s.matched]
+        if matched:
+            axes[1, 0].boxplot([[s.distance_err * 100 for s in matched]], positions=[d],
+                               widths=0.25, showfliers=False)
     axes[1, 0].set_xlim(min(dists) - 0.4, max(dists) + 0.4)
     axes[1, 0].set_xticks(dists, [f"{d:g}" for d in dists])
     axes[1, 0].set_xlabel("near face ahead (m)")

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from joistbt.experiments import missions
-from joistbt.experiments.base import Context, Section, Table, fmt
+from joistbt.experiments.base import Context, Figure, Section, Table, fmt
 from joistbt.experiments.missions import CLIMB_LIMIT_M
 from joistbt.experiments.parallel import TaskError
 from joistbt.world import (
@@ -308,7 +308,7 @@ def _factor_rows(draws: list[Draw], ok: list[bool]) -> list[list[str]]:
 PRIVILEGED = (200, 154, "67/111", "87/89")
 
 
-def _reading(h: dict[str, float], counts: Counter) -> list[str]:
+def _reading(h: dict[str, float], counts: Counter[str]) -> list[str]:
     text = [f"{h['success_rate'] * 100:.0f} % of {h['worlds']:.0f} random worlds succeeded "
             f"({fmt(h['climb_success'] * 100, 0, ' %')} of the climbs, "
             f"{fmt(h['sidestep_success'] * 100, 0, ' %')} of the sidesteps)."]
@@ -322,7 +322,7 @@ def _reading(h: dict[str, float], counts: Counter) -> list[str]:
     return text
 
 
-def _plot(ctx: Context, draws: list[Draw], ok: list[bool]):
+def _plot(ctx: Context, draws: list[Draw], ok: list[bool]) -> Figure:
     import matplotlib
 
     matplotlib.use("Agg")

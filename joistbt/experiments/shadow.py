@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from joistbt.experiments.base import Context, Section, Table, fmt
+from joistbt.experiments.base import Context, Figure, Section, Table, fmt
 from joistbt.locomotion.geometry import load_robot
 from joistbt.perception.camera import CameraIntrinsics, CameraMount
 from joistbt.perception.cloud import depth_to_points
@@ -78,7 +78,8 @@ def measure(grid: ElevationGrid, filled: dict[str, np.ndarray], half_band_m: flo
     res = spec.resolution
     _, cols = spec.xy_to_cell(np.array([half_band_m, -half_band_m]), np.zeros(2))
     c0, c1 = sorted(round(float(c)) for c in cols)
-    nan_runs, widths = [], {k: [] for k in ("nan_floor", *filled)}
+    nan_runs: list[float] = []
+    widths: dict[str, list[float]] = {k: [] for k in ("nan_floor", *filled)}
     floor0 = np.nan_to_num(grid.heights, nan=0.0)
     layers = {"nan_floor": floor0, **filled}
     for c in range(max(0, c0), min(spec.cols, c1 + 1)):
@@ -142,7 +143,8 @@ def run_pitch(pitch_deg: float, seed: int = 0, quick: bool = False
     return res, grid, filled
 
 
-def _pitch_task(task: tuple[float, int, bool]):
+def _pitch_task(task: tuple[float, int, bool]
+                ) -> tuple[ShadowResult, ElevationGrid, dict[str, np.ndarray]]:
     return run_pitch(*task)
 
 
@@ -218,7 +220,7 @@ def _reading(results: list[ShadowResult]) -> list[str]:
 
 
 def _plot(ctx: Context, results: list[ShadowResult],
-          grids: list[tuple[ElevationGrid, dict[str, np.ndarray]]]):
+          grids: list[tuple[ElevationGrid, dict[str, np.ndarray]]]) -> Figure:
     import matplotlib
 
     matplotlib.use("Agg")
