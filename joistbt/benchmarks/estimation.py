@@ -17,9 +17,17 @@ from __future__ import annotations
 import argparse
 import math
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING
 
 from joistbt import arguments as num
+
+if TYPE_CHECKING:
+    from joistbt.estimation import StateEstimator
+    from joistbt.estimation.estimator import SensorReading
+    from joistbt.locomotion import Motion, RobotModel
+    from joistbt.perception.camera import CameraMount
+    from joistbt.pose import Pose2D, StampedPose
+    from joistbt.world import World
 
 NAME = "estimation"
 HELP = "estimator drift per metre, turn and climb against ground truth, per source set"
@@ -40,10 +48,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 class Segment:
     """True and estimated planar poses (world x, y, yaw) at a segment's start and end."""
 
-    true0: Any
-    true1: Any
-    est0: Any
-    est1: Any
+    true0: Pose2D
+    true1: Pose2D
+    est0: Pose2D
+    est1: Pose2D
 
     def errors(self) -> tuple[float, float, float, float]:
         """(distance travelled m, turned deg, position error m, heading error deg)."""
@@ -57,7 +65,19 @@ class Segment:
         return dist, abs(math.degrees(t.yaw)), pos, head
 
 
-def _empty_world(seed: int) -> Any:
+@dataclass(frozen=True)
+class Row:
+    """One line of the table: a run's errors (``Segment.errors``) for one source set, and
+    for a climb whether the mission climbed."""
+
+    scenario: str
+    seed: int
+    sources: str
+    errors: tuple[float, float, float, float]
+    climbed: bool | None = None
+
+
+def _empty_world(seed: int) -> World:
     from joistbt.world import Joist, load_world
 
     base = load_world("paper-test-1")
@@ -67,7 +87,7 @@ def _empty_world(seed: int) -> Any:
                    goal_x=None)
 
 
-def _move(kind: str, robot: Any) -> list[Any]:
+def _move(kind: str, robot: RobotModel) -> list[Motion]:
     from joistbt.locomotion import sidestep, turn, walk
 
     if kind == "walk":
@@ -77,7 +97,8 @@ def _move(kind: str, robot: Any) -> list[Any]:
     return [sidestep(robot, 0.4)]
 
 
-def _play(kind: str, seed: int) -> tuple[list[Any], list[Any], Any, Any]:
+def _play(kind: str, seed: int) -> tuple[list[SensorReading], list[tuple[float, Pose2D | None]],
+                                        StateEstimator, CameraMount]:
     """Run one move scenario: (sensor log, truth samples (t, Pose2D), estimator, port)."""
     from joistbt.backend import RobotPort, create_backend, ground_truth_of
     from joistbt.estimation import StateEstimator
@@ -86,8 +107,8 @@ def _play(kind: str, seed: int) -> tuple[list[Any], list[Any], Any, Any]:
 
     world = _empty_world(seed)
     robot = load_robot()
-    log: list[Any] = []
-    truth: list[Any] = []
+    log: list[SensorReading] = []
+    truth: list[tuple[float, Pose2D | None]] = []
     cam = world.camera
     mount = CameraMount(x=cam.forward, height=robot.stance.height + cam.above_body,
                         pitch=cam.pitch)
@@ -115,7 +136,8 @@ def _play(kind: str, seed: int) -> tuple[list[Any], list[Any], Any, Any]:
     return log, truth, est, mount
 
 
-def _replay(log: list[Any], sources: tuple[str, ...], mount: Any) -> list[Any]:
+def _replay(log: list[SensorReading], sources: tuple[str, ...],
+            mount: CameraMount) -> list[StampedPose]:
     from joistbt.estimation import EstimatorConfig, StateEstimator
     from joistbt.estimation.estimator import Replay
     from joistbt.locomotion import load_robot
@@ -124,24 +146,26 @@ def _replay(log: list[Any], sources: tuple[str, ...], mount: Any) -> list[Any]:
     return [est.update(Replay(r), moving=r.moving, contact=r.contact) for r in log]
 
 
-def _world_poses(start: Any, poses: list[Any]) -> list[Any]:
+def _world_poses(start: Pose2D, poses: list[StampedPose]) -> list[Pose2D]:
     origin = start.compose(poses[0].pose.inverse())
     return [origin.compose(p.pose) for p in poses]
 
 
-def _move_rows(kind: str, seeds: int) -> list[tuple[str, int, str, tuple[float, ...]]]:
+def _move_rows(kind: str, seeds: int) -> list[Row]:
     rows = []
     for seed in range(seeds):
         log, truth, _, mount = _play(kind, seed)
-        start = truth[0][1]
+        start, end = truth[0][1], truth[-1][1]
+        if start is None or end is None:
+            raise RuntimeError(f"{kind}, seed {seed}: the simulator gave no ground truth")
         for label, sources in SOURCE_SETS.items():
             est = _world_poses(start, _replay(log, sources, mount))
-            seg = Segment(truth[0][1], truth[-1][1], est[0], est[-1])
-            rows.append((kind, seed, label, seg.errors()))
+            seg = Segment(start, end, est[0], est[-1])
+            rows.append(Row(kind, seed, label, seg.errors()))
     return rows
 
 
-def _climb_rows(seeds: int) -> list[tuple[str, int, str, tuple[float, ...]]]:
+def _climb_rows(seeds: int) -> list[Row]:
     """paper-test-1 as a mission; the segment runs from 0.45 m before the joist to the end."""
     from joistbt.estimation import EstimatorConfig
     from joistbt.locomotion import load_robot
@@ -157,7 +181,7 @@ def _climb_rows(seeds: int) -> list[tuple[str, int, str, tuple[float, ...]]]:
                         pitch=cam.pitch)
     joist_x = world.joists[0].x
     for seed in range(seeds):
-        log: list[Any] = []
+        log: list[SensorReading] = []
         result = run_mission(RunSettings(world=world, seed=seed, estimator=EstimatorConfig(),
                                          estimator_tap=log.append))
         traj = result.result["trajectory"]
@@ -177,12 +201,11 @@ def _climb_rows(seeds: int) -> list[tuple[str, int, str, tuple[float, ...]]]:
             e0 = _at(stamps[begin], poses, est)
             e1 = _at(stamps[-1], poses, est)
             climbed = result.result["outcome"] == "climbed"
-            rows.append(("climb", seed, label,
-                         (*Segment(t0, t1, e0, e1).errors(), climbed)))
+            rows.append(Row("climb", seed, label, Segment(t0, t1, e0, e1).errors(), climbed))
     return rows
 
 
-def _at(stamp: float, poses: list[Any], world_poses: list[Any]) -> Any:
+def _at(stamp: float, poses: list[StampedPose], world_poses: list[Pose2D]) -> Pose2D:
     i = min(range(len(poses)), key=lambda k: abs(poses[k].stamp - stamp))
     return world_poses[i]
 
@@ -226,7 +249,7 @@ def _timing() -> tuple[float, float]:
 
 def run(args: argparse.Namespace) -> int:
     kinds = [k.strip() for k in args.scenarios.split(",") if k.strip()]
-    rows: list[tuple[str, int, str, tuple[float, ...]]] = []
+    rows: list[Row] = []
     for kind in kinds:
         if kind == "climb":
             rows += _climb_rows(args.seeds)
@@ -237,13 +260,13 @@ def run(args: argparse.Namespace) -> int:
             return 2
     print("scenario  seed  sources          moved m  turned deg  pos err cm  head err deg"
           "  pos %   head deg/m")
-    for kind, seed, label, e in rows:
-        dist, turned, pos, head = e[:4]
+    for row in rows:
+        dist, turned, pos, head = row.errors
         per_m = f"{pos / dist * 100:6.2f}" if dist > 0.2 else "     -"
         head_m = f"{head / dist:6.2f}" if dist > 0.2 else "     -"
-        extra = "" if len(e) < 5 else ("  climbed" if e[4] else "  NOT climbed")
-        print(f"{kind:8s}  {seed:4d}  {label:15s}  {dist:7.3f}  {turned:10.1f}  {pos * 100:10.2f}"
-              f"  {head:12.2f}  {per_m}  {head_m}{extra}")
+        extra = "" if row.climbed is None else ("  climbed" if row.climbed else "  NOT climbed")
+        print(f"{row.scenario:8s}  {row.seed:4d}  {row.sources:15s}  {dist:7.3f}  "
+              f"{turned:10.1f}  {pos * 100:10.2f}  {head:12.2f}  {per_m}  {head_m}{extra}")
     print(GOALS)
     imu_us, frame_ms = _timing()
     print(f"estimator cost: {imu_us:.1f} us per IMU sample, {frame_ms:.2f} ms per depth frame "
