@@ -11,8 +11,12 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from typing import TYPE_CHECKING
 
 from joistbt import arguments as num
+
+if TYPE_CHECKING:
+    import numpy as np
 
 NAME = "locomotion"
 HELP = "gait speeds, climb stage times, margins, static torques and planning time"
@@ -61,20 +65,22 @@ def run(args: argparse.Namespace) -> int:
             height, width = (float(v) for v in spec.lower().split("x"))
         except ValueError:
             raise JoistbtError(f"--joists: expected HEIGHTxWIDTH in m, found '{spec}'") from None
-        start, distance = None, args.distance
+        start: np.ndarray | None = None
+        distance = args.distance
         for name, fn in (("front", climb_front), ("middle", climb_middle), ("back", climb_back)):
             joist = JoistGeometry(distance, height, width)
             t0 = time.process_time()
             try:
-                m = fn(robot, joist, start)
+                # the front stage starts standing, each later one where the one before ended
+                m = climb_front(robot, joist) if start is None else fn(robot, joist, start)
             except ClimbRefused as exc:
                 print(f"{spec:11s}  {name:6s}  refused: {exc.reason}")
                 break
             plan = time.process_time() - t0
-            s = stage_summary(robot, m, joist)
-            print(f"{spec:11s}  {name:6s}  {s['duration']:6.1f}  {plan:6.2f}  "
-                  f"{s['body_height']:10.3f}  {100 * s['foot_clearance']:7.1f}  "
-                  f"{100 * s['leg_clearance']:6.1f}  {100 * s['stability']:6.1f}  "
-                  f"{s['torque']:.2f} / {s['torque_uneven']:.2f}")
+            row = stage_summary(robot, m, joist)
+            print(f"{spec:11s}  {name:6s}  {row['duration']:6.1f}  {plan:6.2f}  "
+                  f"{row['body_height']:10.3f}  {100 * row['foot_clearance']:7.1f}  "
+                  f"{100 * row['leg_clearance']:6.1f}  {100 * row['stability']:6.1f}  "
+                  f"{row['torque']:.2f} / {row['torque_uneven']:.2f}")
             start, distance = m.end, distance - m.displacement(m.duration).x
     return 0

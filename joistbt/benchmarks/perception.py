@@ -18,12 +18,19 @@ from __future__ import annotations
 import argparse
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
 
 from joistbt import arguments as num
+
+if TYPE_CHECKING:
+    from joistbt.perception.camera import DepthFrame
+    from joistbt.perception.elevation import GridSpec
+    from joistbt.perception.scenes import Box
+    from joistbt.pose import Pose2D
 
 NAME = "perception"
 HELP = "joist detector: per-stage median times on one frame (and --accuracy sweep)"
@@ -77,12 +84,13 @@ def _timed(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
     return med, _MINIMA.pop(id(fn))
 
 
-def _walking(camera_pose: np.ndarray, n: int = 64) -> tuple[list, list]:
+def _walking(camera_pose: np.ndarray, n: int = 64) -> tuple[list[np.ndarray], list[Pose2D]]:
     """``n`` copies of ``camera_pose`` that roll and bob a little each (as the body does on
     a walk), and ``n`` world poses 2 cm and 0.5 deg apart, for the per-frame costs."""
     from joistbt.pose import Pose2D
 
-    cameras, poses = [], []
+    cameras: list[np.ndarray] = []
+    poses: list[Pose2D] = []
     for k in range(n):
         a = math.radians(0.1 * (k - n / 2))
         roll = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, math.cos(a), -math.sin(a), 0.0],
@@ -92,7 +100,7 @@ def _walking(camera_pose: np.ndarray, n: int = 64) -> tuple[list, list]:
     return cameras, poses
 
 
-def _cycling(fn: Callable[..., object], *args: list) -> Callable[[], object]:
+def _cycling(fn: Callable[..., object], *args: Sequence[object]) -> Callable[[], object]:
     """``fn`` on the next of the ``args`` lists' items each call."""
     k = [0]
 
@@ -169,7 +177,7 @@ def speed(repeat: int, forward: float) -> None:
           f"{fit[1] / sim_cloud[1]:.2f} x (min)")
 
 
-def _top_extent(filled: np.ndarray, spec, box) -> float | None:
+def _top_extent(filled: np.ndarray, spec: GridSpec, box: Box) -> float | None:
     """How far the filled top reaches behind the near face (m): Table 2.3's joist width."""
     c, s = math.cos(box.yaw), math.sin(box.yaw)
     n = np.array([c, s]) if c * box.x + s * box.y > 0 else -np.array([c, s])
@@ -217,7 +225,8 @@ def _pct(values: list[float], scale: float, digits: int = 2) -> str:
     return "  ".join(f"{np.percentile(values, p) * scale:6.{digits}f}" for p in (50, 90, 100))
 
 
-def _camera_poses(frames: list, pose: str, true_pose: np.ndarray) -> list[np.ndarray]:
+def _camera_poses(frames: list[DepthFrame], pose: str, true_pose: np.ndarray
+                  ) -> list[np.ndarray]:
     """The camera pose each frame's points are made with, and the floor fit's report."""
     from joistbt.estimation.floor import fit_floor
     from joistbt.perception.camera import CameraMount

@@ -39,7 +39,10 @@ def run(args: argparse.Namespace) -> int:
     from joistbt.recording import read_recording
     from joistbt.runtime.session import RunSettings, run_mission
 
-    plain, recorded, sizes, sims = [], [], [], []
+    plain: list[float] = []
+    recorded: list[float] = []
+    sizes: list[float] = []
+    sims: list[float] = []
     cpu: dict[bool, list[float]] = {False: [], True: []}
     with tempfile.TemporaryDirectory(prefix="joistbt-bench-record-") as tmp:
         path = args.out or Path(tmp) / "run.rrd"

@@ -49,13 +49,13 @@ def run(args: argparse.Namespace) -> int:
     if args.physics_hz is not None:
         options["physics_hz"] = args.physics_hz
     from joistbt.estimation.floor import floor_camera_pose
-    from joistbt.perception.camera import CameraMount
+    from joistbt.perception.camera import CameraMount, DepthFrame
 
     detector = JoistDetector(DetectorConfig())
     prior = CameraMount().transform()
     perception = {"time": 0.0, "cpu": 0.0, "frames": 0, "found": 0}
 
-    def on_frame(frame: object) -> None:
+    def on_frame(frame: DepthFrame) -> None:
         if args.no_perception:
             return
         t0, c0 = time.perf_counter(), time.thread_time()
