@@ -38,7 +38,8 @@ def allowed_includes(args: argparse.Namespace) -> list[str]:
 
 
 def write_output(data: str | bytes, out: str | None) -> None:
-    """To the file ``out`` (written whole, through a temporary file and a rename), or stdout."""
+    """To the file ``out`` (its folder made if missing; written whole, through a temporary file
+    and a rename), or stdout."""
     import sys
 
     if not out:
@@ -53,6 +54,7 @@ def write_output(data: str | bytes, out: str | None) -> None:
         raise JoistbtError(f"-o {out}: expected a file to write, found a directory")
     folder = target.parent if str(target.parent) else Path(".")
     try:
+        folder.mkdir(parents=True, exist_ok=True)  # -o .vscode/x.json in a fresh checkout
         fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".tmp")
     except OSError as exc:
         raise JoistbtError(f"-o {out}: cannot write there ({exc.strerror})") from None

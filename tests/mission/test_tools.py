@@ -290,6 +290,12 @@ def test_cli_dump_and_schema(tmp_path, capsys, monkeypatch):
     assert main(["schema", "-o", "s.json"]) == 0
     schema = json.loads((tmp_path / "s.json").read_text())
     assert schema["$schema"] == "http://json-schema.org/draft-07/schema#"
+    assert main(["schema", "-o", ".vscode/s.json"]) == 0  # the folder is made
+    assert json.loads((tmp_path / ".vscode" / "s.json").read_text()) == schema
+    (tmp_path / "plain").write_text("")
+    assert main(["schema", "-o", "plain/s.json"]) == 2
+    assert capsys.readouterr().err.startswith(
+        "joistbt schema: error: -o plain/s.json: cannot write there")
     assert main(["dump", "missing.yaml"]) == 2
     assert capsys.readouterr().err == (
         "missing.yaml:1:1: cannot read the file: No such file or directory\n")
