@@ -1,9 +1,9 @@
-"""A study on a real Ray cluster: a two-CPU head on 127.0.0.1, started and stopped by the test.
+"""Studies on a real Ray cluster: a two-CPU head on 127.0.0.1, started and stopped by the test.
 
-The line-accuracy sweep (its ``--quick`` size: 12 ray-cast L515 frames, each through the
-whole detector) is the cheapest sweep that is a real study; on Ray it must give exactly
-what two local worker processes give with the same seed. Skipped when the optional
-``ray`` package (``joistbt[ray]``) is not installed.
+On Ray a study must give exactly what local worker processes give with the same seed: the
+line-accuracy sweep (its ``--quick`` size: 12 ray-cast L515 frames, each through the whole
+detector), and the robustness study of random worlds (whole simulated missions) at one
+world. Skipped when the optional ``ray`` package (``joistbt[ray]``) is not installed.
 """
 
 from __future__ import annotations
@@ -109,3 +109,23 @@ def test_line_accuracy_sweep_on_ray_equals_local_processes(ray_head, tmp_path):
     assert not [s for _, s in local + on_ray if isinstance(s, TaskError)]
     assert sum(s.matched for _, s in local) >= 9  # a real study: the joists are found
     assert _exact(on_ray) == _exact(local)
+
+
+def test_a_mission_study_on_ray_equals_local_processes(ray_head, shared_run_cache):
+    """The robustness study (the 200-world study of docs/results.md) at one world: the
+    mission run on a Ray worker, against the same run made by a local process. The local
+    run is the suite's (``experiments --quick`` makes it; the run cache hands it over), so
+    only the Ray run is simulated here; on Ray nothing is reused."""
+    from joistbt.experiments import missions, robustness
+
+    draw, world = robustness.worlds(1, 0)[0]
+    task = {"label": world.name, "world": world, "seed": draw.index,
+            "time_limit_s": robustness.TIME_LIMIT_S}
+    local = missions.run_world({**task, "run_cache": str(shared_run_cache)})
+    on_ray = Context(out_dir=Path("."), seed=0, progress=False,
+                     ray_address=ray_head).map(missions.run_world, [task], label="worlds")[0]
+    assert not isinstance(on_ray, TaskError), on_ray
+    assert local["outcome"] == draw.expected == "climbed"
+    timing = {"cpu_time_s", "wall_time_s", "tick_overhead_ms", "planning_wall_s"}
+    assert {k: v for k, v in on_ray.items() if k not in timing} == {
+        k: v for k, v in local.items() if k not in timing}
