@@ -7,9 +7,12 @@ estimator (``joistbt.estimation``), fed only by these observations. A simulator 
 also offer ground truth (``TruthSource``), which only the code that judges and records
 a run reads; the robot-side code is handed a ``RobotPort`` that has no way to it.
 The PyBullet simulator and the Dynamixel robot are interchangeable behind it, as
-hardware interfaces are in ros2_control. Backends are found through the
-``joistbt.backends`` entry-point group, so a third party adds one without touching
-joistbt.
+hardware interfaces are in ros2_control. A backend only drives its hardware or physics:
+moves, the stand-up and the sit-down included, are planned by ``joistbt.locomotion`` and
+played by the runtime. What only real servos need besides (settling, a fresh read of
+every servo, torque off) is the optional ``ServoBackend`` protocol. Backends are found
+through the ``joistbt.backends`` entry-point group, so a third party adds one without
+touching joistbt.
 """
 
 from __future__ import annotations
@@ -107,7 +110,10 @@ class Backend(Protocol):
     name: str
 
     def open(self) -> None:
-        """Connect and bring the robot to a safe standing state (torque on, stand pose)."""
+        """Connect and bring the robot to a safe state: torque on, every joint holding.
+
+        A simulator spawns its robot standing; a ``ServoBackend`` holds the legs where they
+        are, and the runtime stands it up (``joistbt.runtime.shutdown.opened``)."""
 
     def close(self) -> None:
         """Stop all motion and release the robot; safe to call twice."""
@@ -140,6 +146,42 @@ class Backend(Protocol):
 
     def hold(self) -> None:
         """Stop all motion now: every joint holds its present position."""
+
+
+@runtime_checkable
+class ServoBackend(Backend, Protocol):
+    """A backend of real servos (the Dynamixel robot and its co-simulation), which opens with
+    the legs where they are and must be stood up, and on a stop signal sat down, torque off.
+
+    The runtime does both (``joistbt.runtime.shutdown``) through these calls and the
+    Backend protocol's; a simulator offers none of them (its robot spawns standing, and a
+    stop signal holds it). ``isinstance(backend, ServoBackend)`` tells them apart.
+    """
+
+    rate_hz: float  # Hz: the tick rate of the backend's own waits (``settle``) and its poses
+
+    def settle(self, timeout: float = 2.0) -> bool:
+        """Tick without new goals until every servo is still at its goal; False if
+        ``timeout`` (s) passed first. Raises BackendFault on a fault."""
+
+    def unreached(self) -> list[Fault]:
+        """A ``not_reached`` fault for every servo off its goal (after ``settle`` failed)."""
+
+    def read_all(self) -> None:
+        """Read every servo that answers now, so ``joint_state`` is of one moment, not of
+        reads spread over the last ticks."""
+
+    def torque_off(self) -> None:
+        """Torque off on every servo: the robot goes limp (a sitting robot rests on its body)."""
+
+    def recover_link(self) -> None:
+        """Make the link usable again after a stop signal cut a transaction short."""
+
+    def link_lost(self) -> bool:
+        """True once the link to the servos failed: nothing sent reaches them any more."""
+
+    def warn(self, message: str) -> None:
+        """Say ``message`` to the person at the robot (stderr by default)."""
 
 
 class RobotIO(Protocol):

@@ -8,13 +8,15 @@ and stays until the backend is closed. A watchdog stops motion when ticks stop.
 A port that fails (``BusLost``) or a camera that goes away is a fault too: the
 tick goes on without I/O to it, so the mission stops with the fault as its reason.
 The camera (``camera="realsense"`` or any ``CameraSource``) gives depth frames and
-its IMU's samples on the backend clock; the backend reckons no pose of its own.
+its IMU's samples on the backend clock; the backend reckons no pose of its own. It plans
+no move either: the runtime stands it up after ``open`` and sits it down after a stop
+signal (``joistbt.runtime.shutdown``) through the ``ServoBackend`` calls it offers
+(``settle``, ``read_all``, ``torque_off``, ...).
 """
 
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import math
 import sys
 import threading
@@ -25,7 +27,6 @@ from typing import Any
 
 import numpy as np
 
-from joistbt import signals
 from joistbt.backend import BackendFault, Fault, GroundTruth, JointState, JointTargets
 from joistbt.errors import JoistbtError
 from joistbt.locomotion.geometry import DEFAULT_ROBOT, RobotModel, load_robot
@@ -42,7 +43,6 @@ from joistbt_dynamixel.watchdog import Watchdog
 FAULT_BITS = (ct.ERROR_INPUT_VOLTAGE | ct.ERROR_ANGLE_LIMIT | ct.ERROR_OVERHEATING
               | ct.ERROR_RANGE | ct.ERROR_OVERLOAD | ct.ERROR_INSTRUCTION)
 IGNORED_OPTIONS = ("world", "gui", "record", "seed")  # simulator options a runner may pass
-SIT_FOOTPRINT_TOLERANCE = 1e-6  # m: the Ctrl-C sit puts every foot on the sitting footprint
 
 
 @dataclass
@@ -59,7 +59,8 @@ class ServoReading:
 
 
 class DynamixelBackend:
-    """The real robot. ``DynamixelBackend(port="/dev/ttyUSB0")`` then ``with backend: ...``."""
+    """The real robot. ``DynamixelBackend(port="/dev/ttyUSB0")`` then ``with backend: ...``
+    (or ``joistbt.runtime.shutdown.opened(backend, robot)``, which also stands it up)."""
 
     name = "dynamixel"
 
@@ -67,9 +68,8 @@ class DynamixelBackend:
                  robot: str | RobotModel = DEFAULT_ROBOT,
                  camera: str | CameraSource | None = None,
                  rate_hz: float = 25.0, retries: int = 2, watchdog_s: float = 0.35,
-                 stand_on_open: bool = True, startup_speed: float = 0.6,
-                 io_budget: float = 0.6,
-                 pose_params: Any = None, torque_ramp_s: float = 0.5,
+                 startup_speed: float = 0.6, io_budget: float = 0.6,
+                 torque_ramp_s: float = 0.5,
                  warn_voltage: float = 10.5,
                  warn_temperature_c: int = 65,
                  warn: Callable[[str], None] | None = None,
@@ -84,10 +84,8 @@ class DynamixelBackend:
         self.robot = robot if isinstance(robot, RobotModel) else load_robot(robot)
         self.port = port
         self.rate_hz = rate_hz
-        self.stand_on_open = stand_on_open
         self.startup_speed = startup_speed
         self.io_budget = io_budget
-        self.pose_params = pose_params  # PoseParams of the start-up stand and Ctrl-C sit
         self.torque_ramp_s = torque_ramp_s  # s from Torque Limit 0 to full at start-up
         self.warn_voltage = warn_voltage  # V: a 3S LiPo near empty
         self.warn_temperature_c = warn_temperature_c
@@ -131,7 +129,7 @@ class DynamixelBackend:
 
     def open(self) -> None:
         """Start-up: camera, port, ping all, model check, return delay 0, compliance, torque
-        ramp, stand."""
+        ramp; then every servo holds where it is."""
         if self.camera_kind is not None and self._camera is None:
             camera = self._camera_source
             if camera is None:
@@ -154,20 +152,10 @@ class DynamixelBackend:
             raise
         self._opened = True
         self.watchdog.start()
-        if self.stand_on_open:
-            try:
-                self.move_to(self._stand_motion())
-            except KeyboardInterrupt:  # __exit__ does not run when __enter__ raises
-                self.stop_and_sit()
-                self.close()
-                raise
-            except BaseException:
-                self.close()
-                raise
 
     def _interrupted_startup(self) -> None:
-        """Ctrl-C before the robot stood: nothing carries it yet, so torque off and let go."""
-        self._recover_port()
+        """Ctrl-C during start-up: nothing carries the robot yet, so torque off and let go."""
+        self.recover_link()
         if self._torque:
             self.torque_off()
         self.close()
@@ -191,8 +179,6 @@ class DynamixelBackend:
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
-        if exc_type is not None and issubclass(exc_type, KeyboardInterrupt) and self._opened:
-            self.stop_and_sit()
         self.close()
 
     def advance(self, dt: float) -> None:
@@ -286,28 +272,7 @@ class DynamixelBackend:
     def ground_truth(self) -> GroundTruth | None:
         return None
 
-    # --- moves the backend makes itself ---
-    def move_to(self, motion: Any, rate_hz: float | None = None,
-                stop: Callable[[], bool] | None = None) -> None:
-        """Play a Motion with the locomotion MotionRunner, ticking ``advance``; then settle.
-        ``stop()`` true ends it early (then the caller holds).
-
-        Raises BackendFault as soon as a fault stops the robot."""
-        from joistbt.locomotion import MotionRunner
-
-        rate = rate_hz or self.rate_hz
-        runner = MotionRunner(self, self.robot, rate_hz=rate)
-        runner.submit(motion)
-        while runner.busy:
-            if stop is not None and stop():
-                return
-            runner.step()
-            self.advance(1.0 / rate)
-            if self._faults:
-                raise BackendFault(self.faults())
-        if not self.settle():
-            raise BackendFault(self.unreached())
-
+    # --- ServoBackend: what the runtime's stand-up and stop need besides ---
     def settle(self, timeout: float = 2.0, tolerance: int = 3) -> bool:
         """Tick without new goals until every servo is still (Present Speed 0) within
         ``tolerance`` counts of its goal (a loaded AX stops a few counts short)."""
@@ -335,48 +300,11 @@ class DynamixelBackend:
                                  f"at {r.counts} counts, goal {goal}"))
         return out
 
-    def present_positions(self) -> np.ndarray:
-        """Joint angles (rad) of the last reads."""
-        return self.joint_state().positions
-
-    def stop_and_sit(self) -> str:
-        """A stop signal (Ctrl-C, SIGTERM, SIGHUP): stop, sit down slowly, torque off; says
-        which it did. A second signal during the sit skips the rest of it: hold, wait until
-        the servos are still, torque off."""
-        self._recover_port()
-        first = signals.count()
-        done = "sat down, torque off"
-        try:
-            self.hold()
-            if self._faults:
-                done = "held (a fault: no sitting), torque off"
-            else:
-                self.warn("interrupted: sitting down slowly, then torque off")
-                self._stop_still()
-                self.move_to(self._sit_motion(), stop=lambda: signals.count() > max(first, 1))
-                if signals.count() > max(first, 1):
-                    done = "held (a second signal skipped the sitting), torque off"
-                    self.hold()
-                    with contextlib.suppress(BackendFault, JoistbtError):
-                        self.settle(timeout=1.0)
-        except (KeyboardInterrupt, BackendFault, JoistbtError):
-            done = "held (sitting cut short), torque off"
-            self._recover_port()
-            with contextlib.suppress(Exception):
-                self.hold()
-        finally:
-            self._recover_port()
-            self.torque_off()
-        if self.bus.lost is not None:
-            done = "nothing sent: the bus is lost (each servo stays at its last goal)"
-        return done
-
-    def _recover_port(self) -> None:
-        """A Ctrl-C inside an SDK transaction leaves its port flagged in use (every later
-        packet would be refused as COMM_PORT_BUSY) and maybe half a reply in the buffer."""
-        with contextlib.suppress(Exception):
-            self.bus.handler.is_using = False
-            self.bus.handler.clearPort()
+    def read_all(self) -> None:
+        """Read the state of every servo that has no fault, now."""
+        for sid in self.ids:
+            if sid not in self._faulted_ids:
+                self._read_state(sid)
 
     def torque_off(self) -> None:
         """Torque off on every servo (a sitting robot rests on its body)."""
@@ -384,6 +312,17 @@ class DynamixelBackend:
             self.bus.sync_write(ct.TORQUE_ENABLE.address, 1, {i: b"\x00" for i in self.ids})
         self._torque = False
         self.watchdog.disarm()
+
+    def recover_link(self) -> None:
+        """A Ctrl-C inside an SDK transaction leaves its port flagged in use (every later
+        packet would be refused as COMM_PORT_BUSY) and maybe half a reply in the buffer."""
+        with contextlib.suppress(Exception):
+            self.bus.handler.is_using = False
+            self.bus.handler.clearPort()
+
+    def link_lost(self) -> bool:
+        """True once the port failed (``BusLost``): nothing more reaches the servos."""
+        return self.bus.lost is not None
 
     def _lose_bus(self, lost: BusLost) -> None:
         """The port failed: a ``bus_fault`` naming it and the servos last heard. Nothing
@@ -404,31 +343,6 @@ class DynamixelBackend:
         self._camera_lost = True
         self._faults.append(Fault(self.now(), "camera_lost", None, None, why))
         self.watchdog.disarm()
-
-    def _stand_motion(self) -> Any:
-        from joistbt.locomotion import stand_up
-        return stand_up(self.robot, self.present_positions(), params=self.pose_params)
-
-    def _stop_still(self) -> None:
-        """After the hold: tick until the servos are still, then read all 18 afresh, so the
-        sit is planned from where the robot stopped, not from round-robin reads taken while
-        it moved (a mix of moments that would pull some servos back at the sit's start and
-        misplace the feet the sit plans from)."""
-        self.settle()  # a servo that cannot reach its hold goal is sat down from where it is
-        for sid in self.ids:
-            if sid not in self._faulted_ids:
-                self._read_state(sid)
-        if self._faults:
-            raise BackendFault(self.faults())
-
-    def _sit_motion(self) -> Any:
-        """The Ctrl-C sit, ending exactly in the sitting pose the robot rests on at torque
-        off: every foot is placed on the sitting footprint (the default footprint tolerance
-        would leave a foot up to 1 mm off it unmoved, and its joints a few counts off)."""
-        from joistbt.locomotion import PoseParams, sit_down
-        params = dataclasses.replace(self.pose_params or PoseParams(),
-                                     footprint_tolerance=SIT_FOOTPRINT_TOLERANCE)
-        return sit_down(self.robot, self.present_positions(), params=params)
 
     # --- start-up ---
     def _startup(self) -> None:

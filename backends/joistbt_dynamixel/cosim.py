@@ -611,8 +611,9 @@ class CoSimWorld:
                 [sys.executable, "-m", "joistbt_dynamixel.cosim", "--fd", str(theirs.fileno())],
                 pass_fds=[theirs.fileno()], stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL, env=env,
-                # a Ctrl-C is the backend's to handle (it sits the robot down, then closes
-                # the world), not the world process's: it does not get the terminal's signals
+                # a Ctrl-C is the controlling process's to handle (the runtime sits the
+                # robot down, then the backend closes the world), not the world process's:
+                # it does not get the terminal's signals
                 start_new_session=True)
         self._conn = Connection(ours.detach())
         self._send({"world": self.world, "robot": self.robot, "seed": self.seed,
@@ -813,7 +814,7 @@ def cosim_backend(world: World | str | Path = "paper-test-1",
                   robot: str | RobotModel = DEFAULT_ROBOT, seed: int = 0,
                   **options: Any) -> CoSimBackend:
     """The entry point: ``create_backend("cosim", world=..., seed=...)``. Dynamixel backend
-    options (``rate_hz``, ``pose_params``, ...) and co-sim ones (``camera``, ``faults``,
+    options (``rate_hz``, ``torque_ramp_s``, ...) and co-sim ones (``camera``, ``faults``,
     ``bus_log``, ``physics``, ``realtime``) are taken; other keywords (``gui``, ...) are
     ignored. By default the physics runs in lock step with the backend's clock;
     ``realtime=True`` runs it on the wall clock, as the robot's would (a live demo)."""

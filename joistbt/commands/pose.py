@@ -57,6 +57,8 @@ def run(args: argparse.Namespace) -> int:
     from joistbt_dynamixel import DynamixelBackend
 
     from joistbt.locomotion import sit_down, stand_up
+    from joistbt.runtime.poses import play_and_settle
+    from joistbt.runtime.shutdown import opened
 
     if not 25.0 <= args.rate <= 50.0:  # (a NaN is refused too)
         raise JoistbtError(f"--rate: expected 25 to 50 Hz, found {args.rate}")
@@ -64,17 +66,18 @@ def run(args: argparse.Namespace) -> int:
         raise JoistbtError(f"--drill-hang: expected 0 to 60 s, found {args.drill_hang}")
     params = scaled_pose_params(args.speed_scale)
     backend = DynamixelBackend(port=args.port, baud=args.baud, robot=args.robot,
-                               rate_hz=args.rate, stand_on_open=False,
-                               pose_params=params)
-    with backend:
-        start = backend.present_positions()
+                               rate_hz=args.rate)
+    robot = backend.robot
+    # a stop signal sits the robot down slowly, torque off (joistbt.runtime.shutdown)
+    with opened(backend, robot, params, stand=False):
+        start = backend.joint_state().positions
         plan = stand_up if args.pose == "stand" else sit_down
-        motion = plan(backend.robot, start, params=params)
+        motion = plan(robot, start, params=params)
         print(f"{args.pose}: {motion.duration:.1f} s from the present pose", flush=True)
         dt = 1.0 / args.rate
         if args.drill_hang is not None:
             _drill(backend, motion, dt, args.drill_hang)
-        backend.move_to(motion)  # MotionRunner ticks; a fault raises BackendFault (exit 1)
+        play_and_settle(backend, robot, motion)  # a fault raises BackendFault (exit 1)
         if args.pose == "sit":
             backend.torque_off()
     print(f"{args.pose}: reached; {backend.bus.stats.sync_writes} sync writes, "

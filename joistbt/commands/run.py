@@ -270,8 +270,8 @@ def main(args: argparse.Namespace) -> int:
     check_arguments(args)
     options: dict[str, Any] = {k: v for k, v in (("port", args.port), ("camera", args.camera))
                                if v}
-    if args.speed_scale is not None:
-        options["pose_params"] = scaled_pose_params(args.speed_scale)
+    pose_params = (scaled_pose_params(args.speed_scale) if args.speed_scale is not None
+                   else None)
     if args.result:
         check_result_path(args.result)
         inputs = [Path(args.mission), Path(args.world)]
@@ -285,7 +285,8 @@ def main(args: argparse.Namespace) -> int:
     settings = RunSettings(mission=Path(args.mission), world=args.world, backend=args.backend,
                            gui=args.gui, overrides=overrides(args), seed=args.seed,
                            time_limit_s=args.time_limit, result_path=args.result,
-                           backend_options=options, **recording_options.settings_fields(args))
+                           backend_options=options, pose_params=pose_params,
+                           **recording_options.settings_fields(args))
     if args.record and args.force and args.record.is_file():
         check_inputs(settings)  # nothing is replaced for a run that bad input would stop
         args.record.unlink()  # replaced by the record folder

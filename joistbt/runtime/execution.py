@@ -5,8 +5,9 @@ learns the gyro's bias. Safety lives here, outside any leaf: a backend fault (se
 overload, overheating) or a lost sensor (the estimator's problems: IMU stalled or NaN,
 joint positions no longer updating) halts the tree and holds every joint; the
 simulated-time limit stops a mission that never ends; Ctrl-C, SIGTERM or SIGHUP stops the
-tree, holds the robot (a real robot then sits and turns its torque off) and ends the run
-INVALID with the reason. Knows py_trees only through the tree's root.
+tree, holds the robot (a real robot then sits and turns its torque off:
+``joistbt.runtime.shutdown``) and ends the run INVALID with the reason. Knows py_trees
+only through the tree's root.
 """
 
 from __future__ import annotations
@@ -21,7 +22,9 @@ from py_trees.common import Status
 from joistbt.backend import Backend
 from joistbt.behaviours import keys
 from joistbt.behaviours.base import StatefulAction
+from joistbt.locomotion import PoseParams
 from joistbt.runtime.context import MissionContext, leaf_context
+from joistbt.runtime.shutdown import safe_stop
 from joistbt.signals import describe, signum_of
 
 
@@ -80,9 +83,11 @@ class MissionExecutor:
                  backend: Backend,
                  rate_hz: float = 25.0, time_limit_s: float = 600.0, settle_s: float = 1.0,
                  calibrate_s: float = 1.0,
-                 on_tick: Callable[[MissionExecutor], None] | None = None) -> None:
+                 on_tick: Callable[[MissionExecutor], None] | None = None,
+                 pose_params: PoseParams | None = None) -> None:
         """``backend`` is the Backend itself (the loop owns time: ``advance``); the leaves
-        reach the robot only through ``context``."""
+        reach the robot only through ``context``. ``pose_params``: the speeds of a real
+        robot's sit-down after a stop signal (None: ``PoseParams()``)."""
         if rate_hz <= 0:
             raise ValueError(f"control rate must be positive, found {rate_hz}")
         self.root = root
@@ -93,6 +98,7 @@ class MissionExecutor:
         self.time_limit_s = time_limit_s
         self.settle_s = settle_s
         self.on_tick = on_tick
+        self.pose_params = pose_params
         self.ticks = 0
         self.tick_wall_s = 0.0
         self._setup_done = False
@@ -184,12 +190,9 @@ class MissionExecutor:
                          faults=faults, signal=interrupted_by)
 
     def _safe_stop(self) -> str:
-        """After a stop signal: a backend that can sit down (the real robot) sits and turns
-        its torque off; any other stays held. Says which, for the reason."""
-        sit = getattr(self.backend, "stop_and_sit", None)
-        if not callable(sit):
-            return "held"
-        return str(sit() or "sat down, torque off")
+        """After a stop signal: a real robot sits and turns its torque off; a simulator
+        stays held. Says which, for the reason."""
+        return safe_stop(self.backend, self.context.robot, self.pose_params)
 
     def _halt(self) -> None:
         """Stop the tree (running moves halt) and hold every joint where it is."""

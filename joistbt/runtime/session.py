@@ -1,6 +1,6 @@
-"""One mission run end to end: load the mission and world, open the backend, build the
-state estimator, the perception pipeline and the context, tick the tree, and assemble the
-result.
+"""One mission run end to end: load the mission and world, open the backend (a real robot
+then stands up), build the state estimator, the perception pipeline and the context, tick
+the tree, and assemble the result.
 
 Robot-side code (estimator, pipeline, leaves, runner) is handed a ``RobotPort``: the
 backend's sensing and actuation, with no way to its ground truth. Only this module and
@@ -28,7 +28,7 @@ from joistbt import signals
 from joistbt.backend import RobotPort, create_backend, ground_truth_of
 from joistbt.errors import JoistbtError, Mark, Problem, SourceError
 from joistbt.estimation import EstimatorConfig, StateEstimator
-from joistbt.locomotion import MotionRunner, load_robot
+from joistbt.locomotion import MotionRunner, PoseParams, load_robot
 from joistbt.mission.loader import load_mission
 from joistbt.mission.runparams import RUN_PARAMETERS
 from joistbt.mission.shipped import DEFAULT_MISSION as SHIPPED_DEFAULT
@@ -40,6 +40,7 @@ from joistbt.runtime.context import MissionContext
 from joistbt.runtime.execution import MissionExecutor, RunReport
 from joistbt.runtime.moves import LocomotionMoves
 from joistbt.runtime.pipeline import PerceptionPipeline
+from joistbt.runtime.shutdown import opened
 from joistbt.signals import signal_name
 from joistbt.world import World, load_world
 
@@ -79,6 +80,7 @@ class RunSettings:
     frames_dir: Path | None = None  # figures of every frames_every-th frame, besides record_dir
     gif_path: Path | None = None  # a GIF from a third-person camera, besides record_dir
     backend_options: dict[str, Any] = field(default_factory=dict)
+    pose_params: PoseParams | None = None  # a real robot's start-up stand and stop-signal sit
     detector: dict[str, Any] = field(default_factory=dict)  # DetectorConfig fields to override
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     estimator_tap: Callable[[Any], None] | None = None  # sees every period's sensor readings
@@ -143,8 +145,9 @@ def run_mission(settings: RunSettings,
     wall0 = time.perf_counter()
     outcome = _ResultWriter(settings, mission.name, world.name, wall0)
     recorder = open_recorders(settings, root=root, backend=backend, world=world, robot=robot)
-    with outcome, backend, recorder:  # the result is written on every way out, the recording
-        # closed first, then the backend
+    with outcome, opened(backend, robot, settings.pose_params), recorder:  # the result is
+        # written on every way out, the recording closed first, then the backend (a real
+        # robot stands up once open, and sits down on a stop signal)
         cam = world.camera
         mount = CameraMount(x=cam.forward, height=robot.stance.height + cam.above_body,
                             pitch=cam.pitch)
@@ -187,7 +190,8 @@ def run_mission(settings: RunSettings,
             recorder.start({"mission": mission.name, "world": world.name,
                             "backend": settings.backend, "parameters": dict(mission.parameters)})
         executor = MissionExecutor(root, ctx, backend, rate_hz=settings.rate_hz,
-                                   time_limit_s=settings.time_limit_s, on_tick=tick)
+                                   time_limit_s=settings.time_limit_s, on_tick=tick,
+                                   pose_params=settings.pose_params)
         report = executor.run()
         outcome.finished(report)  # the robot is safe: from here a stop signal waits
         report.wall_time_s = time.perf_counter() - wall0

@@ -12,7 +12,7 @@ from dynamixel_sdk import COMM_SUCCESS, PacketHandler, PortHandler
 from joistbt_dynamixel import DynamixelBackend
 from joistbt_dynamixel import control_table as ct
 
-from joistbt.backend import Backend, BackendFault, JointTargets, create_backend
+from joistbt.backend import Backend, BackendFault, JointTargets, ServoBackend, create_backend
 from joistbt.errors import JoistbtError
 from joistbt.locomotion import load_robot, stand_pose
 from joistbt.perception.camera import CameraIntrinsics, DepthFrame
@@ -25,6 +25,9 @@ def test_entry_point_builds_a_protocol_backend(virtual_bus):
     bus = virtual_bus()
     backend = create_backend("dynamixel", port=bus.port, robot="phantomx_ax18", camera=None)
     assert isinstance(backend, DynamixelBackend) and isinstance(backend, Backend)
+    # real servos: the runtime stands it up and sits it down through these calls
+    assert isinstance(backend, ServoBackend)
+    assert not isinstance(create_backend("pybullet"), ServoBackend)  # a simulator holds
     with pytest.raises(JoistbtError, match="unknown camera 'kinect'"):
         DynamixelBackend(port=bus.port, camera="kinect")
 
@@ -32,7 +35,7 @@ def test_entry_point_builds_a_protocol_backend(virtual_bus):
 def test_joint_state_is_the_servo_counts_through_the_calibration(virtual_bus):
     bus = virtual_bus("--seed", "4")
     said: list[str] = []
-    with DynamixelBackend(port=bus.port, stand_on_open=False, torque_ramp_s=0.1,
+    with DynamixelBackend(port=bus.port, torque_ramp_s=0.1,
                           warn=said.append,
                           warn_voltage=12.5, warn_temperature_c=30) as backend:
         state = backend.joint_state()
@@ -56,7 +59,7 @@ def test_joint_state_is_the_servo_counts_through_the_calibration(virtual_bus):
 
 def test_commands_out_of_range_are_refused_whole(virtual_bus):
     bus = virtual_bus()
-    with DynamixelBackend(port=bus.port, stand_on_open=False, torque_ramp_s=0.1) as backend:
+    with DynamixelBackend(port=bus.port, torque_ramp_s=0.1) as backend:
         q = stand_pose(ROBOT)
         q[1] = math.radians(120.0)  # left_front_femur past its 100 deg limit
         with pytest.raises(JoistbtError, match=r"left_front_femur = 120\.0 deg is outside"):
@@ -65,8 +68,10 @@ def test_commands_out_of_range_are_refused_whole(virtual_bus):
             backend.command(JointTargets(np.full(18, np.nan)))
 
 
-def test_stand_on_open_then_walk_ends_standing(virtual_bus):
+def test_opened_stands_up_then_a_walk_ends_standing(virtual_bus):
     from joistbt.locomotion import PoseParams, walk
+    from joistbt.runtime.poses import play_and_settle
+    from joistbt.runtime.shutdown import opened
 
     near_stand = stand_pose(ROBOT) + 0.05  # legs a little off the stand pose
     start = ",".join(f"{ROBOT.servos[n].id}:{ROBOT.servos[n].to_counts(near_stand[i], ROBOT.servo)}"
@@ -74,13 +79,13 @@ def test_stand_on_open_then_walk_ends_standing(virtual_bus):
     bus = virtual_bus("--start", start)
     fast = PoseParams(body_speed=0.12, joint_speed=2.4, foot_speed=0.3, step_time=0.15,
                       min_phase_time=0.08)
-    backend = DynamixelBackend(port=bus.port, pose_params=fast, torque_ramp_s=0.1)
-    with backend:  # stands on open
+    backend = DynamixelBackend(port=bus.port, torque_ramp_s=0.1)
+    with opened(backend, ROBOT, fast):  # start-up, then the runtime's stand-up
         q = backend.joint_state().positions
         assert np.allclose(q, stand_pose(ROBOT), atol=ROBOT.servo.rad_per_count)
         assert not hasattr(backend, "odometry")  # the pose is the state estimator's
         assert backend.imu_samples() == []  # no camera, no IMU
-        backend.move_to(walk(ROBOT, 0.10, start=q))  # one tripod cycle, 1 s
+        play_and_settle(backend, ROBOT, walk(ROBOT, 0.10, start=q))  # one tripod cycle, 1 s
         assert backend.faults() == []
     got = bus.settled()
     want = {ROBOT.servos[n].id: ROBOT.servos[n].to_counts(stand_pose(ROBOT)[i], ROBOT.servo)
@@ -115,7 +120,7 @@ def test_a_camera_source_gives_frames_and_drained_imu_samples_on_the_backend_clo
         virtual_bus):
     bus = virtual_bus()
     camera = FakeCamera()
-    backend = DynamixelBackend(port=bus.port, camera=camera, stand_on_open=False,
+    backend = DynamixelBackend(port=bus.port, camera=camera,
                                torque_ramp_s=0.1)
     with backend:
         assert camera.clock == backend.now  # started with the backend's clock
@@ -136,6 +141,7 @@ def test_a_camera_source_gives_frames_and_drained_imu_samples_on_the_backend_clo
 
 def test_ctrl_c_near_the_sitting_pose_sits_exactly_into_it(virtual_bus):
     from joistbt.locomotion import PoseParams, sit_pose
+    from joistbt.runtime.shutdown import opened
 
     # where a Ctrl-C 0.8 s into `pose stand --speed-scale 4` stopped the robot: feet flat,
     # the left back foot within the planner's 1 mm footprint tolerance of its sitting spot
@@ -144,9 +150,8 @@ def test_ctrl_c_near_the_sitting_pose_sits_exactly_into_it(virtual_bus):
     bus = virtual_bus("--start", ",".join(f"{i}:{c}" for i, c in stopped.items()))
     fast = PoseParams(body_speed=0.12, joint_speed=2.4, foot_speed=0.3, step_time=0.15,
                       min_phase_time=0.08)
-    backend = DynamixelBackend(port=bus.port, stand_on_open=False, pose_params=fast,
-                               torque_ramp_s=0.1, warn=lambda _: None)
-    with pytest.raises(KeyboardInterrupt), backend:
+    backend = DynamixelBackend(port=bus.port, torque_ramp_s=0.1, warn=lambda _: None)
+    with pytest.raises(KeyboardInterrupt), opened(backend, ROBOT, fast, stand=False):
         raise KeyboardInterrupt  # Ctrl-C: stop, sit down slowly, torque off
     want = {ROBOT.servos[n].id: ROBOT.servos[n].to_counts(sit_pose(ROBOT)[i], ROBOT.servo)
             for i, n in enumerate(ROBOT.joint_names)}
@@ -164,7 +169,7 @@ def test_start_up_writes_the_robot_files_compliance_to_every_servo(virtual_bus):
     bus = virtual_bus()
     # the factory values are margin 1, slope 32, punch 32
     robot = with_compliance(compliance_margin=2, compliance_slope=16, punch=40)
-    with DynamixelBackend(port=bus.port, robot=robot, stand_on_open=False, torque_ramp_s=0.1):
+    with DynamixelBackend(port=bus.port, robot=robot, torque_ramp_s=0.1):
         pass
     port = PortHandler(bus.port)  # read back with the bare SDK
     assert port.openPort() and port.setBaudRate(1_000_000)
@@ -192,7 +197,7 @@ def test_start_up_writes_the_robot_files_compliance_to_every_servo(virtual_bus):
 def test_a_compliance_value_the_servo_refuses_stops_start_up_by_name(virtual_bus):
     bus = virtual_bus()
     backend = DynamixelBackend(port=bus.port, robot=with_compliance(punch=1100),
-                               stand_on_open=False, torque_ramp_s=0.1)
+                               torque_ramp_s=0.1)
     with pytest.raises(BackendFault) as raised:
         backend.open()
     faults = raised.value.faults
@@ -204,7 +209,7 @@ def test_a_compliance_value_the_servo_refuses_stops_start_up_by_name(virtual_bus
 
 def test_watchdog_holds_when_advance_stops(virtual_bus):
     bus = virtual_bus()
-    with DynamixelBackend(port=bus.port, stand_on_open=False, torque_ramp_s=0.1) as backend:
+    with DynamixelBackend(port=bus.port, torque_ramp_s=0.1) as backend:
         start = backend.joint_state().positions
         backend.command(JointTargets(start))  # a target where the legs already are
         backend.advance(0.04)

@@ -13,6 +13,7 @@ from joistbt_dynamixel.cosim import CoSimBackend, PhysicsBus, PhysicsState, cosi
 
 from joistbt.backend import Backend, Fault, JointTargets, RobotPort
 from joistbt.locomotion import load_robot, stand_pose
+from joistbt.runtime.shutdown import opened
 from joistbt.sensors import GRAVITY
 from joistbt.world import load_world
 
@@ -39,7 +40,7 @@ def test_cosim_stands_moves_a_joint_and_senses(tmp_path):
     """One world process for all (a second would share the two cores with the first)."""
     log = tmp_path / "bus.jsonl"
     backend = cosim_backend(world="paper-test-1", seed=0, torque_ramp_s=0.1, bus_log=log)
-    with backend:
+    with opened(backend, ROBOT):  # start-up, then the runtime's stand-up
         stands_through_the_bus_and_the_physics_agrees(backend)
         a_joint_command_moves_the_physics_joint_and_reads_back_over_the_bus(backend)
         depth_frames_and_imu_samples_arrive_on_the_backend_clock(backend)
@@ -212,7 +213,7 @@ def test_a_compliance_write_the_physics_does_not_model_is_logged():
 def test_a_real_time_cosim_stands_on_the_wall_clock():
     backend = cosim_backend(world="paper-test-3", seed=0, torque_ramp_s=0.1, realtime=True,
                             camera=False)
-    with backend:
+    with opened(backend, ROBOT):
         assert backend.lockstep is None and backend.timing()["lockstep"] is False
         state = backend.joint_state()
         assert np.allclose(state.positions, stand_pose(ROBOT), atol=5 * ROBOT.servo.rad_per_count)

@@ -84,7 +84,7 @@ def test_a_camera_that_goes_away_is_a_fault_that_stops_the_robot(virtual_bus):
                         ("raises", "reading a depth frame: RuntimeError: Frame didn't arrive "
                                    "within 5000")):
         camera = GoneCamera(how)
-        with DynamixelBackend(port=bus.port, camera=camera, stand_on_open=False,
+        with DynamixelBackend(port=bus.port, camera=camera,
                               torque_ramp_s=0.1) as backend:
             backend.advance(0.04)
             assert backend.faults() == []

@@ -153,7 +153,7 @@ def test_a_second_ctrl_c_skips_the_sitting_but_ends_held_torque_off_result_writt
 def test_a_signal_during_the_mission_sits_the_robot_down_from_the_tick_loop(virtual_bus,
                                                                             tmp_path):
     """The signal lands in the executor (its calibration, the first second of ticking):
-    the loop holds, then the backend sits and turns its torque off."""
+    the loop holds, then the runtime sits the robot down and turns its torque off."""
     _main_thread_only()
     q = stand_pose(ROBOT)  # the horns start standing: the stand-up is short
     stand = ",".join(f"{ROBOT.servos[n].id}:{ROBOT.servos[n].to_counts(q[i], ROBOT.servo)}"
@@ -168,8 +168,8 @@ def test_a_signal_during_the_mission_sits_the_robot_down_from_the_tick_loop(virt
             os.kill(os.getpid(), signal.SIGTERM)
 
     settings = RunSettings(mission=tmp_path / "walk.yaml", backend="dynamixel",
-                           backend_options={"port": bus.port,
-                                            "pose_params": scaled_pose_params(4)},
+                           backend_options={"port": bus.port},
+                           pose_params=scaled_pose_params(4),
                            result_path=tmp_path / "r.json", estimator_tap=tap)
     with signals.handled(), pytest.raises(signals.Interrupted) as stopped:
         run_mission(settings)  # raised on once the robot sat and the result was written
