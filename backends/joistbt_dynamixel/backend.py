@@ -1,61 +1,49 @@
 """DynamixelBackend: the Backend protocol on 18 AX-18A servos over Protocol 1.0.
 
-Per control tick (``advance``): one SYNC_WRITE of goal position + moving speed for
-all 18 (address 30, 4 bytes), then present position/speed/load reads round-robin
-within the tick's I/O budget and one slow health read (voltage, temperature).
-Every status packet's error byte is checked; a fault stops all motion at once
-and stays until the backend is closed. A watchdog stops motion when ticks stop.
-A port that fails (``BusLost``) or a camera that goes away is a fault too: the
-tick goes on without I/O to it, so the mission stops with the fault as its reason.
-The camera (``camera="realsense"`` or any ``CameraSource``) gives depth frames and
-its IMU's samples on the backend clock; the backend reckons no pose of its own. It plans
-no move either: the runtime stands it up after ``open`` and sits it down after a stop
-signal (``joistbt.runtime.shutdown``) through the ``ServoBackend`` calls it offers
-(``settle``, ``read_all``, ``torque_off``, ...).
+This module is the protocol's face; the work is in the modules it composes:
+
+- ``servos``: which servo drives which joint, counts to angles and back, the last reads;
+- ``startup``: ping all, model check, return delay 0, compliance, the torque ramp;
+- ``servo_io``: each tick's goal SYNC_WRITE, round-robin state reads, health reads, holds,
+  and the halt on a fault; ``goals`` reckons where a servo is between reads;
+- ``faults``: status error bits, failed transactions, a lost bus or camera, health warnings;
+- ``watchdog``: stops motion when the ticks stop.
+
+A fault stops all motion at once and stays until the backend is closed. A port that
+fails (``BusLost``) or a camera that goes away is a fault too: the tick goes on without
+I/O to it, so the mission stops with the fault as its reason. The camera
+(``camera="realsense"`` or any ``CameraSource``) gives depth frames and its IMU's
+samples on the backend clock; the backend reckons no pose of its own. It plans no move
+either: the runtime stands it up after ``open`` and sits it down after a stop signal
+(``joistbt.runtime.shutdown``) through the ``ServoBackend`` calls it offers (``settle``,
+``read_all``, ``torque_off``, ...).
 """
 
 from __future__ import annotations
 
 import contextlib
-import math
 import sys
-import threading
 from collections.abc import Callable
-from dataclasses import dataclass
 from types import TracebackType
 from typing import Any
 
-import numpy as np
-
 from joistbt.backend import BackendFault, Fault, GroundTruth, JointState, JointTargets
 from joistbt.errors import JoistbtError
-from joistbt.locomotion.geometry import DEFAULT_ROBOT, RobotModel, load_robot
 from joistbt.perception.camera import DepthFrame
 from joistbt.sensors import ImuSample
 from joistbt_dynamixel import control_table as ct
-from joistbt_dynamixel.bus import BusLost, DynamixelBus, Reply
+from joistbt_dynamixel.bus import BusLost, DynamixelBus
 from joistbt_dynamixel.camera import CameraSource, camera_failure
 from joistbt_dynamixel.clock import BackendClock, WallClock
-from joistbt_dynamixel.port import latency_timer_warning
+from joistbt_dynamixel.faults import FAULT_BITS, FaultLog, HealthWatch
+from joistbt_dynamixel.servo_io import ServoIO
+from joistbt_dynamixel.servos import DEFAULT_ROBOT, RobotModel, ServoMap, ServoReading
+from joistbt_dynamixel.startup import start_up
 from joistbt_dynamixel.watchdog import Watchdog
 
-# Error bits that stop the robot (checksum is a transmission problem: it is retried).
-FAULT_BITS = (ct.ERROR_INPUT_VOLTAGE | ct.ERROR_ANGLE_LIMIT | ct.ERROR_OVERHEATING
-              | ct.ERROR_RANGE | ct.ERROR_OVERLOAD | ct.ERROR_INSTRUCTION)
+__all__ = ["FAULT_BITS", "IGNORED_OPTIONS", "DynamixelBackend", "ServoReading"]
+
 IGNORED_OPTIONS = ("world", "gui", "record", "seed")  # simulator options a runner may pass
-
-
-@dataclass
-class ServoReading:
-    """The last values read from one servo (raw register values) and when."""
-
-    counts: int
-    speed: int = 0  # signed Present Speed units
-    load: int = 0  # signed Present Load units (1023 = max torque)
-    voltage_dv: int = 0
-    temperature_c: int = 0
-    stamp: float = -1.0
-    health_stamp: float = -1.0
 
 
 class DynamixelBackend:
@@ -69,8 +57,7 @@ class DynamixelBackend:
                  camera: str | CameraSource | None = None,
                  rate_hz: float = 25.0, retries: int = 2, watchdog_s: float = 0.35,
                  startup_speed: float = 0.6, io_budget: float = 0.6,
-                 torque_ramp_s: float = 0.5,
-                 warn_voltage: float = 10.5,
+                 torque_ramp_s: float = 0.5, warn_voltage: float = 10.5,
                  warn_temperature_c: int = 65,
                  warn: Callable[[str], None] | None = None,
                  clock: BackendClock | None = None, **options: Any) -> None:
@@ -81,47 +68,46 @@ class DynamixelBackend:
                 and camera != "realsense"):
             raise JoistbtError(f"dynamixel backend: unknown camera '{camera}' (expected none, "
                                "'realsense' or an object with start/stop/latest/imu_samples)")
-        self.robot = robot if isinstance(robot, RobotModel) else load_robot(robot)
+        self.servos = ServoMap(robot)
+        self.robot = self.servos.robot
         self.port = port
         self.rate_hz = rate_hz
-        self.startup_speed = startup_speed
-        self.io_budget = io_budget
+        self.io_budget = io_budget  # share of a tick the state reads may take
         self.torque_ramp_s = torque_ramp_s  # s from Torque Limit 0 to full at start-up
-        self.warn_voltage = warn_voltage  # V: a 3S LiPo near empty
-        self.warn_temperature_c = warn_temperature_c
-        self._warned: set[tuple[str, int]] = set()
+        self.warnings: list[str] = []
         self.warn = warn or (lambda msg: print(f"warning: {msg}", file=sys.stderr))
         self.clock: BackendClock = clock or WallClock()
-        self.bus = DynamixelBus(port, baud, retries=retries, on_status=self._on_status,
-                                clock=self.clock)
-        self.names = self.robot.joint_names
-        self.channels = [self.robot.servos[n] for n in self.names]
-        self.ids = [c.id for c in self.channels]
-        self.spec = self.robot.servo
+        self._fault_log = FaultLog(self.servos, self.now, on_fault=self._disarm)
+        self.bus = DynamixelBus(port, baud, retries=retries,
+                                on_status=self._fault_log.on_status, clock=self.clock)
         self.camera_kind = camera if isinstance(camera, str) or camera is None else "source"
         self._camera_source = None if isinstance(camera, str) else camera
         self._camera: CameraSource | None = None
-        self._faults: list[Fault] = []
-        self._faulted_ids: set[int] = set()
-        self.errors: dict[int, int] = {}  # last error byte per ID
-        self._writing = ""  # what the start-up write under way sets, for its fault's detail
-        self.readings: dict[int, ServoReading] = {}
+        self._camera_lost = False
         self.bulk_read = False
-        self.warnings: list[str] = []
-        self._goal_counts: dict[int, int] = {}
-        self._goal_sent: dict[int, list[tuple[float, int, int]]] = {}  # when, goal, speed
-        self._pending: JointTargets | None = None
-        self._last_goal_q: np.ndarray | None = None
-        self._cursor = 0
-        self._health_cursor = 0
         self._t0 = self.clock.now()
         self._deadline: float | None = None
         self._opened = False
-        self._torque = False
-        self._halt_lock = threading.Lock()
-        self._camera_lost = False
         self.watchdog = Watchdog(watchdog_s, self._watchdog_trip, clock=self.clock.now)
-        self.halted_at: float | None = None
+        health = HealthWatch(self.servos, warn_voltage, warn_temperature_c, self._note)
+        self.io = ServoIO(self.bus, self.servos, self._fault_log, health, self.clock, self.now,
+                          self.watchdog, startup_speed)
+
+    # --- what tests and tools read ---
+    @property
+    def readings(self) -> dict[int, ServoReading]:
+        """The last raw values read from each servo, by ID."""
+        return self.io.readings
+
+    @property
+    def errors(self) -> dict[int, int]:
+        """The last status error byte of each servo, by ID."""
+        return self._fault_log.errors
+
+    @property
+    def halted_at(self) -> float | None:
+        """When a fault's halt went out (backend clock, s), None before any."""
+        return self.io.halted_at
 
     # --- the protocol ---
     def now(self) -> float:
@@ -143,7 +129,7 @@ class DynamixelBackend:
             self.close()  # the camera, if it started
             raise
         try:
-            self._startup()
+            self.bulk_read = start_up(self.io, self.port, self._note, self.torque_ramp_s)
         except KeyboardInterrupt:
             self._interrupted_startup()
             raise
@@ -156,7 +142,7 @@ class DynamixelBackend:
     def _interrupted_startup(self) -> None:
         """Ctrl-C during start-up: nothing carries the robot yet, so torque off and let go."""
         self.recover_link()
-        if self._torque:
+        if self.io.torque_on:
             self.torque_off()
         self.close()
 
@@ -167,10 +153,11 @@ class DynamixelBackend:
             self._camera.stop()
             self._camera = None
         if self.bus.is_open:
-            if self._opened and not self._faults:
+            if self._opened and not self._fault_log:
                 with contextlib.suppress(Exception):
                     self.hold()
-            self._release_port()
+            with contextlib.suppress(Exception):
+                self.bus.close()
         self._opened = False
 
     def __enter__(self) -> DynamixelBackend:
@@ -187,19 +174,20 @@ class DynamixelBackend:
             raise ValueError(f"advance: dt must be positive, found {dt}")
         if not self._opened:
             raise JoistbtError("dynamixel backend: not open (use it as a context manager)")
+        io, faults = self.io, self._fault_log
         start = self.clock.now()
         self.watchdog.kick()
         try:
-            if not self._faults and self._pending is not None:
-                self._send_goals(self._pending, dt)
-                self._pending = None
-            if not self._faults:
-                self._read_round(start + self.io_budget * dt)
+            if not faults and io.pending is not None:
+                io.send_goals(io.pending, dt)
+                io.pending = None
+            if not faults:
+                io.read_round(start + self.io_budget * dt)
         except BusLost as lost:
-            self._lose_bus(lost)
+            io.lose_bus(lost)
         self._check_camera()
-        if self._faults:
-            self._halt()
+        if faults:
+            io.halt()
         # keep the tick rate: sleep to the deadline, catching up without bursts when late
         deadline = (self._deadline or start) + dt
         if deadline < start:
@@ -210,36 +198,13 @@ class DynamixelBackend:
 
     def command(self, targets: JointTargets) -> None:
         """Check the 18 goals against the joint limits and counts range; sent on ``advance``."""
-        q = np.asarray(targets.positions, dtype=float)
-        if q.shape != (18,) or not np.all(np.isfinite(q)):
-            raise JoistbtError(f"joint targets: expected 18 finite angles, found shape {q.shape}")
-        for i, name in enumerate(self.names):
-            lo, hi = self.robot.limits[name.rsplit("_", 1)[1]]
-            counts = self.channels[i].to_counts(q[i], self.spec)
-            if not (lo - 1e-9 <= q[i] <= hi + 1e-9) or not 0 <= counts <= self.spec.counts - 1:
-                raise JoistbtError(
-                    f"joint targets: {name} = {math.degrees(q[i]):.1f} deg is outside its "
-                    f"limits [{math.degrees(lo):.0f}, {math.degrees(hi):.0f}] deg or the "
-                    "servo's range; command refused")
-        self._pending = JointTargets(q, targets.velocities)
-        if not self._faults:
+        q = self.servos.checked_goals(targets)
+        self.io.pending = JointTargets(q, targets.velocities)
+        if not self._fault_log:
             self.watchdog.arm()
 
     def joint_state(self) -> JointState:
-        pos = np.zeros(18)
-        vel = np.zeros(18)
-        eff = np.zeros(18)
-        stamp = -1.0
-        for i, ch in enumerate(self.channels):
-            r = self.readings.get(ch.id)
-            if r is None:
-                continue
-            pos[i] = ch.from_counts(r.counts, self.spec)
-            rpm = r.speed * self.spec.speed_unit_rpm
-            vel[i] = ch.direction * rpm * 2.0 * math.pi / 60.0
-            eff[i] = ch.direction * r.load / 1023.0 * self.spec.stall_torque_nm
-            stamp = max(stamp, r.stamp)
-        return JointState(stamp, pos, vel, eff)
+        return self.servos.joint_state(self.io.readings)
 
     def depth_frame(self) -> DepthFrame | None:
         if self._camera is None or self._camera_lost:
@@ -261,13 +226,13 @@ class DynamixelBackend:
             return []
 
     def faults(self) -> list[Fault]:
-        return list(self._faults)
+        return self._fault_log.copy()
 
     def hold(self) -> None:
         """Stop all motion now: every servo's goal becomes where it is."""
         self.watchdog.disarm()
-        self._pending = None
-        self._write_hold()
+        self.io.pending = None
+        self.io.write_hold()
 
     def ground_truth(self) -> GroundTruth | None:
         return None
@@ -280,9 +245,9 @@ class DynamixelBackend:
         end = self.clock.now() + timeout
         while self.clock.now() < end:
             self.advance(dt)
-            if self._faults:
+            if self._fault_log:
                 raise BackendFault(self.faults())
-            still = all(self.readings[i].speed == 0 for i in self.ids)
+            still = all(self.io.readings[i].speed == 0 for i in self.servos.ids)
             if still and not self.unreached(tolerance):
                 self.watchdog.disarm()
                 return True
@@ -292,9 +257,10 @@ class DynamixelBackend:
     def unreached(self, tolerance: int = 3) -> list[Fault]:
         """A ``not_reached`` fault for every servo more than ``tolerance`` counts off its goal."""
         out = []
-        for ch in self.channels:
-            r = self.readings.get(ch.id)
-            goal = self._goal_counts.get(ch.id)
+        goals = self.io.goals.goal_counts
+        for ch in self.servos.channels:
+            r = self.io.readings.get(ch.id)
+            goal = goals.get(ch.id)
             if r is not None and goal is not None and abs(r.counts - goal) > tolerance:
                 out.append(Fault(self.now(), "not_reached", ch.id, ch.joint,
                                  f"at {r.counts} counts, goal {goal}"))
@@ -302,15 +268,13 @@ class DynamixelBackend:
 
     def read_all(self) -> None:
         """Read the state of every servo that has no fault, now."""
-        for sid in self.ids:
-            if sid not in self._faulted_ids:
-                self._read_state(sid)
+        for sid in self.servos.ids:
+            if sid not in self._fault_log.faulted_ids:
+                self.io.read_state(sid)
 
     def torque_off(self) -> None:
         """Torque off on every servo (a sitting robot rests on its body)."""
-        with contextlib.suppress(Exception):
-            self.bus.sync_write(ct.TORQUE_ENABLE.address, 1, {i: b"\x00" for i in self.ids})
-        self._torque = False
+        self.io.torque_off()
         self.watchdog.disarm()
 
     def recover_link(self) -> None:
@@ -324,13 +288,21 @@ class DynamixelBackend:
         """True once the port failed (``BusLost``): nothing more reaches the servos."""
         return self.bus.lost is not None
 
-    def _lose_bus(self, lost: BusLost) -> None:
-        """The port failed: a ``bus_fault`` naming it and the servos last heard. Nothing
-        more goes to the bus (the servos keep their last goal: it is where each was sent)."""
-        if not any(f.kind == "bus_fault" for f in self._faults):
-            self._faults.append(Fault(self.now(), "bus_fault", None, None, lost.detail))
-        self._pending = None
+    # --- the watchdog, the camera, warnings ---
+    def _disarm(self) -> None:
         self.watchdog.disarm()
+
+    def _watchdog_trip(self, silent: float) -> bool:
+        """From the watchdog thread: the tree stopped ticking. If any servo is still on its
+        way to a goal, hold everything and raise a ``watchdog`` fault; else nothing moves."""
+        if self.bus.lost is not None:
+            return False
+        with self.bus.lock:
+            if not self.io.moving(self.now()) or self._fault_log:
+                return False
+            self._fault_log.add_robot("watchdog", f"no control tick for {silent:.2f} s")
+            self.io.halt()
+            return True
 
     def _check_camera(self) -> None:
         """A camera source that says it is gone (unplugged) is a ``camera_lost`` fault."""
@@ -341,287 +313,8 @@ class DynamixelBackend:
 
     def _lose_camera(self, why: str) -> None:
         self._camera_lost = True
-        self._faults.append(Fault(self.now(), "camera_lost", None, None, why))
-        self.watchdog.disarm()
-
-    # --- start-up ---
-    def _startup(self) -> None:
-        port_warning = latency_timer_warning(self.port)
-        if port_warning:
-            self._note(port_warning)
-        missing: list[Fault] = []
-        for ch in self.channels:
-            reply = self.bus.ping(ch.id)
-            if not reply.ok:
-                missing.append(Fault(self.now(), "missing", ch.id, ch.joint,
-                                     f"no answer to ping: {reply.failure}"))
-            elif reply.word() != ct.AX18A_MODEL_NUMBER:
-                missing.append(Fault(self.now(), "wrong_model", ch.id, ch.joint,
-                                     f"model number {reply.word()}, expected "
-                                     f"{ct.AX18A_MODEL_NUMBER} ({self.spec.model})"))
-        if missing:
-            raise BackendFault(missing)
-        if self._faults:
-            raise BackendFault(self.faults())
-        self.bulk_read = self.bus.probe_bulk_read(self.ids, *ct.STATE_BLOCK)
-        if not self.bulk_read:
-            self.bus.drain()
-        for sid in self.ids:
-            delay = self._checked(self.bus.read(sid, ct.RETURN_DELAY_TIME.address, 1))
-            if delay.data and delay.data[0] != 0:  # EEPROM: write only when it differs
-                self._startup_write(sid, ct.RETURN_DELAY_TIME.address, b"\x00",
-                                    "Return Delay Time 0 (address 5)")
-        self._write_compliance()
-        for sid in self.ids:
-            self._read_state(sid)
-            self._read_health(sid)
-        self._raise_faults()
-        self._ramp_torque(self.torque_ramp_s)
-
-    def _write_compliance(self) -> None:
-        """Compliance margin and slope (CW and CCW alike) and punch from the robot file on
-        every servo, so the servo's P-controller is the one the simulator models
-        (``ServoModel.compliance_torque``). RAM registers: the firmware resets them to the
-        factory values at power-up, so they are written at every start-up."""
-        s = self.spec
-        margin, slope, punch = s.compliance_margin, s.compliance_slope, s.punch
-        block = bytes([margin, margin, slope, slope])  # addresses 26-29, one write
-        for sid in self.ids:
-            self._startup_write(sid, ct.CW_COMPLIANCE_MARGIN.address, block,
-                                f"compliance margin {margin}, slope {slope} (addresses 26-29)")
-            self._startup_write(sid, ct.PUNCH.address, punch.to_bytes(2, "little"),
-                                f"punch {punch} (address 48)")
-
-    def _startup_write(self, sid: int, address: int, data: bytes, what: str) -> Reply:
-        """One checked WRITE: no valid status packet, or an error bit in it (a value out
-        of the servo's range, say), is a fault of that servo saying what was written."""
-        self._writing = what
-        try:
-            return self._checked(self.bus.write(sid, address, data))
-        finally:
-            self._writing = ""
-
-    def _ramp_torque(self, seconds: float = 0.5, steps: int = 10) -> None:
-        """Goal = present, Torque Limit 0, torque on, then Torque Limit up to 1023."""
-        slow = self.spec.speed_to_units(0.2)
-        goals = {}
-        for sid in self.ids:
-            counts = self.readings[sid].counts
-            self._goal_counts[sid] = counts
-            goals[sid] = counts.to_bytes(2, "little") + slow.to_bytes(2, "little")
-        self.bus.sync_write(ct.TORQUE_LIMIT.address, 2, {i: b"\x00\x00" for i in self.ids})
-        self.bus.sync_write(*ct.GOAL_BLOCK, goals)
-        for sid in self.ids:
-            self._remember_goal(sid, self.now(), self._goal_counts[sid], slow)
-        self.bus.sync_write(ct.TORQUE_ENABLE.address, 1, {i: b"\x01" for i in self.ids})
-        self._torque = True
-        for k in range(1, steps + 1):
-            limit = round(1023 * k / steps)
-            self.bus.sync_write(ct.TORQUE_LIMIT.address, 2,
-                                {i: limit.to_bytes(2, "little") for i in self.ids})
-            self.clock.sleep(seconds / steps)
-        for sid in self.ids:
-            self._read_state(sid)
-        self._raise_faults()
-
-    # --- I/O ---
-    def _send_goals(self, targets: JointTargets, dt: float) -> None:
-        q = targets.positions
-        if targets.velocities is not None:
-            speeds = np.abs(np.asarray(targets.velocities, dtype=float))
-        elif self._last_goal_q is not None:
-            speeds = np.abs(q - self._last_goal_q) / dt
-        else:
-            speeds = np.full(18, self.startup_speed)
-        speeds = np.maximum(speeds, 0.05)  # never 0: Moving Speed 0 means "no limit"
-        payload = {}
-        for i, ch in enumerate(self.channels):
-            counts = ch.to_counts(q[i], self.spec)
-            units = self.spec.speed_to_units(speeds[i])
-            self._goal_counts[ch.id] = counts
-            payload[ch.id] = counts.to_bytes(2, "little") + units.to_bytes(2, "little")
-        sent = self.now()
-        self.bus.sync_write(*ct.GOAL_BLOCK, payload)
-        for sid, b in payload.items():
-            self._remember_goal(sid, sent, int.from_bytes(b[:2], "little"),
-                                int.from_bytes(b[2:], "little"))
-        self._last_goal_q = q.copy()
-
-    def _read_round(self, until: float) -> None:
-        """States round-robin until the I/O budget is spent (at least one), then one health."""
-        for _ in range(len(self.ids)):
-            sid = self.ids[self._cursor]
-            self._cursor = (self._cursor + 1) % len(self.ids)
-            if sid not in self._faulted_ids:
-                self._read_state(sid)
-                self.watchdog.kick()  # the loop is alive, however slow the bus
-            if self._faults or self.clock.now() > until:
-                break
-        if not self._faults:
-            sid = self.ids[self._health_cursor]
-            self._health_cursor = (self._health_cursor + 1) % len(self.ids)
-            if sid not in self._faulted_ids:
-                self._read_health(sid)
-
-    def _read_state(self, sid: int) -> None:
-        asked = self.now()
-        reply = self._checked(self.bus.read(sid, *ct.STATE_BLOCK))
-        if reply.ok:
-            r = self.readings.setdefault(sid, ServoReading(reply.word()))
-            r.counts = reply.word(0)
-            r.speed = ct.decode_speed(reply.word(2))
-            r.load = ct.decode_speed(reply.word(4))
-            r.stamp = 0.5 * (asked + self.now())  # the servo sampled between ask and answer
-
-    def _read_health(self, sid: int) -> None:
-        reply = self._checked(self.bus.read(sid, *ct.HEALTH_BLOCK))
-        if reply.ok and sid in self.readings:
-            r = self.readings[sid]
-            r.voltage_dv, r.temperature_c = reply.data[0], reply.data[1]
-            r.health_stamp = self.now()
-            self._health_warnings(sid, r)
-
-    def _health_warnings(self, sid: int, r: ServoReading) -> None:
-        """Say once per servo when the battery runs low or a servo runs hot, before the
-        servo's own limits (and its alarm shutdown) stop the robot."""
-        joint = self._joint_of(sid)
-        if r.voltage_dv / 10.0 < self.warn_voltage and ("voltage", sid) not in self._warned:
-            self._warned.add(("voltage", sid))
-            self._note(f"servo {sid} ({joint}) reads {r.voltage_dv / 10.0:.1f} V, below "
-                       f"{self.warn_voltage:.1f} V: charge the battery")
-        if r.temperature_c >= self.warn_temperature_c and ("heat", sid) not in self._warned:
-            self._warned.add(("heat", sid))
-            self._note(f"servo {sid} ({joint}) is at {r.temperature_c} C (warning at "
-                       f"{self.warn_temperature_c} C; it shuts down at its limit, 75 C by "
-                       "default): let it cool")
+        self._fault_log.lose_camera(why)
 
     def _note(self, message: str) -> None:
         self.warnings.append(message)
         self.warn(message)
-
-    def _checked(self, reply: Reply) -> Reply:
-        """Turn a transaction that failed after its retries into a fault."""
-        if not reply.ok:
-            self._add_fault(reply.servo_id, reply.failure or "timeout",
-                            f"no valid status packet after {reply.attempts} tries")
-        return reply
-
-    def _on_status(self, sid: int, error: int) -> None:
-        """Every status packet's error byte comes here (from the bus)."""
-        self.errors[sid] = error
-        for bit, name in ct.ERROR_BITS:
-            if error & bit & FAULT_BITS:
-                self._add_fault(sid, name)
-
-    def _add_fault(self, sid: int, kind: str, detail: str = "") -> None:
-        if any(f.servo_id == sid and f.kind == kind for f in self._faults):
-            return
-        joint = self._joint_of(sid)
-        if self._writing:  # a start-up write: say which
-            detail = f"writing {self._writing}" + (f": {detail}" if detail else "")
-        self._faults.append(Fault(self.now(), kind, sid, joint, detail))
-        self._faulted_ids.add(sid)
-        self.watchdog.disarm()
-
-    def _joint_of(self, sid: int) -> str | None:
-        try:
-            return self.robot.channel_by_id(sid).joint
-        except KeyError:
-            return None
-
-    def _raise_faults(self) -> None:
-        if self._faults:
-            self._halt()
-            raise BackendFault(self.faults())
-
-    def _halt(self) -> None:
-        """On a fault: hold every servo that answers, torque off on the faulted ones."""
-        with self._halt_lock:
-            if self.halted_at is not None:
-                return
-            self.halted_at = self.now()
-            self._pending = None
-            self.watchdog.disarm()
-            try:
-                self._write_hold()
-                for sid in sorted(self._faulted_ids):
-                    kinds = {f.kind for f in self._faults if f.servo_id == sid}
-                    if kinds & {"overload", "overheating"}:  # nothing keeps pushing
-                        self.bus.write_byte(sid, ct.TORQUE_ENABLE.address, 0)
-            except BusLost as lost:
-                self._lose_bus(lost)
-
-    def _write_hold(self) -> None:
-        """One SYNC_WRITE: goal = where each servo is now (``_estimate``)."""
-        if not self._torque or not self.bus.is_open or self.bus.lost is not None:
-            return
-        now = self.now()
-        slow = self.spec.speed_to_units(0.3)
-        payload = {}
-        for sid in self.ids:
-            if sid in self._faulted_ids or sid not in self.readings:
-                continue
-            counts = round(self._estimate(sid, now))
-            # the estimate's small error is taken up at the move's own speed, not crept to
-            sends = self._goal_sent.get(sid)
-            units = max(slow, sends[-1][2]) if sends else slow
-            self._goal_counts[sid] = counts
-            payload[sid] = counts.to_bytes(2, "little") + units.to_bytes(2, "little")
-        if payload:
-            sent = self.now()
-            self.bus.sync_write(*ct.GOAL_BLOCK, payload)
-            for sid, b in payload.items():
-                self._remember_goal(sid, sent, int.from_bytes(b[:2], "little"),
-                                    int.from_bytes(b[2:], "little"))
-
-    def _estimate(self, sid: int, now: float) -> float:
-        """Where servo ``sid`` is at ``now``: its last read carried on through the goals sent
-        since, each approached at its Moving Speed, as the firmware does (a read a tick old
-        must not pull the servo back to where it was)."""
-        r = self.readings[sid]
-        sends = self._goal_sent.get(sid, [])
-        active = None
-        for ts, goal, units in sends:
-            if ts <= r.stamp:
-                active = (goal, units)
-        pos, t = float(r.counts), r.stamp
-        for ts, goal, units in sends:
-            if ts > r.stamp:
-                pos = self._approach(pos, active, ts - t)
-                active, t = (goal, units), ts
-        return self._approach(pos, active, now - t)
-
-    def _approach(self, pos: float, active: tuple[int, int] | None, dt: float) -> float:
-        if active is None or dt <= 0:
-            return pos
-        goal, units = active
-        rpm = self.spec.no_load_speed_rpm if units == 0 else units * self.spec.speed_unit_rpm
-        step = min(abs(goal - pos), rpm * 6.0 / math.degrees(self.spec.rad_per_count) * dt)
-        return pos + math.copysign(step, goal - pos)
-
-    def _remember_goal(self, sid: int, sent: float, goal: int, units: int) -> None:
-        sends = self._goal_sent.setdefault(sid, [])
-        sends.append((sent, goal, units))
-        del sends[:-8]  # enough to cover the oldest read of a round-robin cycle
-
-    def _watchdog_trip(self, silent: float) -> bool:
-        """From the watchdog thread: the tree stopped ticking. If any servo is still on its
-        way to a goal, hold everything and raise a ``watchdog`` fault; else nothing moves."""
-        if self.bus.lost is not None:
-            return False
-        with self.bus.lock:
-            now = self.now()
-            moving = [sid for sid in self.ids if sid in self.readings
-                      and abs(self._estimate(sid, now) - self._goal_counts.get(sid, 0)) > 1.0]
-            if not moving or self._faults:
-                return False
-            self._add_fault_robot("watchdog", f"no control tick for {silent:.2f} s")
-            self._halt()
-            return True
-
-    def _add_fault_robot(self, kind: str, detail: str) -> None:
-        self._faults.append(Fault(self.now(), kind, None, None, detail))
-
-    def _release_port(self) -> None:
-        with contextlib.suppress(Exception):
-            self.bus.close()
