@@ -1,5 +1,7 @@
 """The package import graph of ``joistbt``: no cycle between its subpackages and top-level
-modules, and every import points down the declared layers (docs/design.md section 1)."""
+modules, and every import points down the declared layers (docs/design.md section 1); and
+the backend plug-ins (``backends/``) import no part of joistbt that plans, estimates,
+decides or runs."""
 
 from __future__ import annotations
 
@@ -8,6 +10,7 @@ import functools
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[2] / "joistbt"
+BACKENDS = PACKAGE.parent / "backends"
 
 # Lowest first. A unit (a subpackage or a top-level module) may import units of lower
 # layers; units of one layer may import each other as long as no cycle forms.
@@ -30,6 +33,16 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("cli", "__main__"),
 )
 LAYER = {unit: n for n, units in enumerate(LAYERS) for unit in units}
+
+# What a backend (``backends/joistbt_*``) may import of joistbt: the protocol, the data it
+# delivers, the servo model and world files. Backends only drive hardware or physics: the
+# stand-up, the sit-down and every other move are planned by locomotion and played by the
+# runtime, so of locomotion only the robot file's description is theirs...
+BACKEND_UNITS = {"joistbt", "arguments", "errors", "pose", "sensors", "signals", "yamlsource",
+                 "yamlreader", "perception", "backend", "servo", "world", "world_layout"}
+BACKEND_MODULES = {"joistbt.locomotion.geometry"}
+# ...and the stand pose the simulator spawns its robot in.
+SPAWN_POSE = {"joistbt_pybullet": {"joistbt.locomotion.stance"}}
 
 
 def _unit(module: str) -> str | None:
@@ -142,3 +155,30 @@ def test_the_checks_see_a_cycle_and_the_real_arrows() -> None:
     graph = unit_graph()
     assert "behaviours" in graph["mission"] and "mission" in graph["runtime"]
     assert "signals" in graph["runtime"]  # ``from joistbt import signals`` counts
+
+
+def backend_imports() -> dict[str, dict[str, set[str]]]:
+    """backend plug-in -> joistbt module imported -> the plug-in's files that import it."""
+    out: dict[str, dict[str, set[str]]] = {}
+    for plugin in sorted(BACKENDS.glob("joistbt_*")):
+        found = out.setdefault(plugin.name, {})
+        for path in sorted(plugin.rglob("*.py")):
+            for target in _imports(path):
+                found.setdefault(target, set()).add(path.relative_to(BACKENDS).as_posix())
+    return out
+
+
+def test_backends_import_nothing_that_plans_estimates_or_runs() -> None:
+    wrong = [f"{', '.join(sorted(by))} imports {target}"
+             for plugin, imports in backend_imports().items()
+             for target, by in imports.items()
+             if _unit(target) not in BACKEND_UNITS
+             and target not in BACKEND_MODULES | SPAWN_POSE.get(plugin, set())]
+    assert wrong == []
+
+
+def test_the_backend_check_sees_the_plug_ins_and_their_real_arrows() -> None:
+    imports = backend_imports()
+    assert {"joistbt_dynamixel", "joistbt_pybullet"} <= set(imports)
+    assert "joistbt.backend" in imports["joistbt_dynamixel"]
+    assert "joistbt.locomotion.geometry" in imports["joistbt_dynamixel"]
