@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -18,6 +18,11 @@ from joistbt import arguments as num
 from joistbt.backend import BackendFault, JointTargets
 from joistbt.errors import JoistbtError
 from joistbt.locomotion.geometry import DEFAULT_ROBOT
+
+if TYPE_CHECKING:
+    from joistbt_dynamixel import DynamixelBackend
+
+    from joistbt.locomotion.motion import Motion
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -85,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _drill(backend, motion, dt: float, hang_after: float) -> None:
+def _drill(backend: DynamixelBackend, motion: Motion, dt: float, hang_after: float) -> None:
     """One far goal at speeds from the move's duration, ticked, then a hang of the loop."""
     start, end = motion.start, motion.end
     speeds = np.maximum(np.abs(end - start) / motion.duration, 0.05)
