@@ -19,10 +19,6 @@ import threading
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from types import FrameType
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from joistbt.runtime.session import RunResult
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
@@ -33,7 +29,9 @@ class Interrupted(KeyboardInterrupt):
     def __init__(self, signum: int = signal.SIGINT) -> None:
         super().__init__(signal_name(signum))
         self.signum = signum
-        self.run: RunResult | None = None  # what was finished before it was raised, if any
+        # what was finished before it was raised, if any (a runtime.session.RunResult;
+        # runtime.session.interrupted_run reads it typed)
+        self.run: object | None = None
 
     @property
     def exit_code(self) -> int:

@@ -265,7 +265,12 @@ def check_inputs(settings: Any) -> None:
 
 def main(args: argparse.Namespace) -> int:
     from joistbt.commands.pose import scaled_pose_params
-    from joistbt.runtime.session import ResultNotWritten, RunSettings, run_mission
+    from joistbt.runtime.session import (
+        ResultNotWritten,
+        RunSettings,
+        interrupted_run,
+        run_mission,
+    )
     from joistbt.signals import Interrupted
 
     check_arguments(args)
@@ -297,9 +302,10 @@ def main(args: argparse.Namespace) -> int:
     try:
         run = run_mission(settings, on_tick=status)
     except Interrupted as exc:  # a run a stop signal ended, safely and written
-        if exc.run is None:
+        stopped = interrupted_run(exc)
+        if stopped is None:
             raise
-        run = exc.run
+        run = stopped
     except ResultNotWritten as exc:
         if exc.run is None:
             raise

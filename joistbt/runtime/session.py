@@ -230,6 +230,11 @@ class ResultNotWritten(JoistbtError):
         self.run = run
 
 
+def interrupted_run(stop: signals.Interrupted) -> RunResult | None:
+    """The run a stop signal ended, as ``run_mission`` attached it to the signal."""
+    return stop.run if isinstance(stop.run, RunResult) else None
+
+
 class _ResultWriter:
     """Writes the result JSON however the run ends: finished, by a fault, an error or a stop
     signal (then a result saying so, status FAILURE or INVALID); only input refused before
