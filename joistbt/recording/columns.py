@@ -1,14 +1,17 @@
 """Per-tick rows kept in memory and sent to rerun as columns (``send_columns``), one chunk per
-entity per flush: about a tenth of the cost of one ``log`` call per row."""
+entity per flush: about a tenth of the cost of one ``log`` call per row. Each row keeps the
+wall-clock time it was added at on rerun's ``log_time`` timeline, as a row sent by ``log``
+does."""
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from joistbt.recording.entities import SIM_TIME, TICK
+from joistbt.recording.entities import LOG_TIME, SIM_TIME, TICK
 
 
 @dataclass
@@ -16,6 +19,7 @@ class _Rows:
     kind: str  # transform, matrix, points, (coloured) strips, scalars, text, graph
     times: list[float] = field(default_factory=list)
     ticks: list[int] = field(default_factory=list)
+    walls: list[float] = field(default_factory=list)  # s since the epoch
     values: list[Any] = field(default_factory=list)
 
 
@@ -39,6 +43,7 @@ class ColumnBuffer:
             rows = self._rows[path] = _Rows(kind)
         rows.times.append(t)
         rows.ticks.append(tick)
+        rows.walls.append(time.time())
         rows.values.append(value)
 
     def flush(self) -> None:
@@ -46,13 +51,14 @@ class ColumnBuffer:
         for path, rows in self._rows.items():
             if rows.times:
                 self._send(path, rows)
-                rows.times, rows.ticks, rows.values = [], [], []
+                rows.times, rows.ticks, rows.walls, rows.values = [], [], [], []
 
     def _send(self, path: str, rows: _Rows) -> None:
         rr, v = self.rr, rows.values
         n = len(v)
         index = [rr.TimeColumn(SIM_TIME, duration=np.asarray(rows.times, dtype=float)),
-                 rr.TimeColumn(TICK, sequence=np.asarray(rows.ticks, dtype=np.int64))]
+                 rr.TimeColumn(TICK, sequence=np.asarray(rows.ticks, dtype=np.int64)),
+                 rr.TimeColumn(LOG_TIME, timestamp=np.asarray(rows.walls, dtype=float))]
         if rows.kind == "transform":
             cols = rr.Transform3D.columns(translation=np.array([r[0] for r in v], dtype=float),
                                           quaternion=np.array([r[1] for r in v], dtype=float))

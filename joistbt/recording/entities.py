@@ -8,6 +8,7 @@ from dataclasses import dataclass
 APP_ID = "joistbt"
 SIM_TIME = "sim_time"  # the backend's clock (s): simulated time, or monotonic on hardware
 TICK = "tick"  # the tree's tick number (0 during the standing calibration)
+LOG_TIME = "log_time"  # rerun's wall-clock timeline: when a row was logged
 
 WORLD = "world"
 JOISTS = "world/joists"

@@ -13,9 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from joistbt.errors import JoistbtError
-from joistbt.recording.entities import SIM_TIME, TICK
-
-LOG_TIME = "log_time"  # rerun's own timeline: when a row was logged (rows sent by log())
+from joistbt.recording.entities import LOG_TIME, SIM_TIME, TICK
 
 
 @dataclass

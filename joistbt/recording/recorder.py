@@ -62,7 +62,7 @@ class CameraPoseTap:
         return pose
 
 
-def _node_entity(index: int, label: str) -> str:
+def node_entity(index: int, label: str) -> str:
     return f"{E.TREE_NODES}/{index:02d}_{re.sub(r'[^A-Za-z0-9_-]', '_', label)}"
 
 
@@ -155,7 +155,7 @@ class RerunRecorder:
         config = rr.StateConfiguration(values=list(STATUS_RGB),
                                        colors=[_rgb(s) for s in STATUS_RGB])
         for i, n in enumerate(self.nodes):
-            self._log(_node_entity(i, n.label), config, static=True)
+            self._log(node_entity(i, n.label), config, static=True)
         for path, colour, radius in ((E.EST_LEGS, (70, 140, 230), 0.004),
                                      (E.TRUE_LEGS, (235, 235, 235), 0.005),
                                      (E.EST_JOIST, (255, 170, 0), 0.008),
@@ -243,7 +243,7 @@ class RerunRecorder:
         for i, (n, s) in enumerate(zip(self.nodes, statuses, strict=True)):
             if self._status.get(n.label) != s:
                 self._status[n.label] = s
-                self._log(_node_entity(i, n.label), rr.StateChange(state=s))
+                self._log(node_entity(i, n.label), rr.StateChange(state=s))
         leaf = next((n.node for n, s in zip(reversed(self.nodes), reversed(statuses),
                                             strict=True)
                      if s == "RUNNING" and not n.node.children
