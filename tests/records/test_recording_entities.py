@@ -1,23 +1,32 @@
-"""A recorded paper-test-1 run read back with rerun's own reader: every entity is there with
-as many rows as the run had ticks, frames, detections, trajectory samples and motions, on
-the simulation clock, with the values the run itself reports."""
+"""A recorded paper-test-1 run (up to the front legs' climb) read back with rerun's own
+reader: every entity is there with as many rows as the run had ticks, frames, paired frames,
+detections, trajectory samples, motions and status changes, on the simulation clock, with
+the values the run itself reports; and the static scene of a world with clutter."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
+import time
 from pathlib import Path
+from typing import Any, NamedTuple
 
+import numpy as np
 import pytest
+import rerun as rr
 
+from joistbt.locomotion import load_robot
+from joistbt.mission import load_mission
 from joistbt.recording import entities as E
 from joistbt.recording import read_recording, summary_lines
+from joistbt.recording.recorder import RerunRecorder, node_entity
 from joistbt.recording.tree import layout
 from joistbt.runtime.session import RunSettings, run_mission
-from joistbt.world import load_world
+from joistbt.world import Clutter, load_world
 
 ROOT = Path(__file__).resolve().parents[2]
-TIME_LIMIT_S = 18.0  # walking up to the joist and turning square to it
+TIME_LIMIT_S = 26.0  # walking up to the joist, squaring up to it, the front legs climbing
 
 TICK_ENTITIES = (E.EST, E.TRUE, E.TRUE_LEGS, E.TORQUE, E.EST_JOIST, E.TREE_GRAPH, E.TREE_TEXT,
                  E.BLACKBOARD)
@@ -25,29 +34,41 @@ FRAME_ENTITIES = (E.CAMERA, E.DEPTH, E.CLOUD)
 PAIRED_ENTITIES = (E.GRID_RAW, E.GRID_FILLED, E.GRID_LINES, E.LINES_3D)
 
 
+class Recorded(NamedTuple):
+    result: dict[str, Any]
+    motions: list[Any]
+    nodes: list[Any]
+    rec: Any
+    statuses: list[list[str]]  # every node's status after each tick, in the nodes' order
+    wall0: float  # when the run started (s since the epoch)
+
+
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
-    """One recorded run, the motions the runner played (seen independently, per tick), the
-    tree's nodes and the recording read back."""
+    """One recorded run, the motions the runner played and every node's status after each
+    tick (seen independently, per tick), the tree's nodes and the recording read back."""
     path = tmp_path_factory.mktemp("rec") / "paper-test-1.rrd"
     motions: list = []
-    roots: list = []
+    nodes: list = []
+    statuses: list[list[str]] = []
 
     def watch(executor) -> None:
         current = executor.context.runner.current
         if current is not None and (not motions or motions[-1] is not current):
             motions.append(current)
-        if not roots:
-            roots.append(executor.root)
+        if not nodes:
+            nodes.extend(layout(executor.root))
+        statuses.append([n.node.status.name for n in nodes])
 
     settings = RunSettings(mission="cross_joist", world="paper-test-1",
                            time_limit_s=TIME_LIMIT_S, rrd_path=path, record_gif=False)
+    wall0 = time.time()
     result = run_mission(settings, on_tick=watch).result
-    return result, motions, layout(roots[0]), read_recording(path)
+    return Recorded(result, motions, nodes, read_recording(path), statuses, wall0)
 
 
 def test_every_tick_entity_has_one_row_per_tick_on_the_simulation_clock(recorded):
-    r, _, _, rec = recorded
+    r, _, _, rec, *_ = recorded
     ticks = r["ticks"]
     assert ticks > 0.9 * TIME_LIMIT_S * 25  # 25 Hz
     for path in TICK_ENTITIES:
@@ -56,10 +77,13 @@ def test_every_tick_entity_has_one_row_per_tick_on_the_simulation_clock(recorded
         assert e.ticks == list(range(1, ticks + 1)), path
         steps = [b - a for a, b in zip(e.times, e.times[1:], strict=False)]
         assert all(s == pytest.approx(0.04, abs=1e-6) for s in steps), path
+        walls = e.log_times  # and on rerun's wall clock, when the tick happened
+        assert None not in walls and walls == sorted(walls), path
+        assert recorded.wall0 <= walls[0] and walls[-1] <= time.time(), path
 
 
 def test_every_depth_frame_is_an_image_and_points_and_every_paired_one_a_grid(recorded):
-    r, _, _, rec = recorded
+    r, _, _, rec, *_ = recorded
     frames, unpaired = r["perception"]["frames"], r["perception"]["unpaired"]
     assert frames > 0.8 * TIME_LIMIT_S * 3  # 3 Hz
     for path in FRAME_ENTITIES:
@@ -77,7 +101,7 @@ def test_every_depth_frame_is_an_image_and_points_and_every_paired_one_a_grid(re
 
 
 def test_estimates_in_the_recording_are_the_runs(recorded):
-    r, _, _, rec = recorded
+    r, _, _, rec, *_ = recorded
     est = rec.get(E.ESTIMATE)
     assert est.count == r["perception"]["detections"] == len(r["estimates"]) > 0
     assert rec.get(E.DETECTED).count == est.count
@@ -90,7 +114,7 @@ def test_estimates_in_the_recording_are_the_runs(recorded):
 
 
 def test_poses_match_the_runs_trajectory(recorded):
-    r, _, _, rec = recorded
+    r, _, _, rec, *_ = recorded
     traj = r["trajectory"]
     by_time = {}
     for path in (E.EST, E.TRUE):
@@ -118,8 +142,8 @@ def test_poses_match_the_runs_trajectory(recorded):
 
 
 def test_planned_footholds_and_swings_one_row_per_motion(recorded):
-    _, motions, _, rec = recorded
-    assert len(motions) >= 2
+    _, motions, _, rec, *_ = recorded
+    assert [m.name for m in motions][-1] == "climb_front"  # walking, then climbing
     for path in (E.FOOTHOLDS, E.SWINGS):
         assert rec.get(path).count == len(motions), path
     holds = rec.get(E.FOOTHOLDS).column("Points3D:positions")
@@ -128,10 +152,13 @@ def test_planned_footholds_and_swings_one_row_per_motion(recorded):
         lifts = sum(int(((~m.contact[1:, k]) & m.contact[:-1, k]).sum()
                         + (not m.contact[0, k])) for k in range(6))
         assert len(h) == len(s) == lifts  # a foothold and a path per step of a foot
+    said = [t[0] for t in rec.get(E.EVENTS).column("TextLog:text") if t[0].startswith("motion ")]
+    assert said == [f"motion {m.name}: {len(h)} footholds, {m.duration:.1f} s"
+                    for m, h in zip(motions, holds, strict=True)]
 
 
 def test_tree_state_per_tick_and_each_nodes_status_changes(recorded):
-    r, _, nodes, rec = recorded
+    r, _, nodes, rec, *_ = recorded
     graph = rec.get(E.TREE_GRAPH)
     labels = [n.label for n in nodes]
     assert graph.column("GraphNodes:node_ids")[-1] == labels
@@ -139,17 +166,25 @@ def test_tree_state_per_tick_and_each_nodes_status_changes(recorded):
     assert len(edges) == len(nodes) - 1
     lanes = rec.under(E.TREE_NODES)
     assert len(lanes) == len(nodes)
-    assert all(e.count >= 1 for e in lanes.values())
+    statuses = recorded.statuses
+    assert len(statuses) == r["ticks"]
+    for i, n in enumerate(nodes):  # a row at each tick the node's status changed, and only then
+        changes = [(tick, s[i]) for tick, s in enumerate(statuses, start=1)
+                   if tick == 1 or s[i] != statuses[tick - 2][i]]
+        lane = lanes[node_entity(i, n.label)]
+        assert list(zip(lane.ticks, [v[0] for v in lane.column("StateChange:state")],
+                        strict=True)) == changes, n.label
     text = rec.get(E.TREE_TEXT).column("TextDocument:text")
     assert all(t[0].startswith("> CrossJoist [RUNNING]") for t in text[:-1])
     board = rec.get(E.BLACKBOARD).column("TextDocument:text")
     assert "`/perception/joist`" in board[-1][0] and "JoistWithin" in board[0][0]
     assert any("distance 0." in b[0] for b in board)  # the joist's estimate, once seen
     assert r["status"] == "FAILURE"  # the time limit stopped it mid-climb
+    assert "> ClimbFront [RUNNING]" in text[-2][0]
 
 
 def test_world_run_info_and_result(recorded):
-    r, _, _, rec = recorded
+    r, _, _, rec, *_ = recorded
     world = load_world("paper-test-1")
     assert len(rec.get(E.JOISTS).static["Boxes3D:half_sizes"]) == len(world.joists) == 1
     assert rec.get(E.CLUTTER).static.get("Boxes3D:half_sizes", []) == []  # none in this world
@@ -165,7 +200,7 @@ def test_world_run_info_and_result(recorded):
 
 
 def test_summary_from_the_recording_alone(recorded):
-    r, _, _, rec = recorded
+    r, _, _, rec, *_ = recorded
     text = "\n".join(summary_lines(rec))
     assert f"{r['ticks']} ticks" in text
     assert f"{r['perception']['frames']} depth frames" in text
@@ -175,3 +210,35 @@ def test_summary_from_the_recording_alone(recorded):
     assert f"distance {first['distance_at_capture']:.3f} m" in text
     assert "faults: none" in text
     assert not math.isnan(rec.end_time)
+
+
+def test_joists_clutter_and_goal_of_a_cluttered_world(tmp_path):
+    """paper-test-1 has no clutter: the static scene of a world with both kinds, alone."""
+    world = load_world("attic-three")
+    box = Clutter("box", x=2.0, y=0.5, yaw=0.3, size=(0.2, 0.1, 0.05))
+    world = dataclasses.replace(world, clutter=(*world.clutter, box))
+    path = tmp_path / "scene.rrd"
+    stream = rr.RecordingStream(E.APP_ID)
+    stream.save(str(path))
+    root = load_mission("cross_joist").build()
+    RerunRecorder(stream, world=world, robot=load_robot(), root=root, backend=None,
+                  info={"world": world.name}).start()
+    stream.flush()
+    stream.disconnect()
+    rec = read_recording(path)
+    joists = rec.get(E.JOISTS).static
+    assert len(joists["Boxes3D:half_sizes"]) == len(world.joists) == 3
+    for (cx, cy, cz), (hx, hy, hz), j in zip(joists["Boxes3D:centers"],
+                                            joists["Boxes3D:half_sizes"], world.joists,
+                                            strict=True):
+        assert (cx, cy, cz) == pytest.approx((j.x, j.y, j.height / 2))
+        assert (2 * hx, 2 * hy, 2 * hz) == pytest.approx((j.width, j.length, j.height))
+    clutter = rec.get(E.CLUTTER).static
+    cyl, box = world.clutter
+    assert np.allclose(clutter["Boxes3D:half_sizes"],
+                       [[cyl.radius, cyl.radius, cyl.height / 2], [s / 2 for s in box.size]])
+    assert np.allclose(clutter["Boxes3D:centers"],
+                       [[cyl.x, cyl.y, cyl.height / 2], [box.x, box.y, box.size[2] / 2]])
+    assert clutter["Boxes3D:labels"] == ["cylinder", "box"]
+    assert rec.get(E.GOAL).static["LineStrips3D:strips"][0][0][0] == pytest.approx(world.goal_x)
+    assert all(e.count == 0 for e in rec.entities.values())  # nothing on the clock yet
