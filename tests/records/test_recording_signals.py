@@ -1,8 +1,10 @@
-"""A recorded run stopped from outside: SIGKILL leaves a recording rerun reads up to the last
-second before the kill (no footer, no result); SIGINT ends it cleanly (result, footer)."""
+"""A recorded run stopped from outside: SIGKILL mid-climb leaves a recording rerun reads up to
+the last second before the kill (no footer, no result); SIGINT ends it cleanly (result,
+footer)."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import signal
 import subprocess
@@ -16,9 +18,15 @@ from rerun.chunk import RrdReader
 from joistbt.errors import JoistbtError
 from joistbt.recording import entities as E
 from joistbt.recording import read_recording, summary_lines
+from joistbt.world import load_world
 
 ROOT = Path(__file__).resolve().parents[2]
 WALKING_S = 3.0  # sim time by which the robot walks towards the joist
+CLIMB_STAGES = ("ClimbFront", "ClimbMiddle", "ClimbBack")  # paper-test-1: from about 23 s
+# what a kill must not lose: every tick's rows and every depth frame's up to a second before it
+TICK_ENTITIES = (E.TREE_GRAPH, E.TREE_TEXT, E.BLACKBOARD, E.EST, E.TRUE, E.TRUE_LEGS, E.TORQUE,
+                 E.EST_JOIST)
+FRAME_ENTITIES = (E.DEPTH, E.CAMERA, E.CLOUD)
 
 
 def _start(path: Path) -> subprocess.Popen:
@@ -44,6 +52,33 @@ def _wait_until_recorded(path: Path, proc: subprocess.Popen, sim_s: float) -> No
     raise AssertionError(f"{path} never reached t {sim_s} s")
 
 
+def _events(path: Path) -> list[str]:
+    """The growing file's event texts, reading only their chunks (a whole read of a file of
+    depth frames costs seconds, and the run shares the machine)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            reader = RrdReader(path)
+            stores = reader.recordings()
+            chunks = [c for c in reader.stream(store=stores[0])
+                      if c.entity_path == "/" + E.EVENTS] if stores else []
+        except Exception:  # not a whole message in it yet
+            return []
+    return [t[0] for c in chunks for t in c.to_record_batch().column("TextLog:text").to_pylist()]
+
+
+def _wait_until_climbing(path: Path, proc: subprocess.Popen) -> None:
+    """Read the growing file's events until a climb stage has started (as a viewer would)."""
+    deadline = time.monotonic() + 300.0
+    while time.monotonic() < deadline:
+        assert proc.poll() is None, proc.communicate()
+        if path.exists() and any(t.startswith(CLIMB_STAGES) for t in _events(path)):
+            return
+        time.sleep(0.5)
+    proc.kill()
+    raise AssertionError(f"{path}: the climb never started")
+
+
 def _has_footer(path: Path) -> bool:
     """rerun's LazyStore reads only a complete file (one with its footer and manifest)."""
     with warnings.catch_warnings():
@@ -55,26 +90,40 @@ def _has_footer(path: Path) -> bool:
     return True
 
 
-def test_sigkill_leaves_a_recording_up_to_the_last_second(tmp_path):
+def test_sigkill_mid_climb_leaves_a_recording_up_to_the_last_second(tmp_path):
     path = tmp_path / "killed.rrd"
     proc = _start(path)
     try:
-        _wait_until_recorded(path, proc, WALKING_S)
-        time.sleep(1.5)  # it walks on
+        _wait_until_climbing(path, proc)
+        time.sleep(1.5)  # it climbs on
         killed_at = time.time()
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
     finally:
         if proc.poll() is None:
             proc.kill()
-    rec = read_recording(path)
-    logged = [w for e in rec.entities.values() for w in e.log_times if w is not None]
-    assert max(logged) >= killed_at - 1.0  # rows logged in the last second are in the file
+    assert proc.returncode == -signal.SIGKILL
+    rec = read_recording(path)  # rerun's reader, up to the last whole message
+    last_tree = rec.get(E.TREE_TEXT).column("TextDocument:text")[-1][0]
+    assert any(f"> {stage} [RUNNING]" in last_tree for stage in CLIMB_STAGES), last_tree
+    for entity in TICK_ENTITIES:  # every tick's rows, up to one made within the last second
+        rows = rec.get(entity)
+        assert rows.ticks == list(range(1, rows.count + 1)), entity  # none missing
+        assert None not in rows.log_times, entity
+        assert killed_at - 1.0 <= max(rows.log_times) <= killed_at, \
+            (entity, killed_at - max(rows.log_times))
+    # every frame captured before the ticks of the last second: a frame reaches the tree
+    # latency_s after its capture and is logged at the next tick
     ticks = rec.get(E.TREE_GRAPH)
-    assert max(ticks.times) > WALKING_S
-    assert ticks.ticks == list(range(1, ticks.count + 1))  # none missing up to the cut
-    path_end = max(rec.get(E.PATH_EST).times)
-    assert max(ticks.times) >= path_end - 2.0  # tick rows, sent as columns, keep up
+    second_before = max(t for t, w in zip(ticks.times, ticks.log_times, strict=True)
+                        if w <= killed_at - 1.0)
+    world = load_world("paper-test-1")
+    period = 1.0 / world.camera.rate_hz
+    for entity in FRAME_ENTITIES:
+        stamps = rec.get(entity).times
+        assert max(stamps) >= second_before - world.latency_s - period - 0.08, entity
+        assert all(0.5 * period < b - a < 1.5 * period  # none missing
+                   for a, b in itertools.pairwise(stamps)), entity
     assert rec.get(E.RESULT).count == 0
     assert not _has_footer(path)
     assert any("without a result" in line for line in summary_lines(rec))
