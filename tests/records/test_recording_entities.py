@@ -1,7 +1,8 @@
 """A recorded paper-test-1 run (up to the front legs' climb) read back with rerun's own
 reader: every entity is there with as many rows as the run had ticks, frames, paired frames,
 detections, trajectory samples, motions and status changes, on the simulation clock, with
-the values the run itself reports; and the static scene of a world with clutter."""
+the values the run itself reports; the static scene of a world with clutter; servo
+temperatures from a short run on the co-simulation (the PyBullet simulator has none)."""
 
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ from joistbt.locomotion import load_robot
 from joistbt.mission import load_mission
 from joistbt.recording import entities as E
 from joistbt.recording import read_recording, summary_lines
-from joistbt.recording.recorder import RerunRecorder, node_entity
+from joistbt.recording.recorder import RerunRecorder, node_entity, servo_temperatures
 from joistbt.recording.tree import layout
 from joistbt.runtime.session import RunSettings, run_mission
 from joistbt.world import Clutter, load_world
@@ -242,3 +243,27 @@ def test_joists_clutter_and_goal_of_a_cluttered_world(tmp_path):
     assert clutter["Boxes3D:labels"] == ["cylinder", "box"]
     assert rec.get(E.GOAL).static["LineStrips3D:strips"][0][0][0] == pytest.approx(world.goal_x)
     assert all(e.count == 0 for e in rec.entities.values())  # nothing on the clock yet
+
+
+def test_servo_temperatures_one_row_per_tick_on_the_real_robots_code_path(tmp_path):
+    """The PyBullet simulator has no thermal model (no temperature rows above); on the
+    Dynamixel backend, here the co-simulation's servos, a paper-test-1 recording has the 18
+    temperatures the backend read at every tick."""
+    path = tmp_path / "cosim.rrd"
+    robot = load_robot()
+    temps: list = []
+
+    def watch(executor) -> None:
+        temps.append(servo_temperatures(executor.backend, robot))
+
+    r = run_mission(RunSettings(mission="cross_joist", world="paper-test-1", backend="cosim",
+                                time_limit_s=1.0, rrd_path=path, record_gif=False),
+                    on_tick=watch).result
+    rec = read_recording(path)
+    rows = rec.get(E.TEMPERATURE)
+    assert len(temps) == r["ticks"] > 0 and None not in temps
+    assert rows.count == rec.get(E.TORQUE).count == r["ticks"]
+    assert rows.ticks == list(range(1, r["ticks"] + 1))
+    assert rows.column("Scalars:scalars") == temps
+    assert all(20.0 <= t <= 75.0 for row in temps for t in row)  # deg C, below the limit
+    assert rec.get(E.TEMPERATURE).static["SeriesLines:names"] == list(robot.joint_names)
