@@ -22,6 +22,7 @@ from joistbt.recording.stream import rerun_executable
 WEB_PORT = 9090
 HEADLESS_PORT = 9877  # the offscreen viewer's gRPC port (loopback)
 LOAD_TIMEOUT_S = 300.0
+SETTLE_S = 1.0  # s between the pictures compared
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -61,6 +62,21 @@ def _retry(call: Any, what: str, until: float) -> Any:
             time.sleep(1.0)
 
 
+def settled_screenshot(viewer: Any, until: float) -> bytes:
+    """The viewer's picture once two taken a second apart are the same: a view still
+    fetching the moment's data (its corner dots moving) or laying it out is not done."""
+    previous = b""
+    while True:
+        time.sleep(SETTLE_S)
+        png = _retry(viewer.take_screenshot, "take a screenshot", until)
+        if png and png == previous:
+            return png
+        if time.monotonic() > until:
+            raise JoistbtError(f"replay: the viewer's picture did not settle within "
+                               f"{LOAD_TIMEOUT_S:.0f} s")
+        previous = png
+
+
 def screenshot(file: Path, out: Path, at: float | None, size: str) -> None:
     """Open ``file`` in an offscreen viewer, wait until it has all of it, seek, save ``out``."""
     import rerun as rr
@@ -82,9 +98,9 @@ def screenshot(file: Path, out: Path, at: float | None, size: str) -> None:
                    "seek", until)
         else:
             _retry(lambda: viewer.set_time(play_state="paused"), "pause", until)
-        time.sleep(2.0)  # let every view draw the moment once
+        png = settled_screenshot(viewer, until)
         out.parent.mkdir(parents=True, exist_ok=True)
-        _retry(lambda: viewer.save_screenshot(str(out.resolve())), "save a screenshot", until)
+        out.write_bytes(png)
     finally:
         viewer.quit()
 
