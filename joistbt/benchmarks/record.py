@@ -26,7 +26,7 @@ SIZE_GOAL_MB = 50.0  # and its recording of a 90 s mission is at most 50 MB
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--world", default="paper-test-1",
-                   help="world to run (default paper-test-1, a 94 s climb)")
+                   help="world to run (default paper-test-1, a climb of about 98 s)")
     p.add_argument("--mission", default="cross_joist",
                    help="a shipped mission's name or a mission file (default cross_joist)")
     p.add_argument("--repeat", type=num.positive_count, default=1, metavar="N",
