@@ -24,8 +24,11 @@ class EntityRows:
     times: list[float] = field(default_factory=list)  # sim_time (s) of each row
     ticks: list[int | None] = field(default_factory=list)
     log_times: list[float | None] = field(default_factory=list)  # wall clock (s since epoch)
-    columns: dict[str, list[Any]] = field(default_factory=dict)  # "Archetype:component" -> rows
     static: dict[str, Any] = field(default_factory=dict)
+    # "Archetype:component" -> the file's arrays of it, and the row each starts at; turned
+    # into Python values on first use (a run's depth images are millions of them)
+    _arrays: dict[str, list[tuple[int, Any]]] = field(default_factory=dict, repr=False)
+    _values: dict[str, list[Any]] = field(default_factory=dict, repr=False)
 
     @property
     def count(self) -> int:
@@ -33,7 +36,13 @@ class EntityRows:
 
     def column(self, name: str) -> list[Any]:
         """Rows of one component column (None where a row did not log it)."""
-        return self.columns.get(name, [None] * self.count)
+        values = self._values.get(name)
+        if values is None:
+            values = [None] * self.count
+            for start, array in self._arrays.get(name, ()):
+                values[start:start + len(array)] = array.to_pylist()
+            self._values[name] = values
+        return values
 
     def last(self, name: str) -> Any:
         values = [v for v in self.column(name) if v is not None]
@@ -120,13 +129,8 @@ def read_recording(path: str | Path) -> Recording:
         walls = ([None if v is None else v * 1e-9 for v in
                   batch.column(LOG_TIME).cast("int64").to_pylist()]
                  if LOG_TIME in batch.schema.names else [None] * len(times))
-        before = rows.count
         for n in names:
-            col = rows.columns.setdefault(n, [None] * before)
-            col.extend(batch.column(n).to_pylist())
-        for n, col in rows.columns.items():
-            if n not in names:
-                col.extend([None] * len(times))
+            rows._arrays.setdefault(n, []).append((rows.count, batch.column(n)))
         rows.times.extend(times)
         rows.ticks.extend(ticks)
         rows.log_times.extend(walls)
