@@ -53,7 +53,7 @@ def _wait_until_recorded(path: Path, proc: subprocess.Popen, sim_s: float) -> No
 
 
 def _events(path: Path) -> list[str]:
-    """The growing file's event texts, reading only their chunks (a whole read of a file of
+    """The growing file's event texts, converting only their chunks (a whole read of a file of
     depth frames costs seconds, and the run shares the machine)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -74,7 +74,7 @@ def _wait_until_climbing(path: Path, proc: subprocess.Popen) -> None:
         assert proc.poll() is None, proc.communicate()
         if path.exists() and any(t.startswith(CLIMB_STAGES) for t in _events(path)):
             return
-        time.sleep(0.5)
+        time.sleep(1.0)  # each look reads the whole file
     proc.kill()
     raise AssertionError(f"{path}: the climb never started")
 
