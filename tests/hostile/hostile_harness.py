@@ -1,16 +1,23 @@
 """The hostile-input harness: run ``joistbt.cli.main`` in-process on one bad input and check
 how it is refused: the exit code, one line that names the file or the argument, no
-traceback, nothing written, and within 10 s."""
+traceback, nothing written, and within 10 s.
+
+The 10 s is a bound on a hang, not a speed goal: an alarm interrupts a case still running
+at 10 s (a FIFO opened for reading, /dev/zero read to the end), so a hang fails that one
+case instead of stalling the suite."""
 
 from __future__ import annotations
 
 import contextlib
 import io
 import os
+import signal
+import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from types import FrameType
 
 from joistbt.cli import main
 
@@ -32,6 +39,10 @@ tree:
 """
 
 
+class Hung(Exception):
+    """A case was still running at ``LIMIT_S``."""
+
+
 @dataclass
 class Outcome:
     code: int
@@ -45,6 +56,26 @@ def listing(folder: Path) -> set[str]:
     return {str(p.relative_to(folder)) for p in folder.rglob("*")}
 
 
+@contextlib.contextmanager
+def hang_guard(seconds: float = LIMIT_S) -> Iterator[None]:
+    """Raise ``Hung`` in the case if it is still running after ``seconds`` (SIGALRM; only
+    where a signal can reach the code, the main thread)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def alarm(signum: int, frame: FrameType | None) -> None:
+        raise Hung(f"still running after {seconds:g} s")
+
+    before = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, before)
+
+
 def run_cli(argv: Sequence[str], folder: Path) -> Outcome:
     """``joistbt ARGV`` in ``folder`` (the working directory): code, output, what it made."""
     before = listing(folder)
@@ -53,7 +84,7 @@ def run_cli(argv: Sequence[str], folder: Path) -> Outcome:
     t0 = time.perf_counter()
     os.chdir(folder)
     try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        with hang_guard(), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
             try:
                 code = main(list(argv))
             except SystemExit as exc:  # argparse's own refusals
@@ -65,13 +96,17 @@ def run_cli(argv: Sequence[str], folder: Path) -> Outcome:
                    sorted(listing(folder) - before))
 
 
-def assert_refused(o: Outcome, code: int, *names: str) -> str:
-    """Refused with ``code``: one stderr line naming each of ``names``, no traceback, nothing
-    written in the folder, in time. Returns the line."""
-    lines = o.err.strip().splitlines()
+def assert_refused(o: Outcome, code: int, *names: str, stream: str = "err") -> str:
+    """Refused with ``code``: one line naming each of ``names`` on ``stream`` ("err", or
+    "out" for ``validate``, which prints its findings) and nothing on the other, no
+    traceback, nothing written in the folder, in time. Returns the line."""
+    shown, other = (o.err, o.out) if stream == "err" else (o.out, o.err)
+    lines = shown.strip().splitlines()
     assert o.code == code, (o.code, o.err, o.out)
-    assert len(lines) == 1, o.err
+    assert len(lines) == 1, shown
     assert "Traceback" not in o.err + o.out, o.err
+    if stream != "err":
+        assert not other.strip(), other
     for name in names:
         assert name in lines[0], (name, lines[0])
     assert not o.created, o.created
