@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -42,6 +43,17 @@ class SourceError(JoistbtError):
     def __init__(self, problems: Sequence[Problem]) -> None:
         self.problems = sorted(problems, key=lambda p: (p.mark.file, p.mark.line, p.mark.col))
         super().__init__("\n".join(str(p) for p in self.problems))
+
+
+def number_text(value: object) -> str:
+    """A number as a message shows it: an integer too long to read by its count of digits
+    (which needs no conversion to text: Python refuses that past 4300 digits)."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**20:
+        digits = int((abs(value).bit_length() - 1) * math.log10(2))
+        while 10**digits <= abs(value):
+            digits += 1
+        return f"an integer of {digits} digits"
+    return str(value)
 
 
 def did_you_mean(word: str, choices: Iterable[str]) -> str:

@@ -25,7 +25,7 @@ from typing import Any, Protocol
 
 import yaml
 
-from joistbt.errors import Mark, Problem, SourceError
+from joistbt.errors import Mark, Problem, SourceError, number_text
 
 MAX_FILE_BYTES = 1 << 20
 MAX_NODES = 20_000
@@ -126,7 +126,8 @@ def kind_name(node: YNode) -> str:
     if isinstance(value, bool):
         return f"the boolean {str(value).lower()}"
     if isinstance(value, (int, float)):
-        return f"the number {value}"
+        shown = number_text(value)
+        return shown if shown.startswith("an integer of") else f"the number {shown}"
     if isinstance(value, str):
         return f"the string '{value}'" if len(value) <= 40 else "a long string"
     return f"a {type(value).__name__}"
@@ -277,9 +278,13 @@ class _Composer:
             return self.loader.construct_object(node, deep=True)
         except (yaml.constructor.ConstructorError, ValueError, OverflowError) as exc:
             why = getattr(exc, "problem", None) or str(exc)
-            self.problems.append(Problem(mark, f"expected a plain value, found "
-                                         f"'{event.value[:40]}' ({why})"))
-            return None
+            digits = sum(c.isdigit() for c in event.value)
+            if resolved == "tag:yaml.org,2002:int" and digits > 1000:  # past int("...")'s limit
+                found = f"an integer of {digits} digits"
+            else:
+                found = f"'{event.value[:40]}' ({why})"
+            self.problems.append(Problem(mark, f"expected a plain value, found {found}"))
+            return _REFUSED  # left out, as a tag is: what it would have been is not guessed
 
     def add(self, value: YNode, size: int, height: int) -> YNode | None:
         """Place a finished value in its parent; the root is returned."""

@@ -26,6 +26,8 @@ from typing import TYPE_CHECKING, Any, ClassVar, cast
 import py_trees
 from py_trees.common import Access, Status
 
+from joistbt.errors import number_text
+
 if TYPE_CHECKING:
     from joistbt.behaviours.interfaces import LeafContext
 
@@ -63,15 +65,25 @@ class Param:
             ok_type = True
         if not ok_type:
             return f"expected {self.type_name}, found {describe(value)}"
-        if self.type is float and not math.isfinite(value):
-            return f"expected a finite number, found {value}"
+        if self.type is float and not _finite(value):
+            return f"expected a finite number, found {number_text(value)}"
         if self.choices is not None and value not in self.choices:
-            return f"expected one of {', '.join(self.choices)}, found '{value}'"
+            found = f"'{value}'" if len(value) <= 40 else f"a string of {len(value)} characters"
+            return f"expected one of {', '.join(self.choices)}, found {found}"
         if self.minimum is not None and value < self.minimum:
-            return f"expected a value >= {self.minimum}, found {value}"
+            return f"expected a value >= {self.minimum}, found {number_text(value)}"
         if self.maximum is not None and value > self.maximum:
-            return f"expected a value <= {self.maximum}, found {value}"
+            return f"expected a value <= {self.maximum}, found {number_text(value)}"
         return None
+
+
+def _finite(value: float | int) -> bool:
+    """A float that is not NaN or infinite, or an integer a float can hold (an integer of
+    400 digits is none: converting it raises OverflowError)."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
 
 
 @dataclass(frozen=True)
@@ -89,9 +101,11 @@ def describe(value: Any) -> str:
     if isinstance(value, bool):
         return f"the boolean {str(value).lower()}"
     if isinstance(value, (int, float)):
-        return f"the number {value}"
+        shown = number_text(value)
+        return shown if shown.startswith("an integer of") else f"the number {shown}"
     if isinstance(value, str):
-        return f"the string '{value}'"
+        return f"the string '{value}'" if len(value) <= 40 else \
+            f"a string of {len(value)} characters"
     if isinstance(value, list):
         return "a list"
     if isinstance(value, dict):

@@ -15,7 +15,7 @@ from typing import Any
 
 from joistbt.behaviours.base import REQUIRED, Param
 from joistbt.behaviours.registry import Registry
-from joistbt.errors import Mark, Problem, did_you_mean
+from joistbt.errors import Mark, Problem, did_you_mean, number_text
 from joistbt.mission.names import (
     port_name_problem,
     safe_tree_name,
@@ -188,6 +188,8 @@ class FileChecker:
             self.problem(node.mark, f"expected a mapping of {what} names to defaults under "
                          f"'{what}s:', found {kind_name(node)}", path)
             return
+        if is_damaged(node):  # a declaration was left out (a tag, a value past reading)
+            broken.add("*")
         for name, body in node.items():
             mark = node.keys[name]
             why = port_name_problem(name, f"a {what} name")
@@ -307,7 +309,7 @@ class FileChecker:
             return why
         if isinstance(value, int) and not isinstance(value, bool) and abs(value) > INT32:
             return f"expected an integer within +-{INT32} (BehaviorTree.CPP's int), found " \
-                   f"{value}"
+                   f"{number_text(value)}"
         if isinstance(value, str):
             return text_problem(value) or string_value_problem(value)
         return None

@@ -154,6 +154,11 @@ def parse_override(text: str) -> tuple[str, str]:
     return name.strip(), value
 
 
+def _shown(raw: str) -> str:
+    """A ``--set`` value as a message quotes it: a long one by its start and length."""
+    return raw if len(raw) <= 40 else f"{raw[:20]}... ({len(raw)} characters)"
+
+
 def _type_name(param_type: type) -> str:
     return TYPE_OF_PYTHON.get(param_type, "value")
 
@@ -404,8 +409,9 @@ class _Loader:
             decl = decls.get(name)
             if decl is None:
                 declared = listing(decls)
-                self.problems.append(Problem(top_mark, f"--set {name}={raw}: unknown mission "
-                                             f"parameter '{name}' (declared: {declared})"
+                self.problems.append(Problem(top_mark, f"--set {_shown(name)}={_shown(raw)}: "
+                                             f"unknown mission parameter '{_shown(name)}' "
+                                             f"(declared: {declared})"
                                              f"{did_you_mean(name, decls)}"))
                 continue
             value = _parse_value(raw, decl.type)
@@ -415,7 +421,7 @@ class _Loader:
                 why = f"read by `joistbt run` ({rule.doc}): {why}"
             if why:
                 self.problems.append(Problem(decl.mark, f"parameter '{name}' set by --set "
-                                             f"{name}={raw}: {why}"))
+                                             f"{name}={_shown(raw)}: {why}"))
                 continue
             values[name] = normal_value(decl.type, value)
             self.origin[name] = f"--set {name}={raw}"
@@ -457,8 +463,9 @@ class _Loader:
         return "; an include was not read" if self.lost_include else ""
 
     def unknown_ref(self, ref: ParamRef, where: str, types: Mapping[str, str]) -> None:
-        if ref.name in self.broken or any(b.endswith(f".{ref.name}") for b in self.broken):
-            return  # its declaration is already reported
+        if ref.name in self.broken or any(b.endswith((f".{ref.name}", "*"))
+                                          for b in self.broken):
+            return  # its declaration is already reported, or was left out where reported
         self.problems.append(Problem(ref.mark, f"{where}: unknown mission parameter "
                                      f"'{ref.name}' (declared: {listing(types)}{self.unread()})"
                                      f"{did_you_mean(ref.name, types)}"))
@@ -659,7 +666,7 @@ def _parse_value(raw: Any, kind: str) -> Any:
         return raw
     try:
         return yaml.safe_load(raw)
-    except yaml.YAMLError:
+    except (yaml.YAMLError, ValueError, OverflowError):  # an integer past 4300 digits too
         return raw
 
 
