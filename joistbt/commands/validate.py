@@ -4,6 +4,7 @@ are valid, 2 otherwise (an invalid mission is bad input, as for every command)."
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 from joistbt.behaviours.registry import default_registry
@@ -12,7 +13,9 @@ from joistbt.errors import JoistbtError, SourceError
 from joistbt.mission import check_file
 from joistbt.mission.shipped import mission_file, missions_folder
 
-SUFFIXES = ("*.yaml", "*.yml", "*.xml")
+SUFFIXES = (".yaml", ".yml", ".xml")
+MAX_FILES = 1000  # a folder of missions and libraries, not a disk
+MAX_FOLDERS = 1000
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -33,6 +36,8 @@ def run(args: argparse.Namespace) -> int:
     bad = 0
     for path in _expand(args.files or [str(missions_folder())]):
         try:
+            if isinstance(path, JoistbtError):
+                raise path
             target = mission_file(path)
         except JoistbtError as exc:  # an unknown mission name: the others are still checked
             bad += 1
@@ -53,14 +58,35 @@ def run(args: argparse.Namespace) -> int:
     return 2 if bad else 0
 
 
-def _expand(paths: list[str]) -> list[str]:
-    """Files as given; a directory becomes its mission files (recursively, sorted)."""
-    out: list[str] = []
+def _expand(paths: list[str]) -> list[str | JoistbtError]:
+    """Files as given; a directory becomes its mission files (recursively, sorted), or an
+    error when it holds more than a mission folder would (``/`` given by mistake)."""
+    out: list[str | JoistbtError] = []
     for path in paths:
         p = Path(path)
         if p.is_dir():
-            out += sorted({str(f) for pattern in SUFFIXES for f in p.rglob(pattern)
-                           if f.is_file()})
+            try:
+                out += _mission_files(p)
+            except JoistbtError as exc:
+                out.append(exc)
         else:
             out.append(path)
     return out
+
+
+def _mission_files(folder: Path) -> list[str]:
+    """The ``*.yaml``, ``*.yml`` and ``*.xml`` files under ``folder``, symlinked folders not
+    followed, unreadable ones skipped; refused when there is none, or past MAX_FILES files
+    or MAX_FOLDERS folders."""
+    found: set[str] = set()
+    for folders, (top, _, names) in enumerate(os.walk(folder), start=1):
+        found.update(str(Path(top) / n) for n in names
+                     if Path(n).suffix.lower() in SUFFIXES and (Path(top) / n).is_file())
+        if len(found) > MAX_FILES or folders > MAX_FOLDERS:
+            raise JoistbtError(f"{folder}: expected a folder of missions (at most {MAX_FILES} "
+                               f"mission files in {MAX_FOLDERS} folders), found more; give "
+                               "the mission folder")
+    if not found:
+        raise JoistbtError(f"{folder}: expected mission files (.yaml, .yml or .xml) in the "
+                           "folder, found none")
+    return sorted(found)

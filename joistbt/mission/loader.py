@@ -263,6 +263,12 @@ class _Loader:
             self.root = path.resolve().parent
         except (OSError, RuntimeError):
             self.root = path.parent
+        if path.suffix.lower() not in INCLUDE_SUFFIXES:
+            with contextlib.suppress(OSError):
+                if path.is_file():  # anything else: read_source names what it is, unread
+                    raise SourceError([Problem(Mark(self.top_name, 1, 1), "expected a "
+                                               "mission file (.yaml, .yml or .xml); a file "
+                                               "without one of these suffixes is not read")])
         top = self.load_file(path, (), None)
         if top is None:
             raise SourceError(self.problems)
