@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import os
-import tempfile
 from pathlib import Path
 
 from joistbt.errors import JoistbtError
@@ -37,10 +35,25 @@ def allowed_includes(args: argparse.Namespace) -> list[str]:
     return list(getattr(args, "allow_include", []) or [])
 
 
-def write_output(data: str | bytes, out: str | None) -> None:
-    """To the file ``out`` (its folder made if missing; written whole, through a temporary file
-    and a rename), or stdout."""
+def refuse_inputs(out: str | None, files: list[Path], option: str = "-o") -> None:
+    """An output that is the mission or one of its includes is refused: writing it would
+    replace what was read (its comments, its includes) by what was made of it."""
+    if not out or out == "-":
+        return
+    try:
+        target = Path(out).resolve()
+        if any(Path(f).resolve() == target for f in files):
+            raise JoistbtError(f"{option} {out}: is an input (the mission or one of its "
+                               "includes); give another file")
+    except OSError:
+        return
+
+
+def write_output(data: str | bytes, out: str | None, option: str = "-o") -> None:
+    """To the file ``out`` (see ``_outputs.write_output``), or to stdout."""
     import sys
+
+    from joistbt.commands import _outputs
 
     if not out:
         if isinstance(data, bytes):
@@ -49,23 +62,4 @@ def write_output(data: str | bytes, out: str | None) -> None:
         else:
             sys.stdout.write(data)
         return
-    target = Path(out)
-    if target.is_dir():
-        raise JoistbtError(f"-o {out}: expected a file to write, found a directory")
-    folder = target.parent if str(target.parent) else Path(".")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)  # -o .vscode/x.json in a fresh checkout
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".tmp")
-    except OSError as exc:
-        raise JoistbtError(f"-o {out}: cannot write there ({exc.strerror})") from None
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        mode = target.stat().st_mode & 0o7777 if target.exists() else 0o666 & ~umask
-        os.fchmod(fd, mode)  # as open() would have made it, not mkstemp's 0600
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data if isinstance(data, bytes) else data.encode())
-        os.replace(tmp, target)
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        raise JoistbtError(f"-o {out}: cannot write there ({exc.strerror})") from None
+    _outputs.write_output(data, out, option)

@@ -15,6 +15,7 @@ from joistbt.commands._missionargs import (
     add_set_argument,
     allowed_includes,
     overrides,
+    refuse_inputs,
     write_output,
 )
 from joistbt.errors import JoistbtError
@@ -57,10 +58,11 @@ def run(args: argparse.Namespace) -> int:
     if source.suffix.lower() not in _FORMATS:
         raise JoistbtError(f"{args.source}: expected a .yaml, .yml or .xml mission")
     mission = check_file(source, overrides(args), allow_include=allowed_includes(args))
+    refuse_inputs(args.target, [mission.path, *mission.files], "OUT")
     if fmt == "yaml":
         text = mission_yaml(mission, f"# {mission.name}: converted by `joistbt convert` from "
                             f"{source.name} (includes inlined)")
     else:
         text = mission_xml(mission)
-    write_output(text, None if args.target == "-" else args.target)
+    write_output(text, None if args.target == "-" else args.target, "OUT")
     return 0

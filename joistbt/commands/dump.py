@@ -8,6 +8,7 @@ from joistbt.commands._missionargs import (
     add_set_argument,
     allowed_includes,
     overrides,
+    refuse_inputs,
     write_output,
 )
 from joistbt.errors import JoistbtError
@@ -39,6 +40,7 @@ def run(args: argparse.Namespace) -> int:
                                f"give -o FILE.{args.format} (or redirect stdout to a file)")
     load = check_file if args.format in LIBRARY_FORMATS else load_mission
     mission = load(args.file, overrides(args), allow_include=allowed_includes(args))
+    refuse_inputs(args.output, [mission.path, *mission.files])
     data = dump(mission, args.format, blackboard=args.blackboard)
     write_output(data, args.output)
     return 0

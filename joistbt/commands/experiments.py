@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 from joistbt import arguments as num
+from joistbt.commands._outputs import check_output_folder
 from joistbt.errors import JoistbtError
 
 DEFAULT_OUT = Path("out")  # generated output never lands in the shipped docs unless asked
@@ -75,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
             flag = "default" if name in defaults else "on request"
             print(f"{name:14s} {module.TITLE} [{flag}]" + (f" - unavailable: {why}" if why else ""))
         return 0
+    check_output_folder("--out", args.out)
     if args.workers < 1:
         raise JoistbtError(f"--workers must be at least 1, got {args.workers}")
     if args.worlds is not None and args.worlds < 1:

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from joistbt import arguments as num
+from joistbt.commands._outputs import check_output_folder
 from joistbt.errors import JoistbtError
 
 
@@ -42,6 +43,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def _load_cloud(path: str) -> np.ndarray:
     f = Path(path)
+    if f.exists() and not f.is_file():
+        raise JoistbtError(f"--cloud {path}: is not a regular file (a folder, device or FIFO "
+                           "is not read)")
     if not f.is_file():
         raise JoistbtError(f"--cloud {path}: no such file")
     try:
@@ -75,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
             raise JoistbtError(f"--{name} must be > 0, found {getattr(args, name)}")
     if not -90.0 < args.yaw_deg <= 90.0:
         raise JoistbtError(f"--yaw-deg must be in (-90, 90], found {args.yaw_deg}")
+    check_output_folder("--out", args.out)
     det = JoistDetector(DetectorConfig(fill=args.fill, forward=args.forward))
     truth = None
     if args.cloud:

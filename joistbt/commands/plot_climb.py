@@ -12,19 +12,24 @@ from pathlib import Path
 
 import numpy as np
 
+from joistbt.commands._outputs import check_output_file
 from joistbt.errors import JoistbtError
 from joistbt.locomotion.summary import stage_summary
 
 DEFAULT_OUTPUT = "out/climb.png"
+LIMITS_M = {"height": 1.0, "width": 1.0, "distance": 5.0}  # a joist as a world file allows
 COLOURS = {"front": "tab:red", "middle": "tab:green", "back": "tab:blue"}
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("plot-climb", help="draw the planned climb over a joist (side view, PNG)")
-    p.add_argument("--height", type=float, default=0.10, help="joist height, m (default 0.10)")
-    p.add_argument("--width", type=float, default=0.04, help="joist width, m (default 0.04)")
+    p.add_argument("--height", type=float, default=0.10, help="joist height, m (0 < H <= 1; "
+                   "default 0.10)")
+    p.add_argument("--width", type=float, default=0.04, help="joist width, m (0 < W <= 1; "
+                   "default 0.04)")
     p.add_argument("--distance", type=float, default=0.25,
-                   help="near face ahead of base_footprint at the start, m (default 0.25)")
+                   help="near face ahead of base_footprint at the start, m (0 < D <= 5; "
+                   "default 0.25)")
     p.add_argument("--robot", default="phantomx_ax18", help="robot file name or path")
     p.add_argument("-o", "--output", default=DEFAULT_OUTPUT,
                    help=f"PNG to write (default {DEFAULT_OUTPUT}; make docs writes docs/img/)")
@@ -32,6 +37,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    for name, high in LIMITS_M.items():  # the arguments before the plan and the plotting
+        value = getattr(args, name)
+        if not (np.isfinite(value) and 0 < value <= high):
+            raise JoistbtError(f"--{name}: expected a positive number in m, at most {high:g}, "
+                               f"found {value}")
+    check_output_file("-o", args.output, (".png",))
     import matplotlib
 
     matplotlib.use("Agg")
@@ -41,10 +52,6 @@ def run(args: argparse.Namespace) -> int:
     from joistbt.locomotion import JoistGeometry, climb, load_robot
     from joistbt.locomotion.climb import BACK, FRONT, MIDDLE
 
-    for name in ("height", "width", "distance"):
-        if not np.isfinite(getattr(args, name)) or getattr(args, name) <= 0:
-            raise JoistbtError(f"--{name}: expected a positive number in m, "
-                               f"found {getattr(args, name)}")
     robot = load_robot(args.robot)
     joist = JoistGeometry(args.distance, args.height, args.width)
     stages = climb(robot, joist)  # ClimbRefused is a JoistbtError: printed, exit code 1

@@ -13,15 +13,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import shutil
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Any, TextIO
 
 from joistbt.commands._missionargs import add_set_argument, overrides
+from joistbt.commands._outputs import existing_folder, probe
 from joistbt.errors import JoistbtError
 from joistbt.mission.shipped import mission_file
 from joistbt.recording import options as recording_options
@@ -29,7 +27,6 @@ from joistbt.recording import options as recording_options
 TIME_LIMIT_MAX_S = 86_400.0  # a day of backend time: longer is a typo, not an attic
 SEED_MAX = 2**32 - 1  # numpy's and PyBullet's seeds are unsigned 32-bit
 CAMERA_X = 0.25  # m ahead of the body centre: the report's camera offset (CameraMount.x)
-MIN_FREE_BYTES = 1 << 20  # the result (tens of kB) and a record's first lines need this
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -199,30 +196,6 @@ def _camera_x(world: Any) -> float:
         return CAMERA_X
 
 
-def _existing_folder(path: Path, option: str) -> Path:
-    """The nearest folder that exists on the way to ``path`` (where it would be made)."""
-    folder = path.parent
-    while not folder.exists():
-        folder = folder.parent
-    if not folder.is_dir():
-        raise JoistbtError(f"{option} {path}: {folder} is not a folder")
-    return folder
-
-
-def _probe(folder: Path, path: Path, option: str) -> None:
-    """Create and remove a file in ``folder``: writable, and with room on its disk."""
-    try:
-        fd, probe = tempfile.mkstemp(prefix=".joistbt-probe-", dir=folder)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise JoistbtError(f"{option} {path}: cannot write in {folder}: "
-                           f"{exc.strerror or exc}") from None
-    free = shutil.disk_usage(folder).free
-    if free < MIN_FREE_BYTES:
-        raise JoistbtError(f"{option} {path}: only {free} bytes free on the disk of {folder}")
-
-
 def check_result_path(path: Path) -> None:
     """``--result FILE``: a regular file (or none yet) in a folder that can be written."""
     option = "--result"
@@ -231,7 +204,7 @@ def check_result_path(path: Path) -> None:
     if path.exists() and not path.is_file():
         raise JoistbtError(f"{option} {path}: is not a regular file (a device, FIFO or "
                            "socket); give a file name")
-    _probe(_existing_folder(path, option), path, option)
+    probe(existing_folder(path, option), path, option)
 
 
 def check_record_path(path: Path, force: bool) -> None:
@@ -246,7 +219,7 @@ def check_record_path(path: Path, force: bool) -> None:
     elif path.is_dir() and any(path.iterdir()) and not force:
         raise JoistbtError(f"{option} {path}: folder is not empty (a previous record?); "
                            "give another, or --force to write over it")
-    _probe(path if path.is_dir() else _existing_folder(path, option), path, option)
+    probe(path if path.is_dir() else existing_folder(path, option), path, option)
 
 
 def check_inputs(settings: Any) -> None:

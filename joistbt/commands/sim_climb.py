@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from joistbt import arguments as num
+from joistbt.commands._outputs import check_output_file
 from joistbt.errors import JoistbtError
 from joistbt.runtime.scripted import APPROACH_DISTANCE, PRESS, print_run, scripted_climb
 from joistbt.world import load_world
@@ -70,6 +71,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.gif is not None and args.gif.suffix.lower() not in (".gif", ".mp4"):
         raise JoistbtError(f"--gif: expected a .gif or .mp4 file name, found '{args.gif}'")
+    if args.gif is not None:
+        check_output_file("--gif", args.gif)  # before the climb, not after it
     params = climb_params(args.climb_param)
     world = load_world(args.world)
     with PyBulletBackend(world, gui=args.gui, seed=args.seed, camera=args.camera) as backend:

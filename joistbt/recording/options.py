@@ -47,6 +47,9 @@ def check_recording_path(path: Path, force: bool) -> None:
     that exists or can be made."""
     if path.is_dir():
         raise JoistbtError(f"--record {path}: is a folder; a .rrd path is one recording file")
+    if path.exists() and not path.is_file():
+        raise JoistbtError(f"--record {path}: is not a regular file (a device, FIFO or "
+                           "socket); give a file name")
     if path.exists() and not force:
         raise JoistbtError(f"--record {path}: exists; give another name, or --force to "
                            "replace it")

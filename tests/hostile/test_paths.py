@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import os
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -104,3 +105,98 @@ def test_a_failed_result_write_keeps_the_old_file_and_leaves_no_temporary(tmp_pa
         write_json(tmp_path / "d.json", {"a": 1})  # fails at the rename
     assert (tmp_path / "r.json").read_text() == '{"old": 1}\n'
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.json", "r.json"]
+
+
+# -- the other commands' outputs ---------------------------------------------------------
+def _still_a_device(path: str) -> bool:
+    return stat.S_ISCHR(os.stat(path).st_mode)
+
+
+@pytest.mark.parametrize("argv", [["dump", "walk.yaml"], ["dump", "walk.yaml", "-f", "png"],
+                                  ["schema"], ["behaviours"]], ids=lambda a: " ".join(a))
+def test_a_full_device_is_refused_and_stays_a_device(hostile, argv):
+    """Written in place, never renamed over: /dev/full stays /dev/full (as root a rename
+    replaced the device node with a regular file)."""
+    o = hostile(*argv, "-o", "/dev/full")
+    assert_refused(o, 2, "-o /dev/full: cannot write there (No space left on device)")
+    assert _still_a_device("/dev/full")
+
+
+@pytest.mark.parametrize("argv", [["dump", "walk.yaml"], ["schema"], ["behaviours"]],
+                         ids=lambda a: a[0])
+def test_dev_null_takes_the_output_and_stays_a_device(hostile, argv):
+    o = hostile(*argv, "-o", "/dev/null")
+    assert (o.code, o.err, o.created) == (0, "", [])
+    assert _still_a_device("/dev/null")
+
+
+def test_a_pipe_nobody_reads_is_refused_not_waited_on(hostile, tmp_path):
+    os.mkfifo(tmp_path / "p")
+    o = hostile("schema", "-o", "p")
+    assert_refused(o, 2, "-o p: cannot write there (a named pipe that nobody reads)")
+    assert stat.S_ISFIFO(os.stat(tmp_path / "p").st_mode)
+
+
+def test_a_link_is_written_through(hostile, tmp_path):
+    (tmp_path / "real.txt").write_text("old\n")
+    (tmp_path / "link.txt").symlink_to("real.txt")
+    assert hostile("schema", "-o", "link.txt").code == 0
+    assert (tmp_path / "link.txt").is_symlink()
+    assert (tmp_path / "real.txt").read_text().startswith("{")
+
+
+@pytest.mark.parametrize("argv", [["convert", "walk.yaml", "walk.yaml"],
+                                  ["convert", "walk.yaml", "./sub/../walk.yaml"],
+                                  ["dump", "walk.yaml", "-f", "yaml", "-o", "walk.yaml"],
+                                  ["dump", "inc.yaml", "-f", "yaml", "-o", "lib.yaml"]],
+                         ids=lambda a: " ".join(a))
+def test_an_output_that_is_an_input_is_refused(hostile, tmp_path, argv):
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "lib.yaml").write_text("subtrees:\n  s: UpdatePerception\n")
+    (tmp_path / "inc.yaml").write_text("include: [lib.yaml]\ntree: {subtree: s}\n")
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
+    option = "OUT" if argv[0] == "convert" else "-o"
+    assert_refused(hostile(*argv), 2, f"{option} {argv[-1]}: is an input (the mission or "
+                                      "one of its includes)")
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before
+
+
+OTHER_OUTPUTS = [
+    (["convert", "walk.yaml", "/proc/joistbt.xml"], "OUT /proc/joistbt.xml: cannot write in "
+                                                    "/proc"),
+    (["convert", "walk.yaml", "out.yaml/"], "OUT out.yaml/: names a folder"),
+    (["schema", "-o", "new/"], "-o new/: names a folder"),
+    (["dump", "walk.yaml", "-o", "/proc/joistbt.txt"], "-o /proc/joistbt.txt: cannot write"),
+    (["dump", "walk.yaml", "-o", "."], "-o .: is a folder"),
+    (["dump", "walk.yaml", "-o", "walk.yaml/x.txt"], "walk.yaml is not a folder"),
+    (["schema", "-o", "/sys/joistbt.json"], "-o /sys/joistbt.json: cannot write in /sys"),
+    (["perceive", "--out", "walk.yaml"], "--out walk.yaml: is an existing file"),
+    (["perceive", "--out", "/proc/joistbt"], "--out /proc/joistbt: cannot write in /proc"),
+    (["perceive", "--cloud", "/dev/zero"], "--cloud /dev/zero: is not a regular file"),
+    (["perceive", "--cloud", "walk.yaml"], "--cloud walk.yaml: not a .npy/.npz file"),
+    (["plot-climb", "-o", "."], "-o .: is a folder"),
+    (["plot-climb", "-o", "climb"], "-o climb: expected a .png file name"),
+    (["plot-climb", "-o", "/proc/climb.png"], "-o /proc/climb.png: cannot write in /proc"),
+    (["plot-climb", "--width", "1e300"], "--width: expected a positive number in m, at most 1"),
+    (["plot-climb", "--height", "nan"], "--height: expected a positive number in m"),
+    (["plot-climb", "--distance", "-1"], "--distance: expected a positive number in m"),
+    (["sim-climb", "--gif", "/proc/climb.gif"], "--gif /proc/climb.gif: cannot write in /proc"),
+    (["sim-climb", "--gif", "walk.yaml/c.gif"], "walk.yaml is not a folder"),
+    (["sim-climb", "--gif", "climb.png"], "--gif: expected a .gif or .mp4 file name"),
+    (["experiments", "detectors", "--out", "walk.yaml"], "--out walk.yaml: is an existing file"),
+    (["experiments", "detectors", "--out", "/proc/x"], "--out /proc/x: cannot write in /proc"),
+    (["convert", "walk.yaml", "/dev/full"], "/dev/full: expected a .yaml, .yml or .xml file"),
+]
+
+
+@pytest.mark.parametrize(("argv", "named"), OTHER_OUTPUTS,
+                         ids=[" ".join(a) for a, _ in OTHER_OUTPUTS])
+def test_every_command_checks_its_outputs_before_the_work(hostile, argv, named):
+    assert_refused(hostile(*argv), 2, named)
+
+
+def test_a_recording_file_that_is_a_pipe_is_refused_even_with_force(hostile, tmp_path):
+    os.mkfifo(tmp_path / "p.rrd")
+    assert_refused(hostile("run", "walk.yaml", "--record", "p.rrd", "--force"), 2,
+                   "--record p.rrd: is not a regular file")
+    assert stat.S_ISFIFO(os.stat(tmp_path / "p.rrd").st_mode)
