@@ -243,3 +243,46 @@ def test_run_refuses_a_world_number_before_the_backend_starts(hostile, tmp_path,
     (tmp_path / "w.yaml").write_text(f"joists:\n  - {{x: {value}, height: 0.1}}\n")
     o = hostile("run", "walk.yaml", "--world", "w.yaml", "--result", "r.json")
     assert_refused(o, 2, "w.yaml:2:9: joists[0].x")
+
+
+def _laughs() -> str:
+    rows = ["a0: &a0 [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]"]
+    rows += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]" for i in range(1, 6)]
+    return "\n".join(rows) + "\njoists: []\n"
+
+
+# name -> (make w.yaml in the folder, what the one line says)
+WORLD_FILES: dict[str, tuple[object, str]] = {
+    "nesting 3000 deep": ("joists: " + "[" * 3000 + "]" * 3000 + "\n",
+                          "w.yaml:1:209: expected at most 200 levels of nesting"),
+    "block nesting 300 deep": ("joists:\n" + "".join("  " * i + "- \n" for i in range(300)),
+                                 "levels of nesting"),
+    "over 128 KiB": ("joists:\n" + "  - {x: 1.0, height: 0.1}  # " + "x" * 140_000 + "\n",
+                     "w.yaml:1:1: expected a world file under 128 KiB"),
+    "an alias bomb": (_laughs(), "values, found more (an alias bomb"),
+    "a python tag": ("joists: !!python/object/apply:os.system [id]\n", "tags are not allowed"),
+    "a duplicate key": ("joists: []\nrobot: {x: 1.0}\nrobot: {x: 2.0}\n",
+                        "w.yaml:3:1: duplicate key 'robot'"),
+    "an unknown key": ("joists: []\nbogus: 1\n", "w.yaml:2:1: world: unknown key 'bogus'"),
+    "UTF-16": ("joists: []\n".encode("utf-16"), "binary data"),
+    "a 5000-digit number": ("joists:\n  - {x: " + "9" * 5000 + ", height: 0.1}\n",
+                            "w.yaml:2:9: expected a plain value, found an integer of 5000 "
+                            "digits"),
+    "a link to /dev/zero": ("/dev/zero", "world file 'w.yaml' is not a regular file"),
+    "a link to /etc/passwd": ("/etc/passwd", "w.yaml:1:1: world: expected a mapping"),
+}
+
+
+@pytest.mark.parametrize("case", list(WORLD_FILES))
+def test_world_files_that_attack_the_reader(tmp_path, case):
+    content, says = WORLD_FILES[case]
+    path = tmp_path / "w.yaml"
+    if isinstance(content, str) and content.startswith("/"):
+        path.symlink_to(content)
+    elif isinstance(content, bytes):
+        path.write_bytes(content)
+    else:
+        path.write_text(str(content))
+    o = run_cli(["worlds", "w.yaml"], tmp_path)
+    line = assert_refused(o, 2, says)
+    assert "root:" not in line and "9" * 60 not in line  # nothing quoted at length
