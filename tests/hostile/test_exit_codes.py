@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import io
 import sys
+import time
 
 import pytest
-from hostile_harness import assert_refused
+from hostile_harness import LIMIT_S, assert_refused
 
 from joistbt.cli import EXIT_CODES, main
 
@@ -37,17 +38,18 @@ def test_the_rule_is_in_the_help(capsys):
 def test_an_invalid_mission_is_bad_input_everywhere(hostile, tmp_path, argv):
     (tmp_path / "bad.yaml").write_text(BAD)
     o = hostile(*argv)
-    assert o.code == 2, (o.out, o.err)
-    shown = (o.out + o.err).strip().splitlines()
-    assert shown == ["bad.yaml:4:16: at tree/sequence/Stnd: unknown behaviour 'Stnd'; did "
-                     "you mean 'Stand'? (`joistbt behaviours` lists them)"]
-    assert o.created == []
+    line = assert_refused(o, 2, stream="out" if argv[0] == "validate" else "err")
+    assert line == ("bad.yaml:4:16: at tree/sequence/Stnd: unknown behaviour 'Stnd'; did "
+                    "you mean 'Stand'? (`joistbt behaviours` lists them)")
 
 
-def test_an_invalid_world_is_bad_input_too(hostile, tmp_path):
+@pytest.mark.parametrize("argv", [["worlds", "w.yaml"], ["run", "walk.yaml", "--world",
+                                                          "w.yaml", "--result", "r.json"]],
+                         ids=lambda a: a[0])
+def test_an_invalid_world_is_bad_input_too(hostile, tmp_path, argv):
     (tmp_path / "w.yaml").write_text("joists: 3\n")
-    assert hostile("worlds", "w.yaml").code == 2
-    assert hostile("run", "walk.yaml", "--world", "w.yaml").code == 2
+    o = hostile(*argv)
+    assert_refused(o, 2, "w.yaml:1:9: joists: expected a list")
 
 
 NUMBERS = [
@@ -85,9 +87,13 @@ class _Terminal(io.StringIO):
         return True
 
 
-def test_a_binary_dump_refuses_a_terminal(monkeypatch, capsys):
+def test_a_binary_dump_refuses_a_terminal(monkeypatch, capsys, tmp_path):
     monkeypatch.setattr(sys, "stdout", _Terminal())
+    monkeypatch.chdir(tmp_path)
+    start = time.perf_counter()
     assert main(["dump", "--format", "png"]) == 2
+    assert time.perf_counter() - start < LIMIT_S
     assert capsys.readouterr().err == (
         "joistbt dump: error: --format png is binary and stdout is a terminal: give "
         "-o FILE.png (or redirect stdout to a file)\n")
+    assert list(tmp_path.iterdir()) == []
