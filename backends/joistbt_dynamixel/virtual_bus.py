@@ -93,6 +93,7 @@ class VirtualBus:
         self.handled = threading.Condition()
         self.motion_start: float | None = None
         self._was_moving = False
+        self._torque_on: list[int] = []  # servos with Torque Enable 1, as last logged
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.master = -1
@@ -244,6 +245,7 @@ class VirtualBus:
             if self.model is not None:
                 self.model.applied(now)
             self._watch_motion()
+            self._watch_torque()
 
     def _update(self, now: float) -> None:
         if self.model is not None:
@@ -320,6 +322,14 @@ class VirtualBus:
             self._event("motion" if moving else "still", at=round(at, 6),
                         positions={s.servo_id: round(s.position, 1)
                                    for s in self.servos.values()})
+
+    def _watch_torque(self) -> None:
+        """A ``torque`` event whenever the set of servos with Torque Enable 1 changes: what
+        the servos hold, as their registers say (``on``: their IDs)."""
+        on = sorted(s.servo_id for s in self.servos.values() if s.get(ct.TORQUE_ENABLE))
+        if on != self._torque_on:
+            self._torque_on = on
+            self._event("torque", on=on)
 
     def _event(self, ev: str, **fields: Any) -> None:
         if self._log is None:

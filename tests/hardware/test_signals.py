@@ -48,8 +48,15 @@ def _wait_for_motion(bus, after_s: float, timeout: float = 30.0) -> None:
 
 
 def _assert_torque_off_last(bus) -> None:
+    """The last write the bus received turned Torque Enable off on all 18, and the servos'
+    own registers say so: torque came on for all 18 during the run and is off at the end,
+    after the last motion began."""
     last = [e for e in bus.events("rx") if e["inst"] == SYNC][-1]["params"]
     assert last[:2] == [24, 1] and last[3::2] == [0] * 18, last  # Torque Enable 0, all 18
+    torque = bus.events("torque")
+    assert any(e["on"] == list(range(1, 19)) for e in torque), torque  # it was on
+    assert torque[-1]["on"] == [], torque[-1]  # and is off, as the servos hold it
+    assert torque[-1]["t"] >= bus.events("motion")[-1]["t"]
 
 
 def _run_argv(bus, tmp_path: Path) -> list[str]:
