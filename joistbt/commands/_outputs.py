@@ -1,14 +1,14 @@
 """Where commands write: every output path is checked before the work that fills it, and
 written so that nothing else is lost.
 
-- A file to write (``-o``, ``--gif``, ``--result``) may be new or an existing regular
-  file; a folder, a block device or a file inside something that is not a folder is
-  refused in one line naming the option. Its folder (or the nearest one that exists, made
-  on the way) must take a new file, with 1 MiB free: a file is made there and removed.
-- ``write_output`` writes a regular file whole (a temporary file in the same folder,
-  renamed over it, through a symlink to the file it names); a character device or a
-  named pipe that exists (``/dev/null``, ``/dev/stdout``) is written in place, never
-  replaced by a regular file.
+- A file to write (``-o``, ``--gif``) may be new or an existing regular file; a
+  folder, a block device or a file inside something that is not a folder is refused in
+  one line naming the option. Its folder (or the nearest one that exists) must take a
+  new file, with 1 MiB free: a file is made there and removed.
+- ``write_output`` writes a regular file whole (its folder made if missing; a temporary
+  file in that folder, renamed over it, through a symlink to the file it names); a
+  character device or a named pipe that exists (``/dev/null``, ``/dev/stdout``) is
+  written in place, never replaced by a regular file.
 - A folder to write in (``--out``) may be new or an existing folder, never a file.
 """
 
@@ -107,6 +107,7 @@ def write_output(data: str | bytes, out: str, option: str = "-o") -> None:
     if target.is_symlink():
         target = target.resolve()  # the file it names is replaced, not the link
     try:
+        target.parent.mkdir(parents=True, exist_ok=True)  # -o .vscode/x.json in a fresh checkout
         fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     except OSError as exc:
         raise JoistbtError(f"{option} {out}: cannot write there ({exc.strerror})") from None

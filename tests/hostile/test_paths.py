@@ -115,8 +115,8 @@ def _still_a_device(path: str) -> bool:
 @pytest.mark.parametrize("argv", [["dump", "walk.yaml"], ["dump", "walk.yaml", "-f", "png"],
                                   ["schema"], ["behaviours"]], ids=lambda a: " ".join(a))
 def test_a_full_device_is_refused_and_stays_a_device(hostile, argv):
-    """Written in place, never renamed over: /dev/full stays /dev/full (as root a rename
-    replaced the device node with a regular file)."""
+    """Written in place, never renamed over: /dev/full stays a device (a rename would put a
+    regular file in its place, which root may do)."""
     o = hostile(*argv, "-o", "/dev/full")
     assert_refused(o, 2, "-o /dev/full: cannot write there (No space left on device)")
     assert _still_a_device("/dev/full")
