@@ -14,6 +14,7 @@ import time
 
 import pytest
 from mission_helpers import ATTICS, CROSS_JOIST, ROOT, TRAVERSE, cases, describe, run
+from run_files import strict_json
 
 from joistbt.runtime.session import RunSettings, run_mission
 from joistbt.servo import OverloadRule
@@ -150,9 +151,10 @@ def test_ctrl_c_stops_the_robot_and_writes_an_invalid_result(tmp_path):
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 130, (out, err)
-    result = json.loads(res.read_text())
-    assert result["status"] == "INVALID"
-    assert result["reason"].startswith("interrupted (Ctrl-C)")
+    assert err.startswith("SIGINT: stopping safely") and "Traceback" not in err, err
+    result = strict_json(res.read_text())  # valid JSON: no NaN or Infinity
+    assert result["status"] == "INVALID" and result["signal"] == "SIGINT"
+    assert result["reason"] == "interrupted (Ctrl-C): robot stopped and held"
     assert result["fell"] is False
     assert "outcome: stopped (INVALID)" in out
     log = [json.loads(x) for x in (rec / "ticks.jsonl").read_text().splitlines()]
