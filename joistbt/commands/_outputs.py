@@ -32,7 +32,7 @@ def existing_folder(path: Path, option: str) -> Path:
     while not folder.exists():
         folder = folder.parent
     if not folder.is_dir():
-        raise JoistbtError(f"{option} {path}: {folder} is not a folder")
+        raise JoistbtError(f"{option} {path}: cannot write there ({folder} is not a folder)")
     return folder
 
 
