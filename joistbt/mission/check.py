@@ -707,7 +707,7 @@ class FileChecker:
             return None
         name = self.name_of(body, parent)
         path = f"{parent}/{name or ref}"
-        out = SubtreeNode(name, inode.mark, path, ref=ref)
+        out = SubtreeNode(name, inode.mark, path, ref=ref, damaged=is_damaged(body))
         for key, value in body.items():
             if key in ("id", "name"):
                 continue

@@ -555,7 +555,8 @@ class _Loader:
             else:
                 node.args[name] = normal_value(decl.type, arg)
         for name, decl in sub.parameters.items():
-            if decl.default is REQUIRED and name not in node.args:
+            given = name in node.args or name in node.arg_marks  # given, but wrong: reported
+            if decl.default is REQUIRED and not given and not node.damaged:
                 self.problems.append(Problem(node.mark, f"at {node.path}: subtree "
                                              f"'{node.ref}' needs the argument '{name}' "
                                              f"({decl.type}{': ' + decl.doc if decl.doc else ''})"

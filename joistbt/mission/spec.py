@@ -192,6 +192,7 @@ class SubtreeNode(Node):
     ref: str = ""
     args: dict[str, Any] = field(default_factory=dict)
     arg_marks: dict[str, Mark] = field(default_factory=dict, compare=False)
+    damaged: bool = field(default=False, compare=False)  # arguments left unread, reported
 
     @property
     def label(self) -> str:

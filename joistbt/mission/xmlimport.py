@@ -37,6 +37,10 @@ SUPPORTED = ("Sequence", "ReactiveSequence", "Fallback", "ReactiveFallback", "Pa
              "IfThenElse", "Inverter", "ForceSuccess", "ForceFailure", "KeepRunningUntilFailure",
              "RetryUntilSuccessful", "Repeat", "Timeout", "Delay", "RunOnce", "Sleep", "Script",
              "ScriptCondition", "SubTree")
+KINDS = {**{tag: kind for tag, (kind, _) in COMPOSITE_TAGS.items()}, **DECORATOR_TAGS,
+         "Parallel": "parallel", "IfThenElse": "if_then_else", "RetryUntilSuccessful": "retry",
+         "Repeat": "repeat", "Timeout": "timeout", "Delay": "delay", "RunOnce": "oneshot",
+         "Sleep": "wait", "Script": "set", "ScriptCondition": "check"}
 _REF = re.compile(r"^\{(@?)([A-Za-z_][A-Za-z0-9_]*)\}$")
 _SCRIPT = re.compile(r"^\s*@([A-Za-z][A-Za-z0-9_]*)\s*(:=|==)\s*(.*?)\s*$", re.S)
 
@@ -128,29 +132,37 @@ def parse_xml(data: bytes, name: str) -> Element:
     return result[0]
 
 
+# Literals as BehaviorTree.CPP reads them and Python agrees (no whitespace, no '+', no
+# '_', no hexadecimal): text BT.CPP would read differently (its integers stop at the first
+# non-digit: "2.5" is 2, "1_000" is 1) or not at all (" 3", "+1") stays a string, which
+# the checker then refuses with the port's type.
+_INTEGER = re.compile(r"-?\d+")
+_NUMBER = re.compile(r"-?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?|-?(inf|infinity|nan)", re.I)
+_BOOLEANS = {"true": True, "TRUE": True, "True": True, "1": True,
+             "false": False, "FALSE": False, "False": False, "0": False}
+
+
 def _typed(text: str, kind: str) -> Any:
-    """An attribute's text as the type its port has; ``text`` itself when it does not parse."""
-    try:
-        if kind == "number":
-            return float(text)
-        if kind == "integer":
-            return int(text.strip())
-    except ValueError:
-        return text
-    if kind == "boolean":
-        low = text.strip().lower()
-        return {"true": True, "false": False, "1": True, "0": False}.get(low, text)
+    """An attribute's text as the type its port has; ``text`` itself when BT.CPP and joistbt
+    would not read it as the same value of that type."""
+    if kind == "number" and _NUMBER.fullmatch(text):
+        return float(text)
+    if kind == "integer" and _INTEGER.fullmatch(text):
+        return int(text)
+    if kind == "boolean" and text in _BOOLEANS:
+        return _BOOLEANS[text]
     return text
 
 
 def _guess_type(text: str | None) -> str:
+    """The type of an untyped port, from its default as BT.CPP would store it."""
     if text is None:
         return "string"
-    if re.fullmatch(r"-?\d+", text.strip()):
+    if _INTEGER.fullmatch(text):
         return "integer"
-    if _typed(text, "number") != text and re.fullmatch(r"[-+.\deE]+", text.strip()):
+    if _NUMBER.fullmatch(text):
         return "number"
-    if text.strip().lower() in ("true", "false"):
+    if text in ("true", "false"):
         return "boolean"
     return "string"
 
@@ -372,7 +384,10 @@ class _Translator:
             attrs = {k: v for k, v in el.attrs.items() if k != "ID"}
         else:
             attrs = dict(el.attrs)
-        path = f"{parent}/{attrs.get('name') or tag}"
+        kind = attrs.get("ID", tag) if tag == "SubTree" else KINDS.get(tag, tag)
+        if tag == "RetryUntilSuccessful" and attrs.get("num_attempts") == "-1":
+            kind = "failure_is_running"
+        path = f"{parent}/{attrs.get('name') or kind}"
         if "ID" in attrs and tag != "SubTree":
             self.problem(el.mark, f"attribute [ID] is not allowed in <{tag}>", parent)
             del attrs["ID"]
@@ -418,13 +433,13 @@ class _Translator:
         if tag == "RetryUntilSuccessful":
             text = attrs.pop("num_attempts", None)
             self.no_attrs(el, attrs, path)
-            if text is not None and text.strip() == "-1":
+            if text == "-1":
                 return self.decorator(el, "failure_is_running", head, path)
             return self.option(el, "retry", "attempts", text, "integer", head, path)
         if tag == "Repeat":
             text = attrs.pop("num_cycles", None)
             self.no_attrs(el, attrs, path)
-            if text is not None and text.strip() == "-1":
+            if text == "-1":
                 self.problem(el.mark, "Repeat num_cycles=\"-1\" (forever) has no joistbt "
                              "equivalent (KeepRunningUntilFailure is success_is_running)", path)
                 return None
@@ -440,7 +455,11 @@ class _Translator:
         if tag == "RunOnce":
             skip = attrs.pop("then_skip", "true")
             self.no_attrs(el, attrs, path)
-            if skip.strip().lower() not in ("false", "0"):
+            if skip not in _BOOLEANS:
+                self.problem(el.mark, f"RunOnce then_skip=\"{skip}\": expected \"false\"",
+                             path)
+                return None
+            if _BOOLEANS[skip]:
                 self.problem(el.mark, "RunOnce then_skip=\"true\" (the default) returns "
                              "SKIPPED after the first run, which joistbt has no status for; "
                              "write then_skip=\"false\"", path)
@@ -453,8 +472,7 @@ class _Translator:
             if text is None:
                 self.problem(el.mark, "Sleep needs the attribute msec", path)
                 return None
-            head["msec"] = self.value(el, text, "integer", path)
-            return self.wrap(el, "wait", head)
+            return self.wrap(el, "wait", head, self.put(head, "msec", el, text, "integer", path))
         if tag in ("Script", "ScriptCondition"):
             return self.script(el, tag, attrs, head, path)
         if tag == "SubTree":
@@ -468,8 +486,12 @@ class _Translator:
                          "(`joistbt behaviours` lists the leaves)", path)
         return None
 
-    def wrap(self, el: Element, kind: str, head: dict[str, YNode]) -> YMap:
-        return self.ymap(el.mark, {kind: self.ymap(el.mark, head)})
+    def wrap(self, el: Element, kind: str, head: dict[str, YNode], damaged: bool = False) -> YMap:
+        """``{kind: head}``; ``damaged`` when an attribute was refused here and left out, so
+        the checker does not report it missing as well."""
+        body = self.ymap(el.mark, head)
+        body.damaged = damaged
+        return self.ymap(el.mark, {kind: body})
 
     def no_attrs(self, el: Element, attrs: dict[str, str], path: str) -> None:
         for key in attrs:
@@ -483,7 +505,8 @@ class _Translator:
         items = [n for n in (self.node(c, path) for c in el.children) if n is not None]
         return YSeq(el.mark, items)
 
-    def decorator(self, el: Element, kind: str, head: dict[str, YNode], path: str) -> YNode | None:
+    def decorator(self, el: Element, kind: str, head: dict[str, YNode], path: str,
+                  damaged: bool = False) -> YNode | None:
         if len(el.children) != 1:
             self.problem(el.mark, f"the node '{el.tag}' must have exactly 1 child, found "
                          f"{len(el.children)}", path)
@@ -492,48 +515,66 @@ class _Translator:
         if child is None:
             return None
         head["child"] = child
-        return self.wrap(el, kind, head)
+        return self.wrap(el, kind, head, damaged)
 
     def option(self, el: Element, kind: str, key: str, text: str | None, typ: str,
                head: dict[str, YNode], path: str) -> YNode | None:
         if text is None:
             self.problem(el.mark, f"<{el.tag}> needs its attribute for '{key}'", path)
             return None
-        head[key] = self.value(el, text, typ, path)
-        return self.decorator(el, kind, head, path)
+        damaged = self.put(head, key, el, text, typ, path)
+        return self.decorator(el, kind, head, path, damaged)
 
-    def value(self, el: Element, text: str, kind: str, path: str) -> YScalar:
-        """An attribute's value: a typed literal, or ``$name`` for ``{@name}`` / ``{name}``."""
-        ref = _REF.match(text.strip())
-        if ref is not None:
-            root, name = ref.groups()
-            if root or self.in_main:
-                known, where = name in self.mission_params, "a mission parameter (a port " \
-                    "of the main tree's model); joistbt reads blackboard keys only as parameters"
-            else:
-                known, where = name in self.local, "a port of this subtree's model (a " \
-                    "mission parameter is {@" + name + "})"
-            if not known:
-                self.problem(el.mark, f"blackboard key '{text}': expected {where}", path)
-            return self.scalar(el.mark, f"${name}")
-        typed = _typed(text, kind)
-        if kind in ("number", "integer", "boolean") and typed == text:
-            self.problem(el.mark, f"'{text}': expected {kind}", path)
-        return self.scalar(el.mark, typed)
+    def value(self, el: Element, text: str, kind: str, path: str) -> YScalar | None:
+        """An attribute's value: a typed literal, or ``$name`` for ``{@name}`` / ``{name}``;
+        None for a blackboard key that is not a parameter here (reported). A literal its
+        type cannot take stays a string, for the checker to report once with the port's
+        type, as it does for YAML."""
+        ref = _REF.match(text)
+        if ref is None:
+            return self.scalar(el.mark, _typed(text, kind))
+        root, name = ref.groups()
+        if root or self.in_main:
+            if name in self.mission_params:
+                return self.scalar(el.mark, f"${name}")
+            where, names = ("a mission parameter (a port of the main tree's model); joistbt "
+                            "reads blackboard keys only as parameters", self.mission_params)
+            if not self.in_main and name in self.local:
+                where += f" (this subtree's port '{name}' is {{{name}}})"
+        else:
+            if name in self.local:
+                return self.scalar(el.mark, f"${name}")
+            where, names = ("a port of this subtree's model", self.local)
+            if name in self.mission_params:
+                where += f" (the mission parameter '{name}' is {{@{name}}})"
+        self.problem(el.mark, f"blackboard key '{text}': expected {where}"
+                     f"{did_you_mean(name, sorted(names))}", path)
+        return None
+
+    def put(self, head: dict[str, YNode], key: str, el: Element, text: str, kind: str,
+            path: str) -> bool:
+        """``head[key]`` = the value of ``text``; True when it was refused and left out."""
+        value = self.value(el, text, kind, path)
+        if value is None:
+            return True
+        head[key] = value
+        return False
 
     def leaf(self, el: Element, tag: str, attrs: dict[str, str], head: dict[str, YNode],
              path: str) -> YNode:
         self.no_children(el, path)
         spec = self.registry.get(tag)
+        damaged = False
         for key, text in attrs.items():
             param = spec.param(key)
-            kind = {float: "number", int: "integer", bool: "boolean"}.get(param.type, "string") \
-                if param is not None else "string"
-            head[key] = self.value(el, text, kind, path) if param is not None \
-                else self.scalar(el.mark, text)
-        if not head:
+            if param is None:
+                head[key] = self.scalar(el.mark, text)  # the checker says it is unknown
+                continue
+            kind = {float: "number", int: "integer", bool: "boolean"}.get(param.type, "string")
+            damaged = self.put(head, key, el, text, kind, path) or damaged
+        if not head and not damaged:
             return self.scalar(el.mark, tag)
-        return self.wrap(el, tag, head)
+        return self.wrap(el, tag, head, damaged)
 
     def script(self, el: Element, tag: str, attrs: dict[str, str], head: dict[str, YNode],
                path: str) -> YNode | None:
@@ -575,11 +616,15 @@ class _Translator:
             return None
         body: dict[str, YNode] = {"id": self.scalar(el.mark, ref), **head}
         kinds = self.sub_types.get(ref, {})
+        damaged = False
         for key, text in attrs.items():
-            body[key] = self.value(el, text, kinds.get(key, _guess_type(text)), path)
-        if len(body) == 1:
+            damaged = self.put(body, key, el, text, kinds.get(key, _guess_type(text)),
+                               path) or damaged
+        if len(body) == 1 and not damaged:
             return self.ymap(el.mark, {"subtree": self.scalar(el.mark, ref)})
-        return self.ymap(el.mark, {"subtree": self.ymap(el.mark, body)})
+        call = self.ymap(el.mark, body)
+        call.damaged = damaged
+        return self.ymap(el.mark, {"subtree": call})
 
 
 def _port_types(model: Element | None) -> dict[str, dict[str, str]]:

@@ -166,3 +166,27 @@ def test_a_number_option_takes_only_a_number_parameter(files):
         "parameter (declared at line 2) (BehaviorTree.CPP keeps one type per blackboard "
         "entry: declare it type: number)"]
     assert files.load("ok.yaml", "parameters:\n  n: 3.0\ntree: {Near: {limit_m: $n}}\n")
+
+
+def test_a_wrong_subtree_argument_is_not_also_reported_missing(files):
+    msgs = files.problems("m.yaml", """
+        subtrees:
+          s:
+            parameters:
+              r: {type: number, maximum: 3.0}
+            tree: {Near: {limit_m: $r}}
+        tree:
+          sequence:
+            memory: true
+            children:
+              - subtree: {id: s, r: [1, 2]}
+              - subtree: {id: s, r: many}
+              - subtree: {id: s}
+    """)
+    assert msgs == [
+        "m.yaml:10:29: at tree/sequence/s: s.r: expected a number, integer, boolean, string or "
+        "$parameter, found a list",
+        "m.yaml:11:29: at tree/sequence/s: s.r: expected number, found the string 'many'",
+        "m.yaml:12:23: at tree/sequence/s: subtree 's' needs the argument 'r' (number), found "
+        "none",
+    ]

@@ -135,31 +135,28 @@ def test_bad_xml_is_refused_with_its_line(files):
 </root>
 """)
     assert msgs == [
-        "bad.xml:4:7: at tree/Sequence/Cuont: unknown node <Cuont>; did you mean 'Count'? "
+        "bad.xml:4:7: at tree/sequence/Cuont: unknown node <Cuont>; did you mean 'Count'? "
         "(`joistbt behaviours` lists the leaves)",
         "bad.xml:5:7: at tree/sequence/Near: unknown parameter 'limit' of Near (expected: "
         "limit_m); did you mean 'limit_m'?",
-        "bad.xml:6:7: at tree/Sequence/Near: 'far': expected number",
         "bad.xml:6:7: at tree/sequence/Near: Near.limit_m: expected number, found the string "
         "'far'",
-        "bad.xml:7:7: at tree/Sequence/Count: blackboard key '{nope}': expected a mission "
+        "bad.xml:7:7: at tree/sequence/Count: blackboard key '{nope}': expected a mission "
         "parameter (a port of the main tree's model); joistbt reads blackboard keys only as "
         "parameters",
-        "bad.xml:7:7: at tree/sequence/Count: Count.ticks = $nope: unknown mission parameter "
-        "'nope' (declared: none)",
-        "bad.xml:8:7: at tree/Sequence/WhileDoElse: BehaviorTree.CPP's WhileDoElse has no "
+        "bad.xml:8:7: at tree/sequence/WhileDoElse: BehaviorTree.CPP's WhileDoElse has no "
         "joistbt equivalent (joistbt reads: Sequence, ReactiveSequence, Fallback, "
         "ReactiveFallback, Parallel, IfThenElse, Inverter, ForceSuccess, ForceFailure, "
         "KeepRunningUntilFailure, RetryUntilSuccessful, Repeat, Timeout, Delay, RunOnce, "
         "Sleep, Script, ScriptCondition, SubTree)",
-        "bad.xml:9:7: at tree/Sequence/Inverter: the node 'Inverter' must have exactly 1 "
+        "bad.xml:9:7: at tree/sequence/inverter: the node 'Inverter' must have exactly 1 "
         "child, found 2",
-        "bad.xml:10:7: at tree/Sequence/Sequence: attribute '_skipIf': joistbt has no pre- or "
+        "bad.xml:10:7: at tree/sequence/sequence: attribute '_skipIf': joistbt has no pre- or "
         "post-conditions, nor automatic remapping (pass subtree arguments explicitly)",
         "bad.xml:11:7: at tree/sequence/Gone: unknown subtree 'Gone' (defined: none)",
-        "bad.xml:12:7: at tree/Sequence/Script: Script code=\"x = 1\": joistbt reads only "
+        "bad.xml:12:7: at tree/sequence/set: Script code=\"x = 1\": joistbt reads only "
         "'@variable := value' (a mission variable and a literal or parameter)",
-        "bad.xml:13:7: at tree/Sequence/RunOnce: RunOnce then_skip=\"true\" (the default) "
+        "bad.xml:13:7: at tree/sequence/oneshot: RunOnce then_skip=\"true\" (the default) "
         "returns SKIPPED after the first run, which joistbt has no status for; write "
         "then_skip=\"false\"",
         "bad.xml:16:3: unknown element <Metadata> under <root> (expected: BehaviorTree, "
@@ -234,3 +231,77 @@ def test_convert_validate_and_dump_take_xml(tmp_path, capsys, monkeypatch):
     assert "cj.txt: expected a .yaml, .yml or .xml file to write" in capsys.readouterr().err
     assert main(["convert", "missions/lib/climb.yaml", "-", "--to", "xml"]) == 0
     assert capsys.readouterr().out.count("<BehaviorTree ID=") == 3
+
+
+def test_each_fault_in_xml_is_reported_once(files):
+    msgs = problems_of(files, "once.xml", """<root BTCPP_format="4" main_tree_to_execute="M">
+  <BehaviorTree ID="M">
+    <Sequence>
+      <Timeout msec="soon"><IsSet/></Timeout>
+      <Timeout msec="{nope}"><IsSet/></Timeout>
+      <Sleep msec="x"/>
+      <Near limit_m="{reech}"/>
+      <SubTree ID="S" r="far"/>
+      <SubTree ID="S" r="{nope}"/>
+    </Sequence>
+  </BehaviorTree>
+  <BehaviorTree ID="S">
+    <Sequence>
+      <Near limit_m="{@r}"/>
+      <Near limit_m="{reach}"/>
+    </Sequence>
+  </BehaviorTree>
+  <TreeNodesModel>
+    <SubTree ID="M"><input_port name="reach" type="double" default="0.5"/></SubTree>
+    <SubTree ID="S"><input_port name="r" type="double"/></SubTree>
+  </TreeNodesModel>
+</root>
+""")
+    key = "blackboard key '{%s}': expected a mission parameter (a port of the main tree's " \
+          "model); joistbt reads blackboard keys only as parameters"
+    assert msgs == [
+        "once.xml:4:7: at tree/sequence/timeout: timeout.msec: expected integer, found the "
+        "string 'soon'",
+        f"once.xml:5:7: at tree/sequence/timeout: {key % 'nope'}",
+        "once.xml:6:7: at tree/sequence/wait: wait.msec: expected integer, found the string 'x'",
+        f"once.xml:7:7: at tree/sequence/Near: {key % 'reech'}; did you mean 'reach'?",
+        "once.xml:8:7: at tree/sequence/S: S.r: expected number, found the string 'far'",
+        f"once.xml:9:7: at tree/sequence/S: {key % 'nope'}",
+        f"once.xml:14:7: at subtrees/S/sequence/Near: {key % '@r'} (this subtree's port 'r' "
+        "is {r})",
+        "once.xml:15:7: at subtrees/S/sequence/Near: blackboard key '{reach}': expected a port "
+        "of this subtree's model (the mission parameter 'reach' is {@reach})",
+    ]
+
+
+@pytest.mark.parametrize("attrs, found", [
+    ('ticks=" 3"', "Count.ticks: expected integer, found the string ' 3'"),
+    ('ticks="+1"', "Count.ticks: expected integer, found the string '+1'"),
+    ('ticks="1_000"', "Count.ticks: expected integer, found the string '1_000'"),
+    ('ticks="2.5"', "Count.ticks: expected integer, found the string '2.5'"),
+    ('ticks="0x10"', "Count.ticks: expected integer, found the string '0x10'"),
+])
+def test_a_literal_btcpp_would_read_otherwise_is_refused(files, attrs, found):
+    """BT.CPP reads "1_000" as 1 and "2.5" as 2 for an int, refuses " 3" and "+1"; Python
+    would read 1000, 3 and 1: each is refused rather than read differently."""
+    msgs = problems_of(files, "lit.xml", '<root BTCPP_format="4" main_tree_to_execute="M">\n'
+                       f'  <BehaviorTree ID="M"><Count {attrs}/></BehaviorTree>\n</root>\n')
+    assert msgs == [f"lit.xml:2:24: at tree/Count: {found}"]
+
+
+def test_literals_are_read_as_btcpp_reads_them(files):
+    files.write("ok.xml", '<root BTCPP_format="4" main_tree_to_execute="M">\n'
+                '  <BehaviorTree ID="M"><Sequence><Near limit_m="1e-1"/><Near limit_m=".5"/>'
+                '<Near limit_m="2"/><RunOnce then_skip="False"><IsSet/></RunOnce>'
+                '<Count ticks="-0" mode="up"/></Sequence></BehaviorTree>\n</root>\n')
+    tree = mission_data(check_file(files.root / "ok.xml", registry=files.registry))["tree"]
+    assert tree["sequence"]["children"] == [
+        {"Near": {"limit_m": 0.1}}, {"Near": {"limit_m": 0.5}}, {"Near": {"limit_m": 2.0}},
+        {"oneshot": {"child": "IsSet"}}, {"Count": {"ticks": 0, "mode": "up"}}]
+    for text in ("1_0", "+1", " 1", "0x1", "1,5"):
+        files.write("bad.xml", '<root BTCPP_format="4" main_tree_to_execute="M">\n'
+                    f'  <BehaviorTree ID="M"><Near limit_m="{text}"/></BehaviorTree>\n</root>\n')
+        with pytest.raises(SourceError) as info:
+            check_file(files.root / "bad.xml", registry=files.registry)
+        assert [p.message for p in info.value.problems] == [
+            f"at tree/Near: Near.limit_m: expected number, found the string '{text}'"]
