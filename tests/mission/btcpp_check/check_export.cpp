@@ -5,6 +5,7 @@
 //
 //   check_export FILE.xml                 dummy leaves: read every given port, SUCCESS
 //   check_export FILE.xml --script FILE   leaves return scripted statuses; prints a trace
+//   check_export --builtins               the nodes BT.CPP registers itself, with their ports
 //
 // A script line is "NAME S R F ...": the statuses the leaf instance NAME returns on its
 // successive activations (a condition's ticks; an action's onStart and onRunning calls),
@@ -36,6 +37,7 @@ namespace
 struct Port
 {
   std::string name, type, def, direction;
+  bool has_default = false;
 };
 
 struct Model
@@ -212,9 +214,9 @@ PortsList ports_of(const Model& model)
 
 void set_typed(const Blackboard::Ptr& bb, const Port& p)
 {
-  if(p.def.empty())
+  if(!p.has_default)
   {
-    return;
+    return;  // no value: the tree reads an entry nobody set
   }
   if(p.type == "double")
   {
@@ -258,9 +260,36 @@ int main(int argc, char** argv)
     std::cout << "BehaviorTree.CPP " << BTCPP_LIBRARY_VERSION << "\n";
     return 0;
   }
+  if(argc == 2 && std::string(argv[1]) == "--builtins")
+  {
+    // The nodes a BehaviorTreeFactory registers itself, sorted, one a line, tab-separated:
+    // ID, kind, then each port as name|direction|type|default.
+    BehaviorTreeFactory factory;
+    std::map<std::string, const TreeNodeManifest*> sorted;
+    for(const auto& [id, manifest] : factory.manifests())
+    {
+      sorted[id] = &manifest;
+    }
+    for(const auto& [id, manifest] : sorted)
+    {
+      std::cout << id << "\t" << toStr(manifest->type);
+      std::map<std::string, std::string> ports;
+      for(const auto& [name, info] : manifest->ports)
+      {
+        ports[name] = toStr(info.direction()) + "|" + info.typeName() + "|" +
+                      info.defaultValueString();
+      }
+      for(const auto& [name, what] : ports)
+      {
+        std::cout << "\t" << name << "|" << what;
+      }
+      std::cout << "\n";
+    }
+    return 0;
+  }
   if(argc != 2 && argc != 4)
   {
-    std::cerr << "usage: check_export FILE.xml [--script FILE]\n";
+    std::cerr << "usage: check_export FILE.xml [--script FILE] | --builtins | --version\n";
     return 2;
   }
   const std::string path = argv[1];
@@ -301,7 +330,8 @@ int main(int argc, char** argv)
         {
           Port port{ p->Attribute("name") ? p->Attribute("name") : "",
                      p->Attribute("type") ? p->Attribute("type") : "std::string",
-                     p->Attribute("default") ? p->Attribute("default") : "", p->Name() };
+                     p->Attribute("default") ? p->Attribute("default") : "", p->Name(),
+                     p->Attribute("default") != nullptr };
           model.ports.push_back(port);
         }
         models.push_back(model);
