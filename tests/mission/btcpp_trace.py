@@ -29,7 +29,7 @@ import yaml
 from py_trees.common import Status
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
+sys.path[:0] = [str(HERE), str(HERE.parents[1])]  # this checkout's joistbt first
 
 from joistbt.behaviours.base import Condition, StatefulAction  # noqa: E402
 from joistbt.behaviours.registry import Registry  # noqa: E402
