@@ -52,6 +52,10 @@ REF = re.compile(r"^\$([A-Za-z_][A-Za-z0-9_]*)$")
 MAX_DEPTH = 64
 DECL_KEYS = ("type", "default", "minimum", "maximum", "choices", "doc")
 NESTED = ("children", "child", "condition", "then", "else")  # where nodes sit in a body
+# A subtree parameter's default is a port default in BT.CPP, which reads "" as none.
+EMPTY_DEFAULT = "expected a non-empty string (BehaviorTree.CPP reads an empty default as " \
+                "no default, so a call that does not pass it is refused); declare no default " \
+                "and pass '' in each call"
 _XML_BAD = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f\ufffe\uffff]")
 
 
@@ -213,7 +217,8 @@ class FileChecker:
                              f"boolean or string), found {kind_name(body)}", path)
                 return None
             decl = ParameterDecl(name, kind, value, mark)
-            why = self.value_problem(decl.as_param(), value)
+            why = self.value_problem(decl.as_param(), value) or \
+                (EMPTY_DEFAULT if allow_required and value == "" else None)
             if why:
                 self.problem(body.mark, f"{where}: default: {why}", path)
                 return None
@@ -291,7 +296,8 @@ class FileChecker:
             else:
                 decl.choices = tuple(values)
         if ok and default_node is not None:
-            why = self.value_problem(decl.as_param(), default)
+            why = self.value_problem(decl.as_param(), default) or \
+                (EMPTY_DEFAULT if allow_required and default == "" else None)
             if why:
                 self.problem(default_node.mark, f"{where}: default: {why}", path)
                 ok = False

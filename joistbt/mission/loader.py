@@ -537,6 +537,9 @@ class _Loader:
         for name in list(node.args):
             decl = sub.parameters.get(name)
             where = f"at {node.path}: {node.ref}.{name}"
+            if decl is None and f"{node.ref}.{name}" in self.broken:
+                del node.args[name]  # its declaration is broken, and reported
+                continue
             if decl is None:
                 declared = listing(sub.parameters)
                 self.problems.append(Problem(node.arg_marks[name], f"{where}: unknown "

@@ -144,3 +144,41 @@ def test_subtree_parameters_export_as_ports_with_remapping(files):
     assert [p.attrib for p in model["m"]] == [
         {"name": "limit", "type": "double", "default": "0.5", "minimum": "0.0",
          "maximum": "2.0"}]
+
+
+def test_an_empty_default_is_refused_and_its_uses_are_not_reported_again(files):
+    """BT.CPP reads a subtree port's empty default as none, so a call that leaves it out
+    would be refused there: validate refuses the declaration, once."""
+    msgs = files.problems("m.yaml", """
+        subtrees:
+          s:
+            parameters:
+              text: {type: string, default: ""}
+              other: ""
+              mode: {type: nope, default: up}
+            tree: {Say: {text: $text}}
+        tree:
+          sequence:
+            memory: true
+            children:
+              - subtree: s
+              - subtree: {id: s, text: hello, other: x, mode: down}
+    """)
+    empty = "default: expected a non-empty string (BehaviorTree.CPP reads an empty default " \
+            "as no default, so a call that does not pass it is refused); declare no default " \
+            "and pass '' in each call"
+    assert msgs == [
+        f"m.yaml:4:37: at subtrees/s: parameter 'text': {empty}",
+        f"m.yaml:5:14: at subtrees/s: parameter 'other': {empty}",
+        "m.yaml:6:20: at subtrees/s: parameter 'mode': expected a type, one of number, "
+        "integer, boolean, string, found the string 'nope'",
+    ]
+    mission = files.load("ok.yaml", """
+        subtrees:
+          s:
+            parameters:
+              text: {type: string}
+            tree: {Say: {text: $text}}
+        tree: {subtree: {id: s, text: ""}}
+    """)
+    assert 'text=""' in mission_xml(mission)
