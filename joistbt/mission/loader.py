@@ -164,6 +164,7 @@ class _Loader:
         self.order: list[Path] = []
         self.problems: list[Problem] = []
         self.bad_args: set[tuple[int, str]] = set()  # (call, argument) already reported
+        self.mismatched: set[tuple[str, str]] = set()  # (use, message) of type mismatches
         self.lost_include = False  # an include could not be read: its names are unknown
         self.allowed: list[Path] = []
         for folder in [*allow_include, *_CLI_INCLUDE_DIRS]:
@@ -463,6 +464,10 @@ class _Loader:
 
     def type_mismatch(self, ref: ParamRef, where: str, expected: str, found: str,
                       mark: Mark | None) -> None:
+        key = (str(ref.mark), where)
+        if key in self.mismatched:
+            return  # one use, reached again through another call: reported once
+        self.mismatched.add(key)
         note = " (BehaviorTree.CPP keeps one type per blackboard entry: declare it " \
                "type: number)" if expected == "number" and found == "integer" else ""
         line = f" (declared at line {mark.line})" if mark is not None else ""

@@ -190,3 +190,24 @@ def test_a_wrong_subtree_argument_is_not_also_reported_missing(files):
         "m.yaml:12:23: at tree/sequence/s: subtree 's' needs the argument 'r' (number), found "
         "none",
     ]
+
+
+def test_a_type_mismatch_reached_through_two_calls_is_reported_once(files):
+    msgs = files.problems("m.yaml", """
+        subtrees:
+          s:
+            parameters:
+              n: {type: integer, default: 1}
+            tree: {Near: {limit_m: $n}}
+        tree:
+          sequence:
+            memory: true
+            children:
+              - subtree: {id: s, n: 2}
+              - subtree: {id: s, name: again}
+    """)
+    assert msgs == [
+        "m.yaml:5:28: at subtrees/s/Near: Near.limit_m = $n: expected number, found an integer "
+        "parameter (declared at line 4) (BehaviorTree.CPP keeps one type per blackboard "
+        "entry: declare it type: number)",
+    ]
