@@ -511,12 +511,17 @@ def parse_all(text: str | bytes, name: str = "<string>", max_nodes: int = MAX_NO
             return Parsed(root, syntax + problems, recovered=bool(skipped))
         where = exc.problem_mark or exc.context_mark
         what = exc.problem or exc.context or "malformed YAML"
-        if not lines_after(exc) and exc.context_mark is not None and exc.context:
+        if exc.context_mark is not None and exc.context:
             opened = exc.context.replace("while parsing ", "").replace("while scanning ", "")
             opened = opened.removeprefix("a ").removeprefix("an ")
             ctx = exc.context_mark
-            what = f"{what}: the {opened} opened at line {ctx.line + 1}, column " \
-                   f"{ctx.column + 1} is not closed"
+            if not lines_after(exc):
+                what = f"{what}: the {opened} opened at line {ctx.line + 1}, column " \
+                       f"{ctx.column + 1} is not closed"
+            elif "flow" in exc.context and where is not None and ctx.line < where.line:
+                # the error is where the parser gave up, lines after a bracket left open
+                what = f"{what} (in the {opened} opened at line {ctx.line + 1}, column " \
+                       f"{ctx.column + 1})"
         syntax.append(Problem(_mark(name, where), f"YAML syntax error: {what}"))
         drop = _lines_to_drop(exc, len(lines))
         if not drop or drop & skipped or len(skipped) >= MAX_RECOVERIES:

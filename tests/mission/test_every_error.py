@@ -211,3 +211,21 @@ def test_a_type_mismatch_reached_through_two_calls_is_reported_once(files):
         "parameter (declared at line 4) (BehaviorTree.CPP keeps one type per blackboard "
         "entry: declare it type: number)",
     ]
+
+
+def test_a_syntax_error_lines_after_an_open_bracket_names_the_bracket(files):
+    msgs = files.problems("m.yaml", """
+        tree:
+          sequence:
+            memory: true
+            children:
+              - Count: {ticks: 1
+              - IsSet
+              - Count: {tcks: 1}
+    """)
+    assert msgs == [
+        "m.yaml:7:14: YAML syntax error: expected ',' or '}', but got ':' (in the flow mapping "
+        "opened at line 5, column 16)",
+        "m.yaml:7:17: at tree/sequence/Count: unknown parameter 'tcks' of Count (expected: "
+        "ticks, mode); did you mean 'ticks'?",
+    ]

@@ -187,28 +187,68 @@ def test_arbitrary_text_or_bytes_loads_or_fails_located(workdir, data):
                                           str(workdir / "lib.yaml"): LIB.count("\n") + 1})
 
 
-# Faults planted on one line each, in a file whose other lines are all valid: the
-# message for each must be located on its line (a syntax error on that line or the next).
-FAULTS = {
-    "behaviour": "- Cuont: {ticks: 1}",
-    "range": "- Near: {limit_m: 9.5}",
-    "type": "- Count: {ticks: many}",
-    "parameter": "- Count: {tcks: 1}",
-    "reference": "- Near: {limit_m: $nope}",
-    "subtree": "- subtree: nope",
-    "duplicate": "- Count: {ticks: 1, ticks: 2}",
-    "syntax": "- Count: {ticks: 1",
-    "composite": "- seqeunce: {memory: true, children: [IsSet]}",
-    "memory": "- selector: {children: [IsSet]}",
-    "decorator": "- inverter: {child: [IsSet, IsSet]}",
-    "choice": "- Count: {mode: sideways}",
-    "tag": "- Count: !!python/name:os.system {}",
-    "argument": "- subtree: {id: probe, reech: 0.1}",
-    "variable": "- set: {variable: phse, value: x}",
+# Faults planted on one line each, in a file whose other lines are all valid: each is
+# reported on its line (a syntax error on that line or where the bracket it left open is
+# named), in its own words, once, and no valid line gets a message.
+FAULTS = {  # kind: (the line, what its message says)
+    "behaviour": ("- Cuont: {ticks: 1}", "unknown behaviour 'Cuont'; did you mean 'Count'?"),
+    "range": ("- Near: {limit_m: 9.5}", "Near.limit_m: expected a value <= 3.0, found 9.5"),
+    "type": ("- Count: {ticks: many}", "Count.ticks: expected integer, found the string 'many'"),
+    "parameter": ("- Count: {tcks: 1}", "unknown parameter 'tcks' of Count"),
+    "reference": ("- Near: {limit_m: $nope}", "unknown mission parameter 'nope'"),
+    "subtree": ("- subtree: nope", "unknown subtree 'nope'"),
+    "duplicate": ("- Count: {ticks: 1, ticks: 2}", "duplicate key 'ticks'"),
+    "syntax": ("- Count: {ticks: 1", "YAML syntax error"),
+    "composite": ("- seqeunce: {memory: true, children: [IsSet]}",
+                  "unknown behaviour 'seqeunce'; did you mean 'sequence'?"),
+    "memory": ("- selector: {children: [IsSet]}", "a selector needs 'memory: true'"),
+    "decorator": ("- inverter: {child: [IsSet, IsSet]}",
+                  "an inverter takes exactly one 'child:' node, found a list of 2"),
+    "choice": ("- Count: {mode: sideways}", "Count.mode: expected one of up, down, found "
+               "'sideways'"),
+    "tag": ("- Count: !!python/name:os.system {}", "tags are not allowed"),
+    "argument": ("- subtree: {id: probe, reech: 0.1}", "unknown parameter of subtree 'probe'"),
+    "variable": ("- set: {variable: phse, value: x}", "unknown mission variable 'phse'"),
 }
 GOOD = ["- IsSet", "- Count: {ticks: 2}", "- Near: {limit_m: $limit}", "- subtree: probe",
         "- selector: {memory: true, children: [IsSet, Count]}", "- Say: {text: fine}",
         "- inverter: {child: Count}", "- wait: {msec: 10}"]
+
+
+def plant(good: list[str], planted: list[tuple[int, str]], indent: str = "      "
+          ) -> tuple[list[str], dict[int, str]]:
+    """The lines with faults planted (index -> kind), none next to a syntax error."""
+    lines = [f"{indent}{g}" for g in good]
+    faults: dict[int, str] = {}
+    for slot, kind in planted:
+        i = slot % len(lines)
+        near_syntax = any(abs(i - j) <= 1 and "syntax" in (kind, k) for j, k in faults.items())
+        if i in faults or near_syntax:
+            continue
+        faults[i] = kind
+        lines[i] = f"{indent}{FAULTS[kind][0]}"
+    return lines, faults
+
+
+def assert_each_fault_reported_once(problems, path: Path, first: int, faults: dict[int, str],
+                                    said: dict[str, str], last: int) -> None:
+    """Each planted fault (line ``first + index``) has one message, saying what it is; no
+    other line has any. A syntax error belongs to the fault on its line or the line before,
+    or to the one whose bracket it names."""
+    assert all(p.mark.file == str(path) and 1 <= p.mark.line <= last for p in problems), \
+        [str(p) for p in problems]
+    lines = {first + i: kind for i, kind in faults.items()}
+    owner: dict[int, list[str]] = {line: [] for line in lines}
+    for problem in problems:
+        line = problem.mark.line
+        if "YAML syntax error" in problem.message:
+            line = next((n for n, k in lines.items() if k == "syntax" and (
+                f"opened at line {n}," in problem.message or problem.mark.line in (n, n + 1))),
+                        line)
+        assert line in owner, (str(problem), lines)
+        owner[line].append(problem.message)
+    for line, kind in lines.items():
+        assert len(owner[line]) == 1 and said[kind] in owner[line][0], (kind, line, owner)
 
 
 @settings(max_examples=60, derandomize=True, deadline=None, database=None,
@@ -217,15 +257,7 @@ GOOD = ["- IsSet", "- Count: {ticks: 2}", "- Near: {limit_m: $limit}", "- subtre
        st.lists(st.tuples(st.integers(0, 15), st.sampled_from(sorted(FAULTS))), min_size=1,
                 max_size=5))
 def test_every_planted_fault_is_reported_on_its_line(workdir, good, planted):
-    lines = [f"      {g}" for g in good]
-    faults: dict[int, str] = {}
-    for slot, kind in planted:
-        i = slot % len(lines)
-        near_syntax = any(abs(i - j) <= 1 and "syntax" in (kind, k) for j, k in faults.items())
-        if i in faults or near_syntax:
-            continue
-        faults[i] = kind
-        lines[i] = f"      {FAULTS[kind]}"
+    lines, faults = plant(good, planted)
     head = ["include: [lib.yaml]", "parameters:", "  limit: 0.5",
             "variables:", "  phase: idle", "tree:", "  sequence:", "    memory: true",
             "    children:"]
@@ -234,15 +266,8 @@ def test_every_planted_fault_is_reported_on_its_line(workdir, good, planted):
     path.write_text(text)
     with pytest.raises(SourceError) as info:
         check_file(path, registry=make_registry())
-    found = {p.mark.line for p in info.value.problems if p.mark.file == str(path)}
-    messages = " ".join(p.message for p in info.value.problems)
-    for i, kind in faults.items():
-        line = len(head) + i + 1
-        opened = f"opened at line {line}," in messages  # a bracket left open there
-        assert line in found or (kind == "syntax" and (line + 1 in found or opened)), \
-            (kind, line, [str(p) for p in info.value.problems])
-    for problem in info.value.problems:
-        assert problem.mark.file == str(path) and 1 <= problem.mark.line <= len(head + lines)
+    assert_each_fault_reported_once(info.value.problems, path, len(head) + 1, faults,
+                                    {k: v[1] for k, v in FAULTS.items()}, len(head + lines) + 1)
 
 
 XML_TOKENS = ["<", ">", "/>", "</Sequence>", "<Sequence>", '"', "=", "&", "&amp;", "&x;",
