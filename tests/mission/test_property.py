@@ -295,3 +295,94 @@ def test_mutated_xml_loads_or_fails_located(workdir, edits):
     text = mutate(base, edits)
     path.write_text(text, encoding="utf-8", errors="surrogateescape")
     check_located(path, make_registry(), {str(path): text.count("\n") + 1})
+
+
+# The same for BT.CPP XML. An XML syntax error ends the read (XML has no recovery: a
+# conforming parser stops at the first one), so the faults planted here are all the
+# others: unknown tags, wrong ports and values, BT.CPP nodes joistbt lacks.
+XML_FAULTS = {
+    "tag": ('<Cuont ticks="1"/>', "unknown node <Cuont>; did you mean 'Count'?"),
+    "port": ('<Count tcks="1"/>', "unknown parameter 'tcks' of Count"),
+    "type": ('<Count ticks="many"/>', "Count.ticks: expected integer, found the string "
+             "'many'"),
+    "range": ('<Near limit_m="9.5"/>', "Near.limit_m: expected a value <= 3.0, found 9.5"),
+    "key": ('<Near limit_m="{nope}"/>', "blackboard key '{nope}': expected a mission parameter"),
+    "choice": ('<Count mode="sideways"/>', "Count.mode: expected one of up, down"),
+    "btcpp": ("<WhileDoElse><IsSet/><IsSet/></WhileDoElse>",
+              "BehaviorTree.CPP's WhileDoElse has no joistbt equivalent"),
+    "decorator": ("<Inverter><IsSet/><IsSet/></Inverter>",
+                  "the node 'Inverter' must have exactly 1 child, found 2"),
+    "subtree": ('<SubTree ID="Gone"/>', "unknown subtree 'Gone'"),
+    "argument": ('<SubTree ID="probe" reech="0.1"/>', "unknown parameter of subtree 'probe'"),
+    "script": ('<Script code="phase = 1"/>', "joistbt reads only '@variable := value'"),
+    "variable": ("<Script code=\"@phse := 'x'\"/>", "unknown mission variable 'phse'"),
+    "condition": ('<IsSet _skipIf="true"/>', "joistbt has no pre- or post-conditions"),
+    "missing": ("<Say/>", "Say needs parameter 'text'"),
+    "wait": ('<Sleep msec="-5"/>', "wait.msec: expected a value >= 0, found -5"),
+    "retry": ('<RetryUntilSuccessful num_attempts="0"><IsSet/></RetryUntilSuccessful>',
+              "retry.attempts: expected a value >= 1, found 0"),
+    "attribute": ('<Sequence foo="1"><IsSet/></Sequence>', "unknown attribute 'foo' of "
+                  "<Sequence>"),
+    "empty": ("<Sequence/>", "a sequence needs at least one child"),
+    "runonce": ("<RunOnce><IsSet/></RunOnce>", 'RunOnce then_skip="true" (the default)'),
+}
+XML_GOOD = ["<IsSet/>", '<Count ticks="2"/>', '<Near limit_m="{@limit}"/>',
+            '<SubTree ID="probe"/>', "<Fallback><IsSet/><Count/></Fallback>",
+            '<Say text="fine"/>', "<Inverter><Count/></Inverter>", '<Sleep msec="10"/>',
+            "<Script code=\"@phase := 'busy'\"/>", '<SubTree ID="probe" reach="{@limit}"/>']
+XML_HEAD = ['<root BTCPP_format="4" main_tree_to_execute="M">', '  <BehaviorTree ID="M">',
+            "    <Sequence>"]
+XML_TAIL = ["    </Sequence>", "  </BehaviorTree>", '  <BehaviorTree ID="probe">',
+            '    <Near limit_m="{reach}"/>', "  </BehaviorTree>", "  <TreeNodesModel>",
+            '    <SubTree ID="M">', '      <input_port name="limit" type="double" default="0.5"/>',
+            '      <inout_port name="phase" type="std::string" default="idle"/>',
+            "    </SubTree>",
+            '    <SubTree ID="probe"><input_port name="reach" type="double" default="0.5"/>'
+            "</SubTree>", "  </TreeNodesModel>", "</root>"]
+
+
+@settings(max_examples=60, derandomize=True, deadline=None, database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(st.lists(st.sampled_from(XML_GOOD), min_size=8, max_size=16),
+       st.lists(st.tuples(st.integers(0, 15), st.sampled_from(sorted(XML_FAULTS))),
+                min_size=1, max_size=6))
+def test_every_fault_planted_in_xml_is_reported_on_its_line(workdir, good, planted):
+    lines = [f"      {g}" for g in good]
+    faults: dict[int, str] = {}
+    for slot, kind in planted:
+        faults[slot % len(lines)] = kind
+    for i, kind in faults.items():
+        lines[i] = f"      {XML_FAULTS[kind][0]}"
+    text = "\n".join(XML_HEAD + lines + XML_TAIL) + "\n"
+    path = workdir / "planted.xml"
+    path.write_text(text)
+    with pytest.raises(SourceError) as info:
+        check_file(path, registry=make_registry())
+    assert_each_fault_reported_once(info.value.problems, path, len(XML_HEAD) + 1, faults,
+                                    {k: v[1] for k, v in XML_FAULTS.items()},
+                                    text.count("\n"))
+
+
+@settings(max_examples=40, derandomize=True, deadline=None, database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(st.sampled_from(["yaml", "xml"]), st.lists(edit, min_size=1, max_size=4))
+def test_validate_never_raises_on_a_mutated_file(workdir, capsys, suffix, edits):
+    """``joistbt validate`` itself, on the shipped cross_joist (YAML, or its XML export):
+    exit 0 and "ok", or exit 2 and only located messages."""
+    from joistbt.cli import main
+    from joistbt.mission.btcpp import mission_xml
+
+    base = (TREES / "cross_joist.yaml").read_text() if suffix == "yaml" else \
+        mission_xml(check_file(TREES / "cross_joist.yaml"))
+    path = workdir / f"cli_mutant.{suffix}"
+    path.write_text(mutate(base, edits), encoding="utf-8", errors="surrogateescape")
+    capsys.readouterr()
+    code = main(["validate", str(path)])
+    out, err = capsys.readouterr()
+    assert code in (0, 2), (code, out, err)
+    if code == 0:
+        assert out.startswith(f"{path}: ok"), out
+        return
+    assert err == "" and out, (out, err)
+    for line in out.splitlines():
+        assert re.match(rf"({re.escape(str(workdir))}/[\w./]+):\d+:\d+: \S", line), line
