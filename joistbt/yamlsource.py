@@ -59,6 +59,8 @@ class YScalar(YNode):
 class YSeq(YNode):
     items: list[YNode] = field(default_factory=list)
     damaged: bool = field(default=False, compare=False, repr=False)
+    written: int | None = field(default=None, compare=False, repr=False)  # items in the
+    # source, where some could not be read (a BT.CPP XML node refused and reported)
 
     def plain(self) -> Any:
         return [item.plain() for item in self.items]

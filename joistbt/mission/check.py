@@ -493,7 +493,8 @@ class FileChecker:
                     out.children.append(child)
         if kind == "parallel":
             self.parallel_policy(ymap, out, kmark, path,
-                                 len(cnode.items) if isinstance(cnode, YSeq) else 0)
+                                 (cnode.written or len(cnode.items))
+                                 if isinstance(cnode, YSeq) else 0)
         else:
             mnode = ymap.get("memory")
             if mnode is None:

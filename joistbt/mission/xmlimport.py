@@ -502,8 +502,11 @@ class _Translator:
             self.problem(el.mark, f"the node '{el.tag}' must not have any child", path)
 
     def children(self, el: Element, path: str) -> YSeq:
-        items = [n for n in (self.node(c, path) for c in el.children) if n is not None]
-        return YSeq(el.mark, items)
+        """The children that could be read; damaged when one was refused (and reported),
+        so that an only child refused is not reported again as no child."""
+        read = [self.node(c, path) for c in el.children]
+        items = [n for n in read if n is not None]
+        return YSeq(el.mark, items, damaged=len(items) < len(read), written=len(read))
 
     def decorator(self, el: Element, kind: str, head: dict[str, YNode], path: str,
                   damaged: bool = False) -> YNode | None:

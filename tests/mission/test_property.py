@@ -330,6 +330,9 @@ XML_GOOD = ["<IsSet/>", '<Count ticks="2"/>', '<Near limit_m="{@limit}"/>',
             '<SubTree ID="probe"/>', "<Fallback><IsSet/><Count/></Fallback>",
             '<Say text="fine"/>', "<Inverter><Count/></Inverter>", '<Sleep msec="10"/>',
             "<Script code=\"@phase := 'busy'\"/>", '<SubTree ID="probe" reach="{@limit}"/>']
+XML_WRAPS = ["FAULT", "<ReactiveFallback>FAULT</ReactiveFallback>", "<Inverter>FAULT</Inverter>",
+             '<Parallel success_count="2" failure_count="1">FAULT<IsSet/></Parallel>',
+             "<IfThenElse><IsSet/>FAULT</IfThenElse>"]  # the fault as an only or counted child
 XML_HEAD = ['<root BTCPP_format="4" main_tree_to_execute="M">', '  <BehaviorTree ID="M">',
             "    <Sequence>"]
 XML_TAIL = ["    </Sequence>", "  </BehaviorTree>", '  <BehaviorTree ID="probe">',
@@ -344,15 +347,14 @@ XML_TAIL = ["    </Sequence>", "  </BehaviorTree>", '  <BehaviorTree ID="probe">
 @settings(max_examples=60, derandomize=True, deadline=None, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(st.lists(st.sampled_from(XML_GOOD), min_size=8, max_size=16),
-       st.lists(st.tuples(st.integers(0, 15), st.sampled_from(sorted(XML_FAULTS))),
-                min_size=1, max_size=6))
+       st.lists(st.tuples(st.integers(0, 15), st.sampled_from(sorted(XML_FAULTS)),
+                          st.sampled_from(XML_WRAPS)), min_size=1, max_size=6))
 def test_every_fault_planted_in_xml_is_reported_on_its_line(workdir, good, planted):
     lines = [f"      {g}" for g in good]
     faults: dict[int, str] = {}
-    for slot, kind in planted:
+    for slot, kind, wrap in planted:
         faults[slot % len(lines)] = kind
-    for i, kind in faults.items():
-        lines[i] = f"      {XML_FAULTS[kind][0]}"
+        lines[slot % len(lines)] = "      " + wrap.replace("FAULT", XML_FAULTS[kind][0])
     text = "\n".join(XML_HEAD + lines + XML_TAIL) + "\n"
     path = workdir / "planted.xml"
     path.write_text(text)
