@@ -73,3 +73,19 @@ def test_the_error_run_on_the_page_is_what_validate_prints(tmp_path, capsys, mon
     shown = [line.strip() for line in DOC.split(command)[1].split("```")[0].splitlines()]
     assert main(command[2:].split()[1:]) == 2
     assert capsys.readouterr().out.splitlines() == [line for line in shown if line]
+
+
+def test_the_btcpp_run_on_the_page_lists_every_export():
+    """The check_all.py run shown under "BehaviorTree.CPP XML" covers what is shipped and
+    every example here (its BT.CPP verdicts come from BT.CPP, which the suite has not)."""
+    from joistbt.mission.shipped import missions_folder
+
+    run = DOC.split("$ python tests/mission/btcpp_check/check_all.py")[1].split("```")[0]
+    labels = [line.split(": ")[0] for line in run.splitlines()[2:] if ": OK " in line]
+    shipped = sorted(p.relative_to(missions_folder()).as_posix()
+                     for p in missions_folder().rglob("*.yaml"))
+    assert labels == shipped + [f"docs/missions.md example {i + 1}"
+                                for i in range(len(EXAMPLES))]
+    total = len(shipped) + len(EXAMPLES)
+    assert f"{total} of {total} exports load in BehaviorTree.CPP 4.10.0 ({len(shipped)} " \
+           f"shipped files, {len(EXAMPLES)} doc examples)" in run

@@ -7,8 +7,11 @@
    with dummy leaves registered from its <TreeNodesModel> (a library: verified). One
    line each, as check_export prints it.
 2. Each rule case of ``btcpp_cases.py`` is loaded by BT.CPP, and its verdict compared
-   with the one recorded in ``data/btcpp_rule_cases.json`` (``--record-cases`` writes
-   them); the suite checks ``btcpp_rules.py`` against that record.
+   with the one recorded in ``data/btcpp_rule_cases.json``; so is each fact that
+   ``check_export --facts`` shows (what docs/missions.md says of BT.CPP: includes,
+   ``_autoremap``, VerifyXML's first problem, the XSD, model and tree writers), recorded
+   in ``data/btcpp_facts.json``. ``--record-cases`` writes both. The suite checks
+   ``btcpp_rules.py`` and the page against these records.
 3. ``--mutants N``: N random mutations of the exports of step 1 (attributes changed,
    added or removed, IDs renamed, elements dropped, doubled, moved or retagged), each
    judged by ``btcpp_rules.rule_problems`` and by BT.CPP: every one BT.CPP refuses must
@@ -44,6 +47,7 @@ from joistbt.mission.btcpp import mission_xml  # noqa: E402
 from joistbt.mission.shipped import missions_folder  # noqa: E402
 
 CASES_FILE = MISSION_TESTS / "data" / "btcpp_rule_cases.json"
+FACTS_FILE = MISSION_TESTS / "data" / "btcpp_facts.json"
 VALUES = ["None", "", "2.5", "-1", "0", "1", "abc", "{x}", "{@x}", "{@approach_distance}",
           "true", "1e3", " 3", "3 ", "nan", "inf", "-0.5", "{r}", "99999999999", "0x10", "+1",
           "1.", ".5", "TRUE", "yes"]
@@ -146,10 +150,16 @@ def main() -> int:
         for name in CASES:
             path.write_text(case_xml(name))
             verdicts[name] = run_checker(args.checker, path)
+        out = subprocess.run([args.checker, "--facts", tmp], capture_output=True, text=True,
+                             timeout=60, check=False).stdout
+        facts = dict(line.split(": ", 1) for line in out.splitlines() if ": " in line)
         if args.record_cases:
             CASES_FILE.write_text(json.dumps({"recorded_with": version, "cases": verdicts},
                                              indent=1) + "\n")
-            print(f"{len(verdicts)} rule cases recorded in {CASES_FILE}")
+            FACTS_FILE.write_text(json.dumps({"recorded_with": version, "facts": facts},
+                                             indent=1) + "\n")
+            print(f"{len(verdicts)} rule cases recorded in {CASES_FILE}, {len(facts)} facts "
+                  f"in {FACTS_FILE}")
         else:
             recorded = json.loads(CASES_FILE.read_text())["cases"]
             changed = [n for n in CASES if recorded.get(n, "").split(" ")[0]
@@ -160,6 +170,14 @@ def main() -> int:
                       f"{verdicts[name]!r}")
             print(f"{len(CASES) - len(changed)} of {len(CASES)} rule cases keep their recorded "
                   "verdict")
+            recorded_facts = json.loads(FACTS_FILE.read_text())["facts"]
+            moved = [n for n in set(facts) | set(recorded_facts)
+                     if facts.get(n) != recorded_facts.get(n)]
+            failed += len(moved)
+            for name in sorted(moved):
+                print(f"fact {name!r}: recorded {recorded_facts.get(name)!r}, now "
+                      f"{facts.get(name)!r}")
+            print(f"{len(facts) - len(moved)} of {len(recorded_facts)} facts as recorded")
 
         if args.mutants:
             rng = random.Random(args.seed)

@@ -6,6 +6,7 @@
 //   check_export FILE.xml                 dummy leaves: read every given port, SUCCESS
 //   check_export FILE.xml --script FILE   leaves return scripted statuses; prints a trace
 //   check_export --builtins               the nodes BT.CPP registers itself, with their ports
+//   check_export --facts DIR              what docs/missions.md says of BT.CPP, shown in DIR
 //
 // A script line is "NAME S R F ...": the statuses the leaf instance NAME returns on its
 // successive activations (a condition's ticks; an action's onStart and onRunning calls),
@@ -16,6 +17,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -285,6 +287,78 @@ int main(int argc, char** argv)
       }
       std::cout << "\n";
     }
+    return 0;
+  }
+  if(argc == 3 && std::string(argv[1]) == "--facts")
+  {
+    // What docs/missions.md says of BT.CPP itself, shown on small files written to the
+    // folder argv[2]; one "name: what happened" line each (check_all.py records them).
+    const std::string dir = argv[2];
+    std::ofstream(dir + "/lib.xml") << "<root BTCPP_format=\"4\"><BehaviorTree ID=\"Lib\">"
+                                       "<AlwaysSuccess/></BehaviorTree></root>\n";
+    std::ofstream(dir + "/main.xml")
+        << "<root BTCPP_format=\"4\" main_tree_to_execute=\"Main\">\n"
+           "  <include path=\"lib.xml\"/>\n"
+           "  <BehaviorTree ID=\"Main\">\n"
+           "    <Sequence>\n"
+           "      <Script code=\"x := 7\"/>\n"
+           "      <SubTree ID=\"Lib\"/>\n"
+           "      <SubTree ID=\"Auto\" _autoremap=\"true\"/>\n"
+           "    </Sequence>\n"
+           "  </BehaviorTree>\n"
+           "  <BehaviorTree ID=\"Auto\"><ScriptCondition code=\"x == 7\"/></BehaviorTree>\n"
+           "</root>\n";
+    auto fact = [](const std::string& name, const std::function<std::string()>& what) {
+      std::string out;
+      try
+      {
+        out = what();
+      }
+      catch(const std::exception& ex)
+      {
+        out = std::string("refused: ") + ex.what();
+      }
+      for(auto& c : out)
+      {
+        c = (c == '\n' || c == '\r') ? ' ' : c;
+      }
+      std::cout << name << ": " << out.substr(0, 240) << "\n";
+    };
+    BehaviorTreeFactory factory;
+    fact("include and _autoremap", [&] {
+      factory.registerBehaviorTreeFromFile(dir + "/main.xml");
+      auto tree = factory.createTree("Main");
+      return std::string(toStr(tree.tickWhileRunning())) + ", trees " +
+             std::to_string(factory.registeredBehaviorTrees().size());
+    });
+    fact("VerifyXML with two unknown nodes", [&] {
+      std::unordered_map<std::string, NodeType> registered;
+      for(const auto& [id, manifest] : factory.manifests())
+      {
+        registered.insert({ id, manifest.type });
+      }
+      VerifyXML("<root BTCPP_format=\"4\">\n<BehaviorTree ID=\"T\">\n<Sequence>\n<Atc/>\n"
+                "<Tca/>\n</Sequence>\n</BehaviorTree>\n</root>\n",
+                registered);
+      return std::string("accepted");
+    });
+    fact("registering a file with an unknown node", [&] {
+      BehaviorTreeFactory other;
+      other.registerBehaviorTreeFromText("<root BTCPP_format=\"4\"><BehaviorTree ID=\"T\">"
+                                         "<Atc/></BehaviorTree></root>");
+      return std::string("accepted");
+    });
+    fact("writeTreeXSD", [&] { return writeTreeXSD(factory); });
+    fact("writeTreeNodesModelXML", [&] { return writeTreeNodesModelXML(factory, true); });
+    fact("WriteTreeToXML", [&] {
+      auto tree = factory.createTreeFromText(
+          "<root BTCPP_format=\"4\"><BehaviorTree ID=\"W\"><Inverter><AlwaysFailure/>"
+          "</Inverter></BehaviorTree></root>");
+      return WriteTreeToXML(tree, false, false);
+    });
+#if __has_include("behaviortree_cpp/loggers/groot2_publisher.h")
+    fact("Groot2", [] { return std::string("behaviortree_cpp/loggers/groot2_publisher.h"); });
+#endif
     return 0;
   }
   if(argc != 2 && argc != 4)
