@@ -178,6 +178,10 @@ class FileChecker:
                 self.problem(item.mark, "expected a file path to include, found a string "
                              "over 1024 characters")
                 continue
+            if re.match(r"[A-Za-z][A-Za-z0-9+.-]*://", text):
+                self.problem(item.mark, f"expected a file path to include, found the URL "
+                             f"'{text}' (an include is a file; nothing is fetched)")
+                continue
             try:
                 spec.includes.append((include_path(self.path.parent, text), item.mark))
             except (OSError, ValueError, RuntimeError) as exc:

@@ -178,6 +178,7 @@ class _Translator:
         self.sub_types: dict[str, dict[str, str]] = {}  # subtree -> parameter -> type
         self.local: set[str] = set()
         self.in_main = True
+        self.refused: set[str] = set()  # trees whose body was refused, with a message
 
     def problem(self, mark: Mark, message: str, path: str | None = None) -> None:
         self.problems.append(Problem(mark, f"at {path}: {message}" if path else message))
@@ -261,6 +262,7 @@ class _Translator:
                 continue
             body = self.tree_body(tree, tid, sub_models.get(tid, []), tid == main)
             if body is None:
+                self.refused.add("tree:" if tid == main else f"subtree:{tid}")
                 continue
             if tid == main:
                 out["tree"] = body[0]
@@ -658,6 +660,7 @@ def read_xml(path: Path, name: str, registry: Registry) -> tuple[FileSpec | None
         return None, problems
     checker = FileChecker(path, registry)
     spec = checker.check_file(ytree)
+    spec.broken |= translator.refused  # reported: no "unknown subtree" or "no tree" on top
     if "name" not in ytree:
         spec.name = path.stem if not spec.name else spec.name
     return spec, problems + checker.problems

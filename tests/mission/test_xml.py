@@ -305,3 +305,66 @@ def test_literals_are_read_as_btcpp_reads_them(files):
             check_file(files.root / "bad.xml", registry=files.registry)
         assert [p.message for p in info.value.problems] == [
             f"at tree/Near: Near.limit_m: expected number, found the string '{text}'"]
+
+
+def test_nothing_is_fetched_from_outside(files):
+    """A DTD, an external entity, a parameter entity, an XInclude or an include naming a
+    URL: each refused on its line, and the server they name never asked for anything."""
+    import http.server
+    import threading
+
+    asked: list[str] = []
+
+    class Handler(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):
+            asked.append(self.path)
+            self.send_response(404)
+            self.end_headers()
+
+        def log_message(self, *args):
+            pass
+
+    server = http.server.HTTPServer(("127.0.0.1", 0), Handler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    url = f"http://127.0.0.1:{server.server_port}"
+    tree = '<BehaviorTree ID="M"><IsSet/></BehaviorTree>'
+    cases = {
+        "dtd.xml": (f'<?xml version="1.0"?>\n<!DOCTYPE root SYSTEM "{url}/r.dtd">\n'
+                    f'<root BTCPP_format="4">{tree}</root>\n', 2, "without a DOCTYPE"),
+        "entity.xml": (f'<?xml version="1.0"?>\n<!DOCTYPE root [<!ENTITY x SYSTEM "{url}/x">]>\n'
+                       '<root BTCPP_format="4"><BehaviorTree ID="M"><Say text="&x;"/>'
+                       "</BehaviorTree></root>\n", 2, "without a DOCTYPE"),
+        "param.xml": (f'<?xml version="1.0"?>\n<!DOCTYPE root [<!ENTITY % p SYSTEM "{url}/p">'
+                      f' %p;]>\n<root BTCPP_format="4">{tree}</root>\n', 2, "without a DOCTYPE"),
+        "xinclude.xml": ('<root BTCPP_format="4" main_tree_to_execute="M">\n  <BehaviorTree '
+                         f'ID="M"><xi:include href="{url}/t.xml"/></BehaviorTree>\n</root>\n',
+                         2, "unknown node <xi:include>"),
+        "include.xml": (f'<root BTCPP_format="4">\n  <include path="{url}/lib.xml"/>\n  {tree}\n'
+                        "</root>\n", 2, f"found the URL '{url}/lib.xml' (an include is a file; "
+                        "nothing is fetched)"),
+    }
+    try:
+        for name, (text, line, said) in cases.items():
+            msgs = problems_of(files, name, text)
+            assert msgs[0].startswith(f"{name}:{line}:") and said in msgs[0], msgs
+    finally:
+        server.shutdown()
+        server.server_close()
+    assert asked == []
+
+
+def test_a_refused_tree_is_not_reported_again_where_it_is_used(files):
+    msgs = problems_of(files, "m.xml", """<root BTCPP_format="4" main_tree_to_execute="M">
+  <BehaviorTree ID="M"><Sequence><SubTree ID="S"/><SubTree ID="T"/></Sequence></BehaviorTree>
+  <BehaviorTree ID="S"><Frob/></BehaviorTree>
+  <BehaviorTree ID="T"><IsSet/><IsSet/></BehaviorTree>
+</root>
+""")
+    assert msgs == [
+        "m.xml:3:24: at subtrees/S/Frob: unknown node <Frob> (`joistbt behaviours` lists the "
+        "leaves)",
+        "m.xml:4:3: the tag <BehaviorTree> with ID 'T' must have exactly 1 child, found 2",
+    ]
+    assert problems_of(files, "n.xml", '<root BTCPP_format="4" main_tree_to_execute="M">\n'
+                       '  <BehaviorTree ID="M"><Frob/></BehaviorTree>\n</root>\n') == [
+        "n.xml:2:24: at tree/Frob: unknown node <Frob> (`joistbt behaviours` lists the leaves)"]
