@@ -300,6 +300,39 @@ def test_py_trees_timer_is_a_wait_on_time_time(monkeypatch):
     assert tick(timer) == Status.SUCCESS
 
 
+def test_joistbt_oneshot_is_py_trees_oneshot_on_completion():
+    """The semantics table: joistbt's oneshot (BT.CPP's RunOnce) ticks as py_trees'
+    OneShot(ON_COMPLETION), through every child script and halt between ticks tried."""
+    import itertools
+
+    from joistbt.mission.nodes import RunOnce
+
+    def run(make, script, plan):
+        child = Scripted("c", script)
+        node, seen = make(child), []
+        for step in plan:
+            if step == "halt":
+                node.stop(Status.INVALID)
+            else:
+                node.tick_once()
+            seen.append(node.status)
+        return seen, child.ticks
+
+    ours = lambda c: RunOnce("o", c)  # noqa: E731
+    theirs = lambda c: py_trees.decorators.OneShot(  # noqa: E731
+        "o", c, policy=py_trees.common.OneShotPolicy.ON_COMPLETION)
+    for script in ("S", "F", "RS", "RF", "RRS", "RRF", "RSF", "FS"):
+        for plan in itertools.product(("tick", "halt"), repeat=5):
+            assert run(ours, script, plan) == run(theirs, script, plan), (script, plan)
+
+
+def test_what_py_trees_has_no_node_for():
+    classes = {n for m in (py_trees.composites, py_trees.decorators, py_trees.behaviours,
+                           py_trees.timers) for n, _ in inspect.getmembers(m, inspect.isclass)}
+    assert not classes & {"IfThenElse", "Delay", "SubTree", "Subtree"}
+    assert {"SetBlackboardVariable", "CheckBlackboardVariableValue"} <= classes
+
+
 def test_py_trees_oneshot_on_completion_latches_either_result():
     child = Scripted("c", "FS")
     once = py_trees.decorators.OneShot("o", child,
