@@ -118,6 +118,9 @@ def test_nav2_claims_rest_on_its_sources():
     for statement, lines in evidence.items():
         assert lines, statement  # the source line each statement rests on was found
     assert "plugin_lib_names" in ROWS["what leaves can be"]["Nav2"]
+    assert evidence["plugin_lib_names, a ROS parameter, adds libraries"][0].startswith(
+        "nav2_bt_navigator/src/bt_navigator.cpp")  # a C++ ROS 2 node: the BT navigator
+    assert "the BT navigator" in ROWS["runs on"]["Nav2"]
     assert "Groot2 monitoring" in ROWS["dumps"]["Nav2"]
     assert "nav2_tree_nodes.xml" in ROWS["schema"]["Nav2"]
 
