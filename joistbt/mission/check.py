@@ -52,6 +52,10 @@ REF = re.compile(r"^\$([A-Za-z_][A-Za-z0-9_]*)$")
 MAX_DEPTH = 64
 DECL_KEYS = ("type", "default", "minimum", "maximum", "choices", "doc")
 NESTED = ("children", "child", "condition", "then", "else")  # where nodes sit in a body
+# A subtree parameter's default is a port default in BT.CPP, which reads "" as none.
+EMPTY_DEFAULT = "expected a non-empty string (BehaviorTree.CPP reads an empty default as " \
+                "no default, so a call that does not pass it is refused); declare no default " \
+                "and pass '' in each call"
 _XML_BAD = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f\ufffe\uffff]")
 
 
@@ -174,6 +178,10 @@ class FileChecker:
                 self.problem(item.mark, "expected a file path to include, found a string "
                              "over 1024 characters")
                 continue
+            if re.match(r"[A-Za-z][A-Za-z0-9+.-]*://", text):
+                self.problem(item.mark, f"expected a file path to include, found the URL "
+                             f"'{text}' (an include is a file; nothing is fetched)")
+                continue
             try:
                 spec.includes.append((include_path(self.path.parent, text), item.mark))
             except (OSError, ValueError, RuntimeError) as exc:
@@ -215,7 +223,8 @@ class FileChecker:
                              f"boolean or string), found {kind_name(body)}", path)
                 return None
             decl = ParameterDecl(name, kind, value, mark)
-            why = self.value_problem(decl.as_param(), value)
+            why = self.value_problem(decl.as_param(), value) or \
+                (EMPTY_DEFAULT if allow_required and value == "" else None)
             if why:
                 self.problem(body.mark, f"{where}: default: {why}", path)
                 return None
@@ -293,7 +302,8 @@ class FileChecker:
             else:
                 decl.choices = tuple(values)
         if ok and default_node is not None:
-            why = self.value_problem(decl.as_param(), default)
+            why = self.value_problem(decl.as_param(), default) or \
+                (EMPTY_DEFAULT if allow_required and default == "" else None)
             if why:
                 self.problem(default_node.mark, f"{where}: default: {why}", path)
                 ok = False
@@ -489,7 +499,8 @@ class FileChecker:
                     out.children.append(child)
         if kind == "parallel":
             self.parallel_policy(ymap, out, kmark, path,
-                                 len(cnode.items) if isinstance(cnode, YSeq) else 0)
+                                 (cnode.written or len(cnode.items))
+                                 if isinstance(cnode, YSeq) else 0)
         else:
             mnode = ymap.get("memory")
             if mnode is None:
@@ -709,7 +720,7 @@ class FileChecker:
             return None
         name = self.name_of(body, parent)
         path = f"{parent}/{name or ref}"
-        out = SubtreeNode(name, inode.mark, path, ref=ref)
+        out = SubtreeNode(name, inode.mark, path, ref=ref, damaged=is_damaged(body))
         for key, value in body.items():
             if key in ("id", "name"):
                 continue

@@ -170,6 +170,7 @@ class _Loader:
         self.order: list[Path] = []
         self.problems: list[Problem] = []
         self.bad_args: set[tuple[int, str]] = set()  # (call, argument) already reported
+        self.mismatched: set[tuple[str, str]] = set()  # (use, message) of type mismatches
         self.lost_include = False  # an include could not be read: its names are unknown
         self.allowed: list[Path] = []
         for folder in [*allow_include, *_CLI_INCLUDE_DIRS]:
@@ -478,6 +479,10 @@ class _Loader:
 
     def type_mismatch(self, ref: ParamRef, where: str, expected: str, found: str,
                       mark: Mark | None) -> None:
+        key = (str(ref.mark), where)
+        if key in self.mismatched:
+            return  # one use, reached again through another call: reported once
+        self.mismatched.add(key)
         note = " (BehaviorTree.CPP keeps one type per blackboard entry: declare it " \
                "type: number)" if expected == "number" and found == "integer" else ""
         line = f" (declared at line {mark.line})" if mark is not None else ""
@@ -552,6 +557,9 @@ class _Loader:
         for name in list(node.args):
             decl = sub.parameters.get(name)
             where = f"at {node.path}: {node.ref}.{name}"
+            if decl is None and f"{node.ref}.{name}" in self.broken:
+                del node.args[name]  # its declaration is broken, and reported
+                continue
             if decl is None:
                 declared = listing(sub.parameters)
                 self.problems.append(Problem(node.arg_marks[name], f"{where}: unknown "
@@ -570,7 +578,8 @@ class _Loader:
             else:
                 node.args[name] = normal_value(decl.type, arg)
         for name, decl in sub.parameters.items():
-            if decl.default is REQUIRED and name not in node.args:
+            given = name in node.args or name in node.arg_marks  # given, but wrong: reported
+            if decl.default is REQUIRED and not given and not node.damaged:
                 self.problems.append(Problem(node.mark, f"at {node.path}: subtree "
                                              f"'{node.ref}' needs the argument '{name}' "
                                              f"({decl.type}{': ' + decl.doc if decl.doc else ''})"

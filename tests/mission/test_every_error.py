@@ -166,3 +166,66 @@ def test_a_number_option_takes_only_a_number_parameter(files):
         "parameter (declared at line 2) (BehaviorTree.CPP keeps one type per blackboard "
         "entry: declare it type: number)"]
     assert files.load("ok.yaml", "parameters:\n  n: 3.0\ntree: {Near: {limit_m: $n}}\n")
+
+
+def test_a_wrong_subtree_argument_is_not_also_reported_missing(files):
+    msgs = files.problems("m.yaml", """
+        subtrees:
+          s:
+            parameters:
+              r: {type: number, maximum: 3.0}
+            tree: {Near: {limit_m: $r}}
+        tree:
+          sequence:
+            memory: true
+            children:
+              - subtree: {id: s, r: [1, 2]}
+              - subtree: {id: s, r: many}
+              - subtree: {id: s}
+    """)
+    assert msgs == [
+        "m.yaml:10:29: at tree/sequence/s: s.r: expected a number, integer, boolean, string or "
+        "$parameter, found a list",
+        "m.yaml:11:29: at tree/sequence/s: s.r: expected number, found the string 'many'",
+        "m.yaml:12:23: at tree/sequence/s: subtree 's' needs the argument 'r' (number), found "
+        "none",
+    ]
+
+
+def test_a_type_mismatch_reached_through_two_calls_is_reported_once(files):
+    msgs = files.problems("m.yaml", """
+        subtrees:
+          s:
+            parameters:
+              n: {type: integer, default: 1}
+            tree: {Near: {limit_m: $n}}
+        tree:
+          sequence:
+            memory: true
+            children:
+              - subtree: {id: s, n: 2}
+              - subtree: {id: s, name: again}
+    """)
+    assert msgs == [
+        "m.yaml:5:28: at subtrees/s/Near: Near.limit_m = $n: expected number, found an integer "
+        "parameter (declared at line 4) (BehaviorTree.CPP keeps one type per blackboard "
+        "entry: declare it type: number)",
+    ]
+
+
+def test_a_syntax_error_lines_after_an_open_bracket_names_the_bracket(files):
+    msgs = files.problems("m.yaml", """
+        tree:
+          sequence:
+            memory: true
+            children:
+              - Count: {ticks: 1
+              - IsSet
+              - Count: {tcks: 1}
+    """)
+    assert msgs == [
+        "m.yaml:7:14: YAML syntax error: expected ',' or '}', but got ':' (in the flow mapping "
+        "opened at line 5, column 16)",
+        "m.yaml:7:17: at tree/sequence/Count: unknown parameter 'tcks' of Count (expected: "
+        "ticks, mode); did you mean 'ticks'?",
+    ]

@@ -187,28 +187,68 @@ def test_arbitrary_text_or_bytes_loads_or_fails_located(workdir, data):
                                           str(workdir / "lib.yaml"): LIB.count("\n") + 1})
 
 
-# Faults planted on one line each, in a file whose other lines are all valid: the
-# message for each must be located on its line (a syntax error on that line or the next).
-FAULTS = {
-    "behaviour": "- Cuont: {ticks: 1}",
-    "range": "- Near: {limit_m: 9.5}",
-    "type": "- Count: {ticks: many}",
-    "parameter": "- Count: {tcks: 1}",
-    "reference": "- Near: {limit_m: $nope}",
-    "subtree": "- subtree: nope",
-    "duplicate": "- Count: {ticks: 1, ticks: 2}",
-    "syntax": "- Count: {ticks: 1",
-    "composite": "- seqeunce: {memory: true, children: [IsSet]}",
-    "memory": "- selector: {children: [IsSet]}",
-    "decorator": "- inverter: {child: [IsSet, IsSet]}",
-    "choice": "- Count: {mode: sideways}",
-    "tag": "- Count: !!python/name:os.system {}",
-    "argument": "- subtree: {id: probe, reech: 0.1}",
-    "variable": "- set: {variable: phse, value: x}",
+# Faults planted on one line each, in a file whose other lines are all valid: each is
+# reported on its line (a syntax error on that line or where the bracket it left open is
+# named), in its own words, once, and no valid line gets a message.
+FAULTS = {  # kind: (the line, what its message says)
+    "behaviour": ("- Cuont: {ticks: 1}", "unknown behaviour 'Cuont'; did you mean 'Count'?"),
+    "range": ("- Near: {limit_m: 9.5}", "Near.limit_m: expected a value <= 3.0, found 9.5"),
+    "type": ("- Count: {ticks: many}", "Count.ticks: expected integer, found the string 'many'"),
+    "parameter": ("- Count: {tcks: 1}", "unknown parameter 'tcks' of Count"),
+    "reference": ("- Near: {limit_m: $nope}", "unknown mission parameter 'nope'"),
+    "subtree": ("- subtree: nope", "unknown subtree 'nope'"),
+    "duplicate": ("- Count: {ticks: 1, ticks: 2}", "duplicate key 'ticks'"),
+    "syntax": ("- Count: {ticks: 1", "YAML syntax error"),
+    "composite": ("- seqeunce: {memory: true, children: [IsSet]}",
+                  "unknown behaviour 'seqeunce'; did you mean 'sequence'?"),
+    "memory": ("- selector: {children: [IsSet]}", "a selector needs 'memory: true'"),
+    "decorator": ("- inverter: {child: [IsSet, IsSet]}",
+                  "an inverter takes exactly one 'child:' node, found a list of 2"),
+    "choice": ("- Count: {mode: sideways}", "Count.mode: expected one of up, down, found "
+               "'sideways'"),
+    "tag": ("- Count: !!python/name:os.system {}", "tags are not allowed"),
+    "argument": ("- subtree: {id: probe, reech: 0.1}", "unknown parameter of subtree 'probe'"),
+    "variable": ("- set: {variable: phse, value: x}", "unknown mission variable 'phse'"),
 }
 GOOD = ["- IsSet", "- Count: {ticks: 2}", "- Near: {limit_m: $limit}", "- subtree: probe",
         "- selector: {memory: true, children: [IsSet, Count]}", "- Say: {text: fine}",
         "- inverter: {child: Count}", "- wait: {msec: 10}"]
+
+
+def plant(good: list[str], planted: list[tuple[int, str]], indent: str = "      "
+          ) -> tuple[list[str], dict[int, str]]:
+    """The lines with faults planted (index -> kind), none next to a syntax error."""
+    lines = [f"{indent}{g}" for g in good]
+    faults: dict[int, str] = {}
+    for slot, kind in planted:
+        i = slot % len(lines)
+        near_syntax = any(abs(i - j) <= 1 and "syntax" in (kind, k) for j, k in faults.items())
+        if i in faults or near_syntax:
+            continue
+        faults[i] = kind
+        lines[i] = f"{indent}{FAULTS[kind][0]}"
+    return lines, faults
+
+
+def assert_each_fault_reported_once(problems, path: Path, first: int, faults: dict[int, str],
+                                    said: dict[str, str], last: int) -> None:
+    """Each planted fault (line ``first + index``) has one message, saying what it is; no
+    other line has any. A syntax error belongs to the fault on its line or the line before,
+    or to the one whose bracket it names."""
+    assert all(p.mark.file == str(path) and 1 <= p.mark.line <= last for p in problems), \
+        [str(p) for p in problems]
+    lines = {first + i: kind for i, kind in faults.items()}
+    owner: dict[int, list[str]] = {line: [] for line in lines}
+    for problem in problems:
+        line = problem.mark.line
+        if "YAML syntax error" in problem.message:
+            line = next((n for n, k in lines.items() if k == "syntax" and (
+                f"opened at line {n}," in problem.message or problem.mark.line in (n, n + 1))),
+                        line)
+        assert line in owner, (str(problem), lines)
+        owner[line].append(problem.message)
+    for line, kind in lines.items():
+        assert len(owner[line]) == 1 and said[kind] in owner[line][0], (kind, line, owner)
 
 
 @settings(max_examples=60, derandomize=True, deadline=None, database=None,
@@ -217,15 +257,7 @@ GOOD = ["- IsSet", "- Count: {ticks: 2}", "- Near: {limit_m: $limit}", "- subtre
        st.lists(st.tuples(st.integers(0, 15), st.sampled_from(sorted(FAULTS))), min_size=1,
                 max_size=5))
 def test_every_planted_fault_is_reported_on_its_line(workdir, good, planted):
-    lines = [f"      {g}" for g in good]
-    faults: dict[int, str] = {}
-    for slot, kind in planted:
-        i = slot % len(lines)
-        near_syntax = any(abs(i - j) <= 1 and "syntax" in (kind, k) for j, k in faults.items())
-        if i in faults or near_syntax:
-            continue
-        faults[i] = kind
-        lines[i] = f"      {FAULTS[kind]}"
+    lines, faults = plant(good, planted)
     head = ["include: [lib.yaml]", "parameters:", "  limit: 0.5",
             "variables:", "  phase: idle", "tree:", "  sequence:", "    memory: true",
             "    children:"]
@@ -234,15 +266,8 @@ def test_every_planted_fault_is_reported_on_its_line(workdir, good, planted):
     path.write_text(text)
     with pytest.raises(SourceError) as info:
         check_file(path, registry=make_registry())
-    found = {p.mark.line for p in info.value.problems if p.mark.file == str(path)}
-    messages = " ".join(p.message for p in info.value.problems)
-    for i, kind in faults.items():
-        line = len(head) + i + 1
-        opened = f"opened at line {line}," in messages  # a bracket left open there
-        assert line in found or (kind == "syntax" and (line + 1 in found or opened)), \
-            (kind, line, [str(p) for p in info.value.problems])
-    for problem in info.value.problems:
-        assert problem.mark.file == str(path) and 1 <= problem.mark.line <= len(head + lines)
+    assert_each_fault_reported_once(info.value.problems, path, len(head) + 1, faults,
+                                    {k: v[1] for k, v in FAULTS.items()}, len(head + lines) + 1)
 
 
 XML_TOKENS = ["<", ">", "/>", "</Sequence>", "<Sequence>", '"', "=", "&", "&amp;", "&x;",
@@ -270,3 +295,96 @@ def test_mutated_xml_loads_or_fails_located(workdir, edits):
     text = mutate(base, edits)
     path.write_text(text, encoding="utf-8", errors="surrogateescape")
     check_located(path, make_registry(), {str(path): text.count("\n") + 1})
+
+
+# The same for BT.CPP XML. An XML syntax error ends the read (XML has no recovery: a
+# conforming parser stops at the first one), so the faults planted here are all the
+# others: unknown tags, wrong ports and values, BT.CPP nodes joistbt lacks.
+XML_FAULTS = {
+    "tag": ('<Cuont ticks="1"/>', "unknown node <Cuont>; did you mean 'Count'?"),
+    "port": ('<Count tcks="1"/>', "unknown parameter 'tcks' of Count"),
+    "type": ('<Count ticks="many"/>', "Count.ticks: expected integer, found the string "
+             "'many'"),
+    "range": ('<Near limit_m="9.5"/>', "Near.limit_m: expected a value <= 3.0, found 9.5"),
+    "key": ('<Near limit_m="{nope}"/>', "blackboard key '{nope}': expected a mission parameter"),
+    "choice": ('<Count mode="sideways"/>', "Count.mode: expected one of up, down"),
+    "btcpp": ("<WhileDoElse><IsSet/><IsSet/></WhileDoElse>",
+              "BehaviorTree.CPP's WhileDoElse has no joistbt equivalent"),
+    "decorator": ("<Inverter><IsSet/><IsSet/></Inverter>",
+                  "the node 'Inverter' must have exactly 1 child, found 2"),
+    "subtree": ('<SubTree ID="Gone"/>', "unknown subtree 'Gone'"),
+    "argument": ('<SubTree ID="probe" reech="0.1"/>', "unknown parameter of subtree 'probe'"),
+    "script": ('<Script code="phase = 1"/>', "joistbt reads only '@variable := value'"),
+    "variable": ("<Script code=\"@phse := 'x'\"/>", "unknown mission variable 'phse'"),
+    "condition": ('<IsSet _skipIf="true"/>', "joistbt has no pre- or post-conditions"),
+    "missing": ("<Say/>", "Say needs parameter 'text'"),
+    "wait": ('<Sleep msec="-5"/>', "wait.msec: expected a value >= 0, found -5"),
+    "retry": ('<RetryUntilSuccessful num_attempts="0"><IsSet/></RetryUntilSuccessful>',
+              "retry.attempts: expected a value >= 1, found 0"),
+    "attribute": ('<Sequence foo="1"><IsSet/></Sequence>', "unknown attribute 'foo' of "
+                  "<Sequence>"),
+    "empty": ("<Sequence/>", "a sequence needs at least one child"),
+    "runonce": ("<RunOnce><IsSet/></RunOnce>", 'RunOnce then_skip="true" (the default)'),
+}
+XML_GOOD = ["<IsSet/>", '<Count ticks="2"/>', '<Near limit_m="{@limit}"/>',
+            '<SubTree ID="probe"/>', "<Fallback><IsSet/><Count/></Fallback>",
+            '<Say text="fine"/>', "<Inverter><Count/></Inverter>", '<Sleep msec="10"/>',
+            "<Script code=\"@phase := 'busy'\"/>", '<SubTree ID="probe" reach="{@limit}"/>']
+XML_WRAPS = ["FAULT", "<ReactiveFallback>FAULT</ReactiveFallback>", "<Inverter>FAULT</Inverter>",
+             '<Parallel success_count="2" failure_count="1">FAULT<IsSet/></Parallel>',
+             "<IfThenElse><IsSet/>FAULT</IfThenElse>"]  # the fault as an only or counted child
+XML_HEAD = ['<root BTCPP_format="4" main_tree_to_execute="M">', '  <BehaviorTree ID="M">',
+            "    <Sequence>"]
+XML_TAIL = ["    </Sequence>", "  </BehaviorTree>", '  <BehaviorTree ID="probe">',
+            '    <Near limit_m="{reach}"/>', "  </BehaviorTree>", "  <TreeNodesModel>",
+            '    <SubTree ID="M">', '      <input_port name="limit" type="double" default="0.5"/>',
+            '      <inout_port name="phase" type="std::string" default="idle"/>',
+            "    </SubTree>",
+            '    <SubTree ID="probe"><input_port name="reach" type="double" default="0.5"/>'
+            "</SubTree>", "  </TreeNodesModel>", "</root>"]
+
+
+@settings(max_examples=60, derandomize=True, deadline=None, database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(st.lists(st.sampled_from(XML_GOOD), min_size=8, max_size=16),
+       st.lists(st.tuples(st.integers(0, 15), st.sampled_from(sorted(XML_FAULTS)),
+                          st.sampled_from(XML_WRAPS)), min_size=1, max_size=6))
+def test_every_fault_planted_in_xml_is_reported_on_its_line(workdir, good, planted):
+    lines = [f"      {g}" for g in good]
+    faults: dict[int, str] = {}
+    for slot, kind, wrap in planted:
+        faults[slot % len(lines)] = kind
+        lines[slot % len(lines)] = "      " + wrap.replace("FAULT", XML_FAULTS[kind][0])
+    text = "\n".join(XML_HEAD + lines + XML_TAIL) + "\n"
+    path = workdir / "planted.xml"
+    path.write_text(text)
+    with pytest.raises(SourceError) as info:
+        check_file(path, registry=make_registry())
+    assert_each_fault_reported_once(info.value.problems, path, len(XML_HEAD) + 1, faults,
+                                    {k: v[1] for k, v in XML_FAULTS.items()},
+                                    text.count("\n"))
+
+
+@settings(max_examples=40, derandomize=True, deadline=None, database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(st.sampled_from(["yaml", "xml"]), st.lists(edit, min_size=1, max_size=4))
+def test_validate_never_raises_on_a_mutated_file(workdir, capsys, suffix, edits):
+    """``joistbt validate`` itself, on the shipped cross_joist (YAML, or its XML export):
+    exit 0 and "ok", or exit 2 and only located messages."""
+    from joistbt.cli import main
+    from joistbt.mission.btcpp import mission_xml
+
+    base = (TREES / "cross_joist.yaml").read_text() if suffix == "yaml" else \
+        mission_xml(check_file(TREES / "cross_joist.yaml"))
+    path = workdir / f"cli_mutant.{suffix}"
+    path.write_text(mutate(base, edits), encoding="utf-8", errors="surrogateescape")
+    capsys.readouterr()
+    code = main(["validate", str(path)])
+    out, err = capsys.readouterr()
+    assert code in (0, 2), (code, out, err)
+    if code == 0:
+        assert out.startswith(f"{path}: ok"), out
+        return
+    assert err == "" and out, (out, err)
+    for line in out.splitlines():
+        assert re.match(rf"({re.escape(str(workdir))}/[\w./]+):\d+:\d+: \S", line), line
