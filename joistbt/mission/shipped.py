@@ -1,15 +1,17 @@
 """The missions shipped inside the package (``joistbt/missions/``), found by name.
 
-A mission argument is a shipped mission's name (``cross_joist``) or a path to a file:
-text with a ``.yaml``, ``.yml`` or ``.xml`` suffix or a folder separator is a path, a
-bare word a name (a suffix-less file that exists is still read as a path when no
-shipped mission has that name). The library the shipped missions include lives in
-``joistbt/missions/lib/``.
+A mission argument is a shipped mission's name (``cross_joist``, or ``lib/climb`` for the
+shipped library, as ``joistbt missions`` lists them) or a path to a file: text with a
+``.yaml``, ``.yml`` or ``.xml`` suffix is a path; so is text with a folder separator that
+names no shipped file, or that exists here; a suffix-less file that exists is still read as
+a path when no shipped mission has that name. The library the shipped missions include
+lives in ``joistbt/missions/lib/``.
 """
 
 from __future__ import annotations
 
 import os
+import re
 from importlib import resources
 from pathlib import Path
 
@@ -19,6 +21,7 @@ from joistbt.errors import JoistbtError, did_you_mean
 
 MISSION_SUFFIXES = (".yaml", ".yml", ".xml")
 DEFAULT_MISSION = "cross_joist"  # the report's mission
+SHIPPED_NAME = re.compile(r"(lib/)?\w+")  # a name a shipped file can have
 
 
 def missions_folder() -> Path:
@@ -46,12 +49,13 @@ def mission_file(name_or_path: str | Path) -> Path:
     """The file of a shipped mission by name, or the path as given; an unknown name raises
     ``JoistbtError`` naming the shipped missions."""
     text = str(name_or_path)
-    if is_path(text):
+    if Path(text).suffix.lower() in MISSION_SUFFIXES:
         return Path(text)
-    shipped = missions_folder() / f"{text}.yaml"
-    if shipped.is_file():
-        return shipped
-    if Path(text).exists():
+    if SHIPPED_NAME.fullmatch(text):  # ``lib/climb`` as ``joistbt missions`` lists it
+        shipped = missions_folder() / f"{text}.yaml"
+        if shipped.is_file() and not (is_path(text) and Path(text).exists()):
+            return shipped
+    if is_path(text) or Path(text).exists():
         return Path(text)
     names = shipped_missions()
     raise JoistbtError(f"no shipped mission '{text}'{did_you_mean(text, names)} (shipped: "
