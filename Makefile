@@ -16,11 +16,12 @@ test: $(STAMP)
 
 # The docs' tables and blocks of measured numbers sit below a mark <!-- output: COMMAND -->;
 # docs/output/ keeps each command's output (tests/docs/docs_output.py writes it,
-# tests/docs/test_outputs.py checks the docs against it). `make docs-output` runs them all
-# (about 15 min on two cores) but those whose numbers are timings of whole missions and
-# need an idle machine: joistbt bench mission, bench record and bench estimation, which
-# `make docs` runs too. Neither runs tests/mission/btcpp_trace.py, which needs
-# BehaviorTree.CPP's check_export on the PATH (tests/mission/btcpp_check/README.md):
+# tests/docs/test_outputs.py checks the docs against it). `make docs-output` runs them
+# all (about 12 min on the shared 2-core machine) but those that need an idle machine,
+# their numbers being timings of whole missions: joistbt bench mission, bench record and
+# bench estimation (its cost line), which `make docs` runs too. Neither runs
+# tests/mission/btcpp_trace.py, which needs BehaviorTree.CPP's check_export on the PATH
+# (tests/mission/btcpp_check/README.md):
 # `$(BIN)/python tests/docs/docs_output.py --only "python tests/mission/btcpp_trace.py"`.
 DOCS_IDLE := "joistbt bench mission" "joistbt bench record" "joistbt bench estimation"
 DOCS_NEEDS_BTCPP := "python tests/mission/btcpp_trace.py"
