@@ -104,9 +104,11 @@ class PyBulletBackend:
         self._frame: DepthFrame | None = None
         self._next_capture = 0.0
         self._state: JointState | None = None
-        self._velocities = np.zeros(18)
-        self._efforts = np.zeros(18)
-        self._true_positions = np.zeros(18)
+        # the joints' true state after the last step, as PyBullet returns it (arrays are
+        # made only when asked for: converting every step costs more than the servo model)
+        self._velocities: tuple[float, ...] = (0.0,) * 18
+        self._efforts: tuple[float, ...] = (0.0,) * 18
+        self._true_positions: tuple[float, ...] = (0.0,) * 18
         self._wall_start = 0.0
         self.imu: SimulatedImu | None = None
         self._frozen_joints: JointState | None = None
@@ -287,9 +289,7 @@ class PyBulletBackend:
 
     def _read_state(self) -> None:
         pos, vel, _, eff = zip(*self._get_joint_states(self.body, self.joints), strict=True)
-        self._true_positions = np.array(pos)
-        self._velocities = np.array(vel)
-        self._efforts = np.array(eff)
+        self._true_positions, self._velocities, self._efforts = pos, vel, eff
         self._state = None
 
     def _overload(self, tripped: list[int]) -> None:
@@ -301,7 +301,7 @@ class PyBulletBackend:
                 stamp=self._t, kind="overload", servo_id=int(self.model.ids[i]), joint=joint,
                 detail=f"{abs(torque):.2f} N m >= {rule.fraction:.0%} of stall for "
                        f"{rule.hold_s} s; torque off"))
-        self.servos.hold(self._true_positions)
+        self.servos.hold(np.array(self._true_positions))
 
     @staticmethod
     def _world_from_body(pos: Any, orn: Any) -> np.ndarray:
@@ -348,9 +348,10 @@ class PyBulletBackend:
             return self._frozen_joints
         if self._state is None:
             self._state = JointState(stamp=self._t,
-                                     positions=self.model.quantise(self._true_positions),
-                                     velocities=self._velocities.copy(),
-                                     efforts=self._efforts.copy())
+                                     positions=self.model.quantise(
+                                         np.array(self._true_positions)),
+                                     velocities=np.array(self._velocities),
+                                     efforts=np.array(self._efforts))
         return self._state
 
     def depth_frame(self) -> DepthFrame | None:
@@ -366,7 +367,7 @@ class PyBulletBackend:
 
     def hold(self) -> None:
         self._require_open()
-        self.servos.hold(self._true_positions)
+        self.servos.hold(np.array(self._true_positions))
 
     def ground_truth(self) -> GroundTruth | None:
         if self.client is None:

@@ -13,6 +13,8 @@ includes overload).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import pybullet as p
 
@@ -26,7 +28,12 @@ VELOCITY_GAIN = 1.0
 
 
 class SimServos:
-    """Setpoint profiles, torque limits and overload trips for one robot body."""
+    """Setpoint profiles, torque limits and overload trips for one robot body.
+
+    The per-step arithmetic runs on Python floats: on 18 joints numpy's per-call overhead
+    costs more than the arithmetic (same IEEE operations in the same order, so the same
+    bits as the vectorised form).
+    """
 
     def __init__(self, client: object, body: int, joints: list[int], model: ServoModel,
                  initial: np.ndarray, rule: OverloadRule | None = None) -> None:
@@ -36,75 +43,86 @@ class SimServos:
         self.joints = joints
         self.model = model
         self.goal = model.quantise(initial)
-        self.setpoint = np.asarray(initial, dtype=float).copy()
+        self._goal: list[float] = self.goal.tolist()
+        self._setpoint: list[float] = np.asarray(initial, dtype=float).tolist()
         self.speed = model.speed_limit(None)
-        self._step_cache: tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        # per-step move limits for one dt: (dt, -limit, limit, -reach, reach), per joint
+        self._limits: tuple[float, list[float], list[float], list[float], list[float]] | None = None
         self.monitor = OverloadMonitor(model, rule)
         self.torque_on = np.ones(len(joints), dtype=bool)
         n = len(joints)
         self._kp = [POSITION_GAIN] * n
         self._kd = [VELOCITY_GAIN] * n
         self._zeros = [0.0] * n
-        # the torque line's constants as arrays: numpy converts a Python float every call
-        self._inv_max_speed = np.full(n, 1.0 / model.max_speed)
-        self._ones = np.ones(n)
-        self._min_share = np.full(n, 0.05)
-        self._stall = np.where(self.torque_on, model.stall_torque, 0.0)
-        # step's scratch arrays, reused every physics step
-        self._move, self._forces, self._error, self._cap, self._target = np.empty((5, n))
+        self._stall: list[float] = [model.stall_torque] * n
+
+    @property
+    def setpoint(self) -> np.ndarray:
+        """The profiles' present setpoints (rad), a copy."""
+        return np.array(self._setpoint)
 
     def set_goal(self, positions: np.ndarray, speeds: np.ndarray | None) -> None:
         """New goal positions (rad) and Moving Speeds (rad/s; None = full speed)."""
         self.goal = self.model.quantise(positions)
+        self._goal = self.goal.tolist()
         self.speed = self.model.speed_limit(speeds)
-        self._step_cache = None
+        self._limits = None
 
-    def hold(self, present: np.ndarray) -> None:
+    def hold(self, present: Sequence[float] | np.ndarray) -> None:
         """Stop every joint where it is now."""
-        self.goal = self.model.quantise(present)
-        self.setpoint = np.asarray(present, dtype=float).copy()
+        self.goal = self.model.quantise(np.asarray(present, dtype=float))
+        self._goal = self.goal.tolist()
+        self._setpoint = np.asarray(present, dtype=float).tolist()
 
-    def step(self, dt: float, velocity: np.ndarray, position: np.ndarray) -> None:
+    def step(self, dt: float, velocity: Sequence[float] | np.ndarray,
+             position: Sequence[float] | np.ndarray) -> None:
         """Advance the setpoints by one physics step and hand them to the joint motors
         (``velocity`` and ``position``: the joints' present state)."""
-        if self._step_cache is None or self._step_cache[0] != dt:
+        if self._limits is None or self._limits[0] != dt:
             # per-step speed limit and catch-up reach, and their negatives: fixed until the
             # next goal
             limit, reach = self.speed * dt, self.speed * (dt / POSITION_GAIN)
-            self._step_cache = (dt, -limit, limit, -reach, reach)
-        _, low, limit, back, reach = self._step_cache
-        # in place: no new arrays each physics step
-        move, forces, error, target = self._move, self._forces, self._error, self._target
-        np.subtract(self.goal, self.setpoint, out=move)
-        np.maximum(move, low, out=move)
-        np.minimum(move, limit, out=move)
-        np.add(self.setpoint, move, out=self.setpoint)
-        # ServoModel.torque_limit inlined (this runs every physics step; the share is <= 1 by
-        # construction, and torque_on is in _stall)
-        np.abs(velocity, out=forces)
-        np.multiply(forces, self._inv_max_speed, out=forces)
-        np.subtract(self._ones, forces, out=forces)
-        np.maximum(forces, self._min_share, out=forces)
-        np.multiply(forces, self._stall, out=forces)
-        # the motor may push only what the servo's P-controller would at this error: compliant
-        # like the real servo, yet solved implicitly (stable) by the constraint solver
-        np.subtract(self.setpoint, position, out=error)
-        np.minimum(forces, self.model.compliance_torque(error, out=self._cap), out=forces)
-        # and, lagging behind, it catches up no faster than the Moving Speed (the motor's
-        # velocity target is POSITION_GAIN * (target - position) / dt)
-        np.maximum(error, back, out=target)
-        np.minimum(target, reach, out=target)
-        np.add(position, target, out=target)
-        # lists: PyBullet parses them in half the time it takes for numpy arrays
+            self._limits = (dt, (-limit).tolist(), limit.tolist(), (-reach).tolist(),
+                            reach.tolist())
+        _, lows, limits, backs, reaches = self._limits
+        m = self.model
+        inv_max_speed, margin, stiffness = 1.0 / m.max_speed, m.margin, m.stiffness
+        punch, stall_torque = m.punch, m.stall_torque
+        setpoints: list[float] = []
+        targets: list[float] = []
+        forces: list[float] = []
+        for goal, s, low, limit, back, reach, v, q, stall in zip(
+                self._goal, self._setpoint, lows, limits, backs, reaches, velocity, position,
+                self._stall, strict=True):
+            # the setpoint moves toward the goal at most the speed limit's step
+            move = goal - s
+            s += low if move < low else limit if move > limit else move
+            setpoints.append(s)
+            # ServoModel.torque_limit: the motor line, kept above 5 % (the share is <= 1)
+            share = 1.0 - abs(v) * inv_max_speed
+            force = (0.05 if share < 0.05 else share) * stall
+            # the motor may push only what the servo's P-controller would at this error
+            # (ServoModel.compliance_torque): compliant like the real servo, yet solved
+            # implicitly (stable) by the constraint solver
+            error = s - q
+            cap = abs(error) - margin
+            cap = (0.0 if cap < 0.0 else cap) * stiffness + punch
+            if cap > stall_torque:
+                cap = stall_torque
+            forces.append(cap if cap < force else force)
+            # and, lagging behind, it catches up no faster than the Moving Speed (the
+            # motor's velocity target is POSITION_GAIN * (target - position) / dt)
+            targets.append(q + (back if error < back else reach if error > reach else error))
+        self._setpoint = setpoints
         self._set_motors(
-            self.body, self.joints, p.POSITION_CONTROL, targetPositions=target.tolist(),
-            targetVelocities=self._zeros, forces=forces.tolist(), positionGains=self._kp,
+            self.body, self.joints, p.POSITION_CONTROL, targetPositions=targets,
+            targetVelocities=self._zeros, forces=forces, positionGains=self._kp,
             velocityGains=self._kd)
 
-    def watch(self, stamp: float, torques: np.ndarray) -> list[int]:
+    def watch(self, stamp: float, torques: Sequence[float] | np.ndarray) -> list[int]:
         """Feed measured torques; joints that just overloaded lose torque and are returned."""
-        tripped = self.monitor.update(stamp, torques)
+        tripped = self.monitor.update(stamp, np.asarray(torques))
         if tripped:
             self.torque_on[tripped] = False
-            self._stall = np.where(self.torque_on, self.model.stall_torque, 0.0)
+            self._stall = np.where(self.torque_on, self.model.stall_torque, 0.0).tolist()
         return tripped
