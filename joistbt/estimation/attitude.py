@@ -12,6 +12,7 @@ cost more than the arithmetic.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +20,13 @@ import numpy as np
 from joistbt.sensors import GRAVITY, ImuSample
 
 Quat = tuple[float, float, float, float]  # (w, x, y, z)
+Vec3 = tuple[float, float, float]
+
+
+def vector3(v: np.ndarray | Sequence[float]) -> Vec3:
+    """A 3-vector reading as three Python floats."""
+    x, y, z = v.tolist() if isinstance(v, np.ndarray) else (float(c) for c in v)
+    return float(x), float(y), float(z)
 
 
 def quat_multiply(a: Quat, b: Quat) -> Quat:
@@ -40,21 +48,22 @@ def quat_to_matrix(q: Quat) -> np.ndarray:
 
 
 def matrix_to_quat(r: np.ndarray) -> Quat:
-    """The unit quaternion of the 3x3 rotation ``r`` (Shepperd's method)."""
-    m = np.asarray(r, dtype=float)
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    """The unit quaternion of the 3x3 rotation ``r`` (Shepperd's method), as Python floats
+    (numpy scalars would make every later update's arithmetic several times slower)."""
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = np.asarray(r, dtype=float).tolist()
+    tr = m00 + m11 + m22
     if tr > 0:
         s = math.sqrt(tr + 1.0) * 2
-        q = (0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s)
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
-        q = ((m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s)
-    elif m[1, 1] > m[2, 2]:
-        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
-        q = ((m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s)
+        q = (0.25 * s, (m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s)
+    elif m00 > m11 and m00 > m22:
+        s = math.sqrt(1.0 + m00 - m11 - m22) * 2
+        q = ((m21 - m12) / s, 0.25 * s, (m01 + m10) / s, (m02 + m20) / s)
+    elif m11 > m22:
+        s = math.sqrt(1.0 + m11 - m00 - m22) * 2
+        q = ((m02 - m20) / s, (m01 + m10) / s, 0.25 * s, (m12 + m21) / s)
     else:
-        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
-        q = ((m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s)
+        s = math.sqrt(1.0 + m22 - m00 - m11) * 2
+        q = ((m10 - m01) / s, (m02 + m20) / s, (m12 + m21) / s, 0.25 * s)
     n = math.sqrt(sum(c * c for c in q))
     return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
 
@@ -110,19 +119,23 @@ class AttitudeFilter:
 
     def update(self, sample: ImuSample, still: bool = False) -> None:
         """Fold in one sample; ``still``: the robot is known to stand still (learn the bias)."""
-        ax, ay, az = (float(v) for v in sample.accel)
-        gx, gy, gz = (float(v) for v in sample.gyro)
+        self.update_values(sample.stamp, vector3(sample.accel), vector3(sample.gyro), still)
+
+    def update_values(self, stamp: float, accel: Vec3, gyro: Vec3, still: bool = False) -> None:
+        """``update`` with the sample's readings as floats (the estimator has them so)."""
+        ax, ay, az = accel
+        gx, gy, gz = gyro
+        cfg = self.config
         norm = math.sqrt(ax * ax + ay * ay + az * az)
-        near_g = abs(norm - GRAVITY) < self.config.accel_gate * GRAVITY
+        near_g = abs(norm - GRAVITY) < cfg.accel_gate * GRAVITY
         if not self.initialised:
             if near_g:  # not while the robot drops onto its feet
                 self.reset(np.array([ax, ay, az]))
-            self.stamp = sample.stamp
+            self.stamp = stamp
             return
-        dt = sample.stamp - (self.stamp if self.stamp is not None else sample.stamp)
-        self.stamp = sample.stamp
+        dt = stamp - (self.stamp if self.stamp is not None else stamp)
+        self.stamp = stamp
         self.samples += 1
-        cfg = self.config
         if still:
             self.still_samples += 1
             k = max(1.0 / self.still_samples, min(1.0, dt / cfg.bias_tau_s))
@@ -130,7 +143,8 @@ class AttitudeFilter:
             self.bias = [b[0] + k * (gx - b[0]), b[1] + k * (gy - b[1]), b[2] + k * (gz - b[2])]
         if dt <= 0 or dt > cfg.max_gap_s:
             return
-        wx, wy, wz = gx - self.bias[0], gy - self.bias[1], gz - self.bias[2]
+        bx, by, bz = self.bias
+        wx, wy, wz = gx - bx, gy - by, gz - bz
         if near_g:
             w, x, y, z = self.q
             # world up (0, 0, 1) seen in the optical frame: the third row of R(q)
@@ -144,8 +158,7 @@ class AttitudeFilter:
             kp = cfg.kp_still if still else cfg.kp
             wx, wy, wz = wx + kp * ex, wy + kp * ey, wz + kp * ez
         half = 0.5 * dt
-        dq = (1.0, wx * half, wy * half, wz * half)
-        w, x, y, z = quat_multiply(self.q, dq)
+        w, x, y, z = quat_multiply(self.q, (1.0, wx * half, wy * half, wz * half))
         n = math.sqrt(w * w + x * x + y * y + z * z)
         self.q = (w / n, x / n, y / n, z / n)
 

@@ -29,7 +29,7 @@ from typing import Protocol
 import numpy as np
 
 from joistbt.backend import JointState
-from joistbt.estimation.attitude import AttitudeFilter
+from joistbt.estimation.attitude import AttitudeFilter, vector3
 from joistbt.estimation.legs import LegOdometry, tilt_from_support
 from joistbt.locomotion.geometry import RobotModel
 from joistbt.perception.camera import CameraMount, DepthFrame
@@ -197,13 +197,16 @@ class StateEstimator:
         if not self.uses_imu:
             return
         t0 = time.perf_counter()
+        update, isfinite = self.attitude.update_values, math.isfinite
         for s in samples:
-            if not (np.all(np.isfinite(s.accel)) and np.all(np.isfinite(s.gyro))):
+            # as floats once: numpy's per-call cost on a 3-vector outweighs the arithmetic
+            accel, gyro = vector3(s.accel), vector3(s.gyro)
+            if not all(map(isfinite, accel + gyro)):
                 self._problem("imu", f"sample at t={s.stamp:.2f} s is not finite "
                                      f"(accel {np.round(s.accel, 3).tolist()}, "
                                      f"gyro {np.round(s.gyro, 4).tolist()})")
                 continue
-            self.attitude.update(s, still=still)
+            update(s.stamp, accel, gyro, still)
             self._last_imu = s.stamp
         self.stats.imu_samples += len(samples)
         self.stats.imu_wall_s += time.perf_counter() - t0
