@@ -25,8 +25,8 @@ Vec3 = tuple[float, float, float]
 
 def vector3(v: np.ndarray | Sequence[float]) -> Vec3:
     """A 3-vector reading as three Python floats."""
-    x, y, z = v.tolist() if isinstance(v, np.ndarray) else (float(c) for c in v)
-    return float(x), float(y), float(z)
+    x, y, z = np.asarray(v, dtype=float).tolist()
+    return x, y, z
 
 
 def quat_multiply(a: Quat, b: Quat) -> Quat:

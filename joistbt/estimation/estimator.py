@@ -241,16 +241,15 @@ class StateEstimator:
         if not fresh:
             return
         self.stats.joint_states += 1
-        level = self._level_from_body
-        if self.uses_imu and self.attitude.initialised:
-            level = self._imu_level_from_body()
+        from_imu = self.uses_imu and self.attitude.initialised
+        level = self._imu_level_from_body() if from_imu else self._level_from_body
         step = self.legs.update(q, level, state.efforts, contact)
         if step is not None:
-            if not self.uses_imu or not self.attitude.initialised:
+            if not from_imu:
                 feet = self.legs.feet(q)
-                self._level_from_body = tilt_from_support(feet, step.stance)
+                self._level_from_body = level = tilt_from_support(feet, step.stance)
             self._integrate(step.motion)
-            self._remember_attitude(state.stamp, step.height)
+            self._remember_attitude(state.stamp, step.height, level)
         self.stats.legs_wall_s += time.perf_counter() - t0
 
     def _imu_level_from_body(self) -> np.ndarray:
@@ -272,9 +271,8 @@ class StateEstimator:
         self.pose = Pose2D(self.pose.x + c * motion.x - s * motion.y,
                            self.pose.y + s * motion.x + c * motion.y, yaw1)
 
-    def _remember_attitude(self, stamp: float, body_height: float) -> None:
-        level_from_body = (self._imu_level_from_body() if self.uses_imu
-                           and self.attitude.initialised else self._level_from_body)
+    def _remember_attitude(self, stamp: float, body_height: float,
+                           level_from_body: np.ndarray) -> None:
         if not math.isfinite(body_height):
             body_height = self.robot.stance.height
         cam = level_from_body @ self._cam_offset

@@ -24,13 +24,32 @@ from joistbt.pose import Pose2D
 
 def rigid_2d(src: np.ndarray, dst: np.ndarray) -> Pose2D:
     """The planar pose T minimising |T(src) - dst| over matched points (N, 2), N >= 2."""
-    cs, cd = src.mean(axis=0), dst.mean(axis=0)
-    a, b = src - cs, dst - cd
-    yaw = math.atan2(float(np.sum(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])),
-                     float(np.sum(a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1])))
+    # Python floats (a handful of points: numpy's per-call cost outweighs the arithmetic),
+    # summed in order as numpy's mean and sum do for so few
+    a, b = np.asarray(src, dtype=float).tolist(), np.asarray(dst, dtype=float).tolist()
+    n = len(a)
+    csx, csy = _mean2(a, n)
+    cdx, cdy = _mean2(b, n)
+    cross = dot = 0.0
+    for k, ((sx, sy), (dx, dy)) in enumerate(zip(a, b, strict=True)):
+        ax, ay, bx, by = sx - csx, sy - csy, dx - cdx, dy - cdy
+        if k == 0:
+            cross, dot = ax * by - ay * bx, ax * bx + ay * by
+        else:
+            cross += ax * by - ay * bx
+            dot += ax * bx + ay * by
+    yaw = math.atan2(cross, dot)
     c, s = math.cos(yaw), math.sin(yaw)
-    t = cd - np.array([c * cs[0] - s * cs[1], s * cs[0] + c * cs[1]])
-    return Pose2D(float(t[0]), float(t[1]), yaw)
+    return Pose2D(cdx - (c * csx - s * csy), cdy - (s * csx + c * csy), yaw)
+
+
+def _mean2(points: list[list[float]], n: int) -> tuple[float, float]:
+    """Mean of 2-D points, summed first to last."""
+    sx, sy = points[0]
+    for x, y in points[1:]:
+        sx += x
+        sy += y
+    return sx / n, sy / n
 
 
 def tilt_from_support(feet: np.ndarray, support: np.ndarray) -> np.ndarray:
@@ -94,17 +113,22 @@ class LegOdometry:
         if efforts is None or not np.all(np.isfinite(efforts)):
             return (z <= np.sort(z)[2] + 0.003) & (z < self.belly)
         femur = np.abs(np.asarray(efforts, dtype=float).reshape(6, 3)[:, 1])
-        busy = float(np.sort(femur)[-3:].mean())
+        third, second, first = sorted(femur.tolist())[-3:]
+        busy = (third + second + first) / 3  # the busiest three's mean
         loaded = femur >= max(self.LOAD, self.SHARE * busy)
         low = (z <= z.min() + self.LOW) & (z < self.belly)
         ranked = np.flatnonzero(low)[np.argsort(-femur[low])][:3]
         if len(ranked) < 3:
             return loaded & low
-        a, b, c = feet[ranked]
-        normal = np.cross(b - a, c - a)
-        if np.linalg.norm(normal) < 1e-9:
+        (ax, ay, az), (bx, by, bz), (cx, cy, cz) = feet[ranked].tolist()
+        ux, uy, uz, vx, vy, vz = bx - ax, by - ay, bz - az, cx - ax, cy - ay, cz - az
+        # (b - a) x (c - a) on floats: np.cross costs 30 times the arithmetic
+        normal = np.array([uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx])
+        length = np.linalg.norm(normal)
+        if length < 1e-9:
             return loaded & (z <= z.min() + self.NEAR) & (z < self.belly)
-        normal /= np.linalg.norm(normal)
+        normal /= length
+        a = feet[ranked[0]]
         off = np.abs((feet - a) @ normal)
         return loaded & (off <= self.NEAR) & (z < self.belly)
 
