@@ -64,8 +64,10 @@ def flying_pixels(depth: np.ndarray, fraction: float, rng: np.random.Generator) 
     h, w = depth.shape
     rows, cols = np.divmod(chosen, w)
     reach = range(-FLYING_REACH, FLYING_REACH + 1)
-    sides = np.stack([depth[np.clip(rows + dy, 0, h - 1), np.clip(cols + dx, 0, w - 1)]
-                      for dy in reach for dx in reach])
+    # each row and column offset clipped once (np.clip's call costs more than its work)
+    near_rows = [np.clip(rows + dy, 0, h - 1) for dy in reach]
+    near_cols = [np.clip(cols + dx, 0, w - 1) for dx in reach]
+    sides = np.stack([depth[r, c] for r in near_rows for c in near_cols])
     sides = np.where(sides > 0, sides, np.nan)
     near, far = np.fmin.reduce(sides, axis=0), np.fmax.reduce(sides, axis=0)
     flat = depth.reshape(-1)
