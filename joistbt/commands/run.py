@@ -67,6 +67,22 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser.set_defaults(func=main)
 
 
+def last_running_leaf(root: Any) -> Any:
+    """``joistbt.runtime.execution.running_leaf``: the last RUNNING leaf in the tree's order
+    other than the every-tick perception update, searched from the right with a stack (this
+    runs every tick; the nested generators of ``iterate`` cost more than the whole search)."""
+    from py_trees.common import Status
+
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        if node.children:
+            stack.extend(node.children)  # popped last child first
+        elif node.status == Status.RUNNING and type(node).__name__ != "UpdatePerception":
+            return node
+    return None
+
+
 class StatusLine:
     """Live status: one rewritten line on a terminal, plain lines on a pipe or file."""
 
@@ -78,9 +94,7 @@ class StatusLine:
         self._width = 0
 
     def __call__(self, executor: Any) -> None:
-        from joistbt.runtime.execution import running_leaf
-
-        leaf = running_leaf(executor.root)
+        leaf = last_running_leaf(executor.root)
         name = leaf.name if leaf is not None else "-"
         t = executor.context.now()
         if self.tty:
