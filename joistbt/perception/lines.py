@@ -143,44 +143,41 @@ def merge_duplicates(segs: np.ndarray, max_angle_deg: float = 5.0, max_offset: f
     segs = np.asarray(segs, dtype=float)
     lengths = np.hypot(segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1])
     order = np.argsort(-lengths, kind="stable")
-    groups: list[list[int]] = []
     cos_max = math.cos(math.radians(max_angle_deg))
+    # each segment's ends and unit direction, and each group's leader's normal and extent,
+    # computed once (the same arithmetic the comparisons below used to repeat per pair)
+    starts, ends = list(segs[:, :2]), list(segs[:, 2:])
+    dirs = list((segs[:, 2:] - segs[:, :2]) / np.maximum(lengths, 1e-9)[:, None])
+    groups: list[list[int]] = []
+    leaders: list[tuple[np.ndarray, np.ndarray, np.ndarray, list[float]]] = []
     for i in order:
-        placed = False
-        for g in groups:
-            a = segs[g[0]]
-            d = (a[2:] - a[:2]) / max(lengths[g[0]], 1e-9)
-            n = np.array([-d[1], d[0]])
-            b = segs[i]
-            db = (b[2:] - b[:2]) / max(lengths[i], 1e-9)
+        b0, b1, db = starts[i], ends[i], dirs[i]
+        for g, (a0, d, n, ta) in zip(groups, leaders, strict=True):
             if abs(d @ db) < cos_max:
                 continue
-            if max(abs((b[:2] - a[:2]) @ n), abs((b[2:] - a[:2]) @ n)) > max_offset:
+            u, w = b0 - a0, b1 - a0
+            if max(abs(u @ n), abs(w @ n)) > max_offset:
                 continue
-            ta = sorted([0.0, lengths[g[0]]])
-            tb = sorted([(b[:2] - a[:2]) @ d, (b[2:] - a[:2]) @ d])
+            tb = sorted([u @ d, w @ d])
             if tb[0] > ta[1] + max_gap or tb[1] < ta[0] - max_gap:
                 continue
             g.append(int(i))
-            placed = True
             break
-        if not placed:
+        else:
             groups.append([int(i)])
+            leaders.append((b0, db, np.array([-db[1], db[0]]), sorted([0.0, lengths[i]])))
     out = []
-    for g in groups:
-        a = segs[g[0]]
-        d = (a[2:] - a[:2]) / max(lengths[g[0]], 1e-9)
-        n = np.array([-d[1], d[0]])
+    for g, (a0, d, n, _) in zip(groups, leaders, strict=True):
         ts, offs, ws = [], [], []
         for i in g:
-            b = segs[i]
-            ts += [(b[:2] - a[:2]) @ d, (b[2:] - a[:2]) @ d]
-            offs.append(((b[:2] + b[2:]) / 2 - a[:2]) @ n)
+            b0, b1 = starts[i], ends[i]
+            ts += [(b0 - a0) @ d, (b1 - a0) @ d]
+            offs.append(((b0 + b1) / 2 - a0) @ n)
             ws.append(lengths[i])
         w = np.asarray(ws)
         off = float((np.asarray(offs) * w).sum() / w.sum())  # np.average's sum, without its checks
-        p0 = a[:2] + d * min(ts) + n * off
-        p1 = a[:2] + d * max(ts) + n * off
+        p0 = a0 + d * min(ts) + n * off
+        p1 = a0 + d * max(ts) + n * off
         out.append([p0[0], p0[1], p1[0], p1[1]])
     return np.array(out, dtype=float)
 
