@@ -11,6 +11,7 @@ not be held with the maximum torque).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -106,8 +107,11 @@ class OverloadMonitor:
         self._threshold = self.rule.fraction * model.stall_torque
         self._timing = False  # any joint over the line at the last update
 
-    def update(self, stamp: float, torques: np.ndarray) -> list[int]:
+    def update(self, stamp: float, torques: Sequence[float] | np.ndarray) -> list[int]:
         """Feed torques (N m) measured at ``stamp``; returns joints newly overloaded."""
+        if not self._timing and all(abs(t) < self._threshold for t in torques):
+            return []  # nothing over the line now or at the last update (checked on floats:
+            # this runs at the simulator's truth rate, where numpy's calls cost more)
         over = np.abs(np.asarray(torques)) >= self._threshold
         timing, self._timing = self._timing, bool(over.any())
         if not timing and not self._timing:

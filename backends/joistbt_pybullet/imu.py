@@ -40,13 +40,6 @@ def _matrix(q: tuple[float, ...]) -> tuple[float, ...]:
             2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy))
 
 
-def _transposed(m: tuple[float, ...], v: Vec) -> Vec:
-    """``m.T @ v`` for a row-major 3x3 ``m``."""
-    a, b, c = v
-    return (m[0] * a + m[3] * b + m[6] * c, m[1] * a + m[4] * b + m[7] * c,
-            m[2] * a + m[5] * b + m[8] * c)
-
-
 class SimulatedImu:
     """Turns the body's state at each sample into BMI085 readings in the camera's true
     optical frame.
@@ -109,17 +102,31 @@ class SimulatedImu:
     def record(self, stamp: float, orientation: tuple[float, ...], velocity: Vec,
                angular_velocity: Vec) -> None:
         """One sample from the base's state after a physics step: orientation (x, y, z, w),
-        the centre of mass's linear and angular velocity in world."""
-        m = _matrix(orientation)
-        point = self._point_velocity(m, velocity, angular_velocity)
+        the centre of mass's linear and angular velocity in world.
+
+        ``_point_velocity`` and the rotations written out (this runs every physics step),
+        term for term."""
+        m0, m1, m2, m3, m4, m5, m6, m7, m8 = _matrix(orientation)
+        vx, vy, vz = velocity
+        wx, wy, wz = angular_velocity
+        lx, ly, lz = self._lever
+        rx = m0 * lx + m1 * ly + m2 * lz
+        ry = m3 * lx + m4 * ly + m5 * lz
+        rz = m6 * lx + m7 * ly + m8 * lz
+        point = (vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx)
         last = point if self._last is None else self._last
         self._last = point
         g, k = self._gravity, 1.0 / self.period
-        force = ((point[0] - last[0]) * k - g[0], (point[1] - last[1]) * k - g[1],
-                 (point[2] - last[2]) * k - g[2])
+        fx, fy, fz = ((point[0] - last[0]) * k - g[0], (point[1] - last[1]) * k - g[1],
+                      (point[2] - last[2]) * k - g[2])
         # world vectors into the body (R_wb^T x), then into the IMU (R_bi^T x)
-        accel = _transposed(self._body_from_imu, _transposed(m, force))
-        gyro = _transposed(self._body_from_imu, _transposed(m, angular_velocity))
+        bx = m0 * fx + m3 * fy + m6 * fz
+        by = m1 * fx + m4 * fy + m7 * fz
+        bz = m2 * fx + m5 * fy + m8 * fz
+        cx = m0 * wx + m3 * wy + m6 * wz
+        cy = m1 * wx + m4 * wy + m7 * wz
+        cz = m2 * wx + m5 * wy + m8 * wz
+        i0, i1, i2, i3, i4, i5, i6, i7, i8 = self._body_from_imu
         if self._next_noise >= len(self._noise):
             self._draw_noise()
         n = self._noise[self._next_noise]
@@ -132,8 +139,11 @@ class SimulatedImu:
             self._queue.append(ImuSample(stamp, nan, nan.copy()))
         else:
             self._queue.append(ImuSample(
-                stamp, np.array((accel[0] + n[3], accel[1] + n[4], accel[2] + n[5])),
-                np.array((gyro[0] + n[0], gyro[1] + n[1], gyro[2] + n[2]))))
+                stamp,
+                np.array((i0 * bx + i3 * by + i6 * bz + n[3], i1 * bx + i4 * by + i7 * bz + n[4],
+                          i2 * bx + i5 * by + i8 * bz + n[5])),
+                np.array((i0 * cx + i3 * cy + i6 * cz + n[0], i1 * cx + i4 * cy + i7 * cz + n[1],
+                          i2 * cx + i5 * cy + i8 * cz + n[2]))))
         if len(self._queue) > 2 * self._queue_max:
             del self._queue[:-self._queue_max]
 

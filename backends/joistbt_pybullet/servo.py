@@ -121,7 +121,7 @@ class SimServos:
 
     def watch(self, stamp: float, torques: Sequence[float] | np.ndarray) -> list[int]:
         """Feed measured torques; joints that just overloaded lose torque and are returned."""
-        tripped = self.monitor.update(stamp, np.asarray(torques))
+        tripped = self.monitor.update(stamp, torques)
         if tripped:
             self.torque_on[tripped] = False
             self._stall = np.where(self.torque_on, self.model.stall_torque, 0.0).tolist()

@@ -116,6 +116,8 @@ class TruthTracker:
         self._by_id = {rec.body_id: rec for rec in self.records}
         # bound once: BulletClient builds a new partial on every attribute lookup
         self._contacts = client.getContactPoints  # type: ignore[attr-defined]
+        self._base_pose = client.getBasePositionAndOrientation  # type: ignore[attr-defined]
+        self._euler = client.getEulerFromQuaternion  # type: ignore[attr-defined]
         self._box_half = self._torso_box()
         pos, orn = client.getBasePositionAndOrientation(robot)  # type: ignore[attr-defined]
         self._reach = self._standing_extent(pos) + REACH_MARGIN
@@ -195,22 +197,23 @@ class TruthTracker:
 
     def update(self, stamp: float) -> None:
         """Sample the path, attitude and contacts at ``stamp``."""
-        c = self.client
-        pos, orn = c.getBasePositionAndOrientation(self.robot)  # type: ignore[attr-defined]
+        pos, orn = self._base_pose(self.robot)
         self._underside_before = self._underside
         self._underside = float(pos[2]) - _underside_drop(self._box_half, orn)
         self._follow(pos, first=False, stamp=stamp)
-        roll, pitch, _ = c.getEulerFromQuaternion(orn)  # type: ignore[attr-defined]
+        roll, pitch, _ = self._euler(orn)
         if not self.fell and max(abs(roll), abs(pitch)) > FALL_ANGLE:
             tilt = math.degrees(max(abs(roll), abs(pitch)))
             self.fell, self.fall_reason = True, f"tilted {tilt:.0f} deg"
         resting = False
+        floor, joists = self.floor, self._by_id
         # one query for all of the robot's contacts: per-joist queries cost a call each
         for cp in self._contacts(bodyA=self.robot):
             other, link = cp[2], cp[3]
-            if self._contact(stamp, other, link) is None:
-                resting = resting or (link == -1 and other == self.floor)
+            if other not in joists:  # the floor (most contacts: feet) or clutter
+                resting = resting or (link == -1 and other == floor)
             else:
+                self._contact(stamp, other, link)
                 resting = resting or link == -1
         if resting:
             if self._resting_since is None:
