@@ -5,9 +5,9 @@ run (same mission, world, seed, settings and code: ``joistbt.experiments.run_cac
 it once; a worker that asks for a run another is making waits for it.
 
 A suite started in the background (``make test &``, nohup, some CI runners) inherits an
-ignored SIGINT, which its children would inherit too, and the tests that stop a run with
-Ctrl-C would see nothing happen: the suite catches SIGINT again, so children start with
-the default.
+ignored SIGINT (nohup: SIGHUP), which its children would inherit too, and the tests that
+stop a run with it would see nothing happen: the suite restores both, so children start
+with the default.
 """
 
 from __future__ import annotations
@@ -21,6 +21,8 @@ RUN_CACHE_ENV = "JOISTBT_TEST_RUN_CACHE"
 
 if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
     signal.signal(signal.SIGINT, signal.default_int_handler)
+if signal.getsignal(signal.SIGHUP) is signal.SIG_IGN:  # started under nohup
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -79,7 +79,8 @@ def test_the_rest_of_the_file_is_read_after_a_syntax_error():
 
     result = parse_all("a: [1, 2\nb: 3\nc:\n - x\n - y\n   bad: 1\nd: 4\n", "m.yaml")
     assert [str(p) for p in result.problems] == [
-        "m.yaml:2:2: YAML syntax error: expected ',' or ']', but got ':'",
+        "m.yaml:2:2: YAML syntax error: expected ',' or ']', but got ':' (in the flow sequence "
+        "opened at line 1, column 4)",
         "m.yaml:6:7: YAML syntax error: mapping values are not allowed here"]
     assert result.recovered and result.root.plain() == {"b": 3, "c": ["x", "y"], "d": 4}
 
