@@ -1,7 +1,8 @@
 """State estimation: the robot's pose and its camera's pose from its own sensors only.
 
-Leg odometry (``legs``), the camera IMU's attitude (``attitude``) and the floor in depth
-frames (``floor``) are fused by ``StateEstimator`` (``estimator``). The same code runs on
+Leg odometry (``legs``), the camera IMU's attitude (``attitude``), the floor in depth
+frames (``floor``) and the frames' scan registration (``registration``) are fused by
+``StateEstimator`` (``estimator``). The same code runs on
 every backend; it never sees ground truth. Knows nothing of py_trees.
 """
 
@@ -13,6 +14,7 @@ from joistbt.estimation.estimator import (
     StateEstimator,
 )
 from joistbt.estimation.legs import LegOdometry, LegStep
+from joistbt.estimation.registration import RegistrationConfig, ScanRegistration
 
 __all__ = [
     "SOURCES",
@@ -21,6 +23,8 @@ __all__ = [
     "EstimatorConfig",
     "LegOdometry",
     "LegStep",
+    "RegistrationConfig",
+    "ScanRegistration",
     "SensorProblem",
     "StateEstimator",
 ]

@@ -7,14 +7,18 @@ Three sources, each in a module of its own, fused here:
 - ``imu``: the camera IMU's attitude filter (roll and pitch against gravity; heading from
   the bias-corrected gyro, whose bias is learnt whenever the robot stands still);
 - ``depth``: the floor plane in each depth frame (the camera's true height, roll and pitch
-  above the floor, whatever the mount's error).
+  above the floor, whatever the mount's error), and the frames' scan registration against a
+  keyframe (``registration``: x, y and heading, where what is in view fixes them).
 
 The fusion is a complementary split by what each source observes best, as legged-robot
 estimators do with an EKF's update rates: heading from the gyro (leg odometry's heading
 from quantised counts is coarser), translation from the stance legs rotated by that
 heading, and the camera pose for a depth frame from the floor seen in that frame (the IMU
-tilt and the legs' height as its prior and fallback). The pose stream (``history``) is in
-the estimator's own odometry frame, which starts at the robot's first pose.
+tilt and the legs' height as its prior and fallback). A frame's registration corrects the
+planar pose at its capture by a Kalman update along the directions the scene fixes; the
+correction is carried to the present pose and to the pose stream since the capture. The pose
+stream (``history``) is in the estimator's own odometry frame, which starts at the robot's
+first pose.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ import numpy as np
 from joistbt.backend import JointState
 from joistbt.estimation.attitude import AttitudeFilter
 from joistbt.estimation.legs import LegOdometry, tilt_from_support
+from joistbt.estimation.registration import RegistrationConfig, ScanRegistration
 from joistbt.locomotion.geometry import RobotModel
 from joistbt.perception.camera import CameraMount, DepthFrame
 from joistbt.pose import Pose2D, StampedPose, wrap_angle
@@ -52,13 +57,15 @@ class Sensors(Protocol):
 
 @dataclass(frozen=True)
 class SensorReading:
-    """One control period's readings, as ``update`` took them (a sensor log's line)."""
+    """One control period's readings, as ``update`` took them (a sensor log's line), and the
+    depth frames ``camera_pose`` was handed since the period before (replayed before it)."""
 
     now: float
     imu: list[ImuSample]
     joints: JointState
     moving: bool
     contact: np.ndarray | None = None
+    frames: tuple[DepthFrame, ...] = ()
 
 
 class Replay:
@@ -87,6 +94,8 @@ class EstimatorConfig:
     joints_timeout_s: float = 1.0
     history_s: float = 30.0
     still_after_s: float = 0.3  # standing still this long: the gyro's readings are its bias
+    # the depth source's scan registration (x, y, yaw); None: the floor fit alone
+    registration: RegistrationConfig | None = field(default_factory=RegistrationConfig)
 
     def __post_init__(self) -> None:
         unknown = [s for s in self.sources if s not in SOURCES]
@@ -158,6 +167,9 @@ class StateEstimator:
         self._problems: list[SensorProblem] = []
         self._level_from_body = np.eye(3)
         self._last_floor: tuple[float, np.ndarray] | None = None
+        self._tapped: list[DepthFrame] = []  # frames seen since the last update, for the tap
+        self.scan = (ScanRegistration(self.config.registration)
+                     if self.uses_depth and self.config.registration is not None else None)
 
     @property
     def uses_imu(self) -> bool:
@@ -184,7 +196,8 @@ class StateEstimator:
                  and now - self._still_since >= self.config.still_after_s)
         imu, joints = sensors.imu_samples(), sensors.joint_state()
         if self.tap is not None:
-            self.tap(SensorReading(now, imu, joints, moving, contact))
+            self.tap(SensorReading(now, imu, joints, moving, contact, tuple(self._tapped)))
+            self._tapped.clear()
         self._read_imu(imu, now, still)
         self._read_joints(joints, now, moving, contact)
         sample = StampedPose(now, self.pose)
@@ -293,6 +306,8 @@ class StateEstimator:
     def camera_pose(self, frame: DepthFrame) -> np.ndarray:
         """4x4 optical-frame pose in ``base_footprint`` when ``frame`` was captured."""
         t0 = time.perf_counter()
+        if self.tap is not None:
+            self._tapped.append(frame)
         prior = self.prior_camera_pose(frame.stamp)
         pose = prior
         self.stats.frames += 1
@@ -310,8 +325,47 @@ class StateEstimator:
                 self.stats.floor_fits += 1
             elif last is not None and frame.stamp - last[0] < FLOOR_HOLD_S:
                 pose = last[1]
+            if self.scan is not None:
+                self._register(frame, pose)
         self.stats.frame_wall_s += time.perf_counter() - t0
         return pose
+
+    def _register(self, frame: DepthFrame, camera: np.ndarray) -> None:
+        """Scan registration of ``frame``: corrects the planar pose from its capture on."""
+        assert self.scan is not None
+        prior = self.pose_at(frame.stamp)
+        if prior is None:
+            return
+        step = self.scan.update(frame, camera, prior)
+        if step is None:
+            return
+        fix = prior.compose(step).compose(prior.inverse())  # odometry frame: prior -> corrected
+        self.pose = fix.compose(self.pose)
+        if self._heading0 is not None:
+            self._heading0 -= step.yaw  # the gyro's heading carries the corrected yaw on
+        # the pose stream from the sample nearest the capture (the frame's pair) on
+        h = self.history
+        i = len(h)
+        while i > 0 and (h[i - 1].stamp >= frame.stamp or i == len(h)
+                         or frame.stamp - h[i - 1].stamp < h[i].stamp - frame.stamp):
+            i -= 1
+            h[i] = StampedPose(h[i].stamp, fix.compose(h[i].pose))
+
+    def pose_at(self, stamp: float) -> Pose2D | None:
+        """The estimated pose at ``stamp``, interpolated in the pose stream (None before it)."""
+        h = self.history
+        if not h or stamp < h[0].stamp:
+            return None
+        if stamp >= h[-1].stamp:
+            return h[-1].pose
+        i = len(h) - 1
+        while h[i - 1].stamp > stamp:
+            i -= 1
+        a, b = h[i - 1], h[i]
+        w = (stamp - a.stamp) / (b.stamp - a.stamp) if b.stamp > a.stamp else 1.0
+        pa, pb = a.pose, b.pose
+        return Pose2D(pa.x + w * (pb.x - pa.x), pa.y + w * (pb.y - pa.y),
+                      wrap_angle(pa.yaw + w * wrap_angle(pb.yaw - pa.yaw)))
 
     def prior_camera_pose(self, stamp: float) -> np.ndarray:
         """The camera pose at ``stamp`` from the IMU (or stance) tilt and the legs' height."""

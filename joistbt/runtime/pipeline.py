@@ -128,6 +128,9 @@ class PerceptionPipeline:
                 self._last_paired_stamp = frame.stamp
                 t0 = time.perf_counter()
                 points = depth_to_points(frame, self.estimator.camera_pose(frame))
+                # the frame's scan registration may have corrected the poses since its capture
+                pose_then = self._pair(frame.stamp) or pose_then
+                pose_now = self.estimator.latest()
                 analysis = self.detector.analyse(points, frame.stamp)
                 estimate = analysis.estimate
                 self.stats.detect_time_s += time.perf_counter() - t0
