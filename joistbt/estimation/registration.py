@@ -40,7 +40,7 @@ camera pose and the estimated pose at capture, and applies the correction it ret
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -58,7 +58,7 @@ _CHI2_999 = (10.83, 13.82)  # chi-square 99.9 % quantiles for 1 and 2 degrees of
 class RegistrationConfig:
     """Points, target, degeneracy test and filter of the scan registration."""
 
-    every: int = 3  # register every 3rd frame (3 Hz frames: once a second, 7 cm walking)
+    every: int = 4  # register every 4th frame (3 Hz frames: 0.75 Hz, 10 cm apart walking)
     stride: int = 4  # every 4th pixel of every 4th row: 80 x 60 of a 320 x 240 frame
     max_range_m: float = 3.0  # horizontal distance from the body
     floor_band_m: float = 0.015  # points within this of the floor are floor
@@ -92,6 +92,7 @@ class Registration:
     information: np.ndarray  # (3, 3) over (x, y, yaw) in points seen square (m, rad)
     observed: np.ndarray  # (k, 2) unit directions in x, y the scene fixes, the heading given
     yaw_observed: bool  # whether the scene fixes the heading
+    yaw_information: float  # the heading's, x and y free (the Schur complement), points m^2
     structure: int  # structure points registered
     inliers: int
     converged: bool
@@ -101,11 +102,6 @@ class Registration:
         """Whether some of x, y and yaw are not observed."""
         return len(self.observed) < 2 or not self.yaw_observed
 
-    @property
-    def yaw_information(self) -> float:
-        """The heading's information with x and y free (the Schur complement)."""
-        h = self.information
-        return float(h[2, 2] - h[2, :2] @ np.linalg.pinv(h[:2, :2]) @ h[:2, 2])
 
 
 @dataclass(frozen=True)
@@ -217,11 +213,13 @@ class ScanRegistration:
         info = h[:3, :3] - h[:3, 3:] @ np.linalg.solve(h[3:, 3:] + _TINY, h[3:, :3])
         values, vectors = np.linalg.eigh(info[:2, :2])  # x and y, the heading given
         observed = vectors[:, values >= cfg.min_information].T
+        # the heading with x and y free, from the eigen-directions of x and y
+        along = vectors.T @ info[:2, 2]
+        yaw_info = float(info[2, 2] - np.sum(along ** 2 / np.maximum(values, 1e-12)))
         self.registrations += 1
-        reg = Registration(delta, info, observed, False, structure, int(res.num_inliers),
-                           bool(res.converged))
-        yaw_observed = reg.yaw_information * cfg.lever_m ** 2 >= cfg.min_information
-        return replace(reg, yaw_observed=yaw_observed)
+        return Registration(delta, info, observed,
+                            yaw_info * cfg.lever_m ** 2 >= cfg.min_information, yaw_info,
+                            structure, int(res.num_inliers), bool(res.converged))
 
     def update(self, frame: DepthFrame, camera_pose: np.ndarray, prior: Pose2D) -> Pose2D | None:
         """Register ``frame`` (captured at ``prior``, the estimator's pose then, seen from
