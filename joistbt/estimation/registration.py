@@ -58,14 +58,14 @@ _CHI2_999 = (10.83, 13.82)  # chi-square 99.9 % quantiles for 1 and 2 degrees of
 class RegistrationConfig:
     """Points, target, degeneracy test and filter of the scan registration."""
 
-    every: int = 4  # register every 4th frame (3 Hz frames: 0.75 Hz, 10 cm apart walking)
+    every: int = 3  # register every 3rd frame (3 Hz frames: once a second, 7 cm walking)
     stride: int = 4  # every 4th pixel of every 4th row: 80 x 60 of a 320 x 240 frame
     max_range_m: float = 3.0  # horizontal distance from the body
     floor_band_m: float = 0.015  # points within this of the floor are floor
     max_height_m: float = 0.6
     voxel_m: float = 0.02  # structure
-    floor_every: int = 32  # every 32nd floor point (some 80)
-    neighbours: int = 10  # for each point's covariance
+    floor_every: int = 64  # every 64th floor point (some 40)
+    neighbours: int = 8  # for each point's covariance
     max_correspondence_m: float = 0.05
     max_iterations: int = 10
     min_structure: int = 20  # structure points (before the voxel grid) worth a registration
