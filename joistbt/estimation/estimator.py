@@ -333,7 +333,7 @@ class StateEstimator:
     def _register(self, frame: DepthFrame, camera: np.ndarray) -> None:
         """Scan registration of ``frame``: corrects the planar pose from its capture on."""
         assert self.scan is not None
-        prior = self.pose_at(frame.stamp)
+        prior = self.pose_at(frame.stamp) if self.scan.due() else None
         if prior is None:
             return
         step = self.scan.update(frame, camera, prior)

@@ -157,26 +157,23 @@ class ScanRegistration:
     def points(self, frame: DepthFrame, camera_pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(structure, floor) points (N, 3) in ``base_footprint`` of ``frame`` seen from
         ``camera_pose`` (the floor fit's, so that the floor is z = 0); the floor thinned to
-        every ``floor_every``-th point."""
+        every ``floor_every``-th point. Both empty when there is too little structure."""
         cfg = self.config
         stride = max(1, int(cfg.stride))
         d = frame.image()[::stride, ::stride].ravel()
         rays = _rays(frame.intrinsics, stride)
         pose = np.asarray(camera_pose, dtype=np.float64)
-        # each pixel's ray in base_footprint, scaled by its depth, from the camera's position
-        dirs = pose[:3, :3] @ rays
+        # each pixel's height: its ray's z in base_footprint scaled by its depth, plus the camera's
         with np.errstate(invalid="ignore"):
-            z = dirs[2] * d + pose[2, 3]
+            z = (pose[2, :3] @ rays) * d + pose[2, 3]
             valid = (d >= L515_MIN_RANGE_M) & (d <= cfg.max_range_m * 1.5)
-        up = valid & (z > cfg.floor_band_m) & (z < cfg.max_height_m)
+        up = np.flatnonzero(valid & (z > cfg.floor_band_m) & (z < cfg.max_height_m))
+        if up.size < cfg.min_structure:  # a bare floor: nothing to register
+            return np.empty((0, 3)), np.empty((0, 3))
         low = np.flatnonzero(valid & (np.abs(z) <= cfg.floor_band_m))[::cfg.floor_every]
         out = []
-        for idx in (np.flatnonzero(up), low):
-            dd = d[idx].astype(np.float64)
-            p = np.empty((idx.size, 3))
-            p[:, 0] = dirs[0, idx] * dd + pose[0, 3]
-            p[:, 1] = dirs[1, idx] * dd + pose[1, 3]
-            p[:, 2] = z[idx]
+        for idx in (up, low):
+            p = (pose[:3, :3] @ rays[:, idx] * d[idx]).T + pose[:3, 3]
             out.append(p[np.einsum("ij,ij->i", p[:, :2], p[:, :2]) <= cfg.max_range_m ** 2])
         return out[0], out[1]
 
@@ -221,15 +218,17 @@ class ScanRegistration:
                             yaw_info * cfg.lever_m ** 2 >= cfg.min_information, yaw_info,
                             structure, int(res.num_inliers), bool(res.converged))
 
-    def update(self, frame: DepthFrame, camera_pose: np.ndarray, prior: Pose2D) -> Pose2D | None:
-        """Register ``frame`` (captured at ``prior``, the estimator's pose then, seen from
-        ``camera_pose`` in ``base_footprint``) and return the correction of the pose at capture
-        (body frame: the corrected pose is ``prior.compose(correction)``), or None."""
-        cfg = self.config
+    def due(self) -> bool:
+        """Count a frame; whether it is one to register (every ``every``-th)."""
         self.frames += 1
-        if (self.frames - 1) % max(1, cfg.every):
-            self.last = None
-            return None
+        self.last = None
+        return (self.frames - 1) % max(1, self.config.every) == 0
+
+    def update(self, frame: DepthFrame, camera_pose: np.ndarray, prior: Pose2D) -> Pose2D | None:
+        """Register ``frame`` (a due one, captured at ``prior``, the estimator's pose then, seen
+        from ``camera_pose`` in ``base_footprint``) and return the correction of the pose at
+        capture (body frame: the corrected pose is ``prior.compose(correction)``), or None."""
+        cfg = self.config
         self._predict(prior)
         structure, floor = self.points(frame, camera_pose)
         if len(structure) < cfg.min_structure:
