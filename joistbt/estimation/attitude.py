@@ -92,6 +92,9 @@ class AttitudeConfig:
     taken standing still: their running mean until ``bias_tau_s`` of them are in, then a
     moving average over that long (the bias drifts slowly; the noise averages out)."""
 
+    accel_tau_s: float = 0.1  # the accelerometer is low-passed this long before use: a
+    # standing or walking body vibrates (feet striking the floor, servos holding) well above
+    # the rate roll and pitch change
     kp: float = 0.5
     kp_still: float = 5.0  # standing still, the accelerometer reads gravity alone: trust it
     accel_gate: float = 0.1
@@ -111,6 +114,8 @@ class AttitudeFilter:
         self.stamp: float | None = None
         self.samples = 0
         self.still_samples = 0
+        self._accel: Vec3 | None = None  # the low-passed specific force
+        self._accel_weight = 0.0  # how much of the low-pass's memory is filled (0..1)
 
     def reset(self, accel: np.ndarray, heading: float = 0.0) -> None:
         """Start level with gravity along ``accel`` and the view along ``heading``."""
@@ -123,17 +128,18 @@ class AttitudeFilter:
 
     def update_values(self, stamp: float, accel: Vec3, gyro: Vec3, still: bool = False) -> None:
         """``update`` with the sample's readings as floats (the estimator has them so)."""
-        ax, ay, az = accel
         gx, gy, gz = gyro
         cfg = self.config
+        dt = stamp - (self.stamp if self.stamp is not None else stamp)
+        ax, ay, az = self._low_pass(accel, dt)
         norm = math.sqrt(ax * ax + ay * ay + az * az)
         near_g = abs(norm - GRAVITY) < cfg.accel_gate * GRAVITY
         if not self.initialised:
-            if near_g:  # not while the robot drops onto its feet
+            # the low-pass filled and near 1 g: not while the robot drops onto its feet
+            if near_g and self._accel_weight > 0.95:
                 self.reset(np.array([ax, ay, az]))
             self.stamp = stamp
             return
-        dt = stamp - (self.stamp if self.stamp is not None else stamp)
         self.stamp = stamp
         self.samples += 1
         if still:
@@ -161,6 +167,21 @@ class AttitudeFilter:
         w, x, y, z = quat_multiply(self.q, (1.0, wx * half, wy * half, wz * half))
         n = math.sqrt(w * w + x * x + y * y + z * z)
         self.q = (w / n, x / n, y / n, z / n)
+
+    def _low_pass(self, accel: Vec3, dt: float) -> Vec3:
+        """The specific force averaged over about ``accel_tau_s`` (a first-order low-pass;
+        the first samples are averaged evenly until its memory fills)."""
+        if self._accel is None or dt <= 0 or dt > self.config.max_gap_s:
+            self._accel, self._accel_weight = accel, 0.0
+            return accel
+        a = min(1.0, dt / self.config.accel_tau_s)
+        w = self._accel_weight
+        self._accel_weight = w + a * (1.0 - w)
+        k = a / self._accel_weight  # the running mean until the memory fills
+        fx, fy, fz = self._accel
+        self._accel = (fx + k * (accel[0] - fx), fy + k * (accel[1] - fy),
+                       fz + k * (accel[2] - fz))
+        return self._accel
 
     def matrix(self) -> np.ndarray:
         """world <- optical rotation (3x3)."""

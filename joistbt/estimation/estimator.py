@@ -34,7 +34,7 @@ import numpy as np
 
 from joistbt.backend import JointState
 from joistbt.estimation.attitude import AttitudeFilter, vector3
-from joistbt.estimation.legs import LegOdometry, tilt_from_support
+from joistbt.estimation.legs import LegOdometry, on_plane, tilt_from_support
 from joistbt.estimation.registration import RegistrationConfig, ScanRegistration
 from joistbt.locomotion.geometry import RobotModel
 from joistbt.perception.camera import CameraMount, DepthFrame
@@ -42,6 +42,8 @@ from joistbt.pose import Pose2D, StampedPose, wrap_angle
 from joistbt.sensors import ImuSample
 
 SOURCES = ("legs", "imu", "depth")
+TILT_FIX_FLAT = 0.004  # m: six feet within this of one plane stand on a flat floor
+TILT_FIX_SAMPLES = 250  # joint states standing: the tilt fix's averaging length
 FLOOR_HOLD_S = 2.0  # s: a floor fit this recent stands in for a frame where none is found
 
 
@@ -167,6 +169,11 @@ class StateEstimator:
         self._problems: list[SensorProblem] = []
         self._level_from_body = np.eye(3)
         self._last_floor: tuple[float, np.ndarray] | None = None
+        # body <- body as the IMU's attitude and the nominal mount have it: roll and pitch
+        # learnt standing on a flat floor (_learn_tilt_fix)
+        self._tilt_fix = np.eye(3)
+        self._tilt_samples = 0
+        self._tilt_angles = (0.0, 0.0)
         self._tapped: list[DepthFrame] = []  # frames seen since the last update, for the tap
         self.scan = (ScanRegistration(self.config.registration)
                      if self.uses_depth and self.config.registration is not None else None)
@@ -199,7 +206,7 @@ class StateEstimator:
             self.tap(SensorReading(now, imu, joints, moving, contact, tuple(self._tapped)))
             self._tapped.clear()
         self._read_imu(imu, now, still)
-        self._read_joints(joints, now, moving, contact)
+        self._read_joints(joints, now, moving, contact, still)
         sample = StampedPose(now, self.pose)
         self.history.append(sample)
         while len(self.history) > 2 and self.history[0].stamp < now - self.config.history_s:
@@ -231,7 +238,7 @@ class StateEstimator:
                           else f"no samples for {now - last:.2f} s (stalled)")
 
     def _read_joints(self, state: JointState, now: float, moving: bool,
-                     contact: np.ndarray | None) -> None:
+                     contact: np.ndarray | None, still: bool = False) -> None:
         t0 = time.perf_counter()
         q = np.asarray(state.positions, dtype=float)
         if q.shape != (18,) or not np.all(np.isfinite(q)):
@@ -255,15 +262,38 @@ class StateEstimator:
             return
         self.stats.joint_states += 1
         from_imu = self.uses_imu and self.attitude.initialised
-        level = self._imu_level_from_body() if from_imu else self._level_from_body
+        level = self.body_tilt() if from_imu else self._level_from_body
         step = self.legs.update(q, level, state.efforts, contact)
         if step is not None:
             if not from_imu:
                 feet = self.legs.feet(q)
                 self._level_from_body = level = tilt_from_support(feet, step.stance)
+            elif still and step.stance.all():
+                self._learn_tilt_fix(q, level)
             self._integrate(step.motion)
             self._remember_attitude(state.stamp, step.height, level)
         self.stats.legs_wall_s += time.perf_counter() - t0
+
+    def _learn_tilt_fix(self, q: np.ndarray, level_from_body: np.ndarray) -> None:
+        """Standing still on six feet in one plane (a flat floor): the body's tilt is the
+        stance plane's, and what the IMU says beyond it is the mount's error and the
+        accelerometer's offset. Their roll and pitch are averaged into ``_tilt_fix``."""
+        feet = self.legs.feet(q)
+        if not on_plane(feet, np.ones(6, dtype=bool), TILT_FIX_FLAT).all():
+            return
+        residual = level_from_body.T @ tilt_from_support(feet, np.ones(6, dtype=bool))
+        # small rotation (level frame): roll about x, pitch about y; heading is the gyro's
+        roll = 0.5 * float(residual[2, 1] - residual[1, 2])
+        pitch = 0.5 * float(residual[0, 2] - residual[2, 0])
+        self._tilt_samples += 1
+        k = max(1.0 / self._tilt_samples, 1.0 / TILT_FIX_SAMPLES)
+        self._tilt_angles = (self._tilt_angles[0] + k * roll, self._tilt_angles[1] + k * pitch)
+        self._tilt_fix = self._tilt_fix @ _small_rotation(k * roll, k * pitch)
+
+    def body_tilt(self) -> np.ndarray:
+        """level <- body rotation (roll and pitch) from the IMU, the mount's error and the
+        accelerometer's offset taken out as far as standing has shown them."""
+        return self._imu_level_from_body() @ self._tilt_fix
 
     def _imu_level_from_body(self) -> np.ndarray:
         """level <- body rotation (heading removed) from the camera's attitude."""
@@ -377,6 +407,13 @@ class StateEstimator:
         pose[:3, :3] = att.footprint_from_optical
         pose[:3, 3] = (self.mount.x, self.mount.y, att.camera_height)
         return pose
+
+
+def _small_rotation(roll: float, pitch: float) -> np.ndarray:
+    """The rotation by ``roll`` about x, then ``pitch`` about y (rad)."""
+    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    return (np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+            @ np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]]))
 
 
 def _rz(yaw: float) -> np.ndarray:

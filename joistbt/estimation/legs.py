@@ -72,6 +72,18 @@ def tilt_from_support(feet: np.ndarray, support: np.ndarray) -> np.ndarray:
     return np.eye(3) + s * kx + (1 - c) * (kx @ kx)
 
 
+def on_plane(feet: np.ndarray, support: np.ndarray, tol: float) -> np.ndarray:
+    """The feet (6,) within ``tol`` of the plane through the ``support`` feet (the lowest
+    within ``tol`` when fewer than three support): a tilt the levelling missed does not
+    lift one end of the body off the floor."""
+    pts = feet[support]
+    if len(pts) < 3:
+        return feet[:, 2] <= feet[:, 2].min() + tol
+    centre = pts.mean(axis=0)
+    normal = np.linalg.svd(pts - centre)[2][2]
+    return np.abs((feet - centre) @ normal) <= tol
+
+
 @dataclass(frozen=True)
 class LegStep:
     """One state pair's result: the body's planar motion in the previous body frame, the
@@ -154,8 +166,8 @@ class LegOdometry:
             down = stance & self._stance
             if down.sum() < 3 and load is not None and self._load is not None:
                 # across the change of support: the three feet that bore most through it
-                low = ((feet[:, 2] <= feet[:, 2].min() + self.NEAR)
-                       & (self._feet[:, 2] <= self._feet[:, 2].min() + self.NEAR))
+                low = (on_plane(feet, stance, self.NEAR)
+                       & on_plane(self._feet, self._stance, self.NEAR))
                 through = np.where(low, np.minimum(load, self._load), -1.0)
                 down = np.zeros(6, dtype=bool)
                 down[np.argsort(through)[-3:]] = True

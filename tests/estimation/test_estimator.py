@@ -74,12 +74,32 @@ def test_a_short_still_spell_learns_the_whole_bias_and_then_averages_its_noise()
     assert after - before == pytest.approx(1.0 * 0.005 / f.config.bias_tau_s, rel=1e-6)
 
 
-def test_an_uninitialised_filter_waits_for_a_reading_near_one_g():
+def test_an_uninitialised_filter_waits_for_a_low_passed_reading_near_one_g():
     f = AttitudeFilter()
     f.update(ImuSample(0.0, np.array([0.0, 0.1, 0.0]), np.zeros(3)))  # dropping: ~0 g
     assert not f.initialised
-    f.update(rest_sample(0.005))
+    # the low-pass's memory (accel_tau_s = 0.1 s, 0.005 s samples: 1 - 0.95^n > 0.95) fills
+    # after 59 readings at rest
+    for k in range(1, 59):
+        f.update(rest_sample(k * 0.005))
+    assert not f.initialised
+    f.update(rest_sample(59 * 0.005))
     assert f.initialised
+    view = f.matrix()[:, 2]
+    assert math.degrees(math.acos(-view[2])) == pytest.approx(75.0, abs=1e-9)
+
+
+def test_the_accelerometer_is_low_passed_before_it_corrects_the_tilt():
+    # a standing body vibrating at 50 Hz, +-0.6 g forward and +-0.18 g up together: each
+    # reading is tilted up to 30 deg, their mean is gravity; unfiltered, the gate keeps a
+    # biased share of them and the view ends 12 deg off
+    f = AttitudeFilter()
+    for k in range(2000):
+        wobble = 0.6 * GRAVITY * math.sin(2 * math.pi * 50.0 * k * 0.005 + 0.3)
+        f.update(ImuSample(k * 0.005, optical([wobble, 0.0, GRAVITY + 0.3 * wobble]),
+                           np.zeros(3)), still=True)
+    view = f.matrix()[:, 2]
+    assert math.degrees(math.acos(-view[2])) == pytest.approx(75.0, abs=0.05)
 
 
 def test_leg_odometry_follows_a_walk_played_on_the_kinematics():
@@ -129,6 +149,38 @@ class Script:
         else:
             stamp = self.joints_frozen_after
         return JointState(stamp, q, np.zeros(18), np.zeros(18))
+
+
+def test_standing_on_a_flat_floor_learns_the_mount_error_of_the_imu():
+    # the camera (and its IMU) pitched 2 deg and rolled 1 deg off the nominal mount; the
+    # legs stand level with every femur loaded
+    p, r = math.radians(2.0), math.radians(1.0)
+    error = (np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
+             @ np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]]))
+    body_from_optical = error @ MOUNT.rotation()
+
+    class Tilted(Script):
+        def advance(self, dt: float) -> None:
+            for _ in range(round(dt / 0.005)):
+                self.t += 0.005
+                self.pending.append(ImuSample(self.t, body_from_optical.T @ [0.0, 0.0, GRAVITY],
+                                              np.zeros(3)))
+
+        def joint_state(self) -> JointState:
+            efforts = np.tile([0.0, 0.5, 0.2], 6)
+            return JointState(self.t, stand_pose(ROBOT), np.zeros(18), efforts)
+
+    script = Tilted()
+    est = StateEstimator(ROBOT, MOUNT, EstimatorConfig())
+    while script.t < 12.0:
+        est.update(script, moving=False)
+        script.advance(0.04)
+
+    def angle(r: np.ndarray) -> float:
+        return math.degrees(math.acos(min(1.0, (np.trace(r) - 1) / 2)))
+
+    assert angle(est._imu_level_from_body()) == pytest.approx(math.hypot(2.0, 1.0), abs=0.05)
+    assert angle(est.body_tilt()) < 0.05
 
 
 def run(script: Script, seconds: float, moving: bool = True) -> StateEstimator:
