@@ -32,10 +32,7 @@ ATTICS = {  # world -> what the robot must do with each joist, in order of the w
 # Runs that do not yet do what the report's robot did, with what each measurably does instead
 # (deterministic: the same world and seed give the same run). Strict: one that starts to pass
 # fails the suite until it is taken off this list.
-KNOWN_FAILURES: dict[str, str] = {
-    "faults:paper-test-6": "honest sensing with faults: ClimbBack refuses (right_front foot "
-                           "0.6 cm past the far face, needs 1.6 cm)",
-}
+KNOWN_FAILURES: dict[str, str] = {}
 
 
 def cases(kind: str, worlds: Iterable[str]) -> list[Any]:
