@@ -73,9 +73,8 @@ def tilt_from_support(feet: np.ndarray, support: np.ndarray) -> np.ndarray:
 
 
 def on_plane(feet: np.ndarray, support: np.ndarray, tol: float) -> np.ndarray:
-    """The feet (6,) within ``tol`` of the plane through the ``support`` feet (the lowest
-    within ``tol`` when fewer than three support): a tilt the levelling missed does not
-    lift one end of the body off the floor."""
+    """The feet (6,) within ``tol`` of the least-squares plane through the ``support`` feet
+    (the lowest within ``tol`` when fewer than three support)."""
     pts = feet[support]
     if len(pts) < 3:
         return feet[:, 2] <= feet[:, 2].min() + tol
@@ -166,8 +165,8 @@ class LegOdometry:
             down = stance & self._stance
             if down.sum() < 3 and load is not None and self._load is not None:
                 # across the change of support: the three feet that bore most through it
-                low = (on_plane(feet, stance, self.NEAR)
-                       & on_plane(self._feet, self._stance, self.NEAR))
+                low = ((feet[:, 2] <= feet[:, 2].min() + self.NEAR)
+                       & (self._feet[:, 2] <= self._feet[:, 2].min() + self.NEAR))
                 through = np.where(low, np.minimum(load, self._load), -1.0)
                 down = np.zeros(6, dtype=bool)
                 down[np.argsort(through)[-3:]] = True

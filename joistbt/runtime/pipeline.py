@@ -7,7 +7,10 @@ estimated pose (refused beyond 0.2 s, as the report's synchroniser does), turns 
 depth into points with the camera pose the estimator gives for that frame, runs the
 joist detector and keeps the estimate with the pose it was seen from. The estimate
 handed to the tree is always moved by the motion estimated since capture (the report's
-J - O). Knows nothing of py_trees.
+J - O). A detection far from the held one (``gate_yaw_deg``, ``gate_distance_m``, the held
+one moved to the frame's pose) is kept only when the next detection confirms it: a single
+frame that reads a joist's end or a clutter edge as the joist does not steer the robot.
+Knows nothing of py_trees.
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ class PipelineStats:
     frames: int = 0
     unpaired: int = 0
     detections: int = 0
+    unconfirmed: int = 0  # detections far from the held one that no next frame confirmed
     detect_time_s: float = 0.0
     update_time_s: float = 0.0
     detections_log: list[Detection] = field(default_factory=list)
@@ -68,6 +72,7 @@ class PerceptionPipeline:
                  max_pair_gap_s: float = 0.2, hold_s: float = 3.0,
                  blind_margin_m: float = 0.08,
                  path_half_width_m: float = 0.35,
+                 gate_yaw_deg: float = 20.0, gate_distance_m: float = 0.10,
                  vfov_deg: float = L515_VFOV_DEG, hfov_deg: float = L515_HFOV_DEG,
                  on_frame: Callable[[DepthFrame, Any, Any], None] | None = None) -> None:
         """``on_frame(frame, analysis, pose)`` sees every processed frame with the detector's
@@ -82,6 +87,8 @@ class PerceptionPipeline:
         self.hold_s = hold_s
         self.blind_margin_m = blind_margin_m
         self.path_half_width_m = path_half_width_m
+        self.gate_yaw_deg = gate_yaw_deg
+        self.gate_distance_m = gate_distance_m
         self.vfov_deg = vfov_deg
         self.hfov_deg = hfov_deg
         self.on_frame = on_frame
@@ -90,6 +97,7 @@ class PerceptionPipeline:
         self._last_paired_stamp: float | None = None
         self._paired = False
         self._held: Detection | None = None
+        self._candidate: Detection | None = None  # far from the held one, not yet confirmed
         self._state: PerceptionState | None = None
 
     # -- poses ------------------------------------------------------------------------------
@@ -142,10 +150,10 @@ class PerceptionPipeline:
                     detection = Detection(now, frame.stamp, estimate, pose_then, comp)
                     self.stats.detections_log.append(detection)
                     if not blind:
-                        self._held = detection
+                        self._hold(detection)
                 elif (self._held is not None and self._held_in_view(pose_then)
                       and frame.stamp - self._held.stamp > self.hold_s):
-                    self._held = None
+                    self._held = self._candidate = None
             if self.on_frame is not None:
                 self.on_frame(frame, analysis, pose_then)
         joist = None
@@ -160,6 +168,28 @@ class PerceptionPipeline:
             paired_age_s=now - paired_stamp if paired_stamp is not None else math.inf,
             pose=pose_now, new_frame=new_frame)
         return self._state
+
+    def _hold(self, detection: Detection) -> None:
+        """Keep ``detection`` when it agrees with the held joist, or when it confirms the
+        previous frame's detection that did not."""
+        held, candidate = self._held, self._candidate
+        confirms = candidate is not None and self._agree(candidate, detection)
+        if candidate is not None and not confirms:
+            self.stats.unconfirmed += 1
+        if held is None or confirms or self._agree(held, detection):
+            self._held, self._candidate = detection, None
+        else:
+            self._candidate = detection
+
+    def _agree(self, old: Detection, new: Detection) -> bool:
+        """Whether ``old``, moved to the pose ``new`` was seen from, reads as ``new`` within
+        the gate (yaw, and distance to the near face's line)."""
+        from joistbt.perception import compensate
+
+        moved = compensate(old.estimate, old.pose.pose, new.pose.pose)
+        turn = (moved.yaw_deg - new.estimate.yaw_deg + 90.0) % 180.0 - 90.0  # a line's yaw
+        return (abs(turn) <= self.gate_yaw_deg
+                and abs(moved.distance - new.estimate.distance) <= self.gate_distance_m)
 
     def _held_is_blind(self, pose: StampedPose) -> bool:
         """Whether the held joist lies between the robot and the camera's view (where no frame
@@ -210,4 +240,4 @@ class PerceptionPipeline:
 
     def forget(self) -> None:
         """Drop the held estimate (after a joist is crossed it must not steer the next stage)."""
-        self._held = None
+        self._held = self._candidate = None

@@ -157,7 +157,7 @@ def test_a_joist_in_the_blind_zone_stays_the_closest_until_forgotten():
 
 def test_an_unseeable_joist_beside_the_path_is_held_but_gives_way_to_a_new_one():
     backend = ScriptBackend(speed=0.0)
-    det = ScriptDetector([edge(0.6, half=0.2, y=0.8), None, edge(1.3)])
+    det = ScriptDetector([edge(0.6, half=0.2, y=0.8), None, edge(1.3), edge(1.3)])
     pipe = PerceptionPipeline(backend, det, ScriptEstimator(backend), hold_s=1.0)
     step(backend, pipe, until=1.0)
     backend.capture(0.9)
@@ -166,8 +166,34 @@ def test_an_unseeable_joist_beside_the_path_is_held_but_gives_way_to_a_new_one()
     backend.capture(2.9)  # out of every frame's view: a miss says nothing, it is kept
     assert pipe.update().joist.distance == pytest.approx(0.6)
     step(backend, pipe, until=4.0)
-    backend.capture(3.9)  # not across the path: a new joist ahead replaces it
+    backend.capture(3.9)  # not across the path: a new joist ahead, once confirmed, replaces it
+    assert pipe.update().joist.distance == pytest.approx(0.6)
+    step(backend, pipe, until=4.4)
+    backend.capture(4.3)
     assert pipe.update().joist.distance == pytest.approx(1.3)
+
+
+def yawed(x: float, yaw_deg: float, stamp: float = 0.0) -> JoistEstimate:
+    """A joist whose near edge passes through (x, 0) at ``yaw_deg`` to the heading's normal."""
+    d = 0.2 * np.array([math.sin(math.radians(yaw_deg)), -math.cos(math.radians(yaw_deg))])
+    return JoistEstimate.from_edge(np.array([x, 0.0]) - d, np.array([x, 0.0]) + d, 0.10, 0.04,
+                                   stamp)
+
+
+def test_a_single_frame_far_from_the_held_joist_is_not_kept_until_the_next_confirms_it():
+    # 1 m, 2 deg; one frame reads the joist's end as a line along the heading (89 deg) and
+    # is ignored; the next agrees with the held joist; two frames 0.2 m nearer switch
+    backend = ScriptBackend(speed=0.0)
+    det = ScriptDetector([yawed(1.0, 2.0), yawed(0.9, -89.0), yawed(1.01, 1.0),
+                          yawed(0.8, 1.0), yawed(0.8, 1.5)])
+    pipe = PerceptionPipeline(backend, det, ScriptEstimator(backend), hold_s=3.0)
+    seen = []
+    for k in range(5):
+        step(backend, pipe, until=1.0 + 0.4 * k)
+        backend.capture(0.9 + 0.4 * k)
+        seen.append(round(pipe.update().joist.distance, 2))
+    assert seen == [1.0, 1.0, 1.01, 1.01, 0.8]
+    assert pipe.stats.detections == 5 and pipe.stats.unconfirmed == 1
 
 
 @pytest.mark.parametrize(("y", "half", "corridor", "expected"), [
