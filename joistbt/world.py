@@ -7,9 +7,10 @@ reported as ``file:line:col: message``; unknown keys are errors with a
 did-you-mean hint, never silently ignored. Every number is finite and within a
 physical range (positions on the simulated 30 m x 30 m floor, sizes up to a few
 metres, at most ``MAX_JOISTS`` joists and ``MAX_CLUTTER`` clutter objects); a world
-file's obstacles may not stand inside one another nor the robot start inside one
-(``joistbt.world_layout``). Built-in worlds live in ``joistbt/worlds/`` (the
-report's Table 2.5 as ``paper-test-1`` .. ``paper-test-7``).
+file's obstacles may not stand inside one another nor the standing robot start on one
+(``joistbt.world_check``, each problem with the move that fixes it). Built-in worlds live
+in ``joistbt/worlds/`` (the report's Table 2.5 as ``paper-test-1`` .. ``paper-test-7``,
+attics); ``joistbt.world_text`` writes a World back out as a file.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from joistbt import world_check as check
 from joistbt import world_layout as layout
 from joistbt.errors import JoistbtError, Mark, Problem, SourceError, did_you_mean
 from joistbt.perception.camera import L515_HFOV_DEG, L515_VFOV_DEG
@@ -396,7 +398,7 @@ def world_from_yaml(root: YNode, source: str, check_layout: bool = True) -> Worl
         start = RobotStart(r.position(m, "x", "robot"), r.position(m, "y", "robot"),
                            r.yaw(m, "robot"))
     robot_ok = len(r.problems) == before
-    placed: list[tuple[layout.Footprint, Mark]] = []  # the obstacles read without a problem
+    placed: list[check.Placed] = []  # the obstacles read without a problem
     joists: list[Joist] = []
     joist_nodes = _count(r, r.sequence(top.get("joists"), "joists"), top.get("joists"),
                          "joists", MAX_JOISTS, "an attic of joists 0.4 m apart fills 40 m")
@@ -405,7 +407,7 @@ def world_from_yaml(root: YNode, source: str, check_layout: bool = True) -> Worl
         if (j := _read_joist(r, item, f"joists[{i}]")) is not None:
             joists.append(j)
             if len(r.problems) == before:
-                placed.append((_joist_footprint(f"joists[{i}]", j), item.mark))
+                placed.append(check.Placed(_joist_footprint(f"joists[{i}]", j), item.mark))
     clutter: list[Clutter] = []
     clutter_nodes = _count(r, r.sequence(top.get("clutter"), "clutter"), top.get("clutter"),
                            "clutter", MAX_CLUTTER, "each object is a body the simulator "
@@ -415,7 +417,7 @@ def world_from_yaml(root: YNode, source: str, check_layout: bool = True) -> Worl
         if (c := _read_clutter(r, item, f"clutter[{i}]")) is not None:
             clutter.append(c)
             if len(r.problems) == before:
-                placed.append((_clutter_footprint(f"clutter[{i}]", c), item.mark))
+                placed.append(check.Placed(_clutter_footprint(f"clutter[{i}]", c), item.mark))
     goal_x = None
     if (node := top.get("goal")) is not None and (m := r.mapping(node, "goal", ("x",), ("x",))):
         goal_x = r.position(m, "x", "goal")
@@ -456,49 +458,50 @@ def _clutter_footprint(label: str, c: Clutter) -> layout.Footprint:
 
 
 @functools.cache
-def _standing_robot() -> tuple[float, float, float, float, float,
-                               tuple[tuple[str, float, float], ...]]:
-    """The default robot standing: torso length, width, thickness (m), body height (m),
-    foot radius (m) and each foot (leg name, x, y in base_footprint)."""
+def _standing_robot() -> tuple[float, float]:
+    """The default robot standing: how far it reaches from its centre (its farthest foot's
+    edge, or its torso's corner if that is farther) and its torso's top (m)."""
     from joistbt.locomotion import load_robot
     from joistbt.locomotion.stance import stand_feet
 
     robot = load_robot()
-    feet = tuple((leg.name, float(f[0]), float(f[1]))
-                 for leg, f in zip(robot.legs, stand_feet(robot), strict=True))
-    b = robot.body
-    return (b.length, b.width, b.thickness, robot.stance.height,
-            robot.collision.foot_radius, feet)
+    reach = max(math.hypot(float(f[0]), float(f[1])) for f in stand_feet(robot))
+    torso = math.hypot(robot.body.length / 2, robot.body.width / 2)
+    return (max(reach + robot.collision.foot_radius, torso),
+            robot.stance.height + robot.body.thickness / 2)
 
 
-def _robot_footprints(start: RobotStart) -> list[layout.Footprint]:
-    """The robot standing at ``start``: its torso and its six feet."""
-    length, width, thickness, h, foot_r, feet = _standing_robot()
-    parts = [layout.rectangle("its torso", start.x, start.y, start.yaw, length / 2,
-                              width / 2, h + thickness / 2, bottom=h - thickness / 2)]
-    c, s = math.cos(start.yaw), math.sin(start.yaw)
-    for name, fx, fy in feet:
-        parts.append(layout.circle(f"its {name} foot", start.x + c * fx - s * fy,
-                                   start.y + s * fx + c * fy, foot_r, 2 * foot_r))
-    return parts
+def standing_radius() -> float:
+    """How far (m) the default robot standing at its start reaches from its centre."""
+    return _standing_robot()[0]
 
 
-def _check_layout(r: _Reader, obstacles: list[tuple[layout.Footprint, Mark]],
-                  start: RobotStart | None, robot_mark: Mark | None) -> None:
+def _standing(start: RobotStart) -> layout.Footprint:
+    """The robot standing at ``start``: the circle its torso and feet stand within, as high
+    as the torso's top."""
+    radius, top = _standing_robot()
+    return layout.circle("the standing robot", start.x, start.y, radius, top)
+
+
+def _check_layout(r: _Reader, obstacles: list[check.Placed], start: RobotStart | None,
+                  robot_mark: Mark | None) -> None:
     """Obstacles side by side, never one in another; the robot's start clear of them all."""
-    shapes = [fp for fp, _ in obstacles]
-    for i, k in layout.overlapping_pairs(shapes):
-        (first, first_mark), (second, mark) = obstacles[i], obstacles[k]
-        r.fail(mark, f"{second.label} overlaps {first.label} (line {first_mark.line}): "
-               "obstacles stand on the floor side by side, never inside one another")
-    parts = _robot_footprints(start) if start is not None else []
-    for fp, mark in obstacles:
-        inside = next((part for part in parts if layout.overlap(part, fp)), None)
-        if inside is not None:
-            where = (f"robot: the start pose (line {robot_mark.line})" if robot_mark
-                     else "robot: the default start pose (x 0, y 0, yaw 0)")
-            r.fail(mark, f"{fp.label} is where the robot starts: {where} puts "
-                   f"{inside.label} inside it; move the robot or the obstacle")
+    where = None if start is None else check.Start(_standing(start), robot_mark,
+                                                   default=robot_mark is None)
+    for problem in check.layout_problems(obstacles, where):
+        if problem.mark is not None:  # always: every obstacle of a file has its mark
+            r.fail(problem.mark, problem.message)
+
+
+def layout_problems(world: World) -> list[str]:
+    """The layout problems of a world built in code (a generated one), as messages: what a
+    file of it would be refused for (``world_text``)."""
+    placed = [check.Placed(_joist_footprint(f"joists[{i}]", j))
+              for i, j in enumerate(world.joists)]
+    placed += [check.Placed(_clutter_footprint(f"clutter[{i}]", c))
+               for i, c in enumerate(world.clutter)]
+    start = check.Start(_standing(world.robot))
+    return [p.message for p in check.layout_problems(placed, start)]
 
 
 def parse_world(text: str, name: str = "<string>", check_layout: bool = False) -> World:
@@ -550,6 +553,6 @@ def load_world(name_or_path: str | Path | World) -> World:
 
 __all__ = [
     "CameraSettings", "Clutter", "FrictionSettings", "ImuSettings", "JointSettings", "Joist",
-    "NoiseSettings", "RobotStart", "World", "builtin_worlds", "load_world", "parse_world",
-    "world_from_yaml",
+    "NoiseSettings", "RobotStart", "World", "builtin_worlds", "layout_problems", "load_world",
+    "parse_world", "standing_radius", "world_from_yaml",
 ]

@@ -1,11 +1,11 @@
-"""Where things stand on a world's floor: obstacles never inside one another, and the robot's
-start pose clear of them all.
+"""Where things stand on a world's floor: footprints, whether two overlap, and the shortest
+move that parts them.
 
 Every obstacle stands on the floor (z = 0), so two overlap exactly when their footprints
-do: joists and boxes are rotated rectangles, cylinders circles. The robot at its start
-pose is its torso (a box at the stance's body height) and its six standing feet; an
-obstacle under the torso's footprint that rises into it, or under a foot, has the robot
-start inside it. Touching (within ``TOLERANCE_M``) is allowed.
+do and their height spans meet: joists and boxes are rotated rectangles, cylinders circles.
+Touching is allowed: footprints may meet or run into each other by ``TOLERANCE_M`` (the
+millimetre a hand-written file rounds to). Joists laid face to face are real (a sistered
+joist), so no gap between obstacles is asked for.
 """
 
 from __future__ import annotations
@@ -32,6 +32,28 @@ class Footprint:
     centre: tuple[float, float] = (0.0, 0.0)
     radius: float = 0.0
 
+    def middle(self) -> tuple[float, float]:
+        """The centre of the outline (m, world)."""
+        if self.corners is None:
+            return self.centre
+        c = self.corners.mean(axis=0)
+        return float(c[0]), float(c[1])
+
+
+@dataclass(frozen=True)
+class Push:
+    """The shortest move that takes one footprint out of another: ``depth`` (m) along the
+    unit vector ``direction`` (world)."""
+
+    depth: float
+    direction: tuple[float, float]
+
+    def moved(self, x: float, y: float, step_m: float = 1e-3) -> tuple[float, float]:
+        """(x, y) moved by ``depth`` rounded up to a whole ``step_m``: where the moved
+        footprint's centre goes to stand clear."""
+        distance = math.ceil(self.depth / step_m - 1e-9) * step_m
+        return x + distance * self.direction[0], y + distance * self.direction[1]
+
 
 def rectangle(label: str, x: float, y: float, yaw: float, half_a: float, half_b: float,
               top: float, bottom: float = 0.0) -> Footprint:
@@ -55,41 +77,63 @@ def _axes(corners: np.ndarray) -> list[np.ndarray]:
     return [np.array([-e[1], e[0]]) / np.hypot(*e) for e in edges[:2]]
 
 
-def _rect_rect(p: np.ndarray, q: np.ndarray) -> bool:
-    """Separating-axis test: the rectangles overlap by more than the tolerance."""
-    for axis in _axes(p) + _axes(q):
-        a, b = p @ axis, q @ axis
-        if min(a.max(), b.max()) - max(a.min(), b.min()) <= TOLERANCE_M:
-            return False
-    return True
+def _rect_rect(fixed: np.ndarray, moving: np.ndarray) -> Push:
+    """Separating axes: the least move of ``moving`` along an edge normal of either."""
+    best = Push(math.inf, (1.0, 0.0))
+    for axis in _axes(fixed) + _axes(moving):
+        a, b = fixed @ axis, moving @ axis
+        forward, back = float(a.max() - b.min()), float(b.max() - a.min())
+        depth, sign = (forward, 1.0) if forward <= back else (back, -1.0)
+        if depth < best.depth:
+            best = Push(depth, (sign * float(axis[0]), sign * float(axis[1])))
+    return best
 
 
-def _rect_circle(corners: np.ndarray, centre: tuple[float, float], radius: float) -> bool:
-    c = np.asarray(centre)
-    inside = True
-    best = math.inf
-    for i in range(4):
-        p0, p1 = corners[i], corners[(i + 1) % 4]
-        edge = p1 - p0
-        t = float(np.clip(np.dot(c - p0, edge) / np.dot(edge, edge), 0.0, 1.0))
-        best = min(best, float(np.hypot(*(c - (p0 + t * edge)))))
-        if edge[0] * (c[1] - p0[1]) - edge[1] * (c[0] - p0[0]) < 0:
-            inside = False
-    return inside or best < radius - TOLERANCE_M
+def _rect_circle(corners: np.ndarray, centre: tuple[float, float], radius: float) -> Push:
+    """The least move of the circle out of the rectangle (exact: the rectangle grown by the
+    radius, rounded at its corners)."""
+    origin = corners.mean(axis=0)
+    axes = [corners[0] - corners[3], corners[0] - corners[1]]  # its two edge directions
+    half = [float(np.hypot(*e)) / 2 for e in axes]
+    units = [e / (2 * h) for e, h in zip(axes, half, strict=True)]
+    rel = np.asarray(centre, dtype=float) - origin
+    local = [float(rel @ u) for u in units]
+    outside = [max(abs(v) - h, 0.0) for v, h in zip(local, half, strict=True)]
+    gap = math.hypot(*outside)
+    if gap > 0.0:
+        nearest = sum((math.copysign(min(abs(v), h), v) * u
+                       for v, h, u in zip(local, half, units, strict=True)), np.zeros(2))
+        away = (rel - nearest) / gap
+        return Push(radius - gap, (float(away[0]), float(away[1])))
+    depths = [h - abs(v) + radius for v, h in zip(local, half, strict=True)]
+    k = int(np.argmin(depths))
+    sign = 1.0 if local[k] >= 0.0 else -1.0
+    return Push(depths[k], (sign * float(units[k][0]), sign * float(units[k][1])))
+
+
+def separation(fixed: Footprint, moving: Footprint) -> Push | None:
+    """The shortest move of ``moving`` that takes it out of ``fixed``; None when the two do
+    not overlap (in plan by more than ``TOLERANCE_M``, and in height)."""
+    if min(fixed.top, moving.top) - max(fixed.bottom, moving.bottom) <= TOLERANCE_M:
+        return None
+    if fixed.corners is not None and moving.corners is not None:
+        push = _rect_rect(fixed.corners, moving.corners)
+    elif fixed.corners is not None:
+        push = _rect_circle(fixed.corners, moving.centre, moving.radius)
+    elif moving.corners is not None:
+        back = _rect_circle(moving.corners, fixed.centre, fixed.radius)
+        push = Push(back.depth, (-back.direction[0], -back.direction[1]))
+    else:
+        dx, dy = moving.centre[0] - fixed.centre[0], moving.centre[1] - fixed.centre[1]
+        gap = math.hypot(dx, dy)
+        away = (dx / gap, dy / gap) if gap > 0.0 else (1.0, 0.0)
+        push = Push(fixed.radius + moving.radius - gap, away)
+    return push if push.depth > TOLERANCE_M else None
 
 
 def overlap(p: Footprint, q: Footprint) -> bool:
     """Whether two footprints overlap, in plan and in height."""
-    if min(p.top, q.top) - max(p.bottom, q.bottom) <= TOLERANCE_M:
-        return False
-    if p.corners is not None and q.corners is not None:
-        return _rect_rect(p.corners, q.corners)
-    if p.corners is not None:
-        return _rect_circle(p.corners, q.centre, q.radius)
-    if q.corners is not None:
-        return _rect_circle(q.corners, p.centre, p.radius)
-    gap = math.hypot(p.centre[0] - q.centre[0], p.centre[1] - q.centre[1])
-    return gap < p.radius + q.radius - TOLERANCE_M
+    return separation(p, q) is not None
 
 
 def overlapping_pairs(items: Sequence[Footprint]) -> list[tuple[int, int]]:

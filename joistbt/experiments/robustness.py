@@ -32,6 +32,7 @@ from joistbt.world import (
     NoiseSettings,
     RobotStart,
     World,
+    layout_problems,
 )
 
 NAME = "robustness"
@@ -87,17 +88,21 @@ def world_of(d: Draw, rng: np.random.Generator) -> World:
     yaw = math.radians(d.yaw_deg)
     cx = d.ahead + (d.width / 2.0) / math.cos(yaw)
     joist = Joist(x=cx, y=d.lateral, yaw=yaw, height=d.height, width=d.width, length=0.83)
-    clutter = []
+    clutter: list[Clutter] = []
     for _ in range(d.clutter):  # beside the path, low: things an attic floor has
         side = 1.0 if rng.random() < 0.5 else -1.0
         x, y = float(rng.uniform(0.4, 2.0)), side * float(rng.uniform(0.45, 0.8))
         if rng.random() < 0.5:
             size = (float(rng.uniform(0.05, 0.2)), float(rng.uniform(0.05, 0.2)),
                     float(rng.uniform(0.02, 0.08)))
-            clutter.append(Clutter("box", x, y, float(rng.uniform(0, math.pi)), size=size))
+            item = Clutter("box", x, y, float(rng.uniform(0, math.pi)), size=size)
         else:
-            clutter.append(Clutter("cylinder", x, y, radius=float(rng.uniform(0.02, 0.06)),
-                                   height=float(rng.uniform(0.03, 0.10))))
+            item = Clutter("cylinder", x, y, radius=float(rng.uniform(0.02, 0.06)),
+                           height=float(rng.uniform(0.03, 0.10)))
+        # an item that would stand in the joist or in another is left out (its draws are
+        # still taken, so the worlds after it stay as they were): a world file of it loads
+        if not layout_problems(World("candidate", (joist,), clutter=(*clutter, item))):
+            clutter.append(item)
     return World(
         name=f"random-{d.index:04d}", joists=(joist,), robot=RobotStart(),
         clutter=tuple(clutter), goal_x=cx + 0.7,

@@ -21,7 +21,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("backend",),
     ("locomotion", "servo"),
     ("estimation",),
-    ("world_layout", "world"),
+    ("world_layout", "world_check", "world", "world_text"),
     ("recording",),
     ("record",),
     ("behaviours",),

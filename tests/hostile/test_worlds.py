@@ -123,34 +123,43 @@ def test_clutter_size_entries(tmp_path, slot, value):
     assert line.startswith(f"w.yaml:{index + 1}:"), line
 
 
+CLEAR = "or farther from it"
 LAYOUTS = {
     "overlapping joists": (
         "joists:\n  - {x: 1.0, height: 0.1}\n  - {x: 1.03, height: 0.1, yaw_deg: 20}\n",
-        ["w.yaml:3:5: joists[1] overlaps joists[0] (line 2)"]),
+        "w.yaml:3:5: joists[1]: expected a footprint clear of joists[0] (line 2), found the two "
+        f"overlapping by 0.151 m; move joists[1] to x 1.181, y 0.000 {CLEAR}"),
     "crossing joists": (
         "joists:\n  - {x: 1.0, height: 0.1}\n  - {x: 1.0, height: 0.1, yaw_deg: 90}\n",
-        ["w.yaml:3:5: joists[1] overlaps joists[0] (line 2)"]),
+        "w.yaml:3:5: joists[1]: expected a footprint clear of joists[0] (line 2), found the two "
+        f"overlapping by 0.435 m; move joists[1] to x 1.000, y -0.435 {CLEAR}"),
     "a box on a joist": (
         "joists:\n  - {x: 1.0, height: 0.1}\n"
         "clutter:\n  - {shape: box, x: 1.05, y: 0.2, size: [0.1, 0.1, 0.1]}\n",
-        ["w.yaml:4:5: clutter[0] overlaps joists[0] (line 2)"]),
+        "w.yaml:4:5: clutter[0]: expected a footprint clear of joists[0] (line 2), found the two "
+        f"overlapping by 0.020 m; move clutter[0] to x 1.070, y 0.200 {CLEAR}"),
     "two cylinders in one another": (
         "joists: []\nclutter:\n  - {shape: cylinder, x: 2, radius: 0.1, height: 0.1}\n"
         "  - {shape: cylinder, x: 2.15, radius: 0.1, height: 0.3}\n",
-        ["w.yaml:4:5: clutter[1] overlaps clutter[0] (line 3)"]),
+        "w.yaml:4:5: clutter[1]: expected a footprint clear of clutter[0] (line 3), found the two "
+        f"overlapping by 0.050 m; move clutter[1] to x 2.200, y 0.000 {CLEAR}"),
     "a joist through the torso": (
         "robot: {x: 2.0, y: 0.5}\njoists:\n  - {x: 2.0, y: 0.5, height: 0.14, width: 0.08}\n",
-        ["w.yaml:3:5: joists[0] is where the robot starts: robot: the start pose (line 1) "
-         "puts its torso inside it"]),
+        "w.yaml:1:8: robot: expected a start pose whose standing robot (torso and feet, 0.271 m "
+        "about its centre) is clear of every obstacle, found it overlapping joists[0] (line 3) "
+        f"by 0.311 m; start the robot at x 2.311, y 0.500 {CLEAR}"),
     "a joist under a foot at the default start": (
         "joists:\n  - {x: 0.212, y: 0.152, height: 0.02, width: 0.04, length: 0.1}\n",
-        ["w.yaml:2:5: joists[0] is where the robot starts: robot: the default start pose "
-         "(x 0, y 0, yaw 0) puts its left_front foot inside it"]),
+        "w.yaml:2:5: joists[0]: expected a footprint clear of the standing robot at the default "
+        "start pose (x 0.000, y 0.000; torso and feet, 0.271 m about its centre), found the two "
+        f"overlapping by 0.053 m; move joists[0] to x 0.260, y 0.177 {CLEAR}, or give the "
+        "robot a start pose (robot: {x, y, yaw_deg})"),
     "a box the robot starts in, turned": (
         "robot: {x: 1.0, y: 1.0, yaw_deg: 90}\njoists: []\n"
         "clutter:\n  - {shape: box, x: 1.0, y: 1.12, size: [0.1, 0.1, 0.5]}\n",
-        ["w.yaml:4:5: clutter[0] is where the robot starts: robot: the start pose (line 1) "
-         "puts its torso inside it"]),
+        "w.yaml:1:8: robot: expected a start pose whose standing robot (torso and feet, 0.271 m "
+        "about its centre) is clear of every obstacle, found it overlapping clutter[0] (line 4) "
+        f"by 0.201 m; start the robot at x 1.000, y 0.799 {CLEAR}"),
 }
 
 
@@ -159,7 +168,7 @@ def test_layouts_are_refused_naming_both_lines(tmp_path, case):
     text, expected = LAYOUTS[case]
     (tmp_path / "w.yaml").write_text(text)
     line = assert_refused(run_cli(["worlds", "w.yaml"], tmp_path), 2)
-    assert line.startswith(expected[0]), line
+    assert line == expected
 
 
 def test_a_layout_that_only_touches_is_accepted(tmp_path):
@@ -235,7 +244,7 @@ def test_run_refuses_a_bad_world_before_the_backend_starts(tmp_path, case):
                  "--record", "rec"], tmp_path)
     o.created = [c for c in o.created if c != "walk.yaml" and c != "w.yaml"]
     line = assert_refused(o, 2)
-    assert line.startswith(LAYOUTS[case][1][0]), line
+    assert line == LAYOUTS[case][1]
 
 
 @pytest.mark.parametrize("value", [".nan", "1.0e+300", "-.inf"])
