@@ -72,12 +72,17 @@ class Fault:
 
 @dataclass(frozen=True)
 class JoistTruth:
-    """Ground truth for one joist, as the result file reports it (docs/design.md section 5)."""
+    """Ground truth for one joist, as the result file reports it (docs/design.md section 5):
+    whether the robot went over it or around an end and is now past it, what touched it, and
+    the seconds from the body first within 0.3 m of it to all of the robot past it (None
+    until both)."""
 
     index: int
     crossed: bool
     touched_by_body: bool
     shin_contacts: int
+    gone_around: bool = False
+    time_s: float | None = None
 
 
 @dataclass(frozen=True)

@@ -59,13 +59,62 @@ def true_near_face(world: Any, pose: Pose2D) -> list[dict[str, float]]:
     return out
 
 
+def attic_distance(start: Pose2D | None, final: Pose2D | None,
+                   goal_x: float | None) -> float | None:
+    """Metres of attic the run covered: from the start to the final pose along the path (world
+    +x when the world has a goal line, else the start's heading), at most to the goal line;
+    None without both poses."""
+    if start is None or final is None:
+        return None
+    if goal_x is None:
+        return ((final.x - start.x) * math.cos(start.yaw)
+                + (final.y - start.y) * math.sin(start.yaw))
+    return min(final.x, goal_x) - start.x
+
+
+def attic_speed(distance: float | None, sim_time_s: float | None) -> float | None:
+    """Metres of attic per minute of the run's clock; None without a distance or a time."""
+    if distance is None or sim_time_s is None or not sim_time_s > 0.0:
+        return None
+    return distance / (sim_time_s / 60.0)
+
+
+def joist_json(j: Any) -> dict[str, Any]:
+    """One joist's ground truth as the result shows it: the contract's keys, then
+    ``gone_around`` and ``time_s`` when the truth judges them (``JoistTruth`` does; a
+    backend's own truth type without them gives the contract's keys alone)."""
+    out: dict[str, Any] = {"index": j.index, "crossed": bool(j.crossed),
+                           "touched_by_body": bool(j.touched_by_body),
+                           "shin_contacts": int(j.shin_contacts)}
+    if hasattr(j, "gone_around"):
+        out["gone_around"] = bool(j.gone_around)
+    if hasattr(j, "time_s"):
+        out["time_s"] = _r(j.time_s, 2) if j.time_s is not None else None
+    return out
+
+
+def joist_line(j: dict[str, Any]) -> str:
+    """'joist 0: crossed, body never touched it, 8 shin contacts, 31.4 s with it'."""
+    what = ("crossed" if j.get("crossed") else "gone around" if j.get("gone_around")
+            else "not crossed")
+    line = (f"joist {j['index']}: {what}, body "
+            f"{'TOUCHED' if j['touched_by_body'] else 'never touched'} it, "
+            f"{j['shin_contacts']} shin contacts")
+    if j.get("time_s") is not None:
+        line += f", {j['time_s']:.1f} s with it"
+    return line
+
+
 def result_json(*, mission: str, world: str, backend: str, report: Any, detections: list[Any],
                 truth: Any, final_pose: Pose2D | None, truths: dict[float, Any] | None = None,
-                extras: dict[str, Any] | None = None) -> dict[str, Any]:
+                extras: dict[str, Any] | None = None, start: Pose2D | None = None,
+                goal_x: float | None = None) -> dict[str, Any]:
     """The result object of docs/design.md section 5 (its keys first, in its order), plus extras.
 
-    ``truths`` maps a detection's frame stamp to the ground truth at that moment (simulator)."""
+    ``truths`` maps a detection's frame stamp to the ground truth at that moment (simulator);
+    ``start`` and ``goal_x`` (the world's) give the metres of attic covered and the speed."""
     truths = truths or {}
+    attic_m = attic_distance(start, final_pose, goal_x)
     out: dict[str, Any] = {
         "mission": mission, "world": world, "backend": backend,
         "status": report.status.name, "outcome": report.outcome,
@@ -81,14 +130,13 @@ def result_json(*, mission: str, world: str, backend: str, report: Any, detectio
                        "p1": [_r(v, 3) for v in d.compensated.p1],
                        **({"truth": truths[d.stamp]} if d.stamp in truths else {})}
                       for d in detections],
-        "joists": [{"index": j.index, "crossed": bool(j.crossed),
-                    "touched_by_body": bool(j.touched_by_body),
-                    "shin_contacts": int(j.shin_contacts)} for j in truth.joists]
-        if truth is not None else [],
+        "joists": [joist_json(j) for j in truth.joists] if truth is not None else [],
         "fell": bool(truth.fell) if truth is not None else None,
         "final_pose": ({"x": _r(final_pose.x, 3), "y": _r(final_pose.y, 3),
                         "yaw_deg": _r(final_pose.yaw_deg, 1)} if final_pose is not None else None),
         "reason": report.reason,
+        "attic_m": _r(attic_m, 3),
+        "attic_m_per_min": _r(attic_speed(attic_m, report.sim_time_s), 3),
     }
     if extras:
         out.update(extras)

@@ -1,13 +1,13 @@
 """Ground truth only a simulator knows: the true pose, falls, and what touched which joist.
 
-Per joist (docs/design.md section 5): ``crossed`` when the body centre went over the joist
-and now it and all six feet are beyond its far face (far from where the robot
-started). "Went over": the centre's path, sampled at each ``update``, last passed the
-joist's centre line going away from the start, between the joist's ends, with the
-torso's underside above the joist's top; walking around an end or through the joist
-does not count, and passing back over the line towards the start undoes it.
-``touched_by_body`` when the body (torso, camera or a coxa bracket) ever touched it;
-``shin_contacts`` the number of contact episodes of a femur or tibia with it (a
+Per joist (docs/design.md section 5), judged from the body centre's path sampled at each
+``update`` (``joistbt_pybullet.joist_path``): ``crossed`` when the centre last passed the
+joist's centre line going away from the start between its ends, with the torso's underside
+above its top, and now it and all six feet are beyond the far face; ``gone_around`` the same
+with that pass beside an end; walking through the joist counts as neither, and passing back
+undoes both. ``time_s``: from the body first within 0.3 m of the joist to all of it beyond the
+far face. ``touched_by_body`` when the body (torso, camera or a coxa bracket) ever touched
+it; ``shin_contacts`` the number of contact episodes of a femur or tibia with it (a
 contact that breaks for less than ``EPISODE_GAP_S`` continues its episode). Contacts
 latch: ``step`` after every physics step sees touches shorter than the ``update``
 period. ``fell`` latches when roll or pitch passes 45 deg or the torso rests on the
@@ -25,13 +25,13 @@ import pybullet as p
 from joistbt.backend import GroundTruth, JoistTruth
 from joistbt.pose import Pose2D
 from joistbt.world import Joist
+from joistbt_pybullet.joist_path import CLEARANCE_TOL, JoistPath, Passage
+
+__all__ = ["CLEARANCE_TOL", "EPISODE_GAP_S", "Passage", "RobotLinks", "TruthTracker"]
 
 FALL_ANGLE = math.radians(45.0)
 EPISODE_GAP_S = 0.1
 REST_S = 0.5
-# m: the torso's underside may sit this far into the joist's top and still be over it
-# (resting on it, within the contact solver's penetration)
-CLEARANCE_TOL = 0.005
 # m: beyond the robot's standing extent a leg may reach, for the per-step contact check
 REACH_MARGIN = 0.3
 
@@ -45,33 +45,13 @@ class RobotLinks:
     feet: tuple[int, ...]
 
 
-@dataclass(frozen=True)
-class Passage:
-    """One pass of the body centre across a joist's centre line, between two samples.
-
-    ``forward`` is away from the start; ``along`` (m) where on the line, from the
-    joist's middle; ``clearance`` (m) the lower of the torso underside's heights above
-    the joist's top at the two samples (negative: below the top).
-    """
-
-    stamp: float
-    forward: bool
-    along: float
-    clearance: float
-
-
 @dataclass
 class _JoistRecord:
-    joist: Joist
+    path: JoistPath  # over it, around it, the time with it
     body_id: int
-    normal: np.ndarray  # across the joist, pointing away from the robot's start
     touched: bool = False
     episodes: int = 0
     last_shin: dict[int, float] = field(default_factory=dict)
-    over: bool = False  # the last passage was forward, between the ends and above the top
-    across: float = 0.0  # the centre's last sampled coordinate along ``normal`` (m)
-    along: float = 0.0  # and along the joist's long axis (m)
-    passages: list[Passage] = field(default_factory=list)
 
 
 def true_footprint(position: np.ndarray, yaw: float) -> Pose2D:
@@ -101,13 +81,10 @@ class TruthTracker:
         self.robot = robot
         self.links = links
         self.floor = floor
-        self.records = []
-        for j, jid in zip(joists, joist_ids, strict=True):
-            (ax, ay), _ = j.axes()
-            n = np.array([ax, ay])
-            if float(n @ (np.array(start_xy) - (j.x, j.y))) > 0:
-                n = -n
-            self.records.append(_JoistRecord(j, jid, n))
+        self._box_half = self._torso_box(client, robot)
+        half_length = self._box_half[0] if self._box_half is not None else 0.0
+        self.records = [_JoistRecord(JoistPath.facing(j, start_xy, half_length), jid)
+                        for j, jid in zip(joists, joist_ids, strict=True)]
         self.fell = False
         self.fall_reason = ""
         self._resting_since: float | None = None
@@ -118,7 +95,7 @@ class TruthTracker:
         self._contacts = client.getContactPoints  # type: ignore[attr-defined]
         self._base_pose = client.getBasePositionAndOrientation  # type: ignore[attr-defined]
         self._euler = client.getEulerFromQuaternion  # type: ignore[attr-defined]
-        self._box_half = self._torso_box()
+        self._link_states = client.getLinkStates  # type: ignore[attr-defined]
         pos, orn = client.getBasePositionAndOrientation(robot)  # type: ignore[attr-defined]
         self._reach = self._standing_extent(pos) + REACH_MARGIN
         self._underside = float(pos[2]) - _underside_drop(self._box_half, orn)
@@ -126,9 +103,10 @@ class TruthTracker:
         self._near: tuple[_JoistRecord, ...] = ()
         self._follow(pos, first=True, stamp=0.0)
 
-    def _torso_box(self) -> tuple[float, float, float] | None:
+    @staticmethod
+    def _torso_box(client: object, robot: int) -> tuple[float, float, float] | None:
         """Half extents (m) of the torso's collision box, if it is one box at its centre."""
-        shapes = self.client.getCollisionShapeData(self.robot, -1)  # type: ignore[attr-defined]
+        shapes = client.getCollisionShapeData(robot, -1)  # type: ignore[attr-defined]
         if len(shapes) != 1 or shapes[0][2] != p.GEOM_BOX or any(
                 abs(v) > 1e-6 for v in shapes[0][5]):
             return None
@@ -146,29 +124,19 @@ class TruthTracker:
         return far
 
     def _follow(self, pos: tuple[float, ...], first: bool, stamp: float) -> None:
-        """Advance each joist's passage state to the centre at ``pos``; note nearby joists."""
-        underside = self._underside
+        """Advance each joist's judge to the centre at ``pos``; note the joists within reach."""
+        underside = min(self._underside, self._underside_before)
         near = []
         for rec in self.records:
-            j = rec.joist
-            dx, dy = pos[0] - j.x, pos[1] - j.y
-            nx, ny = float(rec.normal[0]), float(rec.normal[1])
-            u = nx * dx + ny * dy
-            v = -ny * dx + nx * dy  # along the joist (sign is immaterial)
-            if not first:
-                u0 = rec.across
-                if (u0 <= 0.0 < u) or (u <= 0.0 < u0):
-                    forward = u > 0.0
-                    along = rec.along + (v - rec.along) * (-u0) / (u - u0)
-                    clearance = min(underside, self._underside_before) - j.height
-                    rec.passages.append(Passage(stamp, forward, along, clearance))
-                    rec.over = (forward and abs(along) <= j.length / 2
-                                and clearance > -CLEARANCE_TOL)
-            rec.across, rec.along = u, v
-            gap = math.hypot(max(abs(u) - j.width / 2, 0.0), max(abs(v) - j.length / 2, 0.0))
-            if gap <= self._reach:
+            path = rec.path
+            path.follow(stamp, pos[0], pos[1], underside, first=first)
+            if path.gap() <= self._reach:
                 near.append(rec)
         self._near = tuple(near)
+
+    def _feet(self) -> list[tuple[float, float]]:
+        """The six foot sphere centres now (x, y in world)."""
+        return [(s[0][0], s[0][1]) for s in self._link_states(self.robot, list(self.links.feet))]
 
     def _contact(self, stamp: float, other: int, link: int) -> _JoistRecord | None:
         """Book one contact of robot ``link`` with body ``other``; its joist record, if any."""
@@ -201,6 +169,11 @@ class TruthTracker:
         self._underside_before = self._underside
         self._underside = float(pos[2]) - _underside_drop(self._box_half, orn)
         self._follow(pos, first=False, stamp=stamp)
+        waiting = [rec.path for rec in self.records if rec.path.wants_feet()]
+        if waiting:  # only while a joist's time runs and the centre is past its far face
+            points = [(pos[0], pos[1]), *self._feet()]
+            for path in waiting:
+                path.feet_at(stamp, points)
         roll, pitch, _ = self._euler(orn)
         if not self.fell and max(abs(roll), abs(pitch)) > FALL_ANGLE:
             tilt = math.degrees(max(abs(roll), abs(pitch)))
@@ -225,22 +198,21 @@ class TruthTracker:
 
     def passages(self, index: int) -> list[Passage]:
         """Every pass of the body centre across joist ``index``'s centre line, in order."""
-        return list(self.records[index].passages)
+        return list(self.records[index].path.passages)
 
     def truth(self, stamp: float) -> GroundTruth:
         """The ground truth now."""
         c = self.client
         pos, orn = c.getBasePositionAndOrientation(self.robot)  # type: ignore[attr-defined]
         roll, pitch, yaw = c.getEulerFromQuaternion(orn)  # type: ignore[attr-defined]
-        feet = np.array([s[0][:2] for s in c.getLinkStates(  # type: ignore[attr-defined]
-            self.robot, list(self.links.feet))])
-        centre = np.asarray(pos[:2])
+        points = [(float(pos[0]), float(pos[1])), *self._feet()]
         joists = []
         for i, rec in enumerate(self.records):
-            j = rec.joist
-            far = j.width / 2
-            beyond = [float(rec.normal @ (pt - (j.x, j.y))) > far for pt in (centre, *feet)]
-            joists.append(JoistTruth(index=i, crossed=rec.over and all(beyond),
-                                     touched_by_body=rec.touched, shin_contacts=rec.episodes))
+            path = rec.path
+            beyond = path.beyond(points)
+            joists.append(JoistTruth(index=i, crossed=path.over and beyond,
+                                     touched_by_body=rec.touched, shin_contacts=rec.episodes,
+                                     gone_around=path.around and beyond,
+                                     time_s=path.time_s()))
         return GroundTruth(stamp=stamp, pose=true_footprint(np.asarray(pos), yaw), roll=roll,
                            pitch=pitch, body_height=float(pos[2]), fell=self.fell, joists=joists)

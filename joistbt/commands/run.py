@@ -144,6 +144,8 @@ def summary(result: dict[str, Any], camera_x: float = CAMERA_X) -> list[str]:
     """A few lines a person reads: outcome, times, estimates, ground truth. Every distance
     names its reference: the body centre (base_footprint) or the camera (``camera_x`` m
     ahead of it, where the approach rule measures from)."""
+    from joistbt.record import joist_line
+
     lines = [f"outcome: {result['outcome']} ({result['status']})"]
     if result.get("reason"):
         lines.append(f"reason: {result['reason']}")
@@ -162,10 +164,11 @@ def summary(result: dict[str, Any], camera_x: float = CAMERA_X) -> list[str]:
                      f"height {last['height']:.3f} m")
     else:
         lines.append("estimates: none")
-    for j in result.get("joists", []):
-        lines.append(f"joist {j['index']}: {'crossed' if j['crossed'] else 'not crossed'}, "
-                     f"body {'TOUCHED' if j['touched_by_body'] else 'never touched'} it, "
-                     f"{j['shin_contacts']} shin contacts")
+    lines += [joist_line(j) for j in result.get("joists", [])]
+    if result.get("attic_m") is not None:
+        speed = result.get("attic_m_per_min")
+        lines.append(f"attic: {result['attic_m']:.2f} m along the path in {sim:.1f} s"
+                     + (f", {speed:.2f} m per minute" if speed is not None else ""))
     pose = result.get("final_pose") or {}
     if result.get("fell") is not None:
         lines.append(f"fell: {'YES' if result['fell'] else 'no'}; final pose of the body centre "

@@ -16,7 +16,8 @@ from joistbt.mission.shipped import DEFAULT_MISSION, mission_file
 
 CLIMB_LIMIT_M = 0.14  # the mission's max_climb_height: lower joists are climbed, higher sidestepped
 _KEEP = ("world", "status", "outcome", "reason", "fell", "joists", "sim_time_s", "wall_time_s",
-         "estimates", "final_pose", "faults", "outcomes", "trajectory", "estimator")
+         "estimates", "final_pose", "faults", "outcomes", "trajectory", "estimator", "attic_m",
+         "attic_m_per_min")
 
 
 def mission_path() -> Path:

@@ -213,7 +213,8 @@ def run_mission(settings: RunSettings,
                     "parameters": dict(mission.parameters),
                     "backend_timing_s": _backend_timing(backend),
                     "signal": signal_name(report.signal) if report.signal else None,
-                    "trajectory": trajectory})
+                    "trajectory": trajectory},
+            start=start, goal_x=world.goal_x)
         outcome.result = result
         if recorder is not None:
             recorder.finish(result)

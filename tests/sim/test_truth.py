@@ -205,6 +205,44 @@ def test_a_60_deg_joist_is_crossed_only_on_a_path_between_its_ends(heading: floa
         s.close()
 
 
+# -- gone around, and the time with the joist --------------------------------------------
+# The probe's torso is 0.13 m half long: its body is within 0.3 m of the joist when the centre
+# is within 0.43 m of the footprint. Samples come every 2 cm of walking (0.02 s).
+
+def _joist_truth(scene: Scene):
+    return scene.tracker.truth(scene.stamp).joists[0]
+
+
+def test_walking_over_the_joist_is_not_going_around_it_and_is_timed(scene: Scene) -> None:
+    scene.walk((0.0, 0.0), (0.8, 0.0))
+    j = _joist_truth(scene)
+    assert (j.crossed, j.gone_around) == (True, False)
+    # within 0.43 m of the near face (0.48 m) from x 0.06 m (t 0.06 s); the rear feet, 0.1 m
+    # behind the centre, beyond the far face (0.52 m) from x 0.62-0.64 m
+    assert j.time_s == pytest.approx(0.58, abs=0.021)
+
+
+def test_walking_around_the_end_is_going_around_it(scene: Scene) -> None:
+    scene.walk((0.0, 0.0), (0.0, 0.6), (0.8, 0.6), (0.8, 0.0))
+    j = _joist_truth(scene)
+    assert (j.crossed, j.gone_around, j.touched_by_body) == (False, True, False)
+    # beside the end (y 0.2 m) at y 0.6 m: within 0.43 m of the footprint from x 0.322 m on
+    # (t 0.6 + 0.34 s), all of it beyond the far face from x 0.62-0.64 m
+    assert j.time_s == pytest.approx(0.64 - 0.34, abs=0.021)
+
+
+def test_coming_back_around_the_end_undoes_going_around(scene: Scene) -> None:
+    scene.walk((0.0, 0.0), (0.0, 0.6), (0.8, 0.6), (0.0, 0.6))
+    j = _joist_truth(scene)
+    assert (j.crossed, j.gone_around) == (False, False)
+
+
+def test_standing_short_of_the_joist_has_no_time_with_it(scene: Scene) -> None:
+    scene.walk((0.0, 0.0), (0.0, -0.6))
+    j = _joist_truth(scene)
+    assert (j.crossed, j.gone_around, j.time_s) == (False, False, None)
+
+
 # -- contacts latch between samples ---------------------------------------------------------
 
 SHIN_ON_JOIST = (JOIST.x - SHIN[0], 0.0, 0.14)  # shin sphere 1 cm into the joist's top
