@@ -245,12 +245,13 @@ def attic(seed: int, index: int) -> Attic:
     beam = f", a beam {beam_at} the run" if beam_at else ""
     yawed = [math.degrees(j.yaw) for j in joists if abs(j.yaw) > math.radians(5)]
     run = f", the last {len(yawed)} at {np.mean(yawed):+.0f} deg" if yawed else ""
-    things = f", {len(clutter)} clutter" if clutter else ""
+    things = (f", {len(clutter)} clutter item{'s' if len(clutter) > 1 else ''}" if clutter
+              else "")
+    low, high = (round(f(j.height for j in joists) * 100) for f in (min, max))
     world = World(name=name, joists=every, robot=RobotStart(), clutter=tuple(clutter),
                   goal_x=goal, noise=NOISE, latency_s=LATENCY_S,
                   description=(f"Random attic: {count} joists {spacing:.1f} m on centre, "
-                               f"{min(j.height for j in joists) * 100:.0f}-"
-                               f"{max(j.height for j in joists) * 100:.0f} cm high"
+                               f"{low if low == high else f'{low}-{high}'} cm high"
                                f"{run}{beam}{things}"))
     problems = layout_problems(world)
     if problems:
