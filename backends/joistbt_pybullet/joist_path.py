@@ -42,7 +42,7 @@ class Passage:
     clearance: float
 
 
-@dataclass
+@dataclass(slots=True)
 class JoistPath:
     """The judge of one joist. ``normal`` (unit, world) points across it away from the start;
     ``near_m`` is how close the body centre comes to its footprint when the body is within
@@ -58,6 +58,7 @@ class JoistPath:
     passages: list[Passage] = field(default_factory=list)
     near_at: float | None = None  # the first stamp with the body within APPROACH_M
     past_at: float | None = None  # the first stamp after it with all of the robot beyond
+    last_gap: float = math.inf  # the centre's last distance from the footprint (m)
 
     @classmethod
     def facing(cls, joist: Joist, start: tuple[float, float], torso_half_length: float,
@@ -69,12 +70,6 @@ class JoistPath:
         path = cls(joist, (ax, ay), APPROACH_M + torso_half_length)
         path.follow(stamp, start[0], start[1], math.inf, first=True)
         return path
-
-    def gap(self) -> float:
-        """How far (m) the centre's last sample lies from the joist's footprint."""
-        j = self.joist
-        return math.hypot(max(abs(self.across) - j.width / 2, 0.0),
-                          max(abs(self.along) - j.length / 2, 0.0))
 
     def follow(self, stamp: float, x: float, y: float, underside: float,
                first: bool = False) -> None:
@@ -96,7 +91,9 @@ class JoistPath:
                 self.over = forward and beside <= 0.0 and clearance > -CLEARANCE_TOL
                 self.around = forward and 0.0 < beside <= AROUND_REACH_M
         self.across, self.along = u, v
-        if self.near_at is None and self.gap() <= self.near_m:
+        self.last_gap = gap = math.hypot(max(abs(u) - j.width / 2, 0.0),
+                                         max(abs(v) - j.length / 2, 0.0))
+        if self.near_at is None and gap <= self.near_m:
             self.near_at = stamp
 
     def beyond(self, points: Iterable[tuple[float, float]]) -> bool:

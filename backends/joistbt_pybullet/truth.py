@@ -85,6 +85,7 @@ class TruthTracker:
         half_length = self._box_half[0] if self._box_half is not None else 0.0
         self.records = [_JoistRecord(JoistPath.facing(j, start_xy, half_length), jid)
                         for j, jid in zip(joists, joist_ids, strict=True)]
+        self._paths = tuple(rec.path for rec in self.records)
         self.fell = False
         self.fall_reason = ""
         self._resting_since: float | None = None
@@ -130,7 +131,7 @@ class TruthTracker:
         for rec in self.records:
             path = rec.path
             path.follow(stamp, pos[0], pos[1], underside, first=first)
-            if path.gap() <= self._reach:
+            if path.last_gap <= self._reach:
                 near.append(rec)
         self._near = tuple(near)
 
@@ -169,7 +170,7 @@ class TruthTracker:
         self._underside_before = self._underside
         self._underside = float(pos[2]) - _underside_drop(self._box_half, orn)
         self._follow(pos, first=False, stamp=stamp)
-        waiting = [rec.path for rec in self.records if rec.path.wants_feet()]
+        waiting = [path for path in self._paths if path.past_at is None and path.wants_feet()]
         if waiting:  # only while a joist's time runs and the centre is past its far face
             points = [(pos[0], pos[1]), *self._feet()]
             for path in waiting:
