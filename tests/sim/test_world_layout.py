@@ -46,6 +46,24 @@ def _refused(text: str) -> list[str]:
     return []
 
 
+def test_the_loader_reports_every_layout_problem_of_a_file_at_once(tmp_path):
+    path = tmp_path / "w.yaml"
+    path.write_text("robot: {x: 1.0, y: 0.0}\njoists:\n  - {x: 2.0, height: 0.1}\n"
+                    "  - {x: 2.03, height: 0.1, length: 1.6}\n  - {x: 1.2, y: 0.3, height: 0.1}\n"
+                    "clutter:\n  - {shape: cylinder, x: 0.8, y: -0.2, radius: 0.05, height: 0.1}\n")
+    with pytest.raises(SourceError) as refused:
+        load_world(path)
+    assert str(refused.value).splitlines() == [
+        f"{path}:1:8: robot: expected a start pose whose standing robot (torso and feet, 0.271 m "
+        "about its centre) is clear of every obstacle, found it overlapping joists[2] (line 5) "
+        "by 0.091 m; start the robot at x 0.909, y 0.000 or farther from it",
+        f"{path}:1:8: robot: expected a start pose whose standing robot (torso and feet, 0.271 m "
+        "about its centre) is clear of every obstacle, found it overlapping clutter[0] (line 7) "
+        "by 0.038 m; start the robot at x 1.027, y 0.027 or farther from it",
+        f"{path}:4:5: joists[1]: expected a footprint clear of joists[0] (line 3), found the two "
+        "overlapping by 0.010 m; move joists[1] to x 2.040, y 0.000 or farther from it"]
+
+
 # -- the geometry --------------------------------------------------------------------------
 
 def test_two_parallel_joists_part_across_their_width():
