@@ -158,7 +158,7 @@ def _play(kind: str, seed: int) -> tuple[list[SensorReading], list[tuple[float, 
             runner.step()
             backend.advance(dt)
 
-        for _ in range(25):  # stand still 1 s: the gyro bias
+        for _ in range(round(CALIBRATE_S * 25)):  # stand still as a mission does: the gyro bias
             tick(False)
         for motion in _move(kind, robot):
             runner.submit(motion)

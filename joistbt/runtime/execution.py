@@ -27,6 +27,10 @@ from joistbt.runtime.context import MissionContext, leaf_context
 from joistbt.runtime.shutdown import safe_stop
 from joistbt.signals import describe, signum_of
 
+# s standing still before the first tick: the gyro's bias is averaged over the last 2.7 s
+# of it (noise 0.014 deg/s/sqrt(Hz): a 0.009 deg/s residual, 0.8 deg of heading in 90 s)
+CALIBRATE_S = 3.0
+
 
 @dataclass
 class RunReport:
@@ -82,7 +86,7 @@ class MissionExecutor:
     def __init__(self, root: py_trees.behaviour.Behaviour, context: MissionContext,
                  backend: Backend,
                  rate_hz: float = 25.0, time_limit_s: float = 600.0, settle_s: float = 1.0,
-                 calibrate_s: float = 1.0,
+                 calibrate_s: float = CALIBRATE_S,
                  on_tick: Callable[[MissionExecutor], None] | None = None,
                  pose_params: PoseParams | None = None) -> None:
         """``backend`` is the Backend itself (the loop owns time: ``advance``); the leaves
