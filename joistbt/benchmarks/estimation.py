@@ -132,6 +132,7 @@ def _play(kind: str, seed: int) -> tuple[list[SensorReading], list[tuple[float, 
     from joistbt.estimation import StateEstimator
     from joistbt.locomotion import MotionRunner, load_robot
     from joistbt.perception.camera import CameraMount
+    from joistbt.runtime.execution import CALIBRATE_S
 
     world = {"approach": _approach_world, "clutter": _clutter_world}.get(kind, _empty_world)(seed)
     robot = load_robot()
