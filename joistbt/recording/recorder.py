@@ -31,10 +31,11 @@ from joistbt.recording.scene import (
 )
 from joistbt.recording.tree import (
     STATUS_RGB,
-    blackboard_table,
+    BlackboardTable,
+    TextTree,
     layout,
     leaf_reads,
-    text_tree,
+    status_names,
 )
 
 PATH_PERIOD_S = 1.0  # s of the run's clock between points of the paths
@@ -71,6 +72,14 @@ def _rgb(status: str) -> tuple[int, int, int]:
 
 
 _RGB = {s: _rgb(s) for s in STATUS_RGB}
+_ORIGIN = np.zeros(3)
+
+
+def depth_mm(image: np.ndarray) -> np.ndarray:
+    """A depth frame (m, NaN where unknown) as uint16 mm, 0 where unknown or out of range."""
+    mm = np.asarray(image, dtype=np.float32) * np.float32(1000.0)
+    np.nan_to_num(mm, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+    return np.clip(mm, 0, 65535, out=mm).astype(np.uint16)
 
 
 class RerunRecorder:
@@ -92,27 +101,39 @@ class RerunRecorder:
         self.flush_every_s = flush_every_s
         self.nodes = layout(root)
         self.reads = leaf_reads(self.nodes)
-        self._status: dict[str, str] = {}
+        self._status = [""] * len(self.nodes)  # each node's status at the last change
         self._leaf: str | None = None
-        self._text_key: tuple[Any, ...] = ()
-        self._text = ""
+        self._text = TextTree(self.nodes)
+        self._colour_key: list[str] = []
+        self._colours = np.zeros((0, 3), dtype=np.uint8)
+        self._board = BlackboardTable(self.nodes, self.reads)
         self._motion: Any = None
         self._path: dict[str, tuple[np.ndarray, int]] = {}
         self._next_path = 0.0
         self._last_flush = time.perf_counter()
         self._tick = 0
+        self._now = (0.0, 0)  # the time of the rows logged one by one (``_log``)
+        self._timed: tuple[float, int] | None = None  # the stream's time, once set
         self._closed = False
-        self.columns = ColumnBuffer(stream)
+        self.columns = ColumnBuffer(stream, legs=lambda q: leg_strips(robot, q))
         self._stance = np.array([0.0, 0.0, robot.stance.height])
         self._labels = [n.label for n in self.nodes]
+        self._leaves = [not n.node.children and type(n.node).__name__ != "UpdatePerception"
+                        for n in self.nodes]  # those running_leaf names
         self._intrinsics: Any = None
 
     # -- time -------------------------------------------------------------------------------
     def _at(self, t: float, tick: int | None = None) -> None:
-        self.stream.set_time(E.SIM_TIME, duration=float(t))
-        self.stream.set_time(E.TICK, sequence=int(self._tick if tick is None else tick))
+        """Rows logged one by one from now on are at ``t`` (and ``tick``, or this tick's)."""
+        self._now = (float(t), int(self._tick if tick is None else tick))
 
     def _log(self, path: str, *items: Any, static: bool = False) -> None:
+        """One row through rerun's ``log``; the stream's time is set only when it changed
+        (most ticks log nothing this way)."""
+        if not static and self._timed != self._now:
+            self._timed = t, tick = self._now
+            self.stream.set_time(E.SIM_TIME, duration=t)
+            self.stream.set_time(E.TICK, sequence=tick)
         self.stream.log(path, *items, static=static)
 
     # -- before the first tick ----------------------------------------------------------------
@@ -182,17 +203,17 @@ class RerunRecorder:
         self._at(t)
         est = ctx.world_pose(ctx.estimator.latest()) if ctx.estimator is not None else None
         joints = ctx.backend.joint_state()
-        strips = leg_strips(self.robot, joints.positions)
         if est is not None:
             add(E.EST, "transform", t, tick,
                 ((est.x, est.y, 0.0), quaternion_rpy(0.0, 0.0, est.yaw)))
         true = true_body_pose(self.backend)
+        q = np.array(joints.positions, dtype=float)  # a copy: the legs are drawn at the flush
         if true is not None:  # the legs once: on the true body, or else on the estimated one
             add(E.TRUE, "transform", t, tick, true)
-            add(E.TRUE_LEGS, "strips", t, tick, strips)
+            add(E.TRUE_LEGS, "legs", t, tick, (q, _ORIGIN))
         elif est is not None:
-            add(E.EST_LEGS, "strips", t, tick, strips + self._stance)
-        add(E.TORQUE, "scalars", t, tick, np.asarray(joints.efforts, dtype=float))
+            add(E.EST_LEGS, "legs", t, tick, (q, self._stance))
+        add(E.TORQUE, "scalars", t, tick, np.array(joints.efforts, dtype=float))
         temps = servo_temperatures(self.backend, self.robot)
         if temps is not None:
             add(E.TEMPERATURE, "scalars", t, tick, temps)
@@ -227,27 +248,26 @@ class RerunRecorder:
             buf = np.concatenate([buf, np.empty_like(buf)])
         buf[n] = (pose.x, pose.y, z)
         self._path[path] = (buf, n + 1)
-        self._log(path, self.rr.LineStrips3D(buf[None, : n + 1], colors=[colour],
-                                             radii=[0.003]))
+        t, tick = self._now
+        # buf[: n + 1] stays as it is when the buffer grows or gets more points
+        self.columns.add(path, "path", t, tick, (buf[: n + 1], colour, 0.003))
 
     def _log_tree(self, t: float, tick: int) -> None:
         rr, add = self.rr, self.columns.add
-        statuses = [n.node.status.name for n in self.nodes]
-        add(E.TREE_GRAPH, "graph", t, tick, (self._labels, [_RGB[s] for s in statuses]))
-        key = tuple(statuses) + tuple(n.node.feedback_message for n in self.nodes)
-        if key != self._text_key:  # the same text as last tick is not rebuilt
-            self._text_key, self._text = key, text_tree(self.nodes)
-        add(E.TREE_TEXT, "text", t, tick, (self._text, "text/plain"))
-        add(E.BLACKBOARD, "text", t, tick,
-            (blackboard_table(self.nodes, self.reads), "text/markdown"))
-        for i, (n, s) in enumerate(zip(self.nodes, statuses, strict=True)):
-            if self._status.get(n.label) != s:
-                self._status[n.label] = s
-                self._log(node_entity(i, n.label), rr.StateChange(state=s))
-        leaf = next((n.node for n, s in zip(reversed(self.nodes), reversed(statuses),
-                                            strict=True)
-                     if s == "RUNNING" and not n.node.children
-                     and type(n.node).__name__ != "UpdatePerception"), None)  # running_leaf's
+        statuses = status_names(self.nodes)
+        if statuses != self._colour_key:  # a new colours array only when a status changed
+            self._colour_key = statuses
+            self._colours = np.array([_RGB[s] for s in statuses], dtype=np.uint8)
+        add(E.TREE_GRAPH, "graph", t, tick, (self._labels, self._colours))
+        add(E.TREE_TEXT, "text", t, tick, (self._text.text(statuses), "text/plain"))
+        add(E.BLACKBOARD, "text", t, tick, (self._board.table(statuses), "text/markdown"))
+        if statuses != self._status:
+            for i, (n, s) in enumerate(zip(self.nodes, statuses, strict=True)):
+                if self._status[i] != s:
+                    self._log(node_entity(i, n.label), rr.StateChange(state=s))
+            self._status = statuses
+        leaf = next((self.nodes[i].node for i in range(len(statuses) - 1, -1, -1)
+                     if statuses[i] == "RUNNING" and self._leaves[i]), None)  # running_leaf's
         name = leaf.name if leaf is not None else None
         if leaf is not None and name != self._leaf:
             msg = leaf.feedback_message
@@ -272,30 +292,25 @@ class RerunRecorder:
 
     # -- every processed frame, at its capture stamp ------------------------------------------
     def on_frame(self, frame: Any, analysis: Any, pose: Any) -> None:
+        """The frame's rows, at its capture stamp, buffered with the tick's."""
         rr = self.rr
-        now = float(self.backend.now())
-        self._at(frame.stamp)
         cam = self.tap.poses.get(float(frame.stamp)) if self.tap is not None else None
         if cam is None:
             cam = np.asarray(self._estimator_prior(frame.stamp), dtype=float)
         intr = frame.intrinsics
-        depth = np.nan_to_num(np.asarray(frame.image(), dtype=np.float32), nan=0.0,
-                              posinf=0.0, neginf=0.0)
         if intr != self._intrinsics:  # the camera's intrinsics: static, once
             self._intrinsics = intr
             self._log(E.CAMERA, rr.Pinhole(
                 focal_length=[intr.fx, intr.fy], principal_point=[intr.cx, intr.cy],
                 width=intr.width, height=intr.height, camera_xyz=rr.ViewCoordinates.RDF,
                 image_plane_distance=0.15), static=True)
-        tick, add = self._tick, self.columns.add
-        add(E.CAMERA, "matrix", frame.stamp, tick, (cam[:3, 3], cam[:3, :3]))
-        self._log(E.DEPTH, rr.DepthImage(np.clip(depth * 1000.0, 0, 65535).astype(np.uint16),
-                                         meter=1000.0))
+        tick, add, stamp = self._tick, self.columns.add, float(frame.stamp)
+        add(E.CAMERA, "matrix", stamp, tick, (cam[:3, 3], cam[:3, :3]))
+        add(E.DEPTH, "depth", stamp, tick, (depth_mm(frame.image()), 1000.0))
         points = subsampled_cloud(frame, cam)
-        add(E.CLOUD, "points", frame.stamp, tick, (points, height_colours(points)))
+        add(E.CLOUD, "points", stamp, tick, (points, height_colours(points)))
         if analysis is not None:
-            self._log_analysis(analysis, frame.stamp)
-        self._at(now)
+            self._log_analysis(analysis, stamp)
 
     def _estimator_prior(self, stamp: float) -> np.ndarray:
         est = self.tap if self.tap is not None else None
@@ -306,16 +321,16 @@ class RerunRecorder:
         return CameraMount().transform()
 
     def _log_analysis(self, analysis: Any, stamp: float) -> None:
-        rr = self.rr
         grid = analysis.grid
         spec = grid.spec
         top = spec.max_height
         raw = grid.heights
+        add, tick = self.columns.add, self._tick
         grey = (60 + np.clip(np.nan_to_num(raw, nan=0.0) / top, 0, 1) * 195).astype(np.uint8)
         grey[np.isnan(raw)] = 0  # unknown cells black: the floor is grey
-        self._log(E.GRID_RAW, rr.Image(grey, color_model="L"))
+        add(E.GRID_RAW, "image", stamp, tick, grey)
         filled = (60 + np.clip(np.nan_to_num(analysis.filled, nan=0.0) / top, 0, 1) * 195)
-        self._log(E.GRID_FILLED, rr.Image(filled.astype(np.uint8), color_model="L"))
+        add(E.GRID_FILLED, "image", stamp, tick, filled.astype(np.uint8))
 
         lines = list(analysis.lines)
         est = analysis.estimate
@@ -330,8 +345,7 @@ class RerunRecorder:
         if est is not None:
             colours.append((255, 170, 0))
             radii.append(1.5)
-        self._log(E.GRID_LINES, rr.LineStrips2D(strips, colors=colours, radii=radii))
-        add = self.columns.add
+        add(E.GRID_LINES, "strips2d", stamp, tick, (strips, colours, radii))
         add(E.LINES_3D, "coloured strips", stamp, self._tick,
             ([[[*ln.p0, ln.top], [*ln.p1, ln.top]] for ln in lines], colours[:len(lines)]))
         if est is not None:

@@ -29,21 +29,22 @@ def quaternion_rpy(roll: float, pitch: float, yaw: float) -> tuple[float, float,
 
 
 def leg_strips(robot: RobotModel, joints: np.ndarray) -> np.ndarray:
-    """(6, 4, 3) polylines in ``base_link``: coxa joint, femur joint, knee, foot of each leg."""
-    q = np.asarray(joints, dtype=float).reshape(6, 3)
+    """(..., 6, 4, 3) polylines in ``base_link`` for joint angles (..., 18): coxa joint, femur
+    joint, knee, foot of each leg (a whole flush's ticks at once costs what one does)."""
+    q = np.asarray(joints, dtype=float)
+    q = q.reshape(*q.shape[:-1], 6, 3)
     pos, rot = leg_frames(robot)
-    c0, s0 = np.cos(q[:, 0]), np.sin(q[:, 0])
-    a1, a12 = q[:, 1], q[:, 1] + q[:, 2]
-    # radial reach and height of each point along the leg: (6, 4)
-    r = np.empty((6, 4))
-    z = np.zeros((6, 4))
-    r[:, 0] = 0.0
-    r[:, 1] = robot.coxa
-    r[:, 2] = robot.coxa + robot.femur * np.cos(a1)
-    r[:, 3] = r[:, 2] + robot.tibia * np.sin(a12)
-    z[:, 2] = robot.femur * np.sin(a1)
-    z[:, 3] = z[:, 2] - robot.tibia * np.cos(a12)
-    local = np.stack([r * c0[:, None], r * s0[:, None], z], axis=-1)  # (6, 4, 3) leg frames
+    c0, s0 = np.cos(q[..., 0]), np.sin(q[..., 0])
+    a1, a12 = q[..., 1], q[..., 1] + q[..., 2]
+    # radial reach and height of each point along the leg: (..., 6, 4)
+    r = np.zeros((*q.shape[:-1], 4))
+    z = np.zeros_like(r)
+    r[..., 1] = robot.coxa
+    r[..., 2] = robot.coxa + robot.femur * np.cos(a1)
+    r[..., 3] = r[..., 2] + robot.tibia * np.sin(a12)
+    z[..., 2] = robot.femur * np.sin(a1)
+    z[..., 3] = z[..., 2] - robot.tibia * np.cos(a12)
+    local = np.stack([r * c0[..., None], r * s0[..., None], z], axis=-1)  # (..., 6, 4, 3)
     return local @ rot.transpose(0, 2, 1) + pos[:, None, :]
 
 

@@ -67,15 +67,44 @@ def layout(root: py_trees.behaviour.Behaviour) -> list[TreeNode]:
             for node, d, parent in order]
 
 
-def text_tree(nodes: list[TreeNode]) -> str:
+def status_names(nodes: list[TreeNode]) -> list[str]:
+    """Each node's status name, in the nodes' order (``_name_``: ``Enum.name`` is a Python-level
+    property, a tenth of a millisecond a tick over a whole tree)."""
+    return [n.node.status._name_ for n in nodes]
+
+
+def text_tree(nodes: list[TreeNode], statuses: list[str] | None = None) -> str:
     """The tree as indented text: status mark, label, status and the feedback message."""
-    lines = []
-    for n in nodes:
-        status = n.node.status.name
-        msg = n.node.feedback_message
-        lines.append(f"{'    ' * n.depth}{STATUS_MARK[status]} {n.label} [{status}]"
-                     + (f": {msg}" if msg else ""))
-    return "\n".join(lines) + "\n"
+    names = status_names(nodes) if statuses is None else statuses
+    return "".join(_text_line(n, s, n.node.feedback_message)
+                   for n, s in zip(nodes, names, strict=True))
+
+
+def _text_line(n: TreeNode, status: str, msg: str) -> str:
+    return (f"{'    ' * n.depth}{STATUS_MARK[status]} {n.label} [{status}]"
+            + (f": {msg}" if msg else "") + "\n")
+
+
+class TextTree:
+    """``text_tree`` tick after tick, each node's line rebuilt only when its status or its
+    feedback message changed."""
+
+    def __init__(self, nodes: list[TreeNode]) -> None:
+        self.nodes = nodes
+        self._keys: list[tuple[str, str] | None] = [None] * len(nodes)
+        self._lines = [""] * len(nodes)
+        self._text = ""
+
+    def text(self, statuses: list[str]) -> str:
+        changed = False
+        for i, (n, s) in enumerate(zip(self.nodes, statuses, strict=True)):
+            key = (s, n.node.feedback_message)
+            if key != self._keys[i]:
+                self._keys[i], self._lines[i] = key, _text_line(n, s, key[1])
+                changed = True
+        if changed:
+            self._text = "".join(self._lines)
+        return self._text
 
 
 def format_value(value: Any) -> str:
@@ -107,9 +136,12 @@ def leaf_reads(nodes: list[TreeNode]) -> dict[str, list[str]]:
     return out
 
 
-def blackboard_table(nodes: list[TreeNode], reads: dict[str, list[str]]) -> str:
+def blackboard_table(nodes: list[TreeNode], reads: dict[str, list[str]],
+                     statuses: list[str] | None = None) -> str:
     """Markdown: each key a leaf that was ticked (status not INVALID) reads, with its value now."""
-    active = {n.label for n in nodes if n.node.status.name != "INVALID" and not n.node.children}
+    names = status_names(nodes) if statuses is None else statuses
+    active = {n.label for n, s in zip(nodes, names, strict=True)
+              if s != "INVALID" and not n.node.children}
     storage = py_trees.blackboard.Blackboard.storage
     rows = ["| key | value | read by |", "| --- | --- | --- |"]
     for key, readers in reads.items():
@@ -119,3 +151,49 @@ def blackboard_table(nodes: list[TreeNode], reads: dict[str, list[str]]) -> str:
         value = format_value(storage[key]) if key in storage else "(not written yet)"
         rows.append(f"| `{key}` | {value} | {', '.join(who)} |")
     return "\n".join(rows) + "\n"
+
+
+_IMMUTABLE = (type(None), bool, int, str)
+
+
+class BlackboardTable:
+    """``blackboard_table`` tick after tick: a value still the same object as last tick keeps
+    its text when it cannot change in place (None, bools, ints, strings, frozen dataclasses)."""
+
+    def __init__(self, nodes: list[TreeNode], reads: dict[str, list[str]]) -> None:
+        self.reads = reads
+        index = {n.label: i for i, n in enumerate(nodes)}
+        leaves = {n.label for n in nodes if not n.node.children}
+        # per key: (reader label, its index in the nodes) for the leaves among its readers
+        self._readers = {key: [(r, index[r]) for r in readers if r in leaves]
+                         for key, readers in reads.items()}
+        self._values: dict[str, tuple[Any, str]] = {}
+
+    def table(self, statuses: list[str]) -> str:
+        storage = py_trees.blackboard.Blackboard.storage
+        rows = ["| key | value | read by |", "| --- | --- | --- |"]
+        for key, readers in self._readers.items():
+            who = [r for r, i in readers if statuses[i] != "INVALID"]
+            if not who:
+                continue
+            rows.append(f"| `{key}` | {self._text(key, storage)} | {', '.join(who)} |")
+        return "\n".join(rows) + "\n"
+
+    def _text(self, key: str, storage: dict[str, Any]) -> str:
+        if key not in storage:
+            return "(not written yet)"
+        value = storage[key]
+        kept = self._values.get(key)
+        if kept is not None and kept[0] is value:
+            return kept[1]
+        text = format_value(value)
+        if isinstance(value, _IMMUTABLE) or _frozen(value):
+            self._values[key] = (value, text)
+        else:
+            self._values.pop(key, None)
+        return text
+
+
+def _frozen(value: Any) -> bool:
+    params = getattr(type(value), "__dataclass_params__", None)
+    return bool(getattr(params, "frozen", False))
