@@ -10,6 +10,7 @@ helpers build from the same values.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -40,10 +41,7 @@ KINDS = ("transform", "matrix", "points", "strips", "legs", "coloured strips", "
 @dataclass
 class _Rows:
     kind: str
-    times: list[float] = field(default_factory=list)
-    ticks: list[int] = field(default_factory=list)
-    walls: list[float] = field(default_factory=list)  # s since the epoch
-    values: list[Any] = field(default_factory=list)
+    rows: list[tuple[float, int, float, Any]] = field(default_factory=list)  # t, tick, wall, value
 
 
 class _Column:
@@ -109,6 +107,7 @@ class ColumnBuffer:
         self.stream = stream
         self.legs = legs
         self._rows: dict[str, _Rows] = {}
+        self._made: tuple[float, int, float] = (math.nan, -1, 0.0)  # last rows: t, tick, wall
         f32 = pa.field("item", pa.float32(), nullable=False)
         self._fixed = {n: pa.list_(f32, n) for n in (2, 3, 4, 9)}
         self._strip = {n: pa.list_(pa.field("item", self._fixed[n], nullable=False))
@@ -132,28 +131,36 @@ class ColumnBuffer:
             if kind not in self._send_kind:
                 raise ValueError(f"unknown row kind {kind!r} for {path}")
             rows = self._rows[path] = _Rows(kind)
-        rows.times.append(t)
-        rows.ticks.append(tick)
-        rows.walls.append(time.time())
-        rows.values.append(value)
+        if t != self._made[0] or tick != self._made[1]:  # a tick's (or frame's) rows share
+            self._made = (t, tick, time.time())        # one wall time, and so their index
+        rows.rows.append((*self._made, value))
 
     def pending(self) -> int:
         """Rows added since the last flush."""
-        return sum(len(r.times) for r in self._rows.values())
+        return sum(len(r.rows) for r in self._rows.values())
 
     def flush(self) -> None:
         """Send every entity's rows as one chunk each, then forget them."""
+        indexes: dict[tuple[Any, ...], list[_Times]] = {}  # entities on the same rows share
         for path, rows in self._rows.items():
-            if rows.times:
-                self.send(path, rows.kind, rows.times, rows.ticks, rows.walls, rows.values)
-                rows.times, rows.ticks, rows.walls, rows.values = [], [], [], []
+            if rows.rows:
+                times, ticks, walls, values = zip(*rows.rows, strict=True)
+                rows.rows = []
+                key = (times, ticks, walls)
+                index = indexes.get(key)
+                if index is None:
+                    index = indexes[key] = self.index(times, ticks, walls)
+                self.send(path, rows.kind, index, list(values))
 
-    def send(self, path: str, kind: str, times: Sequence[float], ticks: Sequence[int],
-             walls: Sequence[float], values: list[Any]) -> None:
-        """One chunk of ``values`` (all of ``kind``) on the three timelines."""
-        index = [_Times(SIM_TIME, self._int64(_nanos(times), self._duration)),
-                 _Times(TICK, self._int64(np.asarray(ticks, dtype=np.int64), self._sequence)),
-                 _Times(LOG_TIME, self._int64(_nanos(walls), self._timestamp))]
+    def index(self, times: Sequence[float], ticks: Sequence[int],
+              walls: Sequence[float]) -> list[_Times]:
+        """The three timelines of a chunk's rows."""
+        return [_Times(SIM_TIME, self._int64(_nanos(times), self._duration)),
+                _Times(TICK, self._int64(np.asarray(ticks, dtype=np.int64), self._sequence)),
+                _Times(LOG_TIME, self._int64(_nanos(walls), self._timestamp))]
+
+    def send(self, path: str, kind: str, index: list[_Times], values: list[Any]) -> None:
+        """One chunk of ``values`` (all of ``kind``) on the timelines ``index``."""
         self.stream.send_columns(path, indexes=index, columns=self._send_kind[kind](values))
 
     def _int64(self, values: np.ndarray, type_: Any) -> Any:

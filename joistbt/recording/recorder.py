@@ -13,6 +13,7 @@ import json
 import math
 import re
 import time
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -78,7 +79,7 @@ _ORIGIN = np.zeros(3)
 def depth_mm(image: np.ndarray) -> np.ndarray:
     """A depth frame (m, NaN where unknown) as uint16 mm, 0 where unknown or out of range."""
     mm = np.asarray(image, dtype=np.float32) * np.float32(1000.0)
-    np.nan_to_num(mm, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+    mm[~np.isfinite(mm)] = 0.0
     return np.clip(mm, 0, 65535, out=mm).astype(np.uint16)
 
 
@@ -226,7 +227,7 @@ class RerunRecorder:
             self._next_path = t + PATH_PERIOD_S
             self._log_path(E.PATH_EST, est, 0.0, (70, 140, 230))
             if true is not None:
-                x, y = true[0][0], true[0][1]
+                x, y = float(true[0][0]), float(true[0][1])
                 self._log_path(E.PATH_TRUE, Pose2D(x, y, 0.0), 0.0, (235, 235, 235))
         now = time.perf_counter()
         if now - self._last_flush >= self.flush_every_s:
@@ -383,13 +384,13 @@ def edge_strip(est: Any) -> list[list[float]]:
     return [[x0, y0, 0.0], [x0, y0, h], [x1, y1, h], [x1, y1, 0.0]]
 
 
-def true_body_pose(backend: Any) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+def true_body_pose(backend: Any) -> tuple[Sequence[float], Sequence[float]] | None:
     """The simulator's true base_link pose in the world: (translation, quaternion xyzw), from
     its ``true_pose`` (one physics-engine query) or its ground truth; None on hardware."""
     true_pose = getattr(backend, "true_pose", None)
     if callable(true_pose) and getattr(backend, "client", None) is not None:
         pos, quat = true_pose()
-        return tuple(float(v) for v in pos), tuple(float(v) for v in quat)
+        return pos, quat
     gt = ground_truth_of(backend)
     if gt is None:
         return None

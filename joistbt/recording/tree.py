@@ -91,19 +91,20 @@ class TextTree:
 
     def __init__(self, nodes: list[TreeNode]) -> None:
         self.nodes = nodes
-        self._keys: list[tuple[str, str] | None] = [None] * len(nodes)
+        self._statuses: list[str] = []
+        self._messages: list[str] = []
         self._lines = [""] * len(nodes)
         self._text = ""
 
     def text(self, statuses: list[str]) -> str:
-        changed = False
-        for i, (n, s) in enumerate(zip(self.nodes, statuses, strict=True)):
-            key = (s, n.node.feedback_message)
-            if key != self._keys[i]:
-                self._keys[i], self._lines[i] = key, _text_line(n, s, key[1])
-                changed = True
-        if changed:
-            self._text = "".join(self._lines)
+        messages = [n.node.feedback_message for n in self.nodes]
+        if statuses == self._statuses and messages == self._messages:
+            return self._text
+        for i, (n, s, m) in enumerate(zip(self.nodes, statuses, messages, strict=True)):
+            if not self._statuses or s != self._statuses[i] or m != self._messages[i]:
+                self._lines[i] = _text_line(n, s, m)
+        self._statuses, self._messages = statuses, messages
+        self._text = "".join(self._lines)
         return self._text
 
 
@@ -168,32 +169,43 @@ class BlackboardTable:
         self._readers = {key: [(r, index[r]) for r in readers if r in leaves]
                          for key, readers in reads.items()}
         self._values: dict[str, tuple[Any, str]] = {}
+        self._statuses: list[str] = []
+        self._who: list[tuple[str, str]] = []  # (key, its readers ticked) while statuses hold
+        self._kept: dict[type, bool] = {}  # whether a type's values keep their text
 
     def table(self, statuses: list[str]) -> str:
+        if statuses != self._statuses:
+            self._statuses = statuses
+            self._who = [(key, ", ".join(who)) for key, readers in self._readers.items()
+                         if (who := [r for r, i in readers if statuses[i] != "INVALID"])]
         storage = py_trees.blackboard.Blackboard.storage
         rows = ["| key | value | read by |", "| --- | --- | --- |"]
-        for key, readers in self._readers.items():
-            who = [r for r, i in readers if statuses[i] != "INVALID"]
-            if not who:
-                continue
-            rows.append(f"| `{key}` | {self._text(key, storage)} | {', '.join(who)} |")
+        rows += [f"| `{key}` | {self._text(key, storage)} | {who} |" for key, who in self._who]
         return "\n".join(rows) + "\n"
 
     def _text(self, key: str, storage: dict[str, Any]) -> str:
         if key not in storage:
             return "(not written yet)"
         value = storage[key]
+        if type(value) is float:
+            return format_value(value)
         kept = self._values.get(key)
         if kept is not None and kept[0] is value:
             return kept[1]
         text = format_value(value)
-        if isinstance(value, _IMMUTABLE) or _frozen(value):
+        keep = self._kept.get(type(value))
+        if keep is None:
+            keep = self._kept[type(value)] = _keeps_text(value)
+        if keep:
             self._values[key] = (value, text)
         else:
             self._values.pop(key, None)
         return text
 
 
-def _frozen(value: Any) -> bool:
+def _keeps_text(value: Any) -> bool:
+    """Whether a value's text cannot change while it is the same object."""
+    if isinstance(value, _IMMUTABLE):
+        return True
     params = getattr(type(value), "__dataclass_params__", None)
     return bool(getattr(params, "frozen", False))

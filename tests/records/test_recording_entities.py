@@ -22,7 +22,7 @@ from joistbt.mission import load_mission
 from joistbt.recording import entities as E
 from joistbt.recording import read_recording, summary_lines
 from joistbt.recording.recorder import RerunRecorder, node_entity, servo_temperatures
-from joistbt.recording.tree import layout
+from joistbt.recording.tree import blackboard_table, layout, leaf_reads, text_tree
 from joistbt.runtime.session import RunSettings, run_mission
 from joistbt.world import Clutter, load_world
 
@@ -42,6 +42,7 @@ class Recorded(NamedTuple):
     rec: Any
     statuses: list[list[str]]  # every node's status after each tick, in the nodes' order
     wall0: float  # when the run started (s since the epoch)
+    texts: list[tuple[str, str]]  # the tree's text and blackboard table after each tick
 
 
 @pytest.fixture(scope="module")
@@ -52,6 +53,7 @@ def recorded(tmp_path_factory):
     motions: list = []
     nodes: list = []
     statuses: list[list[str]] = []
+    texts: list[tuple[str, str]] = []
 
     def watch(executor) -> None:
         current = executor.context.runner.current
@@ -60,12 +62,13 @@ def recorded(tmp_path_factory):
         if not nodes:
             nodes.extend(layout(executor.root))
         statuses.append([n.node.status.name for n in nodes])
+        texts.append((text_tree(nodes), blackboard_table(nodes, leaf_reads(nodes))))
 
     settings = RunSettings(mission="cross_joist", world="paper-test-1",
                            time_limit_s=TIME_LIMIT_S, rrd_path=path, record_gif=False)
     wall0 = time.time()
     result = run_mission(settings, on_tick=watch).result
-    return Recorded(result, motions, nodes, read_recording(path), statuses, wall0)
+    return Recorded(result, motions, nodes, read_recording(path), statuses, wall0, texts)
 
 
 def test_every_tick_entity_has_one_row_per_tick_on_the_simulation_clock(recorded):
@@ -176,8 +179,9 @@ def test_tree_state_per_tick_and_each_nodes_status_changes(recorded):
         assert list(zip(lane.ticks, [v[0] for v in lane.column("StateChange:state")],
                         strict=True)) == changes, n.label
     text = rec.get(E.TREE_TEXT).column("TextDocument:text")
-    assert all(t[0].startswith("> CrossJoist [RUNNING]") for t in text[:-1])
     board = rec.get(E.BLACKBOARD).column("TextDocument:text")
+    assert [(t[0], b[0]) for t, b in zip(text, board, strict=True)] == recorded.texts
+    assert all(t[0].startswith("> CrossJoist [RUNNING]") for t in text[:-1])
     assert "`/perception/joist`" in board[-1][0] and "JoistWithin" in board[0][0]
     assert any("distance 0." in b[0] for b in board)  # the joist's estimate, once seen
     assert r["status"] == "FAILURE"  # the time limit stopped it mid-climb
