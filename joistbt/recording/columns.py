@@ -115,8 +115,9 @@ class ColumnBuffer:
         self._blob = pa.list_(pa.field("item", pa.uint8(), nullable=False))
         self._formats: dict[tuple[str, int, int], Any] = {}
         self._duration, self._timestamp = pa.duration("ns"), pa.timestamp("ns")
-        self._sequence, self._int32 = pa.int64(), pa.int32()
+        self._sequence = pa.int64()
         self._last: dict[str, tuple[Any, Any]] = {}  # a graph's last ids and colours, as Arrow
+        self._units: dict[int, Any] = {}  # offsets of n one-item rows, as Arrow
         self._send_kind: dict[str, Callable[[list[Any]], list[Any]]] = {
             "transform": self._transform, "matrix": self._matrix, "points": self._points,
             "strips": self._strips3d, "legs": self._legs, "coloured strips": self._coloured,
@@ -168,18 +169,24 @@ class ColumnBuffer:
         cost for durations and timestamps)."""
         return self.pa.Array.from_buffers(type_, len(values), [None, self.pa.py_buffer(values)])
 
-    # -- columns by kind ---------------------------------------------------------------------
-    def _column(self, descriptor: Any, array: Any, lengths: Any = None) -> _Column:
-        """A component column: ``array`` cut into rows of ``lengths`` (one item each if None)."""
-        offsets = (np.arange(len(array) + 1, dtype=np.int32) if lengths is None
-                   else _offsets(lengths))
-        pa = self.pa
-        return _Column(descriptor, pa.ListArray.from_arrays(
-            pa.Array.from_buffers(self._int32, len(offsets), [None, pa.py_buffer(offsets)]),
-            array))
+    # -- columns by kind: each a few array calls, whatever the rows ---------------------------
+    def _cuts(self, lengths: Any) -> Any:
+        """Arrow int32 offsets of rows of ``lengths`` items (an int: that many one-item rows)."""
+        if isinstance(lengths, int):
+            cuts = self._units.get(lengths)
+            if cuts is None:
+                cuts = self._units[lengths] = self.pa.array(
+                    np.arange(lengths + 1, dtype=np.int32))
+            return cuts
+        return self.pa.array(_offsets(lengths))
+
+    def _column(self, descriptor: Any, array: Any, cuts: Any) -> _Column:
+        """A component column: ``array`` cut into rows at ``cuts`` (see ``_cuts``)."""
+        return _Column(descriptor, self.pa.ListArray.from_arrays(cuts, array))
 
     def _vec(self, values: Any, n: int) -> Any:
-        flat = np.ascontiguousarray(values, dtype=np.float32).reshape(-1)
+        """(k, n) floats as Arrow fixed-size lists of n float32."""
+        flat = np.asarray(values, dtype=np.float32).reshape(-1)
         return self.pa.FixedSizeListArray.from_arrays(self.pa.array(flat), type=self._fixed[n])
 
     def _strip_array(self, strips: list[np.ndarray] | np.ndarray, n: int = 3) -> Any:
@@ -195,95 +202,101 @@ class ColumnBuffer:
         return self.pa.ListArray.from_arrays(self.pa.array(offsets), self._vec(pts, n),
                                              type=self._strip[n])
 
+    def _strips_of(self, strips: list[Any], n: int = 3) -> Any:
+        """Strips given as nested lists or arrays: one array call when they are all alike."""
+        if strips:
+            try:
+                same = np.asarray(strips, dtype=np.float32)
+            except ValueError:  # ragged: strips of different lengths
+                same = None
+            if same is not None and same.ndim == 3:
+                return self._strip_array(same, n)
+        return self._strip_array([np.asarray(x, dtype=np.float32).reshape(-1, n)
+                                  for x in strips], n)
+
     def _colours(self, rgb: Any) -> Any:
         return self.pa.array(rgba32(rgb) if len(rgb) else np.empty(0, dtype=np.uint32))
 
     def _transform(self, v: list[Any]) -> list[Any]:
-        T = self.rr.Transform3D
-        return [self._column(T.descriptor_translation(), self._vec([r[0] for r in v], 3)),
-                self._column(T.descriptor_quaternion(), self._vec([r[1] for r in v], 4))]
+        T, cuts = self.rr.Transform3D, self._cuts(len(v))
+        return [self._column(T.descriptor_translation(), self._vec([r[0] for r in v], 3), cuts),
+                self._column(T.descriptor_quaternion(), self._vec([r[1] for r in v], 4), cuts)]
 
     def _matrix(self, v: list[Any]) -> list[Any]:
-        T = self.rr.Transform3D
+        T, cuts = self.rr.Transform3D, self._cuts(len(v))
         mats = np.asarray([r[1] for r in v], dtype=np.float32).transpose(0, 2, 1)  # columns
-        return [self._column(T.descriptor_translation(), self._vec([r[0] for r in v], 3)),
-                self._column(T.descriptor_mat3x3(), self._vec(mats, 9))]
+        return [self._column(T.descriptor_translation(), self._vec([r[0] for r in v], 3), cuts),
+                self._column(T.descriptor_mat3x3(), self._vec(mats, 9), cuts)]
 
     def _points(self, v: list[Any]) -> list[Any]:
         P = self.rr.Points3D
-        lengths = [len(r[0]) for r in v]
+        cuts = self._cuts([len(r[0]) for r in v])
         pos = np.concatenate([np.asarray(r[0], dtype=np.float32).reshape(-1, 3) for r in v])
         rgb = np.concatenate([np.asarray(r[1], dtype=np.uint8).reshape(-1, 3) for r in v])
-        return [self._column(P.descriptor_positions(), self._vec(pos, 3), lengths),
-                self._column(P.descriptor_colors(), self._colours(rgb), lengths)]
-
-    def _strip_rows(self, rows: list[Any] | np.ndarray) -> list[Any]:
-        """LineStrips3D strips of rows that are each a (k, P, 3) array or a list of (P, 3)
-        (or of rows stacked in one (N, k, P, 3) array)."""
-        strips: list[np.ndarray] | np.ndarray
-        if isinstance(rows, np.ndarray):
-            strips = rows.reshape(-1, *rows.shape[2:])
-            lengths: Any = np.full(len(rows), rows.shape[1])
-        else:
-            strips = [np.asarray(s, dtype=np.float32) for r in rows for s in r]
-            lengths = [len(r) for r in rows]
-        return [self._column(self.rr.LineStrips3D.descriptor_strips(),
-                             self._strip_array(strips), lengths)]
+        return [self._column(P.descriptor_positions(), self._vec(pos, 3), cuts),
+                self._column(P.descriptor_colors(), self._colours(rgb), cuts)]
 
     def _strips3d(self, v: list[Any]) -> list[Any]:
-        return self._strip_rows(v)
+        strips = [x for r in v for x in r]
+        return [self._column(self.rr.LineStrips3D.descriptor_strips(),
+                             self._strips_of(strips), self._cuts([len(r) for r in v]))]
 
     def _legs(self, v: list[Any]) -> list[Any]:
         if self.legs is None:
             raise ValueError("legs rows need ColumnBuffer(legs=...)")
         q = np.asarray([r[0] for r in v], dtype=float)
         strips = self.legs(q) + np.asarray([r[1] for r in v], dtype=float)[:, None, None, :]
-        return self._strip_rows(strips)
+        n, k = strips.shape[:2]
+        return [self._column(self.rr.LineStrips3D.descriptor_strips(),
+                             self._strip_array(strips.reshape(n * k, *strips.shape[2:])),
+                             self.pa.array(np.arange(0, n * k + 1, k, dtype=np.int32)))]
 
     def _coloured(self, v: list[Any]) -> list[Any]:
         L = self.rr.LineStrips3D
-        lengths = [len(r[0]) for r in v]
-        strips = [np.asarray(s, dtype=np.float32) for r in v for s in r[0]]
+        cuts = self._cuts([len(r[0]) for r in v])
         rgb = [c for r in v for c in r[1]]
-        return [self._column(L.descriptor_strips(), self._strip_array(strips), lengths),
-                self._column(L.descriptor_colors(), self._colours(rgb), lengths)]
+        return [self._column(L.descriptor_strips(), self._strips_of([x for r in v for x in r[0]]),
+                             cuts),
+                self._column(L.descriptor_colors(), self._colours(rgb), cuts)]
 
     def _path(self, v: list[Any]) -> list[Any]:
-        L, pa = self.rr.LineStrips3D, self.pa
+        L, pa, cuts = self.rr.LineStrips3D, self.pa, self._cuts(len(v))
         strips = [np.asarray(r[0], dtype=np.float32) for r in v]
-        return [self._column(L.descriptor_strips(), self._strip_array(strips)),
-                self._column(L.descriptor_colors(), self._colours([r[1] for r in v])),
+        return [self._column(L.descriptor_strips(), self._strip_array(strips), cuts),
+                self._column(L.descriptor_colors(), self._colours([r[1] for r in v]), cuts),
                 self._column(L.descriptor_radii(),
-                             pa.array(np.asarray([r[2] for r in v], dtype=np.float32)))]
+                             pa.array(np.asarray([r[2] for r in v], dtype=np.float32)), cuts)]
 
     def _strips2d(self, v: list[Any]) -> list[Any]:
         L, pa = self.rr.LineStrips2D, self.pa
-        lengths = [len(r[0]) for r in v]
-        strips = [np.asarray(s, dtype=np.float32) for r in v for s in r[0]]
+        cuts = self._cuts([len(r[0]) for r in v])
+        strips = [x for r in v for x in r[0]]
         rgb = [c for r in v for c in r[1]]
         radii = np.asarray([x for r in v for x in r[2]], dtype=np.float32)
-        return [self._column(L.descriptor_strips(), self._strip_array(strips, 2), lengths),
-                self._column(L.descriptor_colors(), self._colours(rgb), lengths),
-                self._column(L.descriptor_radii(), pa.array(radii), lengths)]
+        return [self._column(L.descriptor_strips(), self._strips_of(strips, 2), cuts),
+                self._column(L.descriptor_colors(), self._colours(rgb), cuts),
+                self._column(L.descriptor_radii(), pa.array(radii), cuts)]
 
     def _scalars(self, v: list[Any]) -> list[Any]:
-        values = [np.asarray(r, dtype=np.float64).reshape(-1) for r in v]
-        return [self._column(self.rr.Scalars.descriptor_scalars(),
-                             self.pa.array(np.concatenate(values)), [len(r) for r in values])]
+        lengths = [len(r) for r in v]
+        values = np.concatenate(v, dtype=np.float64) if v else np.empty(0)
+        return [self._column(self.rr.Scalars.descriptor_scalars(), self.pa.array(values),
+                             self._cuts(lengths))]
 
     def _text(self, v: list[Any]) -> list[Any]:
-        D, pa = self.rr.TextDocument, self.pa
-        return [self._column(D.descriptor_text(), pa.array([r[0] for r in v], type=pa.utf8())),
+        D, pa, cuts = self.rr.TextDocument, self.pa, self._cuts(len(v))
+        return [self._column(D.descriptor_text(), pa.array([r[0] for r in v], type=pa.utf8()),
+                             cuts),
                 self._column(D.descriptor_media_type(),
-                             pa.array([r[1] for r in v], type=pa.utf8()))]
+                             pa.array([r[1] for r in v], type=pa.utf8()), cuts)]
 
     def _graph(self, v: list[Any]) -> list[Any]:
         G, pa = self.rr.GraphNodes, self.pa
-        lengths = [len(r[0]) for r in v]
+        cuts = self._cuts([len(r[0]) for r in v])
         ids = pa.concat_arrays([self._same("ids", r[0], self._utf8) for r in v])
         rgb = pa.concat_arrays([self._same("rgb", r[1], self._colours) for r in v])
-        return [self._column(G.descriptor_node_ids(), ids, lengths),
-                self._column(G.descriptor_colors(), rgb, lengths)]
+        return [self._column(G.descriptor_node_ids(), ids, cuts),
+                self._column(G.descriptor_colors(), rgb, cuts)]
 
     def _utf8(self, texts: list[str]) -> Any:
         return self.pa.array(texts, type=self.pa.utf8())
@@ -320,14 +333,14 @@ class ColumnBuffer:
         return self.pa.concat_arrays([self._format(kind, im.shape) for im in images])
 
     def _depth(self, v: list[Any]) -> list[Any]:
-        D, pa = self.rr.DepthImage, self.pa
+        D, pa, cuts = self.rr.DepthImage, self.pa, self._cuts(len(v))
         images = [r[0] for r in v]
-        return [self._column(D.descriptor_buffer(), self._blobs(images)),
-                self._column(D.descriptor_format(), self._formats_of("depth", images)),
+        return [self._column(D.descriptor_buffer(), self._blobs(images), cuts),
+                self._column(D.descriptor_format(), self._formats_of("depth", images), cuts),
                 self._column(D.descriptor_meter(),
-                             pa.array(np.asarray([r[1] for r in v], dtype=np.float32)))]
+                             pa.array(np.asarray([r[1] for r in v], dtype=np.float32)), cuts)]
 
     def _image(self, v: list[Any]) -> list[Any]:
-        Im = self.rr.Image
-        return [self._column(Im.descriptor_buffer(), self._blobs(v)),
-                self._column(Im.descriptor_format(), self._formats_of("image", v))]
+        Im, cuts = self.rr.Image, self._cuts(len(v))
+        return [self._column(Im.descriptor_buffer(), self._blobs(v), cuts),
+                self._column(Im.descriptor_format(), self._formats_of("image", v), cuts)]

@@ -119,3 +119,12 @@ def test_sent_rows_read_back(tmp_path):
         assert rows.times == pytest.approx([0.04, 0.08, 0.12, 0.16]), kind
         assert None not in rows.log_times, kind
     assert TICK  # the tick timeline is the recorder's
+
+
+def test_strips_of_different_lengths_are_kept_apart():
+    buffer = ColumnBuffer(stream=None)
+    rows = [[RNG.normal(size=(2, 3)).tolist(), RNG.normal(size=(5, 3)).tolist()], [],
+            [RNG.normal(size=(3, 3))]]
+    (column,) = buffer._send_kind["strips"](rows)
+    theirs = _logged_columns([rr.LineStrips3D(r) for r in rows])["LineStrips3D:strips"]
+    assert column.as_arrow_array().to_pylist() == theirs.to_pylist()
