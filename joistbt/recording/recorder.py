@@ -40,7 +40,9 @@ from joistbt.recording.tree import (
 )
 
 PATH_PERIOD_S = 1.0  # s of the run's clock between points of the paths
-FLUSH_EVERY_S = 0.5  # wall seconds between flushes to the file and the viewer
+# wall seconds between flushes to the file and the viewer: a row reaches the file at most
+# this long after it was made (sent columns are written at once), so within a second
+FLUSH_EVERY_S = 0.75
 KEPT_CAMERA_POSES = 32
 _BLUE, _RED, _GREEN = (60, 110, 255), (230, 50, 50), (0, 200, 0)
 
@@ -111,7 +113,8 @@ class RerunRecorder:
         self._motion: Any = None
         self._path: dict[str, tuple[np.ndarray, int]] = {}
         self._next_path = 0.0
-        self._last_flush = time.perf_counter()
+        self._last_flush = self._last_tick = time.perf_counter()
+        self._tick_wall = 0.0  # wall seconds between the last two ticks
         self._tick = 0
         self._now = (0.0, 0)  # the time of the rows logged one by one (``_log``)
         self._timed: tuple[float, int] | None = None  # the stream's time, once set
@@ -230,12 +233,14 @@ class RerunRecorder:
                 x, y = float(true[0][0]), float(true[0][1])
                 self._log_path(E.PATH_TRUE, Pose2D(x, y, 0.0), 0.0, (235, 235, 235))
         now = time.perf_counter()
-        if now - self._last_flush >= self.flush_every_s:
+        self._tick_wall, self._last_tick = now - self._last_tick, now
+        # a tick early rather than late: the next flush would come a tick after the deadline
+        if now - self._last_flush + self._tick_wall >= self.flush_every_s:
             self.flush()
 
     def flush(self) -> None:
-        """Send the buffered rows; rerun's batcher writes them to the sinks within
-        ``stream.BATCHER_TICK_S`` without blocking the control loop."""
+        """Send the buffered rows (columns go to the sinks at once; rows logged one by one
+        follow within ``stream.BATCHER_TICK_S``, rerun's batcher's tick)."""
         self._last_flush = time.perf_counter()
         self.columns.flush()
 
