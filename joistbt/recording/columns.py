@@ -30,7 +30,8 @@ from joistbt.recording.entities import LOG_TIME, SIM_TIME, TICK
 #   path             (points (P, 3), colour, radius): one strip
 #   strips2d         (strips (k, 2, 2), colours (k, 3), radii (k,))
 #   scalars          a vector
-#   text             (text, media type)
+#   text             (text, media type), or (make, snapshot, media type): make(snapshot) at
+#                    the flush, row after row in their order
 #   graph            (node ids, colours (k, 3))
 #   depth            (image (h, w) uint16, meter)
 #   image            image (h, w) uint8, one channel (colour model L)
@@ -285,10 +286,10 @@ class ColumnBuffer:
 
     def _text(self, v: list[Any]) -> list[Any]:
         D, pa, cuts = self.rr.TextDocument, self.pa, self._cuts(len(v))
-        return [self._column(D.descriptor_text(), pa.array([r[0] for r in v], type=pa.utf8()),
-                             cuts),
+        texts = [r[0] if len(r) == 2 else r[0](r[1]) for r in v]  # made now, in row order
+        return [self._column(D.descriptor_text(), pa.array(texts, type=pa.utf8()), cuts),
                 self._column(D.descriptor_media_type(),
-                             pa.array([r[1] for r in v], type=pa.utf8()), cuts)]
+                             pa.array([r[-1] for r in v], type=pa.utf8()), cuts)]
 
     def _graph(self, v: list[Any]) -> list[Any]:
         G, pa = self.rr.GraphNodes, self.pa

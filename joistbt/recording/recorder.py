@@ -36,7 +36,6 @@ from joistbt.recording.tree import (
     TextTree,
     layout,
     leaf_reads,
-    status_names,
 )
 
 PATH_PERIOD_S = 1.0  # s of the run's clock between points of the paths
@@ -122,6 +121,7 @@ class RerunRecorder:
         self.columns = ColumnBuffer(stream, legs=lambda q: leg_strips(robot, q))
         self._stance = np.array([0.0, 0.0, robot.stance.height])
         self._labels = [n.label for n in self.nodes]
+        self._behaviours = [n.node for n in self.nodes]
         self._leaves = [not n.node.children and type(n.node).__name__ != "UpdatePerception"
                         for n in self.nodes]  # those running_leaf names
         self._intrinsics: Any = None
@@ -260,13 +260,16 @@ class RerunRecorder:
 
     def _log_tree(self, t: float, tick: int) -> None:
         rr, add = self.rr, self.columns.add
-        statuses = status_names(self.nodes)
+        statuses = [b.status._name_ for b in self._behaviours]  # status_names
         if statuses != self._colour_key:  # a new colours array only when a status changed
             self._colour_key = statuses
             self._colours = np.array([_RGB[s] for s in statuses], dtype=np.uint8)
         add(E.TREE_GRAPH, "graph", t, tick, (self._labels, self._colours))
-        add(E.TREE_TEXT, "text", t, tick, (self._text.text(statuses), "text/plain"))
-        add(E.BLACKBOARD, "text", t, tick, (self._board.table(statuses), "text/markdown"))
+        # the texts are made at the flush, for all its ticks at once, from the tick's values
+        add(E.TREE_TEXT, "text", t, tick,
+            (self._text.text, self._text.snapshot(statuses), "text/plain"))
+        add(E.BLACKBOARD, "text", t, tick,
+            (self._board.table, self._board.snapshot(statuses), "text/markdown"))
         if statuses != self._status:
             for i, (n, s) in enumerate(zip(self.nodes, statuses, strict=True)):
                 if self._status[i] != s:

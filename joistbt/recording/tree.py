@@ -87,17 +87,23 @@ def _text_line(n: TreeNode, status: str, msg: str) -> str:
 
 class TextTree:
     """``text_tree`` tick after tick, each node's line rebuilt only when its status or its
-    feedback message changed."""
+    feedback message changed. ``snapshot`` takes what a tick's text needs, ``text`` makes the
+    text of snapshots in their order (later, in a batch: a recorder's flush)."""
 
     def __init__(self, nodes: list[TreeNode]) -> None:
         self.nodes = nodes
+        self._behaviours = [n.node for n in nodes]
         self._statuses: list[str] = []
         self._messages: list[str] = []
         self._lines = [""] * len(nodes)
         self._text = ""
 
-    def text(self, statuses: list[str]) -> str:
-        messages = [n.node.feedback_message for n in self.nodes]
+    def snapshot(self, statuses: list[str]) -> tuple[list[str], list[str]]:
+        """The statuses and the feedback messages now."""
+        return statuses, [b.feedback_message for b in self._behaviours]
+
+    def text(self, snapshot: tuple[list[str], list[str]]) -> str:
+        statuses, messages = snapshot
         if statuses == self._statuses and messages == self._messages:
             return self._text
         for i, (n, s, m) in enumerate(zip(self.nodes, statuses, messages, strict=True)):
@@ -157,9 +163,14 @@ def blackboard_table(nodes: list[TreeNode], reads: dict[str, list[str]],
 _IMMUTABLE = (type(None), bool, int, str)
 
 
+_UNWRITTEN = "(not written yet)"
+
+
 class BlackboardTable:
     """``blackboard_table`` tick after tick: a value still the same object as last tick keeps
-    its text when it cannot change in place (None, bools, ints, strings, frozen dataclasses)."""
+    its text when it cannot change in place (None, bools, ints, strings, frozen dataclasses).
+    ``snapshot`` takes a tick's values (those that can change in place as text at once),
+    ``table`` makes the table of snapshots in their order (later, in a batch)."""
 
     def __init__(self, nodes: list[TreeNode], reads: dict[str, list[str]]) -> None:
         self.reads = reads
@@ -173,34 +184,49 @@ class BlackboardTable:
         self._who: list[tuple[str, str]] = []  # (key, its readers ticked) while statuses hold
         self._kept: dict[type, bool] = {}  # whether a type's values keep their text
 
-    def table(self, statuses: list[str]) -> str:
+    def snapshot(self, statuses: list[str]) -> tuple[list[tuple[str, str]], list[Any]]:
+        """The keys read by ticked leaves (with those leaves) and their values now."""
         if statuses != self._statuses:
             self._statuses = statuses
             self._who = [(key, ", ".join(who)) for key, readers in self._readers.items()
                          if (who := [r for r, i in readers if statuses[i] != "INVALID"])]
         storage = py_trees.blackboard.Blackboard.storage
+        values = [storage.get(key, _UNWRITTEN) for key, _ in self._who]
+        for i, value in enumerate(values):
+            if not (type(value) is float or self._keeps(value)):
+                values[i] = _Text(format_value(value))  # it may change in place: its text now
+        return self._who, values
+
+    def table(self, snapshot: tuple[list[tuple[str, str]], list[Any]]) -> str:
+        who, values = snapshot
         rows = ["| key | value | read by |", "| --- | --- | --- |"]
-        rows += [f"| `{key}` | {self._text(key, storage)} | {who} |" for key, who in self._who]
+        rows += [f"| `{key}` | {self._text(key, value)} | {readers} |"
+                 for (key, readers), value in zip(who, values, strict=True)]
         return "\n".join(rows) + "\n"
 
-    def _text(self, key: str, storage: dict[str, Any]) -> str:
-        if key not in storage:
-            return "(not written yet)"
-        value = storage[key]
+    def _keeps(self, value: Any) -> bool:
+        keep = self._kept.get(type(value))
+        if keep is None:
+            keep = self._kept[type(value)] = _keeps_text(value)
+        return keep
+
+    def _text(self, key: str, value: Any) -> str:
+        if value is _UNWRITTEN:
+            return _UNWRITTEN
+        if type(value) is _Text:
+            return str(value)
         if type(value) is float:
             return format_value(value)
         kept = self._values.get(key)
         if kept is not None and kept[0] is value:
             return kept[1]
         text = format_value(value)
-        keep = self._kept.get(type(value))
-        if keep is None:
-            keep = self._kept[type(value)] = _keeps_text(value)
-        if keep:
-            self._values[key] = (value, text)
-        else:
-            self._values.pop(key, None)
+        self._values[key] = (value, text)  # snapshots hold only values that keep their text
         return text
+
+
+class _Text(str):
+    """A blackboard value's text, taken at its tick."""
 
 
 def _keeps_text(value: Any) -> bool:
