@@ -4,13 +4,17 @@ with ``--record FILE.rrd``: wall time, the overhead and the recording's size.
 Numbers are printed, never asserted. The runs alternate (plain, recorded, plain, ...) so a
 machine that slows down part way hurts both alike; the overhead is judged on the medians.
 The process's CPU time (every thread, rerun's writers included) is printed beside the wall
-time: on a machine other work shares, it is the steadier of the two.
+time: on a machine other work shares, it is the steadier of the two. The first recorded run
+also pays for importing the rerun SDK, as ``joistbt run --record`` does; what that import
+costs alone is measured in a child process and printed last.
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -80,4 +84,22 @@ def run(args: argparse.Namespace) -> int:
           f"(goal <= {SIZE_GOAL_MB:.0f} MB for a 90 s mission): "
           f"{'met' if size <= SIZE_GOAL_MB else 'MISSED'}"
           + (f"; kept at {args.out}" if args.out else ""))
+    cost = import_cost_s()
+    if cost is not None:
+        print(f"import rerun: {cost:.1f} s of CPU, once per process (in run 1's recorded CPU)")
     return 0
+
+
+IMPORT_PROBE = ("import time, numpy, py_trees; c = time.process_time(); import rerun; "
+                "print(time.process_time() - c)")
+
+
+def import_cost_s() -> float | None:
+    """The CPU seconds ``import rerun`` takes in a fresh interpreter that has already loaded
+    what a run loads before it (numpy, py_trees); None if the probe fails."""
+    try:
+        out = subprocess.run([sys.executable, "-c", IMPORT_PROBE], capture_output=True,
+                             text=True, timeout=120, check=True).stdout
+        return float(out.strip().splitlines()[-1])
+    except (OSError, subprocess.SubprocessError, ValueError, IndexError):
+        return None
