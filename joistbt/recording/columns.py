@@ -1,8 +1,9 @@
 """Rows kept in memory and sent to rerun as columns (``send_columns``), one chunk per entity
 per flush. The columns are built here as Arrow arrays of the types rerun's archetypes use:
 rerun's own ``Archetype.columns`` helpers cost about a millisecond a call whatever the number
-of rows, a tenth of a flush's budget each. Each row keeps the wall-clock time it was added at
-on rerun's ``log_time`` timeline, as a row sent by ``log`` does.
+of rows. Each row keeps the wall-clock time it was added at on rerun's ``log_time`` timeline,
+as a row sent by ``log`` does; the rows of one tick (or one frame) share the time of its first,
+and so the entities of a flush mostly share their time columns.
 
 ``tests/records/test_recording_columns.py`` checks every kind against the arrays rerun's own
 helpers build from the same values.
