@@ -78,7 +78,8 @@ _ORIGIN = np.zeros(3)
 
 
 def depth_mm(image: np.ndarray) -> np.ndarray:
-    """A depth frame (m, NaN where unknown) as uint16 mm, 0 where unknown or out of range."""
+    """A depth frame (m, NaN where unknown) as uint16 mm: 0 where not finite, clipped to
+    0-65535."""
     mm = np.asarray(image, dtype=np.float32) * np.float32(1000.0)
     mm[~np.isfinite(mm)] = 0.0
     return np.clip(mm, 0, 65535, out=mm).astype(np.uint16)
@@ -123,7 +124,7 @@ class RerunRecorder:
         self._labels = [n.label for n in self.nodes]
         self._behaviours = [n.node for n in self.nodes]
         self._leaves = [not n.node.children and type(n.node).__name__ != "UpdatePerception"
-                        for n in self.nodes]  # those running_leaf names
+                        for n in self.nodes]  # the leaves running_leaf would name
         self._intrinsics: Any = None
 
     # -- time -------------------------------------------------------------------------------
