@@ -47,10 +47,13 @@ def code_hash() -> str:
 
 def run_key(mission: str | Path, world: str | World, seed: int,
             detector: Mapping[str, Any], time_limit_s: float) -> str:
-    """The key of one run: everything that decides its result, hashed."""
+    """The key of one run: everything that decides its result, hashed. The world counts by
+    its contents, not by the file it was read from (``World.source``, which no run reads):
+    a built-in world is the same world read from the checkout or from an installed wheel."""
     w = load_world(world) if isinstance(world, str) else world
+    contents = {k: v for k, v in dataclasses.asdict(w).items() if k != "source"}
     fields = {"mission": hashlib.sha256(Path(mission).read_bytes()).hexdigest(),
-              "world": repr(dataclasses.asdict(w)), "seed": int(seed),
+              "world": repr(contents), "seed": int(seed),
               "detector": repr(sorted(detector.items())), "time_limit_s": float(time_limit_s),
               "code": code_hash()}
     return hashlib.sha256(json.dumps(fields, sort_keys=True).encode()).hexdigest()[:32]

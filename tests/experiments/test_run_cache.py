@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import shutil
 import sys
 from pathlib import Path
 
@@ -27,6 +28,16 @@ def test_the_key_changes_with_everything_that_decides_a_run():
               run_key(mission_path(), dataclasses.replace(w, latency_s=2.0), 0, {}, 400.0),
               run_key(mission_path().parent / "traverse_attic.yaml", w, 0, {}, 400.0)}
     assert base not in others and len(others) == 5
+
+
+def test_a_world_counts_by_its_contents_not_the_file_it_was_read_from(tmp_path):
+    # a wheel installs the built-in worlds elsewhere: its quick experiment asks for the runs
+    # the checkout's paper tests made (tests/install/test_wheel.py)
+    builtin = load_world("paper-test-1")
+    copy = load_world(shutil.copy(builtin.source, tmp_path / "paper-test-1.yaml"))
+    assert copy.source != builtin.source
+    assert (run_key(mission_path(), copy, 0, {}, 400.0)
+            == run_key(mission_path(), "paper-test-1", 0, {}, 400.0))
 
 
 def test_a_run_is_computed_once_and_then_read(tmp_path):

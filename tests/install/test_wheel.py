@@ -7,7 +7,9 @@ dependencies are the project venv's own packages, linked in by a ``.pth`` file w
 editable install left out: the test checks what the wheel ships (package data, backends,
 entry points), not the package index, and needs no network. ``import joistbt`` in the
 fresh venv must resolve to the wheel's copy, and its code hash must equal the checkout's:
-the wheel ships every source file, and the quick experiment can reuse the suite's runs.
+the wheel ships every source file, and its runs and the suite's are the same runs, shared
+through the suite's run cache (the default run is paper-test-1's, the quick experiment's
+are the paper tests' and the Ray test's).
 """
 
 from __future__ import annotations
@@ -23,7 +25,8 @@ from pathlib import Path
 
 import pytest
 
-from joistbt.experiments.run_cache import code_hash
+from joistbt.experiments.missions import mission_path
+from joistbt.experiments.run_cache import cached, code_hash, run_key
 
 ROOT = Path(__file__).resolve().parents[2]
 SKIP_COPY = shutil.ignore_patterns(".git", ".venv", "out", "build", "dist", "*.egg-info",
@@ -88,14 +91,19 @@ def test_the_wheel_is_what_runs_and_ships_every_source_file(installed):
     probe = subprocess.run(
         [str(installed["python"]), "-c",
          "import json, joistbt, joistbt_pybullet, joistbt_dynamixel\n"
-         "from joistbt.experiments.run_cache import code_hash\n"
+         "from joistbt.experiments.missions import mission_path\n"
+         "from joistbt.experiments.run_cache import code_hash, run_key\n"
          "print(json.dumps([joistbt.__file__, joistbt_pybullet.__file__,"
-         " joistbt_dynamixel.__file__, code_hash()]))"],
+         " joistbt_dynamixel.__file__, code_hash(),"
+         " run_key(mission_path(), 'paper-test-1', 0, {}, 400.0)]))"],
         cwd=installed["cwd"], env=installed["env"], capture_output=True, text=True, check=True)
-    *files, digest = json.loads(probe.stdout)
+    *files, digest, key = json.loads(probe.stdout)
     for file in files:
         assert Path(file).is_relative_to(installed["site"]), file
     assert digest == code_hash()
+    # the wheel's quick experiment asks for the runs the suite made (its own copy of the
+    # mission and worlds, read from site-packages, keyed the same)
+    assert key == run_key(mission_path(), "paper-test-1", 0, {}, 400.0)
 
 
 def test_missions_validate_and_dump_by_name(installed):
@@ -112,7 +120,7 @@ def test_missions_validate_and_dump_by_name(installed):
     assert "ClimbFront" in dumped.stdout and "SidestepUntilClear" in dumped.stdout
 
 
-def test_the_default_run_climbs_as_the_checkout_does(installed):
+def test_the_default_run_climbs_as_the_checkout_does(installed, shared_run_cache):
     run = joistbt(installed, "run", "--result", "out/run.json")
     assert run.returncode == 0, run.stdout + run.stderr
     assert "outcome: climbed (SUCCESS)" in run.stdout
@@ -121,6 +129,24 @@ def test_the_default_run_climbs_as_the_checkout_does(installed):
     assert (result["mission"], result["world"], result["outcome"]) == (
         "cross_joist", "paper-test-1", "climbed")
     assert result["joists"][0]["crossed"] is True
+    # The default run is the suite's paper-test-1 run (the same code, mission file, world,
+    # seed and settings): it joins the run cache, so the checkout's paper test and quick
+    # experiment read it instead of simulating it again; when the checkout made it first,
+    # the two must be the same run, to the last trajectory sample.
+    key = run_key(mission_path(), "paper-test-1", 0, {}, 400.0)
+    checkout = cached(shared_run_cache, key, lambda: result)
+    assert _run_facts(checkout) == _run_facts(result)
+
+
+WALL_CLOCK = ("wall_time_s", "tick_overhead_ms", "planning_wall_s", "backend_timing_s")
+
+
+def _run_facts(result: dict) -> dict:
+    """A result without what the wall clock decides (how busy the machine was)."""
+    facts = {k: v for k, v in result.items() if k not in WALL_CLOCK}
+    facts["perception"] = {k: v for k, v in result["perception"].items()
+                           if k != "detect_wall_s"}
+    return facts
 
 
 def test_the_attic_mission_runs_by_name_in_a_named_world(installed):
