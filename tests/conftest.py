@@ -57,7 +57,7 @@ _F_SIDESTEPS = "tests/mission_runs/test_paper_faults.py::test_paper_test_sideste
 # (paper-test-1, -7, -7 with faults, the first random world) that the paper tests, the
 # experiments module and the Ray test then read, so none of them waits for another.
 UNIT_SECONDS: dict[str, float] = {
-    "tests/install/test_wheel.py": 170,  # its mission runs counted: it makes them
+    "tests/install/test_wheel.py": 175,  # its mission runs counted: it makes them
     f"{_COSIM}[paper-test-1-climbed]": 90,  # two processes: it shares the cores least well
     f"{_ATTIC}[attic-three]": 76,
     f"{_ATTIC}[attic-high-low]": 53,
@@ -70,7 +70,7 @@ UNIT_SECONDS: dict[str, float] = {
     f"{_F_CLIMBS}[paper-test-4]": 34,
     f"{_F_CLIMBS}[paper-test-1]": 33,
     f"{_F_CLIMBS}[paper-test-5]": 32,
-    "tests/experiments/test_ray.py": 30,  # the local run from the cache
+    "tests/experiments/test_ray.py": 50,  # wall: its mission runs in Ray workers
     f"{_COSIM}[paper-test-3-sidestepped]": 30,
     "tests/locomotion/test_climb.py": 28,
     f"{_F_CLIMBS}[paper-test-6]": 27,

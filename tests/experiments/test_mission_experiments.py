@@ -20,8 +20,9 @@ from joistbt.experiments.report import render
 
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory, shared_run_cache):
-    # the runs come from the suite's run cache when the paper tests made them already
-    ctx = Context(out_dir=tmp_path_factory.mktemp("exp"), quick=True, workers=2, progress=False,
+    # the runs come from the suite's run cache when the paper tests or the wheel's quick
+    # experiment made them already; one process, so reading them starts no pool of workers
+    ctx = Context(out_dir=tmp_path_factory.mktemp("exp"), quick=True, workers=1, progress=False,
                   run_cache=shared_run_cache)
     return ctx, run_experiment("integrated", ctx)
 
