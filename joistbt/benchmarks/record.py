@@ -6,18 +6,24 @@ machine that slows down part way hurts both alike; the overhead is judged on the
 The process's CPU time (every thread, rerun's writers included) is printed beside the wall
 time: on a machine other work shares, it is the steadier of the two. The first recorded run
 also pays for importing the rerun SDK, as ``joistbt run --record`` does; what that import
-costs alone is measured in a child process and printed last.
+costs alone is measured in a child process. Runs of the same mission differ by a second or
+two of CPU on a shared machine, so the recording's own parts are measured too: the thread
+CPU of the recorder's calls (its methods timed while the benchmark runs) and the CPU of the
+process's other threads (rerun's encoder and file writer) against the unrecorded runs'.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 from joistbt import arguments as num
 
@@ -48,7 +54,10 @@ def run(args: argparse.Namespace) -> int:
     sizes: list[float] = []
     sims: list[float] = []
     cpu: dict[bool, list[float]] = {False: [], True: []}
-    with tempfile.TemporaryDirectory(prefix="joistbt-bench-record-") as tmp:
+    others: dict[bool, list[float]] = {False: [], True: []}  # CPU of the other threads
+    calls: list[float] = []  # the recorder's calls, per recorded run
+    with (tempfile.TemporaryDirectory(prefix="joistbt-bench-record-") as tmp,
+          recorder_clock() as clock):
         path = args.out or Path(tmp) / "run.rrd"
         print(f"{'run':<10}{'recorded':<10}{'outcome':<13}{'sim s':>7}{'ticks':>7}{'frames':>8}"
               f"{'wall s':>8}{'CPU s':>8}{'MB':>7}")
@@ -57,9 +66,12 @@ def run(args: argparse.Namespace) -> int:
                 settings = RunSettings(mission=args.mission, world=args.world,
                                        record_gif=False, record_frames=False,
                                        rrd_path=path if rec else None)
-                c0 = time.process_time()
+                c0, m0, k0 = time.process_time(), time.thread_time(), clock[0]
                 r = run_mission(settings).result
                 cpu[rec].append(time.process_time() - c0)
+                others[rec].append(cpu[rec][-1] - (time.thread_time() - m0))
+                if rec:
+                    calls.append(clock[0] - k0)
                 mb = path.stat().st_size / 1e6 if rec else 0.0
                 (recorded if rec else plain).append(r["wall_time_s"])
                 if rec:
@@ -85,9 +97,42 @@ def run(args: argparse.Namespace) -> int:
           f"{'met' if size <= SIZE_GOAL_MB else 'MISSED'}"
           + (f"; kept at {args.out}" if args.out else ""))
     cost = import_cost_s()
-    if cost is not None:
-        print(f"import rerun: {cost:.1f} s of CPU, once per process (in run 1's recorded CPU)")
+    own = statistics.median(calls)
+    threads = statistics.median(others[True]) - statistics.median(others[False])
+    parts = own + threads + (cost or 0.0)
+    print(f"recording's own CPU (medians): the recorder's calls {own:.1f} s, other threads "
+          f"{threads:+.1f} s"
+          + (f", import rerun {cost:.1f} s once per process (in run 1's)" if cost else "")
+          + f": {parts:.1f} s, {parts / statistics.median(cpu[False]) * 100:+.1f} % of the "
+          f"unrecorded CPU")
     return 0
+
+
+@contextlib.contextmanager
+def recorder_clock() -> Iterator[list[float]]:
+    """``[s]``: the thread CPU spent in RerunRecorder's calls while open (its methods timed)."""
+    from joistbt.recording.recorder import RerunRecorder
+
+    total = [0.0]
+    names = ("start", "on_tick", "on_frame", "finish", "close")
+    originals = {n: getattr(RerunRecorder, n) for n in names}
+
+    def timed(method: Any) -> Any:
+        def call(*args: Any) -> Any:
+            t0 = time.thread_time()
+            try:
+                return method(*args)
+            finally:
+                total[0] += time.thread_time() - t0
+        return call
+
+    for n, method in originals.items():
+        setattr(RerunRecorder, n, timed(method))
+    try:
+        yield total
+    finally:
+        for n, method in originals.items():
+            setattr(RerunRecorder, n, method)
 
 
 IMPORT_PROBE = ("import time, numpy, py_trees; c = time.process_time(); import rerun; "
