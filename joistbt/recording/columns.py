@@ -164,7 +164,12 @@ class ColumnBuffer:
 
     def send(self, path: str, kind: str, index: list[_Times], values: list[Any]) -> None:
         """One chunk of ``values`` (all of ``kind``) on the timelines ``index``."""
-        self.stream.send_columns(path, indexes=index, columns=self._send_kind[kind](values))
+        self.stream.send_columns(path, indexes=index, columns=self.columns(kind, values))
+
+    def columns(self, kind: str, values: list[Any]) -> list[Any]:
+        """The component columns of rows ``values`` of ``kind``, as ``send_columns`` takes
+        them (each with ``component_descriptor()`` and ``as_arrow_array()``)."""
+        return self._send_kind[kind](values)
 
     def _int64(self, values: np.ndarray, type_: Any) -> Any:
         """int64 values as an Arrow array of ``type_`` (a tenth of ``pa.array(..., type=)``'s

@@ -14,7 +14,7 @@ import rerun as rr
 from joistbt.locomotion import load_robot
 from joistbt.recording import read_recording
 from joistbt.recording.columns import KINDS, ColumnBuffer, _nanos, rgba32
-from joistbt.recording.entities import APP_ID, LOG_TIME, SIM_TIME, TICK
+from joistbt.recording.entities import APP_ID, LOG_TIME, SIM_TIME
 from joistbt.recording.scene import leg_strips
 
 RNG = np.random.default_rng(7)
@@ -80,7 +80,7 @@ def _logged_columns(archetypes: list[object]) -> dict[str, pa.Array]:
 def test_each_kind_holds_what_logging_row_by_row_holds(kind):
     buffer = ColumnBuffer(stream=None, legs=partial(leg_strips, ROBOT))
     rows = _rows(kind)
-    columns = buffer._send_kind[kind]([v for v, _ in rows])
+    columns = buffer.columns(kind, [v for v, _ in rows])
     ours = {c.component_descriptor().component: c.as_arrow_array() for c in columns}
     theirs = _logged_columns([a for _, a in rows])
     assert set(ours) <= set(theirs), kind
@@ -118,13 +118,12 @@ def test_sent_rows_read_back(tmp_path):
         assert rows.ticks == [1, 2, 3, 4], kind
         assert rows.times == pytest.approx([0.04, 0.08, 0.12, 0.16]), kind
         assert None not in rows.log_times, kind
-    assert TICK  # the tick timeline is the recorder's
 
 
 def test_strips_of_different_lengths_are_kept_apart():
     buffer = ColumnBuffer(stream=None)
     rows = [[RNG.normal(size=(2, 3)).tolist(), RNG.normal(size=(5, 3)).tolist()], [],
             [RNG.normal(size=(3, 3))]]
-    (column,) = buffer._send_kind["strips"](rows)
+    (column,) = buffer.columns("strips", rows)
     theirs = _logged_columns([rr.LineStrips3D(r) for r in rows])["LineStrips3D:strips"]
     assert column.as_arrow_array().to_pylist() == theirs.to_pylist()
