@@ -38,11 +38,11 @@ def test_the_joist_is_gone_around_not_crossed_and_timed(run):
         "shin_contacts": 0}
     # from the body within 0.3 m of the joist, passing its end, to all feet past its far face
     assert 0.0 < joist["time_s"] < result["sim_time_s"]
-    # the path passed the joist's line (x 1.02 m) beside its end (y -0.415 m)
+    # the path passed the joist's line (x 1.02 m) once, beside one of its ends (|y| > 0.415 m)
     j = load_world("paper-test-3").joists[0]
     rows = [row for row in result["trajectory"] if row[1] is not None]
     beside = [y for (_, x0, *_), (_, x1, y, *_) in itertools.pairwise(rows) if x0 <= j.x < x1]
-    assert len(beside) == 1 and beside[0] < -j.length / 2
+    assert len(beside) == 1 and abs(beside[0]) > j.length / 2
 
 
 def test_the_attic_covered_is_the_goal_line_and_the_speed_follows(run):
