@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 import signal
+import warnings
 
 import pytest
 
@@ -50,43 +51,49 @@ _F_CLIMBS = "tests/mission_runs/test_paper_faults.py::test_paper_test_climbs_wit
 _F_SIDESTEPS = "tests/mission_runs/test_paper_faults.py::test_paper_test_sidesteps_with_faults"
 
 # What the long units cost, in seconds of one core: CPU time (the process and the
-# subprocesses it waited for) of each test in a -n 1 run of its folder, rounded. Units are
-# handed out longest first, so the last to start are short and the two workers end
-# together; units not listed take a few seconds at most and follow in collection order.
-# The wheel's module comes first: its quick experiment makes the runs of the run cache
-# (paper-test-1, -7, -7 with faults, the first random world) that the paper tests, the
-# experiments module and the Ray test then read, so none of them waits for another.
+# subprocesses it waited for) of each in a -n 1 run of its folder, rounded, or the wall time
+# of those that wait (on a Ray cluster, on the wall clock). Units are handed out longest
+# first, so the last to start are short and the two workers end together; units not listed
+# take a few seconds at most and follow in collection order. A stale entry only moves a unit
+# in the order (the whole suite warns of names it does not collect). The wheel's module
+# comes first: its default run and quick experiment make the run cache's paper-test-1, -7,
+# -7 with faults and first random world, which the paper tests, the experiments module and
+# the Ray test then read instead of waiting for them.
 UNIT_SECONDS: dict[str, float] = {
-    "tests/install/test_wheel.py": 175,  # its mission runs counted: it makes them
-    f"{_COSIM}[paper-test-1-climbed]": 90,  # two processes: it shares the cores least well
-    f"{_ATTIC}[attic-three]": 76,
-    f"{_ATTIC}[attic-high-low]": 53,
-    f"{_CLIMBS}[paper-test-5]": 48,
-    f"{_F_CLIMBS}[paper-test-2]": 45,
-    f"{_CLIMBS}[paper-test-4]": 45,
-    f"{_ATTIC}[attic-low-high]": 45,
-    f"{_CLIMBS}[paper-test-6]": 41,
-    f"{_CLIMBS}[paper-test-2]": 38,
-    f"{_F_CLIMBS}[paper-test-4]": 34,
-    f"{_F_CLIMBS}[paper-test-1]": 33,
-    f"{_F_CLIMBS}[paper-test-5]": 32,
-    "tests/experiments/test_ray.py": 50,  # wall: its mission runs in Ray workers
-    f"{_COSIM}[paper-test-3-sidestepped]": 30,
-    "tests/locomotion/test_climb.py": 28,
-    f"{_F_CLIMBS}[paper-test-6]": 27,
-    "tests/records/test_recording_entities.py": 20,
+    "tests/install/test_wheel.py": 180,  # its mission runs counted: it makes them
+    f"{_COSIM}[paper-test-1-climbed]": 88,
+    f"{_ATTIC}[attic-three]": 86,
+    "tests/experiments/test_ray.py": 50,  # wall: its mission runs in Ray's workers
+    f"{_ATTIC}[attic-high-low]": 47,
+    f"{_ATTIC}[attic-low-high]": 47,
+    f"{_CLIMBS}[paper-test-5]": 39,
+    f"{_F_CLIMBS}[paper-test-4]": 39,
+    f"{_F_CLIMBS}[paper-test-5]": 38,
+    f"{_CLIMBS}[paper-test-4]": 36,
+    f"{_F_CLIMBS}[paper-test-6]": 35,
+    f"{_F_CLIMBS}[paper-test-2]": 34,
+    f"{_CLIMBS}[paper-test-6]": 34,
+    f"{_CLIMBS}[paper-test-2]": 32,
+    f"{_F_CLIMBS}[paper-test-1]": 31,
+    f"{_COSIM}[paper-test-3-sidestepped]": 29,
+    "tests/locomotion/test_climb.py": 25,
+    "tests/hardware/test_cli_bus.py": 23,
+    "tests/sim/test_backend.py": 22,  # wall: it waits on the wall clock
+    "tests/records/test_recording_entities.py": 22,
     "tests/sim/test_climb.py::test_scripted_climb_over_a_60_deg_joist_turns_square_first": 20,
-    "tests/hardware/test_cli_bus.py": 19,
-    "tests/records/test_recording_signals.py": 18,
-    "tests/experiments/test_perception_experiments.py": 17,
-    "tests/docs/test_commands.py": 14,
-    "tests/perception/test_lines.py": 13,
-    "tests/sim/test_backend.py": 11,
+    "tests/records/test_recording_signals.py": 20,
+    "tests/sim/test_joist_results_run.py": 20,
+    "tests/docs/test_commands.py": 18,
+    "tests/experiments/test_perception_experiments.py": 18,
+    "tests/perception/test_lines.py": 16,
+    "tests/sim/test_signals.py": 16,  # wall: it waits on the wall clock
     "tests/hardware/test_signals.py": 11,
-    f"{_SIDESTEPS}[paper-test-3]": 10,
-    f"{_F_SIDESTEPS}[paper-test-3]": 9,
-    "tests/mission/test_property.py": 9,
-    # read from the run cache once the wheel's quick experiment made them
+    "tests/mission/test_property.py": 10,
+    f"{_F_SIDESTEPS}[paper-test-3]": 10,
+    "tests/sim/test_world_layout.py": 10,
+    "tests/experiments/test_attics.py": 8,
+    f"{_SIDESTEPS}[paper-test-3]": 8,
+    # read from the run cache once the wheel's default run and quick experiment made them
     f"{_CLIMBS}[paper-test-1]": 1,
     f"{_SIDESTEPS}[paper-test-7]": 1,
     f"{_F_SIDESTEPS}[paper-test-7]": 1,
@@ -105,3 +112,9 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
             item.add_marker(pytest.mark.xdist_group(_unit(item)))
     # stable: a module's tests keep their order, the unlisted units their collection order
     items.sort(key=lambda it: -UNIT_SECONDS.get(_unit(it), 0.0))
+    if config.args_source == pytest.Config.ArgsSource.TESTPATHS:  # the whole suite
+        stale = sorted(set(UNIT_SECONDS) - {_unit(it) for it in items})
+        if stale:  # a renamed test or module loses its place in the order, nothing else
+            warnings.warn(pytest.PytestWarning(
+                f"tests/conftest.py UNIT_SECONDS names no collected unit: {', '.join(stale)}"),
+                stacklevel=1)
