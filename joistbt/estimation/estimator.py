@@ -173,7 +173,6 @@ class StateEstimator:
         # learnt standing on a flat floor (_learn_tilt_fix)
         self._tilt_fix = np.eye(3)
         self._tilt_samples = 0
-        self._tilt_angles = (0.0, 0.0)
         self._tapped: list[DepthFrame] = []  # frames seen since the last update, for the tap
         self.scan = (ScanRegistration(self.config.registration)
                      if self.uses_depth and self.config.registration is not None else None)
@@ -287,7 +286,6 @@ class StateEstimator:
         pitch = 0.5 * float(residual[0, 2] - residual[2, 0])
         self._tilt_samples += 1
         k = max(1.0 / self._tilt_samples, 1.0 / TILT_FIX_SAMPLES)
-        self._tilt_angles = (self._tilt_angles[0] + k * roll, self._tilt_angles[1] + k * pitch)
         self._tilt_fix = self._tilt_fix @ _small_rotation(k * roll, k * pitch)
 
     def body_tilt(self) -> np.ndarray:
