@@ -3,6 +3,11 @@
 The lock is an ``flock`` on the device (as pyserial's ``exclusive`` takes), so a
 second joistbt, or any program that locks the same way, is told the port is busy
 instead of both writing packets onto one bus.
+
+The SDK reads a status packet by polling a non-blocking port until the packet or its
+timeout comes, a core's worth of CPU for every packet in flight. ``WaitingPortHandler``
+sleeps in ``select`` until a byte arrives or the packet's timeout passes instead: the same
+bytes in the same order, without the busy loop that takes the CPU perception needs.
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ import errno
 import fcntl
 import glob
 import os
+import select
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,6 +38,21 @@ def serial_ports() -> list[str]:
     found = sorted(glob.glob("/dev/ttyUSB*") + glob.glob("/dev/ttyACM*")
                    + glob.glob("/dev/serial/by-id/*"))
     return found
+
+
+class WaitingPortHandler(PortHandler):
+    """dynamixel_sdk's PortHandler whose reads wait for the first byte (up to the packet's
+    timeout) instead of returning empty at once."""
+
+    def readPort(self, length: int) -> bytes:  # the SDK's name
+        data = self.ser.read(length)
+        if data or length <= 0:
+            return data
+        wait_ms = self.packet_timeout - self.getTimeSinceStart()
+        if wait_ms > 0:
+            select.select([self.ser.fileno()], [], [], wait_ms / 1000.0)
+            data = self.ser.read(length)
+        return data
 
 
 @dataclass
@@ -73,7 +94,7 @@ def open_port(name: str, baud: int) -> OpenPort:
         os.close(lock_fd)
         raise PortError(f"port {name} is busy: another program (another joistbt?) is using "
                         "it; stop that one first") from None
-    handler = PortHandler(name)
+    handler = WaitingPortHandler(name)
     try:
         opened = handler.openPort() and handler.setBaudRate(baud)
     except (serial.SerialException, OSError) as exc:
