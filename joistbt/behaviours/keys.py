@@ -14,5 +14,10 @@ POSE = Key("/odometry/pose", "StampedPose: the latest odometry sample")
 OUTCOME = Key("/mission/outcome", "str: what the robot did (climbed, sidestepped, stopped, ...)")
 
 PERCEPTION_KEYS = (JOIST, STAMP, AGE, PAIRED, POSE)
+TRACKS = Key("/perception/tracks",
+             "tuple[JoistTrack, ...]: every joist remembered, in the odometry frame "
+             "(JoistTrack.seen_from(pose) puts one in base_footprint)")
+TRACK_ID = Key("/perception/track_id",
+               "int | None: the id of the track /perception/joist is (None: no joist)")
 PAIRED_AGE = Key("/perception/paired_age_s",
                  "float: now - the capture stamp of the latest frame paired with odometry")

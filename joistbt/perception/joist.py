@@ -175,6 +175,8 @@ class DetectionResult:
     lines: tuple[EdgeLine, ...]
     estimate: JoistEstimate | None
     guard_tripped: bool
+    # every joist whose near edge the frame shows, the closest (``estimate``) first
+    estimates: tuple[JoistEstimate, ...] = ()
 
 
 class JoistDetector:
@@ -219,9 +221,10 @@ class JoistDetector:
         raw = self.edges.detect(image)
         segs = merge_duplicates(raw, cfg.merge_angle_deg, cfg.merge_offset_cells)
         lines = tuple(self._measure(filled, segs, grid.heights))
-        estimate = self._closest(lines, stamp)
-        return DetectionResult(grid, filled, image, segs, lines, estimate,
-                               self.edges.guard_trips > trips)
+        estimates = self._joists(lines, stamp)
+        return DetectionResult(grid, filled, image, segs, lines,
+                               estimates[0] if estimates else None,
+                               self.edges.guard_trips > trips, estimates)
 
     def _measure(self, filled: np.ndarray, segs: np.ndarray, raw: np.ndarray) -> list[EdgeLine]:
         cfg = self.config
@@ -279,14 +282,23 @@ class JoistDetector:
                 np.column_stack([ux, uy, off, plus_away]))
 
     def _closest(self, lines: tuple[EdgeLine, ...], stamp: float) -> JoistEstimate | None:
+        joists = self._joists(lines, stamp, limit=1)
+        return joists[0] if joists else None
+
+    def _joists(self, lines: tuple[EdgeLine, ...], stamp: float,
+                limit: int | None = None) -> tuple[JoistEstimate, ...]:
+        """One estimate per joist: the closest near-edge piece joined with the pieces that
+        continue it, then the closest of the pieces left, and so on (at most ``limit``)."""
         fronts = [ln for ln in lines if ln.kept and ln.front]
         fronts = [ln for ln in fronts if not self._is_end_face(ln, fronts)] or fronts
-        if not fronts:
-            return None
-        near = self._chain(min(fronts, key=EdgeLine.segment_distance), fronts)
-        near = self._align_to_back(near, lines)
-        return JoistEstimate.from_edge(np.array(near.p0), np.array(near.p1), near.top,
-                                       self._width(near, lines), stamp)
+        out: list[JoistEstimate] = []
+        while fronts and (limit is None or len(out) < limit):
+            group = self._chain_group(min(fronts, key=EdgeLine.segment_distance), fronts)
+            near = self._align_to_back(self._fit(group), lines)
+            out.append(JoistEstimate.from_edge(np.array(near.p0), np.array(near.p1), near.top,
+                                               self._width(near, lines), stamp))
+            fronts = [ln for ln in fronts if all(ln is not g for g in group)]
+        return tuple(out)
 
     def _is_end_face(self, line: EdgeLine, fronts: list[EdgeLine]) -> bool:
         """Whether ``line`` is the floor edge of a joist's end: a near-edge piece at most half
@@ -363,6 +375,11 @@ class JoistDetector:
         gives a poor yaw, and a yaw error times the distance from the seen
         piece to the line's foot is a distance error.
         """
+        return self._fit(self._chain_group(near, fronts))
+
+    def _chain_group(self, near: EdgeLine, fronts: list[EdgeLine]) -> list[EdgeLine]:
+        """``near`` and the near-edge pieces of ``fronts`` that continue it (within
+        ``chain_angle_deg`` of its direction, ends within ``chain_gap``), ``near`` first."""
         cfg = self.config
         group = [near]
         cos_max = math.cos(math.radians(cfg.chain_angle_deg))
@@ -383,6 +400,13 @@ class JoistDetector:
                 if gap <= cfg.chain_gap:
                     group.append(ln)
                     grew = True
+        return group
+
+    @staticmethod
+    def _fit(group: list[EdgeLine]) -> EdgeLine:
+        """One line through the pieces of ``group`` (length-weighted principal axis); a
+        single piece is itself."""
+        near = group[0]
         if len(group) == 1:
             return near
         pts, weights = [], []

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from joistbt.perception.joist import JoistEstimate
+from joistbt.perception.tracks import JoistTrack
 from joistbt.pose import StampedPose
 
 
@@ -19,3 +20,5 @@ class PerceptionState:
     paired_age_s: float  # now - capture stamp of the latest paired frame (inf before one)
     pose: StampedPose | None  # the latest estimated pose
     new_frame: bool  # this update processed a frame
+    tracks: tuple[JoistTrack, ...] = ()  # every joist remembered, in the odometry frame
+    track_id: int | None = None  # the track of ``joist`` (None: no joist held)

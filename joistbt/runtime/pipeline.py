@@ -10,7 +10,10 @@ handed to the tree is always moved by the motion estimated since capture (the re
 J - O). A detection far from the held one (``gate_yaw_deg``, ``gate_distance_m``, the held
 one moved to the frame's pose) is kept only when the next detection confirms it: a single
 frame that reads a joist's end or a clutter edge as the joist does not steer the robot.
-Knows nothing of py_trees.
+Every joist a frame shows also goes to the tracks (``joistbt.perception.tracks``): when a
+climb is done (``forget``) the held joist's track is marked crossed and the next joist in
+the path is taken from them, though no frame may show it (at 0.6 m on centre it lies under
+the camera's blind zone). Knows nothing of py_trees.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ import numpy as np
 from joistbt.perception.camera import L515_HFOV_DEG, L515_VFOV_DEG, CameraMount, DepthFrame
 from joistbt.perception.placement import distance_along_x, in_corridor
 from joistbt.perception.state import PerceptionState
+from joistbt.perception.tracks import ORIGIN, JoistTracks
 from joistbt.pose import StampedPose
 
 
@@ -38,6 +42,7 @@ class Detection:
     estimate: Any  # JoistEstimate in base_footprint at capture
     pose: StampedPose  # the estimated pose paired with the frame
     compensated: Any  # the same estimate moved to the pose at ``t``
+    track: int | None = None  # the id of the track it went to
 
 
 @dataclass
@@ -93,6 +98,7 @@ class PerceptionPipeline:
         self.hfov_deg = hfov_deg
         self.on_frame = on_frame
         self.stats = PipelineStats()
+        self.tracks = JoistTracks(gate_yaw_deg, gate_distance_m)
         self._last_frame_stamp: float | None = None
         self._last_paired_stamp: float | None = None
         self._paired = False
@@ -143,16 +149,22 @@ class PerceptionPipeline:
                 estimate = analysis.estimate
                 self.stats.detect_time_s += time.perf_counter() - t0
                 blind = self._held_is_blind(pose_then)
+                seen = getattr(analysis, "estimates", ()) or (
+                    (estimate,) if estimate is not None else ())
+                ids = self.tracks.update(seen, pose_then.pose, frame.stamp)
+                self._expire_tracks(pose_then, frame.stamp, set(ids))
                 if estimate is not None:
                     self.stats.detections += 1
                     comp = compensate(estimate, pose_then.pose, pose_now.pose) \
                         if pose_now is not None else estimate
-                    detection = Detection(now, frame.stamp, estimate, pose_then, comp)
+                    detection = Detection(now, frame.stamp, estimate, pose_then, comp,
+                                          ids[0] if ids else None)
                     self.stats.detections_log.append(detection)
                     if not blind:
                         self._hold(detection)
                 elif (self._held is not None and self._held_in_view(pose_then)
                       and frame.stamp - self._held.stamp > self.hold_s):
+                    self.tracks.drop(self._held.track)
                     self._held = self._candidate = None
             if self.on_frame is not None:
                 self.on_frame(frame, analysis, pose_then)
@@ -166,8 +178,20 @@ class PerceptionPipeline:
             age_s=now - stamp if stamp is not None else math.inf,
             paired=self._paired,
             paired_age_s=now - paired_stamp if paired_stamp is not None else math.inf,
-            pose=pose_now, new_frame=new_frame)
+            pose=pose_now, new_frame=new_frame, tracks=self.tracks.tracks,
+            track_id=self._held.track if self._held is not None else None)
         return self._state
+
+    def _expire_tracks(self, pose: StampedPose, stamp: float, seen: set[int]) -> None:
+        """Drop the tracks (but the held one's, whose hold rule is its own, and crossed ones)
+        that this frame could have seen and that no frame has seen for ``hold_s``."""
+        held = self._held.track if self._held is not None else None
+        for track in self.tracks.tracks:
+            if (track.id in seen or track.id == held or track.crossed
+                    or stamp - track.last_seen <= self.hold_s):
+                continue
+            if self._in_view(track.seen_from(pose.pose)):
+                self.tracks.drop(track.id)
 
     def _hold(self, detection: Detection) -> None:
         """Keep ``detection`` when it agrees with the held joist, or when it confirms the
@@ -214,7 +238,11 @@ class PerceptionPipeline:
             return False
         from joistbt.perception import compensate
 
-        est = compensate(self._held.estimate, self._held.pose.pose, pose.pose)
+        return self._in_view(compensate(self._held.estimate, self._held.pose.pose, pose.pose))
+
+    def _in_view(self, est: Any) -> bool:
+        """Whether any of ``est``'s near edge (``base_footprint`` of a frame) lies inside the
+        frame's crop and the camera's footprint on the floor."""
         spec = getattr(self.detector, "spec", None)
         x_far = spec.x_far if spec is not None else self.mount.x + 1.0
         half_lateral = spec.lateral / 2.0 if spec is not None else 0.6
@@ -239,5 +267,23 @@ class PerceptionPipeline:
         return self._state
 
     def forget(self) -> None:
-        """Drop the held estimate (after a joist is crossed it must not steer the next stage)."""
+        """A climb is done: the joist climbed must not steer the next stage. Every track now
+        behind the robot in its path is marked crossed, and the next joist in the path (the
+        nearest confirmed track ahead) is held instead, if one is known. (The held joist
+        may already be the next one: once the climbed joist passed under the body, the
+        joist seen beyond took its place.)"""
         self._held = self._candidate = None
+        latest = self.estimator.latest()
+        if latest is None:
+            return
+        self.tracks.mark_passed(latest.pose, self.path_half_width_m)
+        nxt = self.tracks.next_in_path(latest.pose, self.path_half_width_m)
+        if nxt is not None:
+            seen = StampedPose(nxt.last_seen, ORIGIN)
+            self._held = Detection(self.backend.now(), nxt.last_seen, nxt.estimate, seen,
+                                   nxt.seen_from(latest.pose), nxt.id)
+
+    @property
+    def held_track(self) -> int | None:
+        """The id of the track of the joist the robot deals with now (None: none held)."""
+        return self._held.track if self._held is not None else None

@@ -80,6 +80,17 @@ class ScriptDetector:
         return SimpleNamespace(estimate=est)
 
 
+@dataclass
+class ScriptMultiDetector:
+    """Returns the queued lists of estimates (every joist one frame shows, closest first)."""
+
+    queue: list = field(default_factory=list)
+
+    def analyse(self, points, stamp):
+        ests = tuple(self.queue.pop(0)) if self.queue else ()
+        return SimpleNamespace(estimate=ests[0] if ests else None, estimates=ests)
+
+
 @pytest.fixture(autouse=True)
 def no_points(monkeypatch):
     # The scripted frames carry no real depth: skip the cloud conversion.
@@ -194,6 +205,37 @@ def test_a_single_frame_far_from_the_held_joist_is_not_kept_until_the_next_confi
         seen.append(round(pipe.update().joist.distance, 2))
     assert seen == [1.0, 1.0, 1.01, 1.01, 0.8]
     assert pipe.stats.detections == 5 and pipe.stats.unconfirmed == 1
+
+
+def test_after_a_climb_the_next_joist_comes_from_the_tracks_though_no_frame_shows_it():
+    # joists at world x 0.8, 1.4 and 2.0 m, 0.6 m on centre; the robot walks at 0.1 m/s
+    backend = ScriptBackend(speed=0.1)
+    # captured on the odometry's stamps (0.2 s apart), so that each pairs exactly
+    det = ScriptMultiDetector([[edge(0.8 - 0.08), edge(1.4 - 0.08)],
+                               [edge(0.8 - 0.12), edge(1.4 - 0.12)],
+                               [edge(2.0 - 0.98)], [edge(2.0 - 1.02)]])
+    pipe = PerceptionPipeline(backend, det, ScriptEstimator(backend), hold_s=3.0)
+    for t in (1.0, 1.4):
+        step(backend, pipe, until=t)
+        backend.capture(t - 0.2)
+        state = pipe.update()
+    assert [tr.seen for tr in state.tracks] == [2, 2] and state.track_id == 1
+    step(backend, pipe, until=9.0)  # x 0.9: the first joist climbed
+    pipe.forget()
+    state = pipe.update()
+    # 0.5 m ahead, inside the blind zone: known from the frames before the climb
+    assert state.track_id == 2 and state.joist.distance == pytest.approx(0.5)
+    assert pipe.view_near_x + pipe.blind_margin_m > 0.5
+    for t in (10.0, 10.4):  # frames show only the joist beyond: the blind one stays
+        step(backend, pipe, until=t)
+        backend.capture(t - 0.2)
+        state = pipe.update()
+    assert state.track_id == 2 and state.joist.distance == pytest.approx(1.4 - 1.04)
+    assert [(tr.id, tr.crossed) for tr in state.tracks] == [(1, True), (2, False), (3, False)]
+    step(backend, pipe, until=14.0)  # x 1.4: the second climbed, the third comes next
+    pipe.forget()
+    assert pipe.update().track_id == 3
+    assert pipe.state.joist.distance == pytest.approx(0.6)
 
 
 @pytest.mark.parametrize(("y", "half", "corridor", "expected"), [

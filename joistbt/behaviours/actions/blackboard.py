@@ -13,7 +13,7 @@ from joistbt.behaviours.registry import register
 class UpdatePerception(StatefulAction):
     """Polls the backend for a new frame and odometry and writes the perception keys; SUCCESS."""
 
-    WRITES = (*keys.PERCEPTION_KEYS, keys.PAIRED_AGE)
+    WRITES = (*keys.PERCEPTION_KEYS, keys.PAIRED_AGE, keys.TRACKS, keys.TRACK_ID)
 
     def on_start(self) -> Status:
         state = self.context.perception.update()
@@ -23,10 +23,14 @@ class UpdatePerception(StatefulAction):
         self.write(keys.PAIRED, state.paired)
         self.write(keys.PAIRED_AGE, state.paired_age_s)
         self.write(keys.POSE, state.pose)
+        self.write(keys.TRACKS, state.tracks)
+        self.write(keys.TRACK_ID, state.track_id)
         est = state.joist
         self.feedback_message = ("no joist" if est is None else
                                  f"joist {est.distance:.2f} m {est.yaw_deg:.1f} deg "
                                  f"h {est.height:.3f} m") + f", age {state.age_s:.2f} s"
+        if len(state.tracks) > 1:
+            self.feedback_message += f", {len(state.tracks)} joists known"
         return Status.SUCCESS
 
     def on_running(self) -> Status:  # never reached: on_start always finishes

@@ -1,0 +1,203 @@
+"""Joists remembered: every joist seen, kept as a track with an identity in the odometry frame.
+
+A frame shows the joists whose near edges it sees (``DetectionResult.estimates``). Each is
+moved into the estimator's odometry frame with the pose its frame was seen from and matched
+to the track whose near-edge line it continues: a line's yaw within ``gate_yaw_deg``, the
+detection's midpoint within ``gate_offset_m`` of the track's line, and the two edges
+overlapping along it. A match updates the track (its estimate becomes the latest detection,
+the spread of the matched ones is kept as its uncertainty); no match starts a new track.
+Tracks outlive the view: a joist under the camera's blind zone or behind the robot is still
+known, so the tree can ask for "the next joist in my path" when no frame shows it. Knows
+nothing of py_trees.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from joistbt.perception.joist import JoistEstimate, compensate, wrap_half_turn
+from joistbt.perception.placement import distance_along_x, in_corridor
+from joistbt.pose import Pose2D
+
+ORIGIN = Pose2D(0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class JoistTrack:
+    """One joist as remembered: ``estimate`` in the odometry frame (as seen from its origin),
+    how often and when it was seen (capture stamps, s), and the spread of its detections
+    about the track's line (``offset_std_m``, ``yaw_std``, rad; 0 until seen twice)."""
+
+    id: int
+    estimate: JoistEstimate
+    seen: int
+    first_seen: float
+    last_seen: float
+    offset_std_m: float = 0.0
+    yaw_std: float = 0.0
+    crossed: bool = False
+    # sums of the matched detections' residuals (offset, offset^2, yaw, yaw^2)
+    _sums: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+
+    @property
+    def confirmed(self) -> bool:
+        """Seen in at least two frames: a single frame's reading does not steer the robot."""
+        return self.seen >= 2
+
+    def seen_from(self, pose: Pose2D) -> JoistEstimate:
+        """The track's estimate in ``base_footprint`` at ``pose`` (odometry frame)."""
+        return compensate(self.estimate, ORIGIN, pose)
+
+    def summary(self, pose: Pose2D | None = None) -> dict[str, Any]:
+        """The track as the result JSON lists it (seen from ``pose`` when given)."""
+        est = self.seen_from(pose) if pose is not None else self.estimate
+        return {"id": self.id, "seen": self.seen, "crossed": self.crossed,
+                "first_seen_s": round(self.first_seen, 3),
+                "last_seen_s": round(self.last_seen, 3),
+                "distance_m": round(est.distance, 4), "yaw_deg": round(est.yaw_deg, 2),
+                "height_m": round(est.height, 4),
+                "width_m": None if est.width is None else round(est.width, 4),
+                "offset_std_m": round(self.offset_std_m, 4),
+                "yaw_std_deg": round(math.degrees(self.yaw_std), 3)}
+
+
+def _line(est: JoistEstimate) -> tuple[np.ndarray, np.ndarray, float]:
+    """The near edge's start, unit direction and length."""
+    a, b = np.array(est.p0), np.array(est.p1)
+    d = b - a
+    length = float(np.hypot(*d))
+    return a, d / max(length, 1e-12), length
+
+
+def residuals(track: JoistEstimate, detection: JoistEstimate) -> tuple[float, float, float]:
+    """How ``detection`` departs from ``track`` (one frame): the offset of its midpoint from
+    the track's line (m; positive away from a robot facing the edge, as the normal 90 deg
+    left of p0 -> p1 points), the yaw between the two lines (rad), and how far the two
+    edges overlap along the track's line (m; negative: the gap between them)."""
+    a, d, length = _line(track)
+    p, q = np.array(detection.p0), np.array(detection.p1)
+    normal = np.array([-d[1], d[0]])
+    offset = float(((p + q) / 2.0 - a) @ normal)
+    turn = wrap_half_turn(detection.yaw - track.yaw)
+    s = sorted([float((p - a) @ d), float((q - a) @ d)])
+    overlap = min(length, s[1]) - max(0.0, s[0])
+    return offset, turn, overlap
+
+
+class JoistTracks:
+    """The joists seen so far, each a ``JoistTrack``; ``update`` with each frame's detections."""
+
+    def __init__(self, gate_yaw_deg: float = 20.0, gate_offset_m: float = 0.10,
+                 gap_m: float = 0.5) -> None:
+        """``gap_m``: two collinear edges further apart than this along their line are two
+        joists."""
+        self.gate_yaw = math.radians(gate_yaw_deg)
+        self.gate_offset_m = gate_offset_m
+        self.gap_m = gap_m
+        self._tracks: dict[int, JoistTrack] = {}
+        self._next_id = 1
+
+    @property
+    def tracks(self) -> tuple[JoistTrack, ...]:
+        """Every track, oldest first."""
+        return tuple(self._tracks.values())
+
+    def get(self, track_id: int | None) -> JoistTrack | None:
+        return None if track_id is None else self._tracks.get(track_id)
+
+    def to_odometry(self, estimate: JoistEstimate, pose: Pose2D) -> JoistEstimate:
+        """``estimate`` (``base_footprint`` at ``pose``) in the odometry frame."""
+        return compensate(estimate, pose, ORIGIN)
+
+    def match(self, estimate: JoistEstimate) -> JoistTrack | None:
+        """The track ``estimate`` (odometry frame) continues, the closest in offset, or None."""
+        best, best_offset = None, math.inf
+        for track in self._tracks.values():
+            offset, turn, overlap = residuals(track.estimate, estimate)
+            if (abs(turn) <= self.gate_yaw and abs(offset) <= self.gate_offset_m
+                    and overlap >= -self.gap_m and abs(offset) < best_offset):
+                best, best_offset = track, abs(offset)
+        return best
+
+    def update(self, estimates: tuple[JoistEstimate, ...] | list[JoistEstimate],
+               pose: Pose2D, stamp: float) -> list[int]:
+        """Merge one frame's detections (``base_footprint`` at ``pose``); returns the id of the
+        track each went to, in order. Two detections of one frame never share a track."""
+        ids: list[int] = []
+        for est in estimates:
+            odom = self.to_odometry(est, pose)
+            track = self.match(odom)
+            if track is not None and track.id in ids:
+                track = None
+            ids.append(self._merge(track, odom, stamp).id)
+        return ids
+
+    def _merge(self, track: JoistTrack | None, odom: JoistEstimate, stamp: float) -> JoistTrack:
+        if track is None:
+            track = JoistTrack(self._next_id, odom, 1, stamp, stamp)
+            self._next_id += 1
+        else:
+            offset, turn, _ = residuals(track.estimate, odom)
+            s = track._sums
+            sums = (s[0] + offset, s[1] + offset * offset, s[2] + turn, s[3] + turn * turn)
+            n = track.seen  # residuals so far: one fewer than the detections
+            track = replace(track, estimate=odom, seen=track.seen + 1,
+                            last_seen=max(track.last_seen, stamp),
+                            offset_std_m=_std(sums[0], sums[1], n),
+                            yaw_std=_std(sums[2], sums[3], n), _sums=sums)
+        self._tracks[track.id] = track
+        return track
+
+    def mark_crossed(self, track_id: int | None) -> None:
+        """The robot has crossed this joist: it stays known, behind the robot, and is no
+        longer anyone's next joist."""
+        track = self.get(track_id)
+        if track is not None:
+            self._tracks[track.id] = replace(track, crossed=True)
+
+    def mark_passed(self, pose: Pose2D, half_width: float) -> list[int]:
+        """Mark crossed every track whose near edge lies behind the robot at ``pose`` (its
+        line meets the heading behind ``base_footprint``) within the corridor |y| <=
+        ``half_width``: after a climb, the joist climbed and any before it. Returns their ids."""
+        passed = []
+        for track in self._tracks.values():
+            if track.crossed:
+                continue
+            est = track.seen_from(pose)
+            (_, y0), (_, y1) = est.p0, est.p1
+            if distance_along_x(est) < 0.0 and min(y0, y1) <= half_width \
+                    and max(y0, y1) >= -half_width:
+                passed.append(track.id)
+        for track_id in passed:
+            self.mark_crossed(track_id)
+        return passed
+
+    def drop(self, track_id: int | None) -> None:
+        """Forget a track (its joist was not seen again where it should have been)."""
+        if track_id is not None:
+            self._tracks.pop(track_id, None)
+
+    def next_in_path(self, pose: Pose2D, half_width: float,
+                     exclude: int | None = None) -> JoistTrack | None:
+        """The nearest confirmed, uncrossed track whose near edge crosses the corridor
+        |y| <= ``half_width`` ahead of the robot at ``pose``."""
+        best, best_x = None, math.inf
+        for track in self._tracks.values():
+            if track.crossed or not track.confirmed or track.id == exclude:
+                continue
+            est = track.seen_from(pose)
+            ahead = distance_along_x(est)
+            if ahead > 0.0 and in_corridor(est, half_width) and ahead < best_x:
+                best, best_x = track, ahead
+        return best
+
+
+def _std(total: float, squares: float, n: int) -> float:
+    if n <= 0:
+        return 0.0
+    mean = total / n
+    return math.sqrt(max(0.0, squares / n - mean * mean))
