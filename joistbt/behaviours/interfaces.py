@@ -62,6 +62,10 @@ class Moves(Protocol):
         """How far ahead of base_footprint the front feet stand (m)."""
         ...
 
+    def rear_reach(self) -> float:
+        """How far behind base_footprint the back feet stand (m, positive)."""
+        ...
+
     def half_width(self) -> float:
         """Half the robot's width over its feet (m)."""
         ...

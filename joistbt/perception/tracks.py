@@ -196,6 +196,27 @@ class JoistTracks:
         return best
 
 
+def clear_behind(tracks: tuple[JoistTrack, ...] | list[JoistTrack], pose: Pose2D,
+                 rear_x: float, half_width: float, width_m: float = 0.06) -> float:
+    """Floor clear behind the back feet (m; inf when no joist is known behind): from
+    ``rear_x`` (the back feet, m along +X in ``base_footprint``, negative) back to the nearest
+    face of a known joist across the corridor |y| <= ``half_width``. A crossed joist's
+    nearest face is its far one, ``width_m`` (or its measured width) before the near edge
+    it was approached by."""
+    room = math.inf
+    for track in tracks:
+        est = track.seen_from(pose)
+        (_, y0), (_, y1) = est.p0, est.p1
+        if min(y0, y1) > half_width or max(y0, y1) < -half_width:
+            continue
+        x = distance_along_x(est)
+        if track.crossed:
+            x += est.width if est.width is not None else width_m
+        if x < rear_x:
+            room = min(room, rear_x - x)
+    return room
+
+
 def _std(total: float, squares: float, n: int) -> float:
     if n <= 0:
         return 0.0

@@ -73,6 +73,10 @@ class LocomotionMoves:
         """How far ahead of base_footprint the front feet stand (m)."""
         return max(x for x, _ in self._stance_feet())
 
+    def rear_reach(self) -> float:
+        """How far behind base_footprint the back feet stand (m, positive)."""
+        return -min(x for x, _ in self._stance_feet())
+
     def half_width(self) -> float:
         """Half the robot's width over its feet (m): the corridor a sidestep must clear."""
         return max(abs(y) for _, y in self._stance_feet())

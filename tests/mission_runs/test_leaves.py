@@ -31,6 +31,7 @@ from joistbt.behaviours.conditions import (
 )
 from joistbt.perception.camera import CameraMount
 from joistbt.perception.placement import camera_distance, distance_along_x
+from joistbt.perception.tracks import JoistTracks
 from joistbt.pose import Pose2D, StampedPose
 from joistbt.runtime.context import MissionContext
 from joistbt.runtime.execution import MissionExecutor
@@ -111,6 +112,9 @@ class FakeMoves:
     def front_reach(self):
         return 0.212
 
+    def rear_reach(self):
+        return 0.212
+
     def half_width(self):
         return 0.23
 
@@ -161,7 +165,8 @@ def put(**values) -> None:
     board = py_trees.blackboard.Client(name="test")
     for name, value in values.items():
         key = {"joist": keys.JOIST, "age": keys.AGE, "paired": keys.PAIRED,
-               "paired_age": keys.PAIRED_AGE, "pose": keys.POSE, "stamp": keys.STAMP}[name]
+               "paired_age": keys.PAIRED_AGE, "pose": keys.POSE, "stamp": keys.STAMP,
+               "tracks": keys.TRACKS}[name]
         board.register_key(key=key.key, access=py_trees.common.Access.WRITE)
         board.set(key.key, value, overwrite=True)
 
@@ -354,6 +359,27 @@ def test_back_up_to_see_stops_when_perception_goes_stale_and_gives_up_after_max_
         runner2.step()
     assert leaf.status == Status.SUCCESS and runner2.halts == 0
     assert "not seen again within 0.30 m" in leaf.feedback_message
+
+
+def test_back_up_to_see_stops_short_of_the_joist_it_just_crossed():
+    # the crossed joist's near edge 0.40 m behind the body, 4 cm wide: its far face 0.36 m
+    # behind, the back feet 0.212 m behind: 0.148 m clear, 0.05 m kept
+    crossed = JoistTracks()
+    pose = StampedPose(9.9, Pose2D(1.0, 0.0, 0.0))
+    crossed.update([Est.line(0.2, width=0.04), Est.line(0.8, width=0.04)],
+                   Pose2D(0.4, 0.0, 0.0), 3.0)
+    crossed.mark_crossed(1)
+    runner, backend = FakeRunner(), FakeBackend(t=10.0)
+    put(joist=Est.line(0.2, stamp=3.0), paired_age=0.3, pose=pose, tracks=crossed.tracks)
+    leaf = BackUpToSee(max_m=0.3, margin_m=0.05)
+    assert tick(leaf, context(runner, backend)) == Status.RUNNING
+    assert runner.submitted[0].args[0] == pytest.approx(-(0.36 - 0.212 - 0.05))
+    # 2 cm less room than min_m: it does not move, the remembered estimate stands
+    put(pose=StampedPose(9.9, Pose2D(0.92, 0.0, 0.0)))
+    runner = FakeRunner()
+    leaf = BackUpToSee(max_m=0.3, margin_m=0.05, min_m=0.05)
+    assert tick(leaf, context(runner, backend)) == Status.SUCCESS and runner.submitted == []
+    assert "0.02 m clear before the joist behind: not backing off" in leaf.feedback_message
 
 
 def test_align_yaw_turns_by_the_signed_yaw():

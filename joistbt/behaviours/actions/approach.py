@@ -12,6 +12,7 @@ from joistbt.behaviours.actions.move import MoveAction, PlanRefused
 from joistbt.behaviours.base import Param
 from joistbt.behaviours.registry import register
 from joistbt.perception.placement import distance_along_x, lateral_to_centre
+from joistbt.perception.tracks import clear_behind
 from joistbt.pose import wrap_angle
 
 
@@ -77,7 +78,9 @@ class BackUpToSee(MoveAction):
     degree. SUCCESS at once when the estimate's frame is at most seen_within_s old; SUCCESS
     when a newer frame shows it (the robot stops there) or after max_m without one (the
     dead-reckoned estimate stays); FAILURE when perception goes stale while walking. The
-    camera looks ahead only: the mission must know that max_m of floor behind is clear.
+    camera looks ahead only, but the joists remembered (/perception/tracks) are known: it
+    backs off at most to ``margin_m`` short of the nearest one behind the back feet (in an
+    attic, the joist just crossed), and not at all when less than ``min_m`` is clear.
     """
 
     PARAMS = (Param("max_m", float, 0.3, "farthest to back off (m)", minimum=0.0, maximum=1.0),
@@ -88,8 +91,13 @@ class BackUpToSee(MoveAction):
                     maximum=0.12),
               Param("perception_timeout_s", float, 4.0,
                     "stop when no frame paired with odometry is newer than this (s)",
-                    minimum=0.0))
-    READS = (*MoveAction.READS, keys.PAIRED_AGE)
+                    minimum=0.0),
+              Param("margin_m", float, 0.05,
+                    "floor left between the back feet and a known joist behind (m)",
+                    minimum=0.0),
+              Param("min_m", float, 0.05,
+                    "no backing off when less than this is clear behind (m)", minimum=0.0))
+    READS = (*MoveAction.READS, keys.PAIRED_AGE, keys.TRACKS)
 
     def plan(self) -> Any:
         est = self.estimate()
@@ -98,10 +106,22 @@ class BackUpToSee(MoveAction):
         if age <= self.params["seen_within_s"] or self.params["max_m"] <= 0.0:
             self.feedback_message = f"joist seen {age:.1f} s ago"
             return Status.SUCCESS
-        self._since = now
+        distance = self.params["max_m"]
+        pose = self.read(keys.POSE)
+        if pose is not None:
+            moves = self.context.moves
+            room = clear_behind(self.read(keys.TRACKS, ()), pose.pose, -moves.rear_reach(),
+                                moves.half_width()) - self.params["margin_m"]
+            if room < self.params["min_m"]:
+                self.feedback_message = (f"joist last seen {age:.1f} s ago; {max(room, 0.0):.2f}"
+                                         " m clear before the joist behind: not backing off, "
+                                         "going on with the remembered estimate")
+                return Status.SUCCESS
+            distance = min(distance, room)
+        self._since, self._distance = now, distance
         self.feedback_message = (f"joist last seen {age:.1f} s ago; backing up to "
-                                 f"{self.params['max_m']:.2f} m to see it again")
-        return self.context.moves.walk(-self.params["max_m"], self.params["stride_m"])
+                                 f"{distance:.2f} m to see it again")
+        return self.context.moves.walk(-distance, self.params["stride_m"])
 
     def watch(self) -> Status | None:
         est = self.read(keys.JOIST)
@@ -115,7 +135,7 @@ class BackUpToSee(MoveAction):
         return None
 
     def finished(self) -> Status:
-        self.feedback_message = (f"joist not seen again within {self.params['max_m']:.2f} m; "
+        self.feedback_message = (f"joist not seen again within {self._distance:.2f} m; "
                                  "going on with the dead-reckoned estimate")
         return Status.SUCCESS
 
