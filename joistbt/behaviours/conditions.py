@@ -14,6 +14,7 @@ from joistbt.behaviours.base import Condition, Param
 from joistbt.behaviours.registry import register
 from joistbt.perception.camera import CameraMount
 from joistbt.perception.placement import camera_distance, in_corridor
+from joistbt.perception.tracks import gap_beyond
 
 
 @register
@@ -91,6 +92,40 @@ class JoistClimbable(Condition):
         ok = est.height < self.params["max_height_m"]
         self.feedback_message = (f"height {est.height:.3f} m "
                                  f"{'<' if ok else '>='} {self.params['max_height_m']} m")
+        return ok
+
+
+@register
+class RoomBeyondJoist(Condition):
+    """The floor between the joist ahead and the next one known in the path (the tracks) is
+    at least min_gap_m wide, or no next joist is known: after the climb the robot must stand
+    between them. Joists 0.4 m on centre (a 0.36 m gap) fail it, before any climbing move."""
+
+    PARAMS = (Param("min_gap_m", float, 0.50,
+                    "narrowest floor between two joists the robot stands on: its feet fore to "
+                    "aft (0.42 m) and the margins a climb keeps (m)", minimum=0.0, maximum=3.0),
+              Param("corridor_m", float, 0.32,
+                    "a next joist counts when its near edge crosses |y| <= corridor_m (m)",
+                    minimum=0.0, maximum=3.0))
+    READS = (keys.JOIST, keys.TRACKS, keys.TRACK_ID, keys.POSE)
+
+    def check(self) -> bool:
+        est, sample = self.read(keys.JOIST), self.read(keys.POSE)
+        if est is None or sample is None:
+            self.feedback_message = "no joist" if est is None else "no odometry"
+            return False
+        found = gap_beyond(self.read(keys.TRACKS, ()), est, self.read(keys.TRACK_ID),
+                           sample.pose, self.params["corridor_m"])
+        if found is None:
+            self.feedback_message = "no joist known beyond this one"
+            return True
+        track, gap = found
+        ok = gap >= self.params["min_gap_m"]
+        self.feedback_message = (
+            f"joist {track.id} lies {gap:.2f} m beyond this joist's far face "
+            + (f"(at least {self.params['min_gap_m']:.2f} m)" if ok else
+               f"(less than the {self.params['min_gap_m']:.2f} m the robot needs to stand "
+               "between: not climbing)"))
         return ok
 
 

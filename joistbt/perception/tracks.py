@@ -185,15 +185,39 @@ class JoistTracks:
                      exclude: int | None = None) -> JoistTrack | None:
         """The nearest confirmed, uncrossed track whose near edge crosses the corridor
         |y| <= ``half_width`` ahead of the robot at ``pose``."""
-        best, best_x = None, math.inf
-        for track in self._tracks.values():
-            if track.crossed or not track.confirmed or track.id == exclude:
-                continue
-            est = track.seen_from(pose)
-            ahead = distance_along_x(est)
-            if ahead > 0.0 and in_corridor(est, half_width) and ahead < best_x:
-                best, best_x = track, ahead
-        return best
+        return next_in_path(self.tracks, pose, half_width, exclude)
+
+
+def next_in_path(tracks: tuple[JoistTrack, ...] | list[JoistTrack], pose: Pose2D,
+                 half_width: float, exclude: int | None = None,
+                 beyond: float = 0.0) -> JoistTrack | None:
+    """The nearest confirmed, uncrossed track (but ``exclude``) whose near edge crosses the
+    corridor |y| <= ``half_width`` more than ``beyond`` m ahead of the robot at ``pose``."""
+    best, best_x = None, math.inf
+    for track in tracks:
+        if track.crossed or not track.confirmed or track.id == exclude:
+            continue
+        est = track.seen_from(pose)
+        ahead = distance_along_x(est)
+        if ahead > beyond and in_corridor(est, half_width) and ahead < best_x:
+            best, best_x = track, ahead
+    return best
+
+
+def gap_beyond(tracks: tuple[JoistTrack, ...] | list[JoistTrack], joist: JoistEstimate,
+               track_id: int | None, pose: Pose2D, half_width: float,
+               width_m: float = 0.04) -> tuple[JoistTrack, float] | None:
+    """The next joist in the path beyond ``joist`` (``base_footprint`` at ``pose``, its track
+    ``track_id``) and the floor between them (m, square to ``joist``: from its far face,
+    ``width_m`` behind the near edge when unmeasured, to the next one's near edge); None
+    when no next joist is known."""
+    near = distance_along_x(joist)
+    nxt = next_in_path(tracks, pose, half_width, exclude=track_id, beyond=near + 0.02)
+    if nxt is None:
+        return None
+    width = joist.width if joist.width is not None else width_m
+    gap = (distance_along_x(nxt.seen_from(pose)) - near) * math.cos(joist.yaw) - width
+    return nxt, gap
 
 
 def clear_behind(tracks: tuple[JoistTrack, ...] | list[JoistTrack], pose: Pose2D,

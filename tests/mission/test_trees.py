@@ -64,8 +64,11 @@ def test_cross_joist_shape():
     sidestep, climb = (c.children[0] for c in decide.children)
     order = [b.name for b in climb.children]
     assert order == ["JoistClimbable", "AlignYaw", "BackUpToSee", "wait_for_fresh_map (subtree)",
-                     "ApproachJoist", "AlignYaw", "ClimbFront", "wait_for_fresh_map (subtree)",
-                     "ClimbMiddle", "ClimbBack", "SetOutcome"]
+                     "ApproachJoist", "AlignYaw", "RoomOrRefuse", "ClimbFront",
+                     "wait_for_fresh_map (subtree)", "ClimbMiddle", "ClimbBack", "SetOutcome"]
+    room, refuse = climb.children[6].children
+    assert room.name == "RoomBeyondJoist" and room.params["min_gap_m"] == 0.5
+    assert refuse.children[0].params == {"outcome": "refused"}
     assert [b.name for b in sidestep.children] == ["Inverter", "SidestepUntilClear",
                                                    "SetOutcome"]
     assert climb.children[-1].params == {"outcome": "climbed"}

@@ -27,6 +27,7 @@ from joistbt.behaviours.conditions import (
     JoistDetected,
     JoistWithin,
     PerceptionFresh,
+    RoomBeyondJoist,
     YawAligned,
 )
 from joistbt.perception.camera import CameraMount
@@ -380,6 +381,27 @@ def test_back_up_to_see_stops_short_of_the_joist_it_just_crossed():
     leaf = BackUpToSee(max_m=0.3, margin_m=0.05, min_m=0.05)
     assert tick(leaf, context(runner, backend)) == Status.SUCCESS and runner.submitted == []
     assert "0.02 m clear before the joist behind: not backing off" in leaf.feedback_message
+
+
+@pytest.mark.parametrize(("spacing", "ok", "message"), [
+    (0.6, True, "joist 2 lies 0.56 m beyond this joist's far face (at least 0.50 m)"),
+    (0.4, False, "joist 2 lies 0.36 m beyond this joist's far face (less than the 0.50 m "
+                 "the robot needs to stand between: not climbing)")])
+def test_room_beyond_joist_measures_the_gap_to_the_next_one_in_the_path(spacing, ok, message):
+    seen = JoistTracks()
+    pose = Pose2D(0.0, 0.0, 0.0)
+    for stamp in (0.0, 0.3):  # confirmed; one more beside the path does not count
+        seen.update([Est.line(0.3, width=0.04), Est.line(0.3 + spacing, width=0.04),
+                     Est.line(0.5, centre_y=1.0, half_length=0.2)], pose, stamp)
+    put(joist=Est.line(0.3, width=0.04), pose=StampedPose(0.3, pose), tracks=seen.tracks)
+    board = py_trees.blackboard.Client(name="test")
+    board.register_key(key=keys.TRACK_ID.key, access=py_trees.common.Access.WRITE)
+    board.set(keys.TRACK_ID.key, 1, overwrite=True)
+    leaf = RoomBeyondJoist(min_gap_m=0.5)
+    assert tick(leaf) == (Status.SUCCESS if ok else Status.FAILURE)
+    assert leaf.feedback_message == message
+    put(tracks=seen.tracks[:1])  # nothing known beyond
+    assert tick(RoomBeyondJoist()) == Status.SUCCESS
 
 
 def test_align_yaw_turns_by_the_signed_yaw():

@@ -25,6 +25,13 @@ parameters:
     doc: farthest the robot backs off to see a joist it squared up to too close (m; 0 never);
       nothing looks behind, so keep it shorter than the clear floor behind (in an attic, the
       gap to the joist just crossed)
+  min_gap:
+    type: number
+    default: 0.50
+    minimum: 0.0
+    maximum: 3.0
+    doc: narrowest floor between the joist climbed and the next one in the path that the
+      robot stands on (m); a shorter gap is refused before the climb
   fresh_wait_ms:
     type: integer
     default: 6000
@@ -57,6 +64,16 @@ subtrees:
         # square up again: the approach walk turns the robot a few degrees, and a joist
         # met askew rotates it further while the middle legs cross
         - AlignYaw: {tolerance_deg: $yaw_tolerance_deg}
+        # between two joists the robot stands on its own feet: refuse a gap too short for
+        # them (joists 0.4 m on centre) before the first leg moves
+        - selector:
+            name: RoomOrRefuse
+            memory: true
+            children:
+              - RoomBeyondJoist: {min_gap_m: $min_gap}
+              - inverter:
+                  child:
+                    SetOutcome: {outcome: refused}
         - ClimbFront
         - subtree: wait_for_fresh_map
         - ClimbMiddle
