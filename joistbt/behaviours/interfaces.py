@@ -96,8 +96,9 @@ class Perception(Protocol):
         """One control period's perception: what goes on the blackboard."""
         ...
 
-    def forget(self) -> None:
-        """Drop the held estimate (a crossed joist must not steer the next stage)."""
+    def forget(self, beyond_m: float = 0.0) -> None:
+        """The held joist is crossed: it must not steer the next stage; the next joist
+        known more than ``beyond_m`` ahead in the path is held instead."""
 
 
 class LeafContext(Protocol):

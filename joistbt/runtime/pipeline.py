@@ -29,7 +29,7 @@ import numpy as np
 from joistbt.perception.camera import L515_HFOV_DEG, L515_VFOV_DEG, CameraMount, DepthFrame
 from joistbt.perception.placement import distance_along_x, in_corridor
 from joistbt.perception.state import PerceptionState
-from joistbt.perception.tracks import ORIGIN, JoistTracks
+from joistbt.perception.tracks import ORIGIN, JoistTracks, next_in_path
 from joistbt.pose import StampedPose
 
 
@@ -266,18 +266,20 @@ class PerceptionPipeline:
         """The latest update's result (None before the first update)."""
         return self._state
 
-    def forget(self) -> None:
+    def forget(self, beyond_m: float = 0.0) -> None:
         """A climb is done: the joist climbed must not steer the next stage. Every track now
         behind the robot in its path is marked crossed, and the next joist in the path (the
-        nearest confirmed track ahead) is held instead, if one is known. (The held joist
-        may already be the next one: once the climbed joist passed under the body, the
-        joist seen beyond took its place.)"""
+        nearest confirmed track more than ``beyond_m`` ahead: a joist cannot lie under the
+        feet the robot stands on) is held instead, if one is known. (The held joist may
+        already be the next one: once the climbed joist passed under the body, the joist
+        seen beyond took its place.)"""
         self._held = self._candidate = None
         latest = self.estimator.latest()
         if latest is None:
             return
         self.tracks.mark_passed(latest.pose, self.path_half_width_m)
-        nxt = self.tracks.next_in_path(latest.pose, self.path_half_width_m)
+        nxt = next_in_path(self.tracks.tracks, latest.pose, self.path_half_width_m,
+                           beyond=beyond_m)
         if nxt is not None:
             seen = StampedPose(nxt.last_seen, ORIGIN)
             self._held = Detection(self.backend.now(), nxt.last_seen, nxt.estimate, seen,

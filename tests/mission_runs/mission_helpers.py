@@ -26,6 +26,8 @@ ATTICS = {  # world -> what the robot must do with each joist, in order of the w
     "attic-low-high": ("climb", "around"),
     "attic-high-low": ("around", "climb"),
     "attic-three": ("climb", "climb", "around"),
+    "attic-600-four": ("climb", "climb", "climb", "climb"),
+    "attic-mixed": ("climb", "climb", "around", "climb", "climb"),
 }
 
 

@@ -29,6 +29,8 @@ def test_attic_traverse_reaches_the_goal(world):
     why = describe(r)
     assert r["status"] == "SUCCESS" and r["outcome"] == "reached_goal", why
     assert r["fell"] is False, why
+    # the goal line reached within 0.1 m (the robot stops the stride it crosses it in)
+    assert abs(r["final_pose"]["x"] - load_world(world).goal_x) <= 0.1, why
     joists = load_world(world).joists
     for plan, joist, truth in zip(ATTICS[world], joists, r["joists"], strict=True):
         assert not truth["touched_by_body"], why
@@ -44,6 +46,24 @@ def test_attic_traverse_reaches_the_goal(world):
     # going around may take more than one SidestepUntilClear: closer up, the joist's end is
     # seen better and the robot steps on until it is clear; every high joist needs one
     assert r["outcomes"].count("sidestepped") >= ATTICS[world].count("around"), why
+
+
+def test_joists_04_m_on_centre_are_refused_before_any_climbing_move():
+    # 0.36 m between two joists, shorter than the robot's 0.42 m of feet: it cannot stand
+    # between them. The next joist is known (the tracks) before the first climb starts.
+    r = run("attic-400", mission=TRAVERSE)
+    why = describe(r)
+    assert r["status"] == "FAILURE" and r["outcome"] == "refused", why
+    assert r["outcomes"] == ["refused"], why
+    assert r["reason"].startswith("RoomBeyondJoist: joist "), why
+    gap = float(r["reason"].split(" lies ")[1].split(" m ")[0])
+    assert abs(gap - 0.36) <= 0.03, why
+    assert "less than the 0.50 m the robot needs to stand between: not climbing" in r["reason"]
+    assert r["fell"] is False, why
+    # no climbing move: no foot touched a joist, the body never came over one
+    assert all(not j["crossed"] and not j["touched_by_body"] and j["shin_contacts"] == 0
+               for j in r["joists"]), why
+    assert max(row[1] for row in r["trajectory"] if row[1] is not None) < 1.0 - 0.2, why
 
 
 def where_path_passes(joist, trajectory) -> float:

@@ -43,9 +43,11 @@ class Backend:
 @dataclass
 class Perception:
     forgotten: int = 0
+    beyond: float | None = None
 
-    def forget(self) -> None:
+    def forget(self, beyond_m: float = 0.0) -> None:
         self.forgotten += 1
+        self.beyond = beyond_m
 
 
 def lifted(rad: float) -> np.ndarray:
@@ -104,6 +106,8 @@ def test_feet_within_the_tolerance_finish_the_climb():
     node.setup(context=ctx)
     assert node.finished() == Status.SUCCESS
     assert ctx.perception.forgotten == 1
+    # the next joist is looked for beyond the front feet, less a foot's slip
+    assert ctx.perception.beyond == pytest.approx(ctx.moves.front_reach() - 0.05)
 
 
 def test_the_front_stage_is_not_checked_as_its_last_foot_still_descends():

@@ -46,6 +46,7 @@ class ClimbStage(MoveAction):
     # held by something (seen: 74 mm against a joist's near face, against <= 11 mm when all
     # is well). The front stage is left out: it ends while a front foot still descends.
     HELD_FOOT_M = 0.03
+    NEXT_JOIST_SLACK_M = 0.05
 
     def finished(self) -> Status:
         if self.STAGE != "front":
@@ -57,7 +58,9 @@ class ClimbStage(MoveAction):
                 return Status.FAILURE
         if self.STAGE == "back":
             self.context.moves.forget_climb_target()
-            self.context.perception.forget()
+            # the next joist lies beyond the front feet (less a foot's slip and size)
+            self.context.perception.forget(beyond_m=self.context.moves.front_reach()
+                                           - self.NEXT_JOIST_SLACK_M)
         return Status.SUCCESS
 
 
