@@ -456,6 +456,37 @@ def test_sidestep_until_clear_waits_for_a_fresh_frame_and_steps_again():
     assert leaf.status == Status.SUCCESS
 
 
+def test_sidestep_until_clear_follows_the_joist_it_passes_not_the_next_one_beyond():
+    # a short beam across the path (y -0.45..0.15), a long joist 0.8 m beyond it
+    seen = JoistTracks()
+    start = Pose2D(0.0, 0.0, 0.0)
+    beam, joist = Est.line(0.8, half_length=0.3, centre_y=-0.15), Est.line(1.6, half_length=1.0)
+    for stamp in (0.0, 0.3):
+        seen.update([beam, joist], start, stamp)
+    runner, backend = FakeRunner(dt=0.5), FakeBackend()
+    board = py_trees.blackboard.Client(name="test")
+    board.register_key(key=keys.TRACK_ID.key, access=py_trees.common.Access.WRITE)
+    board.set(keys.TRACK_ID.key, 1, overwrite=True)
+    put(joist=beam, stamp=0.3, pose=StampedPose(0.3, start), tracks=seen.tracks)
+    leaf = SidestepUntilClear(margin_m=0.15)
+    leaf.setup(context=context(runner, backend))
+    leaf.tick_once()
+    assert runner.submitted[0].args[0] == pytest.approx(0.15 + 0.23 + 0.15 + 0.02)
+    for _ in range(3):
+        runner.step()
+        backend.advance(0.5)
+        leaf.tick_once()
+    # stepped 0.55 m left: the frame shows only the long joist, now the held one
+    moved = Pose2D(0.0, 0.55, 0.0)
+    put(joist=seen.get(2).seen_from(moved), stamp=backend.t + 0.1,
+        pose=StampedPose(backend.t + 0.1, moved))
+    board.set(keys.TRACK_ID.key, 2, overwrite=True)
+    backend.advance(0.2)
+    leaf.tick_once()
+    assert leaf.status == Status.SUCCESS and len(runner.submitted) == 1
+    assert leaf.feedback_message == "clear after 0.55 m"
+
+
 def test_set_outcome_writes_the_key():
     ctx = context()
     assert tick(SetOutcome(outcome="climbed"), ctx) == Status.SUCCESS

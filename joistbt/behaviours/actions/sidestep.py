@@ -34,8 +34,10 @@ class SidestepUntilClear(MoveAction):
     """Step sideways until fresh perception shows the joist's end margin_m past the robot's side.
 
     After each step it waits for a frame captured after the step ended, then either
-    succeeds (no joist in the corridor ahead) or steps again; FAILURE when perception
-    stays stale or the total passes max_distance_m.
+    succeeds (the joist it started to pass is out of the corridor ahead) or steps again;
+    FAILURE when perception stays stale or the total passes max_distance_m. The joist is
+    followed by its track (/perception/track_id when the sidestep began), so another joist
+    in view, such as the next parallel one beyond, does not keep the way "blocked".
     """
 
     PARAMS = (Param("margin_m", float, 0.15, "clearance between feet and the joist's end (m)",
@@ -46,13 +48,14 @@ class SidestepUntilClear(MoveAction):
                     minimum=0.0),
               Param("perception_timeout_s", float, 6.0,
                     "longest wait for a fresh frame after a step (s)", minimum=0.0))
-    READS = (*MoveAction.READS, keys.STAMP)
+    READS = (*MoveAction.READS, keys.STAMP, keys.TRACKS, keys.TRACK_ID)
 
     def _corridor(self) -> float:
         return self.context.moves.half_width() + self.params["margin_m"]
 
     def plan(self) -> Any:
         est = self.estimate()
+        self._track = self.read(keys.TRACK_ID)
         self._side = choose_side(est, self._corridor(), self.params["direction"])
         self._total = 0.0
         self._wait_since: float | None = None
@@ -83,9 +86,19 @@ class SidestepUntilClear(MoveAction):
             self.feedback_message = "waiting for a frame taken after the step"
             return Status.RUNNING
         self._wait_since = None
-        est = self.read(keys.JOIST)
+        est = self._passed()
         if est is None or lateral_to_clear(est, self._corridor(), self._side) <= 0.0 \
                 or not in_corridor(est, self._corridor()):
             self.feedback_message = f"clear after {self._total:.2f} m"
             return Status.SUCCESS
         return self.submit(lambda: self._step(est))
+
+    def _passed(self) -> Any:
+        """The joist being passed, in base_footprint now: its track while it is known, else
+        the held estimate."""
+        track_id, sample = getattr(self, "_track", None), self.read(keys.POSE)
+        if track_id is not None and sample is not None:
+            for track in self.read(keys.TRACKS, ()):
+                if track.id == track_id:
+                    return track.seen_from(sample.pose)
+        return self.read(keys.JOIST)
