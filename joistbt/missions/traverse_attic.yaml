@@ -55,6 +55,9 @@ tree:
                     name: NextJoist
                     memory: true
                     children:
+                      # back onto the line the run started on once a joist gone around
+                      # is behind (stays put while one is beside)
+                      - ReturnToPath
                       - selector:
                           name: WalkUntilJoistInPath
                           memory: false
@@ -67,7 +70,12 @@ tree:
                           memory: true
                           children:
                             - GoalReached
-                            - subtree: sidestep_past
+                            - sequence:
+                                name: GoAround
+                                memory: true
+                                children:
+                                  - subtree: sidestep_past
+                                  - WalkPast
                             - subtree: climb_over
                       # squaring up to a yawed joist turned the robot: face the goal again
                       - TurnToHeading: {heading_deg: 0.0}

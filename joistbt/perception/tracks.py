@@ -241,6 +241,40 @@ def clear_behind(tracks: tuple[JoistTrack, ...] | list[JoistTrack], pose: Pose2D
     return room
 
 
+def in_box(est: JoistEstimate, x_lo: float, x_hi: float, y_lo: float, y_hi: float) -> bool:
+    """Whether ``est``'s near edge (``base_footprint``) passes through the box."""
+    (x0, y0), (x1, y1) = est.p0, est.p1
+    lo, hi = 0.0, 1.0  # Liang-Barsky: clip the segment's parameter to each slab
+    for p0, d, a, b in ((x0, x1 - x0, x_lo, x_hi), (y0, y1 - y0, y_lo, y_hi)):
+        if abs(d) < 1e-12:
+            if not a <= p0 <= b:
+                return False
+            continue
+        t0, t1 = sorted(((a - p0) / d, (b - p0) / d))
+        lo, hi = max(lo, t0), min(hi, t1)
+        if lo > hi:
+            return False
+    return True
+
+
+def beside(tracks: tuple[JoistTrack, ...] | list[JoistTrack], pose: Pose2D, half_width: float,
+           reach_m: float) -> list[JoistTrack]:
+    """The uncrossed tracks the robot at ``pose`` has stepped clear of: near edge ahead,
+    outside the corridor |y| <= ``half_width``, its nearer end at most ``reach_m`` beyond it
+    (a joist just gone around)."""
+    out = []
+    for track in tracks:
+        if track.crossed:
+            continue
+        est = track.seen_from(pose)
+        if distance_along_x(est) <= 0.0 or in_corridor(est, half_width):
+            continue
+        near_end = min(abs(est.p0[1]), abs(est.p1[1]))
+        if near_end <= half_width + reach_m:
+            out.append(track)
+    return out
+
+
 def _std(total: float, squares: float, n: int) -> float:
     if n <= 0:
         return 0.0

@@ -15,10 +15,12 @@ from joistbt.behaviours.actions import (
     AlignYaw,
     ApproachJoist,
     BackUpToSee,
+    ReturnToPath,
     SetOutcome,
     Sidestep,
     SidestepUntilClear,
     Stop,
+    WalkPast,
     WalkStraight,
 )
 from joistbt.behaviours.conditions import (
@@ -485,6 +487,54 @@ def test_sidestep_until_clear_follows_the_joist_it_passes_not_the_next_one_beyon
     leaf.tick_once()
     assert leaf.status == Status.SUCCESS and len(runner.submitted) == 1
     assert leaf.feedback_message == "clear after 0.55 m"
+
+
+def _tracks(*estimates, pose=None):
+    seen = JoistTracks()
+    for stamp in (0.0, 0.3):
+        seen.update(list(estimates), pose or Pose2D(0.0, 0.0, 0.0), stamp)
+    return seen
+
+
+def test_walk_past_walks_until_the_joist_gone_around_is_behind_the_back_feet():
+    # stepped 0.55 m left of a beam (ends at y 0.15): now its end is 0.40 m right
+    beam = Est.line(0.8, half_length=0.3, centre_y=-0.70, width=0.09)
+    runner = FakeRunner()
+    put(pose=StampedPose(1.0, Pose2D(0.0, 0.55, 0.0)), paired_age=0.3,
+        tracks=_tracks(beam, pose=Pose2D(0.0, 0.55, 0.0)).tracks)
+    leaf = WalkPast(margin_m=0.08)
+    assert tick(leaf, context(runner)) == Status.RUNNING
+    assert runner.submitted[0].args[0] == pytest.approx(0.8 + 0.09 + 0.212 + 0.08)
+    assert leaf.feedback_message == "walking 1.18 m past joist 1"
+    # the next joist 1.7 m ahead in the path: stop with it 0.8 m ahead
+    runner = FakeRunner()
+    put(tracks=_tracks(beam, Est.line(1.7, half_length=1.0), pose=Pose2D(0.0, 0.55, 0.0)).tracks)
+    leaf = WalkPast(keep_m=0.8)
+    assert tick(leaf, context(runner)) == Status.RUNNING
+    assert runner.submitted[0].args[0] == pytest.approx(0.9)
+    assert leaf.feedback_message.endswith("(stopping short: joist 2 ahead)")
+    put(tracks=())
+    assert tick(WalkPast(), context(FakeRunner())) == Status.SUCCESS
+
+
+def test_return_to_path_steps_back_once_the_side_is_clear():
+    runner = FakeRunner()
+    away = Pose2D(1.5, 0.55, 0.0)
+    # the beam just passed: its far face 0.3 m behind the body, beside the sweep
+    put(pose=StampedPose(1.0, away),
+        tracks=_tracks(Est.line(-0.39, half_length=0.3, centre_y=-0.70), pose=away).tracks)
+    leaf = ReturnToPath()
+    assert tick(leaf, context(runner)) == Status.RUNNING
+    assert runner.submitted[0].args[0] == pytest.approx(-0.55)
+    assert leaf.feedback_message == "back to the path line: 0.55 m right"
+    # the beam right beside the robot: stay, and try again on the next joist
+    runner = FakeRunner()
+    put(tracks=_tracks(Est.line(0.1, half_length=0.3, centre_y=-0.70), pose=away).tracks)
+    leaf = ReturnToPath()
+    assert tick(leaf, context(runner)) == Status.SUCCESS and runner.submitted == []
+    assert leaf.feedback_message == "path line 0.55 m right; joist 1 beside: staying"
+    put(pose=StampedPose(1.0, Pose2D(1.5, 0.03, 0.0)))
+    assert tick(ReturnToPath(), context(FakeRunner())) == Status.SUCCESS
 
 
 def test_set_outcome_writes_the_key():

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from joistbt.perception import JoistEstimate
-from joistbt.perception.tracks import JoistTracks, residuals
+from joistbt.perception.tracks import JoistTracks, beside, in_box, residuals
 from joistbt.pose import Pose2D
 
 
@@ -109,3 +109,24 @@ def test_after_a_climb_every_joist_behind_in_the_path_is_marked_crossed():
     assert [t.crossed for t in tracks.tracks] == [True, False, False]
     assert tracks.mark_passed(Pose2D(0.8, 0.0, 0.0), 0.35) == []
     assert tracks.mark_passed(Pose2D(1.2, 0.0, 0.0), 0.35) == [2]
+
+
+def test_a_near_edge_passes_through_a_box_or_misses_it():
+    est = edge(0.5, y0=0.3, y1=-0.3)
+    assert in_box(est, 0.4, 0.6, -0.1, 0.1)  # crosses it
+    assert in_box(est, 0.4, 0.6, 0.2, 0.5)  # one end inside
+    assert not in_box(est, 0.6, 0.9, -1.0, 1.0)  # beyond it
+    assert not in_box(est, 0.4, 0.6, 0.35, 0.9)  # beside its end
+    slanted = edge(0.5, y0=0.3, y1=-0.3, yaw_deg=45.0)
+    assert in_box(slanted, 0.6, 0.8, -0.3, -0.1) and not in_box(slanted, 0.6, 0.8, 0.1, 0.3)
+
+
+def test_a_joist_stepped_clear_of_is_beside_and_one_in_the_path_is_not():
+    tracks = JoistTracks()
+    pose = Pose2D(0.0, 0.0, 0.0)
+    tracks.update([seen_from(0.8, pose, y0=-0.45, y1=-1.05),   # end 0.45 m right: beside
+                   seen_from(1.6, pose),                       # across the path
+                   seen_from(0.5, pose, y0=1.9, y1=1.5)], pose, 0.0)  # far off to the left
+    assert [t.id for t in beside(tracks.tracks, pose, 0.23, 0.4)] == [1]
+    tracks.mark_crossed(1)
+    assert beside(tracks.tracks, pose, 0.23, 0.4) == []

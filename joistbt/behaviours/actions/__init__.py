@@ -9,7 +9,7 @@ starts while the runner still finishes an earlier halt waits for it first.
 The package: ``move`` (MoveAction, the base), ``blackboard`` (UpdatePerception,
 SetOutcome), ``gait`` (WalkStraight, Stand, Sit, Stop), ``approach`` (ApproachJoist,
 BackUpToSee, AlignYaw, TurnToHeading), ``climb`` (ClimbFront, ClimbMiddle, ClimbBack)
-and ``sidestep`` (Sidestep, SidestepUntilClear).
+and ``sidestep`` (Sidestep, SidestepUntilClear, WalkPast, ReturnToPath).
 """
 
 
@@ -18,7 +18,12 @@ from joistbt.behaviours.actions.blackboard import SetOutcome, UpdatePerception
 from joistbt.behaviours.actions.climb import ClimbBack, ClimbFront, ClimbMiddle, ClimbStage
 from joistbt.behaviours.actions.gait import Sit, Stand, Stop, WalkStraight
 from joistbt.behaviours.actions.move import MoveAction, PlanRefused
-from joistbt.behaviours.actions.sidestep import Sidestep, SidestepUntilClear
+from joistbt.behaviours.actions.sidestep import (
+    ReturnToPath,
+    Sidestep,
+    SidestepUntilClear,
+    WalkPast,
+)
 
 __all__ = [
     "AlignYaw",
@@ -30,6 +35,7 @@ __all__ = [
     "ClimbStage",
     "MoveAction",
     "PlanRefused",
+    "ReturnToPath",
     "SetOutcome",
     "Sidestep",
     "SidestepUntilClear",
@@ -38,5 +44,6 @@ __all__ = [
     "Stop",
     "TurnToHeading",
     "UpdatePerception",
+    "WalkPast",
     "WalkStraight",
 ]

@@ -1,7 +1,9 @@
-"""Sideways past a joist too high to climb: a fixed step, or until perception shows it clear."""
+"""Going around a joist too high to climb: sideways past it (a fixed step, or until
+perception shows it clear), on past it, and back to the path line."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from py_trees.common import Status
@@ -10,7 +12,13 @@ from joistbt.behaviours import keys
 from joistbt.behaviours.actions.move import MoveAction, PlanRefused
 from joistbt.behaviours.base import Param
 from joistbt.behaviours.registry import register
-from joistbt.perception.placement import choose_side, in_corridor, lateral_to_clear
+from joistbt.perception.placement import (
+    choose_side,
+    distance_along_x,
+    in_corridor,
+    lateral_to_clear,
+)
+from joistbt.perception.tracks import beside, in_box, next_in_path
 
 
 @register
@@ -102,3 +110,102 @@ class SidestepUntilClear(MoveAction):
                 if track.id == track_id:
                     return track.seen_from(sample.pose)
         return self.read(keys.JOIST)
+
+
+@register
+class WalkPast(MoveAction):
+    """Walk on past the joist just gone around, until its far face is margin_m behind the
+    back feet: a traverse can then step back to its path line. SUCCESS at once when no
+    joist is beside (the tracks); stops short when the next joist in the path would come
+    closer than keep_m ahead; FAILURE when perception goes stale while walking.
+    """
+
+    PARAMS = (Param("margin_m", float, 0.08, "floor left between the back feet and the passed "
+                    "joist's far face (m)", minimum=0.0, maximum=1.0),
+              Param("keep_m", float, 0.80, "closest the next joist in the path may come to the "
+                    "body centre (m; the approach starts from 0.80)", minimum=0.0, maximum=3.0),
+              Param("reach_m", float, 0.40, "a joist counts as beside when its end is at most "
+                    "this far outside the corridor (m)", minimum=0.0, maximum=2.0),
+              Param("width_m", float, 0.06, "a joist's width when unmeasured (m)",
+                    minimum=0.0, maximum=0.5),
+              Param("stride_m", float, 0.10, "body travel per gait cycle (m)", minimum=0.01,
+                    maximum=0.12),
+              Param("perception_timeout_s", float, 4.0,
+                    "stop when no frame paired with odometry is newer than this (s)",
+                    minimum=0.0))
+    READS = (*MoveAction.READS, keys.PAIRED_AGE, keys.TRACKS)
+
+    def plan(self) -> Any:
+        sample = self.read(keys.POSE)
+        if sample is None:
+            raise PlanRefused("no odometry to walk past a joist by")
+        moves, tracks = self.context.moves, self.read(keys.TRACKS, ())
+        passed = beside(tracks, sample.pose, moves.half_width(), self.params["reach_m"])
+        if not passed:
+            self.feedback_message = "no joist beside to walk past"
+            return Status.SUCCESS
+        ends = []
+        for track in passed:
+            est = track.seen_from(sample.pose)
+            width = est.width if est.width is not None else self.params["width_m"]
+            ends.append(distance_along_x(est) + width)
+        far = max(ends)
+        walk = far + moves.rear_reach() + self.params["margin_m"]
+        nxt = next_in_path(tracks, sample.pose, moves.half_width())
+        limit = math.inf
+        if nxt is not None:
+            limit = distance_along_x(nxt.seen_from(sample.pose)) - self.params["keep_m"]
+        distance = min(walk, limit)
+        if distance < 0.02:
+            self.feedback_message = (f"joist {nxt.id if nxt else '?'} ahead leaves no room to "
+                                     f"walk past the joist beside")
+            return Status.SUCCESS
+        self.feedback_message = (f"walking {distance:.2f} m past joist "
+                                 f"{', '.join(str(t.id) for t in passed)}"
+                                 + ("" if distance >= walk else
+                                    f" (stopping short: joist {nxt.id if nxt else '?'} ahead)"))
+        return moves.walk(distance, self.params["stride_m"])
+
+    def watch(self) -> Status | None:
+        stale = self.stale()
+        if stale:
+            self.feedback_message = stale
+            return Status.FAILURE
+        return None
+
+
+@register
+class ReturnToPath(MoveAction):
+    """Step sideways back onto the path line (the odometry's y = offset_m: the line the run
+    started on) when the floor beside is clear: no joist known (the tracks) within the
+    robot's length of the sideways sweep. SUCCESS when on the line (within tolerance_m),
+    back on it, or still blocked (the next call tries again)."""
+
+    PARAMS = (Param("offset_m", float, 0.0, "the path line, in odometry y (m)"),
+              Param("tolerance_m", float, 0.05, "close enough to the line (m)", minimum=0.0),
+              Param("margin_m", float, 0.05, "clearance kept around the robot's feet while "
+                    "sweeping (m)", minimum=0.0, maximum=1.0))
+    READS = (keys.POSE, keys.TRACKS)
+
+    def plan(self) -> Any:
+        sample = self.read(keys.POSE)
+        if sample is None:
+            raise PlanRefused("no odometry to find the path line by")
+        pose = sample.pose
+        lateral = -(pose.y - self.params["offset_m"]) * math.cos(pose.yaw)
+        if abs(lateral) <= self.params["tolerance_m"]:
+            self.feedback_message = f"on the path line ({-lateral:+.2f} m)"
+            return Status.SUCCESS
+        moves, m = self.context.moves, self.params["margin_m"]
+        reach = moves.half_width() + m
+        box = (-moves.rear_reach() - m, moves.front_reach() + m,
+               min(0.0, lateral) - reach, max(0.0, lateral) + reach)
+        for track in self.read(keys.TRACKS, ()):
+            if not track.crossed and in_box(track.seen_from(pose), *box):
+                self.feedback_message = (f"path line {abs(lateral):.2f} m "
+                                         f"{'left' if lateral > 0 else 'right'}; joist "
+                                         f"{track.id} beside: staying")
+                return Status.SUCCESS
+        self.feedback_message = (f"back to the path line: {abs(lateral):.2f} m "
+                                 f"{'left' if lateral > 0 else 'right'}")
+        return moves.sidestep(lateral)
