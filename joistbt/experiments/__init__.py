@@ -28,6 +28,7 @@ EXPERIMENTS: dict[str, str] = {
     "integrated": "integrated",
     "detectors": "detectors",
     "robustness": "robustness",
+    "attics": "attic_study",
 }
 
 

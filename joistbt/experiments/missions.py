@@ -39,8 +39,9 @@ def unavailable() -> str | None:
 
 
 def run_world(task: dict[str, Any]) -> dict[str, Any]:
-    """Run the report's mission in one world: ``task`` has ``world`` (name or World),
-    optional ``detector`` (DetectorConfig overrides), ``seed``, ``time_limit_s`` and
+    """Run the report's mission (or the shipped ``mission`` the task names) in one world:
+    ``task`` has ``world`` (name or World), optional ``detector`` (DetectorConfig
+    overrides), ``seed``, ``time_limit_s`` and
     ``run_cache`` (a folder of finished runs to reuse, ``joistbt.experiments.run_cache``);
     the trimmed result comes back with the task's ``label`` and ``cpu_time_s``, the CPU
     seconds the run took (its wall time grows when the machine is shared; this does not)."""
@@ -50,7 +51,8 @@ def run_world(task: dict[str, Any]) -> dict[str, Any]:
     from joistbt.runtime.session import RunSettings, run_mission
 
     cv2.setNumThreads(1)
-    settings = RunSettings(mission=mission_path(), world=task["world"],
+    mission = mission_file(task["mission"]) if task.get("mission") else mission_path()
+    settings = RunSettings(mission=mission, world=task["world"],
                            seed=int(task.get("seed", 0)),
                            detector=dict(task.get("detector", {})),
                            time_limit_s=float(task.get("time_limit_s", 400.0)),
