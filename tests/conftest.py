@@ -60,12 +60,12 @@ _F_SIDESTEPS = "tests/mission_runs/test_paper_faults.py::test_paper_test_sideste
 # -7 with faults and first random world, which the paper tests, the experiments module and
 # the Ray test then read instead of waiting for them.
 UNIT_SECONDS: dict[str, float] = {
-    "tests/install/test_wheel.py": 180,  # its mission runs counted: it makes them
+    "tests/install/test_wheel.py": 195,  # its mission runs counted: it makes them
+    f"{_ATTIC}[attic-mixed]": 190,  # estimated from its simulated time (349 s)
+    f"{_ATTIC}[attic-600-four]": 160,  # estimated from its simulated time (295 s)
     f"{_COSIM}[paper-test-1-climbed]": 88,
     f"{_ATTIC}[attic-three]": 86,
     "tests/experiments/test_ray.py": 50,  # wall: its mission runs in Ray's workers
-    f"{_ATTIC}[attic-high-low]": 47,
-    f"{_ATTIC}[attic-low-high]": 47,
     f"{_CLIMBS}[paper-test-5]": 39,
     f"{_F_CLIMBS}[paper-test-4]": 39,
     f"{_F_CLIMBS}[paper-test-5]": 38,
@@ -78,6 +78,8 @@ UNIT_SECONDS: dict[str, float] = {
     f"{_COSIM}[paper-test-3-sidestepped]": 29,
     "tests/locomotion/test_climb.py": 25,
     "tests/hardware/test_cli_bus.py": 23,
+    "tests/mission_runs/test_attic_and_safety.py::"
+    "test_joists_04_m_on_centre_are_refused_before_any_climbing_move": 15,
     "tests/sim/test_backend.py": 22,  # wall: it waits on the wall clock
     "tests/records/test_recording_entities.py": 22,
     "tests/sim/test_climb.py::test_scripted_climb_over_a_60_deg_joist_turns_square_first": 20,

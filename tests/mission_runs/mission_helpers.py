@@ -22,9 +22,9 @@ TRAVERSE = ROOT / "joistbt" / "missions" / "traverse_attic.yaml"
 
 CLIMB_TESTS = ("paper-test-1", "paper-test-2", "paper-test-4", "paper-test-5", "paper-test-6")
 SIDESTEP_TESTS = ("paper-test-3", "paper-test-7")
-ATTICS = {  # world -> what the robot must do with each joist, in order of the world file
-    "attic-low-high": ("climb", "around"),
-    "attic-high-low": ("around", "climb"),
+# world -> what the robot must do with each joist, in order of the world file (attic-low-high
+# and attic-high-low, a high joist first or last, are what attic-three and attic-mixed do)
+ATTICS = {
     "attic-three": ("climb", "climb", "around"),
     "attic-600-four": ("climb", "climb", "climb", "climb"),
     "attic-mixed": ("climb", "climb", "around", "climb", "climb"),
