@@ -64,7 +64,6 @@ UNIT_SECONDS: dict[str, float] = {
     f"{_ATTIC}[attic-mixed]": 190,  # estimated from its simulated time (349 s)
     f"{_ATTIC}[attic-600-four]": 160,  # estimated from its simulated time (295 s)
     f"{_COSIM}[paper-test-1-climbed]": 88,
-    f"{_ATTIC}[attic-three]": 86,
     "tests/experiments/test_ray.py": 50,  # wall: its mission runs in Ray's workers
     f"{_CLIMBS}[paper-test-5]": 39,
     f"{_F_CLIMBS}[paper-test-4]": 39,

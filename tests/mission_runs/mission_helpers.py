@@ -22,10 +22,10 @@ TRAVERSE = ROOT / "joistbt" / "missions" / "traverse_attic.yaml"
 
 CLIMB_TESTS = ("paper-test-1", "paper-test-2", "paper-test-4", "paper-test-5", "paper-test-6")
 SIDESTEP_TESTS = ("paper-test-3", "paper-test-7")
-# world -> what the robot must do with each joist, in order of the world file (attic-low-high
-# and attic-high-low, a high joist first or last, are what attic-three and attic-mixed do)
+# world -> what the robot must do with each joist, in order of the world file. The attics
+# with joists 1.6 m apart (attic-three, attic-low-high, attic-high-low: a yawed climb, a high
+# joist first or last) ask nothing of the robot that attic-mixed does not.
 ATTICS = {
-    "attic-three": ("climb", "climb", "around"),
     "attic-600-four": ("climb", "climb", "climb", "climb"),
     "attic-mixed": ("climb", "climb", "around", "climb", "climb"),
 }
