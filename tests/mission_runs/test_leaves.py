@@ -15,10 +15,12 @@ from joistbt.behaviours.actions import (
     AlignYaw,
     ApproachJoist,
     BackUpToSee,
+    ReturnToPath,
     SetOutcome,
     Sidestep,
     SidestepUntilClear,
     Stop,
+    WalkPast,
     WalkStraight,
 )
 from joistbt.behaviours.conditions import (
@@ -27,10 +29,12 @@ from joistbt.behaviours.conditions import (
     JoistDetected,
     JoistWithin,
     PerceptionFresh,
+    RoomBeyondJoist,
     YawAligned,
 )
 from joistbt.perception.camera import CameraMount
 from joistbt.perception.placement import camera_distance, distance_along_x
+from joistbt.perception.tracks import JoistTracks
 from joistbt.pose import Pose2D, StampedPose
 from joistbt.runtime.context import MissionContext
 from joistbt.runtime.execution import MissionExecutor
@@ -111,6 +115,9 @@ class FakeMoves:
     def front_reach(self):
         return 0.212
 
+    def rear_reach(self):
+        return 0.212
+
     def half_width(self):
         return 0.23
 
@@ -161,7 +168,8 @@ def put(**values) -> None:
     board = py_trees.blackboard.Client(name="test")
     for name, value in values.items():
         key = {"joist": keys.JOIST, "age": keys.AGE, "paired": keys.PAIRED,
-               "paired_age": keys.PAIRED_AGE, "pose": keys.POSE, "stamp": keys.STAMP}[name]
+               "paired_age": keys.PAIRED_AGE, "pose": keys.POSE, "stamp": keys.STAMP,
+               "tracks": keys.TRACKS}[name]
         board.register_key(key=key.key, access=py_trees.common.Access.WRITE)
         board.set(key.key, value, overwrite=True)
 
@@ -356,6 +364,48 @@ def test_back_up_to_see_stops_when_perception_goes_stale_and_gives_up_after_max_
     assert "not seen again within 0.30 m" in leaf.feedback_message
 
 
+def test_back_up_to_see_stops_short_of_the_joist_it_just_crossed():
+    # the crossed joist's near edge 0.40 m behind the body, 4 cm wide: its far face 0.36 m
+    # behind, the back feet 0.212 m behind: 0.148 m clear, 0.05 m kept
+    crossed = JoistTracks()
+    pose = StampedPose(9.9, Pose2D(1.0, 0.0, 0.0))
+    crossed.update([Est.line(0.2, width=0.04), Est.line(0.8, width=0.04)],
+                   Pose2D(0.4, 0.0, 0.0), 3.0)
+    crossed.mark_crossed(1)
+    runner, backend = FakeRunner(), FakeBackend(t=10.0)
+    put(joist=Est.line(0.2, stamp=3.0), paired_age=0.3, pose=pose, tracks=crossed.tracks)
+    leaf = BackUpToSee(max_m=0.3, margin_m=0.05)
+    assert tick(leaf, context(runner, backend)) == Status.RUNNING
+    assert runner.submitted[0].args[0] == pytest.approx(-(0.36 - 0.212 - 0.05))
+    # 2 cm less room than min_m: it does not move, the remembered estimate stands
+    put(pose=StampedPose(9.9, Pose2D(0.92, 0.0, 0.0)))
+    runner = FakeRunner()
+    leaf = BackUpToSee(max_m=0.3, margin_m=0.05, min_m=0.05)
+    assert tick(leaf, context(runner, backend)) == Status.SUCCESS and runner.submitted == []
+    assert "0.02 m clear before the joist behind: not backing off" in leaf.feedback_message
+
+
+@pytest.mark.parametrize(("spacing", "ok", "message"), [
+    (0.6, True, "joist 2 lies 0.56 m beyond this joist's far face (at least 0.50 m)"),
+    (0.4, False, "joist 2 lies 0.36 m beyond this joist's far face (less than the 0.50 m "
+                 "the robot needs to stand between: not climbing)")])
+def test_room_beyond_joist_measures_the_gap_to_the_next_one_in_the_path(spacing, ok, message):
+    seen = JoistTracks()
+    pose = Pose2D(0.0, 0.0, 0.0)
+    for stamp in (0.0, 0.3):  # confirmed; one more beside the path does not count
+        seen.update([Est.line(0.3, width=0.04), Est.line(0.3 + spacing, width=0.04),
+                     Est.line(0.5, centre_y=1.0, half_length=0.2)], pose, stamp)
+    put(joist=Est.line(0.3, width=0.04), pose=StampedPose(0.3, pose), tracks=seen.tracks)
+    board = py_trees.blackboard.Client(name="test")
+    board.register_key(key=keys.TRACK_ID.key, access=py_trees.common.Access.WRITE)
+    board.set(keys.TRACK_ID.key, 1, overwrite=True)
+    leaf = RoomBeyondJoist(min_gap_m=0.5)
+    assert tick(leaf) == (Status.SUCCESS if ok else Status.FAILURE)
+    assert leaf.feedback_message == message
+    put(tracks=seen.tracks[:1])  # nothing known beyond
+    assert tick(RoomBeyondJoist()) == Status.SUCCESS
+
+
 def test_align_yaw_turns_by_the_signed_yaw():
     runner = FakeRunner()
     put(joist=Est.line(0.5, -41.5))
@@ -406,6 +456,85 @@ def test_sidestep_until_clear_waits_for_a_fresh_frame_and_steps_again():
     backend.advance(0.2)
     leaf.tick_once()
     assert leaf.status == Status.SUCCESS
+
+
+def test_sidestep_until_clear_follows_the_joist_it_passes_not_the_next_one_beyond():
+    # a short beam across the path (y -0.45..0.15), a long joist 0.8 m beyond it
+    seen = JoistTracks()
+    start = Pose2D(0.0, 0.0, 0.0)
+    beam, joist = Est.line(0.8, half_length=0.3, centre_y=-0.15), Est.line(1.6, half_length=1.0)
+    for stamp in (0.0, 0.3):
+        seen.update([beam, joist], start, stamp)
+    runner, backend = FakeRunner(dt=0.5), FakeBackend()
+    board = py_trees.blackboard.Client(name="test")
+    board.register_key(key=keys.TRACK_ID.key, access=py_trees.common.Access.WRITE)
+    board.set(keys.TRACK_ID.key, 1, overwrite=True)
+    put(joist=beam, stamp=0.3, pose=StampedPose(0.3, start), tracks=seen.tracks)
+    leaf = SidestepUntilClear(margin_m=0.15)
+    leaf.setup(context=context(runner, backend))
+    leaf.tick_once()
+    assert runner.submitted[0].args[0] == pytest.approx(0.15 + 0.23 + 0.15 + 0.02)
+    for _ in range(3):
+        runner.step()
+        backend.advance(0.5)
+        leaf.tick_once()
+    # stepped 0.55 m left: the frame shows only the long joist, now the held one
+    moved = Pose2D(0.0, 0.55, 0.0)
+    put(joist=seen.get(2).seen_from(moved), stamp=backend.t + 0.1,
+        pose=StampedPose(backend.t + 0.1, moved))
+    board.set(keys.TRACK_ID.key, 2, overwrite=True)
+    backend.advance(0.2)
+    leaf.tick_once()
+    assert leaf.status == Status.SUCCESS and len(runner.submitted) == 1
+    assert leaf.feedback_message == "clear after 0.55 m"
+
+
+def _tracks(*estimates, pose=None):
+    seen = JoistTracks()
+    for stamp in (0.0, 0.3):
+        seen.update(list(estimates), pose or Pose2D(0.0, 0.0, 0.0), stamp)
+    return seen
+
+
+def test_walk_past_walks_until_the_joist_gone_around_is_behind_the_back_feet():
+    # stepped 0.55 m left of a beam (ends at y 0.15): now its end is 0.40 m right
+    beam = Est.line(0.8, half_length=0.3, centre_y=-0.70, width=0.09)
+    runner = FakeRunner()
+    put(pose=StampedPose(1.0, Pose2D(0.0, 0.55, 0.0)), paired_age=0.3,
+        tracks=_tracks(beam, pose=Pose2D(0.0, 0.55, 0.0)).tracks)
+    leaf = WalkPast(margin_m=0.08)
+    assert tick(leaf, context(runner)) == Status.RUNNING
+    assert runner.submitted[0].args[0] == pytest.approx(0.8 + 0.09 + 0.212 + 0.08)
+    assert leaf.feedback_message == "walking 1.18 m past joist 1"
+    # the next joist 1.7 m ahead in the path: stop with it 0.8 m ahead
+    runner = FakeRunner()
+    put(tracks=_tracks(beam, Est.line(1.7, half_length=1.0), pose=Pose2D(0.0, 0.55, 0.0)).tracks)
+    leaf = WalkPast(keep_m=0.8)
+    assert tick(leaf, context(runner)) == Status.RUNNING
+    assert runner.submitted[0].args[0] == pytest.approx(0.9)
+    assert leaf.feedback_message.endswith("(stopping short: joist 2 ahead)")
+    put(tracks=())
+    assert tick(WalkPast(), context(FakeRunner())) == Status.SUCCESS
+
+
+def test_return_to_path_steps_back_once_the_side_is_clear():
+    runner = FakeRunner()
+    away = Pose2D(1.5, 0.55, 0.0)
+    # the beam just passed: its far face 0.3 m behind the body, beside the sweep
+    put(pose=StampedPose(1.0, away),
+        tracks=_tracks(Est.line(-0.39, half_length=0.3, centre_y=-0.70), pose=away).tracks)
+    leaf = ReturnToPath()
+    assert tick(leaf, context(runner)) == Status.RUNNING
+    assert runner.submitted[0].args[0] == pytest.approx(-0.55)
+    assert leaf.feedback_message == "back to the path line: 0.55 m right"
+    # the beam right beside the robot: stay, and try again on the next joist
+    runner = FakeRunner()
+    put(tracks=_tracks(Est.line(0.1, half_length=0.3, centre_y=-0.70), pose=away).tracks)
+    leaf = ReturnToPath()
+    assert tick(leaf, context(runner)) == Status.SUCCESS and runner.submitted == []
+    assert leaf.feedback_message == "path line 0.55 m right; joist 1 beside: staying"
+    put(pose=StampedPose(1.0, Pose2D(1.5, 0.03, 0.0)))
+    assert tick(ReturnToPath(), context(FakeRunner())) == Status.SUCCESS
 
 
 def test_set_outcome_writes_the_key():
