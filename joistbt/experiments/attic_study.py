@@ -39,12 +39,9 @@ def expected(a: Attic) -> str:
 
 def judge(a: Attic, r: dict[str, Any] | TaskError) -> str:
     """'' when the run did what attic ``a`` calls for, else the one cause of its failure."""
-    if isinstance(r, TaskError):
-        return f"run raised {r.kind}"
-    if r.get("fell"):
-        return "fell"
-    if r.get("faults"):
-        return "servo fault: " + str(r["faults"][0]).split(": ", 1)[-1][:60]
+    broke = missions.run_failure(r)
+    if broke or isinstance(r, TaskError):
+        return broke
     truths = r.get("joists") or []
     if any(j["touched_by_body"] for j in truths):
         return "the body touched a joist"

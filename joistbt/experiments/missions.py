@@ -68,3 +68,25 @@ def run_world(task: dict[str, Any]) -> dict[str, Any]:
     out["label"] = task.get("label", "")
     return out
 
+
+
+def run_failure(r: Any) -> str:
+    """Why a run failed however its mission went ('run raised ValueError', 'fell', 'servo
+    fault: overload, right_front_femur'), or '' (``r``: a result or a TaskError)."""
+    from joistbt.experiments.parallel import TaskError
+
+    if isinstance(r, TaskError):
+        return f"run raised {r.kind}"
+    if r.get("fell"):
+        return "fell"
+    if r.get("faults"):
+        return "servo fault: " + fault_kind(str(r["faults"][0]))
+    return ""
+
+
+def fault_kind(fault: str) -> str:
+    """'servo 3 (right_front_femur): overload (1.78 N m ...)' -> 'overload, right_front_femur'."""
+    head, _, rest = fault.partition("): ")
+    joint = head.rpartition("(")[2] if "(" in head else ""
+    kind = rest.split(" (")[0] if rest else fault.split(":")[-1].strip()
+    return f"{kind}, {joint}" if joint else kind

@@ -124,12 +124,9 @@ def worlds(n: int, seed: int) -> list[tuple[Draw, World]]:
 
 def cause(d: Draw, r: dict[str, Any] | TaskError) -> str:
     """'' for a success, else the one cause a failure is put down to."""
-    if isinstance(r, TaskError):
-        return f"run raised {r.kind}"
-    if r.get("fell"):
-        return "fell"
-    if r.get("faults"):
-        return "servo fault: " + _fault_kind(str(r["faults"][0]))
+    broke = missions.run_failure(r)
+    if broke or isinstance(r, TaskError):
+        return broke
     est = r.get("estimates") or []
     if not est:
         return "joist never detected"
@@ -163,14 +160,6 @@ def _clip(text: str, n: int) -> str:
     if len(text) <= n:
         return text
     return text[:n].rsplit(" ", 1)[0] + " ..."
-
-
-def _fault_kind(fault: str) -> str:
-    """'servo 3 (right_front_femur): overload (1.78 N m ...)' -> 'overload, right_front_femur'."""
-    head, _, rest = fault.partition("): ")
-    joint = head.rpartition("(")[2] if "(" in head else ""
-    kind = rest.split(" (")[0] if rest else fault.split(":")[-1].strip()
-    return f"{kind}, {joint}" if joint else kind
 
 
 def unavailable() -> str | None:
