@@ -284,8 +284,3 @@ class PerceptionPipeline:
             seen = StampedPose(nxt.last_seen, ORIGIN)
             self._held = Detection(self.backend.now(), nxt.last_seen, nxt.estimate, seen,
                                    nxt.seen_from(latest.pose), nxt.id)
-
-    @property
-    def held_track(self) -> int | None:
-        """The id of the track of the joist the robot deals with now (None: none held)."""
-        return self._held.track if self._held is not None else None
