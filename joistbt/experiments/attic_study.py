@@ -3,9 +3,10 @@
 Each attic is 3-6 long joists 0.4 or 0.6 m on centre, sometimes a yawed run, a short high
 beam or clutter between the joists (``joistbt worlds --attic``). What the robot should do
 follows from the attic: reach the goal line over joists 0.6 m apart that it can climb
-(going around a beam), refuse joists 0.4 m apart before its first climbing move (the gap
-is shorter than its feet), and stop, untouched, at a long joist too high to climb. Every
-run is judged by the simulator's path-aware ground truth.
+(going around a beam), refuse a joist with too little floor beyond it to stand on (0.4 m
+on centre: a 0.36 m gap, shorter than its feet) before any move to climb it, and stop,
+untouched, at a long joist too high to climb: its ends lie outside the lane the mission
+may use. Every run is judged by the simulator's path-aware ground truth.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from typing import Any
 from joistbt.experiments import missions
 from joistbt.experiments.attics import Attic, attics
 from joistbt.experiments.base import Context, Section, Table, fmt
+from joistbt.experiments.missions import CLIMB_LIMIT_M
 from joistbt.experiments.parallel import TaskError
 
 NAME = "attics"
@@ -28,25 +30,53 @@ QUICK_ATTICS = 1
 TIME_LIMIT_S = 900.0  # six climbs at about 70 s each, a beam, the walks between
 
 
+MIN_GAP_M = 0.50  # lib/climb.yaml's min_gap: the floor the robot stands on between joists
+GAP_BAND_M = 0.03  # a gap this close to MIN_GAP_M may go either way (measured within 2 cm)
+HEIGHT_BAND_M = 0.005  # a joist this close to the climb threshold may be climbed or not
+
+
 def expected(a: Attic) -> str:
-    """What the robot should do in attic ``a``: "goal", "refuse" (0.4 m on centre) or "stop"
-    (a long joist too high to climb before the goal)."""
-    run = [e for e, kind in zip(a.expected, a.kinds, strict=True) if kind == "joist"]
-    if a.spacing < 0.5 and run and run[0] == "climb":
-        return "refuse"
-    return "stop" if "blocked" in a.expected else "goal"
+    """What the robot should do in attic ``a``: "goal", "refuse" (a joist it can climb with
+    too little floor beyond it, before a joist too high) or "stop" (a long joist too high
+    to climb before the goal)."""
+    return _plan(a, MIN_GAP_M, a.expected)[0]
+
+
+def _plan(a: Attic, min_gap: float, wants: tuple[str, ...]) -> tuple[str, int | None]:
+    """(what the robot should do, the index of the joist it stops or refuses at) when gaps
+    shorter than ``min_gap`` are refused and each joist asks for ``wants``: the first joist
+    too high to go around, or the first climbable one with too little floor beyond it,
+    decides."""
+    for k, (want, gap) in enumerate(zip(wants, a.gaps, strict=True)):
+        if want == "blocked":
+            return "stop", k
+        if want == "climb" and gap < min_gap:
+            return "refuse", k
+    return "goal", None
 
 
 def judge(a: Attic, r: dict[str, Any] | TaskError) -> str:
-    """'' when the run did what attic ``a`` calls for, else the one cause of its failure."""
+    """'' when the run did what attic ``a`` calls for, else the one cause of its failure. A
+    gap within GAP_BAND_M of MIN_GAP_M may be refused or crossed, a joist within
+    HEIGHT_BAND_M of the climb threshold climbed or not."""
     broke = missions.run_failure(r)
     if broke or isinstance(r, TaskError):
         return broke
     truths = r.get("joists") or []
     if any(j["touched_by_body"] for j in truths):
         return "the body touched a joist"
-    want, outcome, reason = expected(a), r.get("outcome"), str(r.get("reason") or "")
-    kinds = a.expected
+    readings = {a.expected: None}  # the exact reading first: its cause is the one reported
+    readings.update({a.wants(CLIMB_LIMIT_M + d): None for d in (-HEIGHT_BAND_M, HEIGHT_BAND_M)})
+    causes = [_missed(truths, r, kinds, *_plan(a, MIN_GAP_M + d, kinds))
+              for kinds in readings for d in (0.0, -GAP_BAND_M, GAP_BAND_M)]
+    return "" if "" in causes else causes[0]
+
+
+def _missed(truths: list[dict[str, Any]], r: dict[str, Any], kinds: tuple[str, ...],
+            want: str, at: int | None) -> str:
+    """'' when run ``r`` did ``want`` (at joist ``at``) in an attic whose joists ask for
+    ``kinds``, else why not."""
+    outcome, reason = r.get("outcome"), str(r.get("reason") or "")
     if want == "goal" and r.get("status") == "SUCCESS" and outcome == "reached_goal":
         for kind, j in zip(kinds, truths, strict=True):
             if kind == "climb" and not j["crossed"]:
@@ -54,17 +84,18 @@ def judge(a: Attic, r: dict[str, Any] | TaskError) -> str:
             if kind == "around" and (j["crossed"] or not j["gone_around"]):
                 return "reached the goal without going around a beam"
         return ""
-    if want == "refuse" and outcome == "refused":
-        if any(j["crossed"] or j["shin_contacts"] for j in truths):
+    if want in ("refuse", "stop") and at is not None and r.get("status") != "SUCCESS" \
+            and (outcome == "refused" or want == "stop"):
+        if truths[at]["crossed"]:
+            return ("crossed a joist too high to climb" if want == "stop" else
+                    "climbed a joist with too little floor beyond it")
+        if want == "refuse" and truths[at]["shin_contacts"]:
             return "refused after climbing"
-        return ""
-    if want == "stop" and r.get("status") != "SUCCESS":
-        blocked = kinds.index("blocked")
-        if truths[blocked]["crossed"]:
-            return "crossed a joist too high to climb"
-        before = zip(kinds[:blocked], truths[:blocked], strict=True)
+        before = zip(kinds[:at], truths[:at], strict=True)
         if any(kind == "climb" and not j["crossed"] for kind, j in before):
-            return "stopped before the joist too high"
+            return f"{'refused' if want == 'refuse' else 'stopped'} before the joist it should"
+        if any(j["crossed"] for j in truths[at + 1:]):
+            return "refused after climbing"
         return ""
     if "time limit" in reason:
         return "time limit"
@@ -104,9 +135,13 @@ def run(ctx: Context) -> Section:
     t_sum = Table("By what the attic calls for", ["the robot should", "attics", "did so",
                                                   "mean robot time (s)"], rows,
                   note=("goal: reach the goal line, every joist crossed, the beam gone "
-                        "around; refuse: joists 0.4 m on centre refused before the first "
-                        "climbing move; stop: halt, untouched, before a long joist too high "
-                        "to climb."))
+                        "around; refuse: cross the joists up to the first with less than "
+                        f"{MIN_GAP_M:.2f} m of floor beyond it (0.4 m on centre) and refuse "
+                        "that one before any move to climb it; stop: halt, untouched, before "
+                        "a long joist too high to climb (the mission goes around only what "
+                        "ends within its lane, 0.85 m of the path line). A gap within "
+                        f"{GAP_BAND_M * 100:.0f} cm of {MIN_GAP_M:.2f} m may be refused or "
+                        "crossed."))
     counts = Counter(c for c in causes if c)
     t_fail = Table("Failures by cause", ["cause", "attics", "attic indices"],
                    [[c, str(k), ", ".join(str(i) for i, cc in enumerate(causes) if cc == c)]

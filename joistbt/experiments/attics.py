@@ -14,6 +14,7 @@ that would stand in another is left out, and ``attic`` checks the whole world ag
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -37,7 +38,7 @@ RUN_DEG = (10.0, 25.0)  # a yawed run's angle, either way
 RUN_SHARE = 0.25
 BEAM_SHARE = 0.3
 BEAM_HEIGHT_M = (0.15, 0.20)
-BEAM_LENGTH_M = (0.5, 0.9)
+BEAM_LENGTH_M = (0.5, 0.8)  # its nearer end within 0.35 m of the path: inside the lane
 BEAM_WIDTH_M = (0.05, 0.09)
 OPEN_M = (0.9, 1.1)  # open floor between a beam and the run
 FIRST_M = (0.9, 1.3)  # the first near face ahead of the start, along the path
@@ -66,9 +67,25 @@ class Attic:
     def expected(self) -> tuple[str, ...]:
         """Per joist, what the robot should do: "climb" (under the 0.14 m climb threshold),
         "around" (a beam over it) or "blocked" (a long joist over it: no way on)."""
-        return tuple("climb" if j.height < CLIMB_LIMIT_M else
+        return self.wants(CLIMB_LIMIT_M)
+
+    def wants(self, climb_limit: float) -> tuple[str, ...]:
+        """``expected`` for a robot that climbs joists under ``climb_limit`` (m)."""
+        return tuple("climb" if j.height < climb_limit else
                      "around" if kind == "beam" else "blocked"
                      for j, kind in zip(self.world.joists, self.kinds, strict=True))
+
+    @property
+    def gaps(self) -> tuple[float, ...]:
+        """Per joist, the floor (m) between its far face and the next one's near face along
+        the path line, square to the next (what the robot measures once squared up to it);
+        inf after the last."""
+        js = self.world.joists
+        out = []
+        for a, b in itertools.pairwise(js):
+            along = _near_face(b) - (_crossing(a) + (a.width / 2) / math.cos(a.yaw))
+            out.append(along * math.cos(b.yaw))
+        return (*out, math.inf)
 
     @property
     def passable(self) -> bool:
@@ -104,6 +121,11 @@ def _rounded(x: float, y: float, yaw_deg: float, height: float, width: float,
 def _crossing(j: Joist) -> float:
     """Where the joist's centre line crosses the path line y = 0 (m, world x)."""
     return j.x + j.y * math.tan(j.yaw)
+
+
+def _near_face(j: Joist) -> float:
+    """Where the joist's near face crosses the path line y = 0 (m, world x)."""
+    return _crossing(j) - (j.width / 2) / math.cos(j.yaw)
 
 
 def _far_face(j: Joist) -> float:

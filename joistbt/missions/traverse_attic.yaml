@@ -26,6 +26,16 @@ parameters:
     minimum: 0.1
     maximum: 1.5
     doc: a joist is in the path when its near edge crosses |y| <= this ahead (m)
+  lane_half_width:
+    type: number
+    # an attic's joists run wall to wall: the robot goes around a short beam whose end lies
+    # within 0.35 m of the path (the body then stands 0.39 m past that end), never around
+    # the end of a long joist
+    default: 0.85
+    minimum: 0.0
+    maximum: 10.0
+    doc: farthest the body steps aside from the line the run started on to go around a
+      joist too high to climb (m); a joist whose end lies farther out blocks the way
   min_line_height:
     type: number
     default: 0.05

@@ -58,7 +58,11 @@ def test_reaching_the_goal_counts_only_with_every_joist_handled():
 def test_a_04_m_attic_is_refused_before_any_climb_and_a_high_joist_stops_the_robot():
     a = first("refuse")
     assert study.judge(a, result(a, "refused", reason="RoomBeyondJoist: joist 2 lies")) == ""
-    assert study.judge(a, result(a, "refused", crossed={0})) == "refused after climbing"
+    assert study.judge(a, result(a, "refused", crossed={0})) == \
+        "climbed a joist with too little floor beyond it"
+    shins = result(a, "refused")
+    shins["joists"][0]["shin_contacts"] = 3
+    assert study.judge(a, shins) == "refused after climbing"
     assert study.judge(a, result(a, "climbed", reason="ClimbBack: held")) == \
         "climbed instead of refuse (ClimbBack)"
     b = first("stop", spacing=0.6)
@@ -69,6 +73,36 @@ def test_a_04_m_attic_is_refused_before_any_climb_and_a_high_joist_stops_the_rob
     assert study.judge(b, stopped) == ""
     over = result(b, "climbed", crossed=climbs | {blocked})
     assert study.judge(b, over) == "crossed a joist too high to climb"
+
+
+def test_a_refusal_is_due_at_the_first_joist_with_too_little_floor_beyond_it():
+    # attic 1: 0.4 m on centre, but the run turns 20 deg after the first joist, which
+    # leaves 0.79 m of floor beyond it and 0.37 m beyond the second
+    a = ATTICS[1]
+    assert [round(g, 2) for g in a.gaps[:2]] == [0.79, 0.37]
+    assert study._plan(a, study.MIN_GAP_M, a.expected) == ("refuse", 1)
+    assert study.judge(a, result(a, "refused", crossed={0})) == ""
+    assert study.judge(a, result(a, "refused")) == "refused before the joist it should"
+    assert study.judge(a, result(a, "refused", crossed={0, 1})) == \
+        "climbed a joist with too little floor beyond it"
+
+
+def test_a_gap_near_the_robots_minimum_may_be_refused_or_crossed():
+    # attic 4 is blocked from its first joist: replace its heights so every joist is
+    # climbable, and its 0.53-0.55 m gaps (0.6 m on centre, 5-7 cm joists) are crossed
+    from dataclasses import replace
+
+    a = ATTICS[4]
+    low = replace(a, world=replace(a.world, joists=tuple(
+        replace(j, height=0.08) for j in a.world.joists)))
+    assert study.expected(low) == "goal"
+    edge = min(low.gaps)
+    assert study.MIN_GAP_M < edge < study.MIN_GAP_M + study.GAP_BAND_M
+    k = low.gaps.index(edge)
+    refused = result(low, "refused", crossed=set(range(k)))
+    assert study.judge(low, refused) == ""  # within the band: refusing there is fine too
+    assert study.judge(low, result(low, "refused")) == (
+        "refused instead of goal (FAILURE)" if k else "")
 
 
 @pytest.mark.parametrize("name", ["attics"])

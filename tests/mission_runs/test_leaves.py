@@ -489,6 +489,32 @@ def test_sidestep_until_clear_follows_the_joist_it_passes_not_the_next_one_beyon
     assert leaf.feedback_message == "clear after 0.55 m"
 
 
+def test_sidestep_until_clear_keeps_to_its_lane_and_says_why_it_stops():
+    # a long joist across the path, its left end 0.7 m out: clear needs the body 1.08 m left
+    start = Pose2D(0.0, 0.1, 0.0)  # 0.1 m left of the path line already
+    runner, backend = FakeRunner(dt=0.5), FakeBackend()
+    put(joist=Est.line(0.8, half_length=0.8, centre_y=-0.2), stamp=0.0,
+        pose=StampedPose(0.0, start), tracks=())
+    leaf = SidestepUntilClear(margin_m=0.15, lane_m=0.85)
+    leaf.setup(context=context(runner, backend))
+    leaf.tick_once()
+    # to the lane's edge only: 0.85 - 0.1 of the 0.6 + 0.23 + 0.15 + 0.02 it needs
+    assert runner.submitted[0].args[0] == pytest.approx(0.75)
+    for _ in range(3):
+        runner.step()
+        backend.advance(0.5)
+        leaf.tick_once()
+    edge = Pose2D(0.0, 0.85, 0.0)
+    put(joist=Est.line(0.8, half_length=0.8, centre_y=-0.95), stamp=backend.t + 0.1,
+        pose=StampedPose(backend.t + 0.1, edge))
+    backend.advance(0.2)
+    leaf.tick_once()
+    assert leaf.status == Status.FAILURE and len(runner.submitted) == 1
+    assert leaf.feedback_message == (
+        "joist not clear within the lane: 0.25 m more sidestepping would take the body past "
+        "0.85 m from the path line (after 0.75 m); no way around it here")
+
+
 def _tracks(*estimates, pose=None):
     seen = JoistTracks()
     for stamp in (0.0, 0.3):

@@ -54,6 +54,10 @@ class SidestepUntilClear(MoveAction):
                     choices=("auto", "left", "right")),
               Param("max_distance_m", float, 2.5, "give up after this much sidestepping (m)",
                     minimum=0.0),
+              Param("lane_m", float, 3.0, "farthest the body centre may stand from the path "
+                    "line (odometry y = 0: the line the run started on) to go around (m): a "
+                    "joist whose end lies beyond is not gone around", minimum=0.0,
+                    maximum=10.0),
               Param("perception_timeout_s", float, 6.0,
                     "longest wait for a fresh frame after a step (s)", minimum=0.0))
     READS = (*MoveAction.READS, keys.STAMP, keys.TRACKS, keys.TRACK_ID)
@@ -72,10 +76,27 @@ class SidestepUntilClear(MoveAction):
             return Status.SUCCESS
         return self._step(est)
 
+    def _lane_room(self) -> float:
+        """How far the body may still step to ``self._side`` within the lane (m)."""
+        sample = self.read(keys.POSE)
+        if sample is None:
+            return math.inf
+        across = math.cos(sample.pose.yaw)  # odometry y gained per metre of sidestep left
+        if abs(across) < 0.2:  # facing along the path line's normal: the lane says nothing
+            return math.inf
+        ahead = self._side * sample.pose.y * (1.0 if across > 0 else -1.0)
+        return (self.params["lane_m"] - ahead) / abs(across)
+
     def _step(self, est: Any) -> Any:
-        d = lateral_to_clear(est, self._corridor(), self._side) + 0.02
-        d = min(d, self.params["max_distance_m"] - self._total)
+        need = lateral_to_clear(est, self._corridor(), self._side) + 0.02
+        room = self._lane_room()
+        d = min(need, self.params["max_distance_m"] - self._total, room)
         if d <= 0.01:
+            if room <= 0.01 and room < need:
+                raise PlanRefused(
+                    f"joist not clear within the lane: {need:.2f} m more sidestepping would "
+                    f"take the body past {self.params['lane_m']:.2f} m from the path line "
+                    f"(after {self._total:.2f} m); no way around it here")
             raise PlanRefused(f"joist not clear after {self._total:.2f} m of sidestepping")
         self._total += d
         self.feedback_message = (f"sidestep {'left' if self._side > 0 else 'right'} {d:.2f} m "

@@ -32,6 +32,13 @@ parameters:
     maximum: 3.0
     doc: narrowest floor between the joist climbed and the next one in the path that the
       robot stands on (m); a shorter gap is refused before the climb
+  lane_half_width:
+    type: number
+    default: 2.5
+    minimum: 0.0
+    maximum: 10.0
+    doc: farthest the body steps aside from the line the run started on to go around a
+      joist too high to climb (m); a joist whose end lies farther out blocks the way
   fresh_wait_ms:
     type: integer
     default: 6000
@@ -88,5 +95,5 @@ subtrees:
         - inverter:
             child:
               JoistClimbable: {max_height_m: $max_climb_height}
-        - SidestepUntilClear: {margin_m: 0.15, direction: auto}
+        - SidestepUntilClear: {margin_m: 0.15, direction: auto, lane_m: $lane_half_width}
         - SetOutcome: {outcome: sidestepped}
