@@ -5,7 +5,8 @@ moved into the estimator's odometry frame with the pose its frame was seen from 
 to the track whose near-edge line it continues: a line's yaw within ``gate_yaw_deg``, the
 detection's midpoint within ``gate_offset_m`` of the track's line, and the two edges
 overlapping along it. A match updates the track (its estimate becomes the latest detection,
-the spread of the matched ones is kept as its uncertainty); no match starts a new track.
+its width the median of the latest widths measured, and the spread of the matched ones is
+kept as its uncertainty); no match starts a new track.
 Tracks outlive the view: a joist under the camera's blind zone or behind the robot is still
 known, so the tree can ask for "the next joist in my path" when no frame shows it. Knows
 nothing of py_trees.
@@ -24,6 +25,7 @@ from joistbt.perception.placement import distance_along_x, in_corridor
 from joistbt.pose import Pose2D
 
 ORIGIN = Pose2D(0.0, 0.0, 0.0)
+WIDTHS_KEPT = 15  # measured widths a track keeps, latest last
 
 
 @dataclass(frozen=True)
@@ -42,6 +44,13 @@ class JoistTrack:
     crossed: bool = False
     # sums of the matched detections' residuals (offset, offset^2, yaw, yaw^2)
     _sums: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    # the latest widths measured (m): a frame whose back edge is hidden measures none
+    widths: tuple[float, ...] = ()
+
+    @property
+    def width(self) -> float | None:
+        """The median of the widths measured (m), None when no frame measured one."""
+        return float(np.median(self.widths)) if self.widths else None
 
     @property
     def confirmed(self) -> bool:
@@ -137,18 +146,22 @@ class JoistTracks:
         return ids
 
     def _merge(self, track: JoistTrack | None, odom: JoistEstimate, stamp: float) -> JoistTrack:
+        measured = () if odom.width is None else (odom.width,)
         if track is None:
-            track = JoistTrack(self._next_id, odom, 1, stamp, stamp)
+            track = JoistTrack(self._next_id, odom, 1, stamp, stamp, widths=measured)
             self._next_id += 1
         else:
             offset, turn, _ = residuals(track.estimate, odom)
             s = track._sums
             sums = (s[0] + offset, s[1] + offset * offset, s[2] + turn, s[3] + turn * turn)
             n = track.seen  # residuals so far: one fewer than the detections
+            widths = (*track.widths, *measured)[-WIDTHS_KEPT:]
             track = replace(track, estimate=odom, seen=track.seen + 1,
                             last_seen=max(track.last_seen, stamp),
                             offset_std_m=_std(sums[0], sums[1], n),
-                            yaw_std=_std(sums[2], sums[3], n), _sums=sums)
+                            yaw_std=_std(sums[2], sums[3], n), _sums=sums, widths=widths)
+        if track.widths:  # the joist keeps its width through frames that miss the back edge
+            track = replace(track, estimate=replace(track.estimate, width=track.width))
         self._tracks[track.id] = track
         return track
 

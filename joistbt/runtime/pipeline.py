@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -155,6 +155,11 @@ class PerceptionPipeline:
                 self._expire_tracks(pose_then, frame.stamp, set(ids))
                 if estimate is not None:
                     self.stats.detections += 1
+                    track = self.tracks.get(ids[0]) if ids else None
+                    if track is not None and track.width is not None:
+                        # the width the joist's frames measured, also when this one found
+                        # no back edge
+                        estimate = replace(estimate, width=track.width)
                     comp = compensate(estimate, pose_then.pose, pose_now.pose) \
                         if pose_now is not None else estimate
                     detection = Detection(now, frame.stamp, estimate, pose_then, comp,

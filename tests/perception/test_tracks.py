@@ -130,3 +130,19 @@ def test_a_joist_stepped_clear_of_is_beside_and_one_in_the_path_is_not():
     assert [t.id for t in beside(tracks.tracks, pose, 0.23, 0.4)] == [1]
     tracks.mark_crossed(1)
     assert beside(tracks.tracks, pose, 0.23, 0.4) == []
+
+
+def test_a_track_keeps_the_median_width_through_frames_that_measure_none():
+    from dataclasses import replace
+
+    tracks = JoistTracks()
+    widths = (0.086, 0.093, 0.102, None, None)  # close up, no back edge found
+    for k, w in enumerate(widths):
+        pose = Pose2D(0.1 * k, 0.0, 0.0)
+        tracks.update([replace(seen_from(1.0, pose), width=w)], pose, stamp=float(k))
+        (track,) = tracks.tracks
+        measured = [x for x in widths[:k + 1] if x is not None]
+        assert track.widths == tuple(measured)
+        assert track.estimate.width == pytest.approx(float(np.median(measured)))
+    assert track.width == pytest.approx(0.093)
+    assert track.seen_from(Pose2D(0.5, 0.0, 0.0)).width == pytest.approx(0.093)
