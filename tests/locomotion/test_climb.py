@@ -221,6 +221,31 @@ def test_a_018_m_joist_is_refused_as_too_high(robot):
     assert "maximum body height 0.180 m" in msg and err.value.stage == "front"
 
 
+@pytest.mark.parametrize(("joist", "reason"), [
+    (JoistGeometry(0.25, math.nan, 0.04),
+     "the joist estimate is not finite (height nan): nothing to plan from"),
+    (JoistGeometry(math.nan, 0.10, 0.04),
+     "the joist estimate is not finite (distance nan): nothing to plan from"),
+    (JoistGeometry(0.25, 0.10, 0.04, math.inf),
+     "the joist estimate is not finite (yaw inf): nothing to plan from"),
+    (JoistGeometry(0.25, -0.10, 0.04),
+     "joist height and width must be positive, found height -0.100 m, width 0.040 m"),
+    (JoistGeometry(0.25, 1.0, 0.04), "joist too high: 1.000 m needs the body at 1.035 m"),
+    (JoistGeometry(0.25, 0.10, 0.50),
+     "joist too wide: 0.500 m, more than the 0.140 m this robot's climb plans for"),
+])
+def test_an_absurd_joist_estimate_is_refused_before_any_planning_with_the_reason(
+        robot, joist, reason):
+    with pytest.raises(ClimbRefused) as err:
+        climb_front(robot, joist)
+    assert str(err.value).startswith(f"climb front: {reason}")
+
+
+def test_the_widest_joist_the_climb_plans_for_is_planned(robot):
+    motion = climb_front(robot, JoistGeometry(0.25, 0.10, 0.13))
+    assert motion.duration > 0
+
+
 def test_halting_a_climb_midway_sets_the_foot_back_clear_of_the_joist(robot, after_front):
     front, _ = after_front
     joist = JoistGeometry(0.25, 0.10, 0.04)

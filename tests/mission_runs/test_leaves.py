@@ -821,6 +821,27 @@ class RefusingMoves(FakeMoves):
         raise self.error
 
 
+@pytest.mark.parametrize(("height", "width", "why"), [
+    (math.nan, 0.04, "the joist estimate is not finite (height nan)"),
+    (1.0, 0.04, "joist too high: 1.000 m"),
+    (0.10, 0.50, "joist too wide: 0.500 m"),
+    (-0.10, 0.04, "joist height and width must be positive"),
+])
+def test_an_absurd_estimate_stops_the_climb_before_any_move(height, width, why):
+    from joistbt.behaviours.actions import ClimbFront
+    from joistbt.locomotion import load_robot
+    from joistbt.runtime.moves import LocomotionMoves
+
+    put(joist=Est.line(0.3, height=height, width=width), pose=StampedPose(0.0, Pose2D()),
+        age=0.0, paired=True)
+    ctx = context()
+    ctx.moves = LocomotionMoves(load_robot(), ctx.runner)
+    leaf = ClimbFront()
+    assert tick(leaf, ctx) == Status.FAILURE
+    assert leaf.feedback_message.startswith(f"ClimbRefused: climb front: {why}")
+    assert ctx.runner.submitted == [] and ctx.runner.halts == 0
+
+
 def test_a_planner_refusal_is_failure_with_its_message_and_a_bug_is_raised():
     from joistbt.behaviours.actions import ClimbFront
     from joistbt.locomotion import ClimbRefused, KinematicsError

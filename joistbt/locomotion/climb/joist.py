@@ -61,9 +61,19 @@ def climb_body_height(robot: RobotModel, joist: JoistGeometry, params: ClimbPara
 def check_joist(robot: RobotModel, stage: str, joist: JoistGeometry,
                 params: ClimbParams) -> float:
     """The stage's body height over ``joist``; refused when the joist cannot be climbed."""
+    values = {"distance": joist.distance, "height": joist.height, "width": joist.width,
+              "yaw": joist.yaw}
+    bad = [f"{name} {value}" for name, value in values.items() if not math.isfinite(value)]
+    if bad:
+        raise ClimbRefused(stage, f"the joist estimate is not finite ({', '.join(bad)}): "
+                           "nothing to plan from; measure the joist again")
     if not (joist.height > 0 and joist.width > 0):
         raise ClimbRefused(stage, f"joist height and width must be positive, found height "
                            f"{joist.height:.3f} m, width {joist.width:.3f} m")
+    if joist.width > params.max_width + 1e-9:
+        raise ClimbRefused(stage, f"joist too wide: {joist.width:.3f} m, more than the "
+                           f"{params.max_width:.3f} m this robot's climb plans for (go around "
+                           "it, or measure it again if it is not that wide)")
     h = climb_body_height(robot, joist, params)
     if h > robot.max_body_height + 1e-9:
         raise ClimbRefused(

@@ -53,6 +53,7 @@ class ClimbParams:
     lean_extra: float = 0.008  # lean this much further than the margin strictly needs
     max_cycles: int = 14  # crawl cycles per stage before giving up
     max_start_distance: float = 0.45  # climb_front refuses a joist farther than this
+    max_width: float = 0.14  # m: wider is refused (10 cm high: front plans 0.13, not 0.15)
     cross_out: tuple[float, ...] = (0.0, 0.03, 0.05, 0.07)  # sideways arcs tried over the top
     wait_widen: float = 0.04  # m sideways for a front foot waiting to cross
     cross_window: float = 0.15  # try crossing once the ideal foothold is this near past it
