@@ -238,6 +238,22 @@ def test_after_a_climb_the_next_joist_comes_from_the_tracks_though_no_frame_show
     assert pipe.state.joist.distance == pytest.approx(0.6)
 
 
+def test_the_held_joist_keeps_the_width_its_frames_measured_when_a_frame_finds_none():
+    from dataclasses import replace
+
+    backend = ScriptBackend(speed=0.0)
+    widths = (0.086, 0.093, 0.102, None, None)
+    det = ScriptDetector([replace(edge(1.0), width=w) for w in widths])
+    pipe = PerceptionPipeline(backend, det, ScriptEstimator(backend), hold_s=3.0)
+    held = []
+    for k in range(len(widths)):
+        step(backend, pipe, until=1.0 + 0.4 * k)
+        backend.capture(0.8 + 0.4 * k)
+        held.append(pipe.update().joist.width)
+    assert held == pytest.approx([0.086, 0.0895, 0.093, 0.093, 0.093])
+    assert pipe.state.tracks[0].widths == (0.086, 0.093, 0.102)
+
+
 @pytest.mark.parametrize(("y", "half", "corridor", "expected"), [
     (0.0, 0.4, 0.35, True), (0.8, 0.2, 0.35, False), (0.5, 0.2, 0.35, True),
     (-0.56, 0.2, 0.35, False)])
