@@ -96,6 +96,9 @@ class GroundTruth:
     body_height: float
     fell: bool
     joists: list[JoistTruth] = field(default_factory=list)
+    # the largest |torque| (N m) each joint pushed so far, in JOINT_NAMES order, sampled at
+    # the simulator's truth rate (None where the backend cannot measure it)
+    torque_peaks: tuple[float, ...] | None = None
 
 
 class BackendFault(JoistbtError):

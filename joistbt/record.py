@@ -105,6 +105,27 @@ def joist_line(j: dict[str, Any]) -> str:
     return line
 
 
+def motions_json(played: list[Any]) -> list[dict[str, Any]]:
+    """The motions the runner played (``MotionRunner.played``): name, start and end on the
+    backend's clock, planned and played seconds, and how each ended."""
+    return [{"name": m.name, "start_s": _r(m.start, 2),
+             "end_s": _r(m.end, 2) if m.end is not None else None,
+             "planned_s": _r(m.planned_s, 2),
+             "played_s": _r(m.end - m.start, 2) if m.end is not None else None,
+             "how": m.how or "playing"} for m in played]
+
+
+def torque_peaks_json(peaks: Any) -> dict[str, float | None] | None:
+    """The run's torque peaks (N m) per joint kind (coxa, femur, tibia): the largest |torque|
+    any such joint pushed, from the truth's per-joint peaks (None without them)."""
+    from joistbt.locomotion.geometry import JOINT_KINDS, JOINT_NAMES
+
+    if peaks is None or len(peaks) != len(JOINT_NAMES):
+        return None
+    return {kind: _r(max(float(v) for name, v in zip(JOINT_NAMES, peaks, strict=True)
+                         if name.endswith(f"_{kind}")), 3) for kind in JOINT_KINDS}
+
+
 def result_json(*, mission: str, world: str, backend: str, report: Any, detections: list[Any],
                 truth: Any, final_pose: Pose2D | None, truths: dict[float, Any] | None = None,
                 extras: dict[str, Any] | None = None, start: Pose2D | None = None,
@@ -138,6 +159,9 @@ def result_json(*, mission: str, world: str, backend: str, report: Any, detectio
         "attic_m": _r(attic_m, 3),
         "attic_m_per_min": _r(attic_speed(attic_m, report.sim_time_s), 3),
     }
+    peaks = torque_peaks_json(getattr(truth, "torque_peaks", None))
+    if peaks is not None:
+        out["torque_peaks_nm"] = peaks
     if extras:
         out.update(extras)
     return out

@@ -270,6 +270,7 @@ class PyBulletBackend:
             if tripped:
                 self._overload(tripped)
             self.truth.update(self._t)
+            self.truth.torques(self._efforts)
         if self.camera_on and self._t + 1e-9 >= self._next_capture:
             self._next_capture += 1.0 / self.world.camera.rate_hz
             t1, c1 = time.perf_counter(), time.thread_time()

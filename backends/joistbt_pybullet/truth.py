@@ -17,6 +17,7 @@ floor or a joist for ``REST_S``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -89,6 +90,7 @@ class TruthTracker:
         self.fell = False
         self.fall_reason = ""
         self._resting_since: float | None = None
+        self._torque_peaks: list[float] | None = None
         self._body = set(links.body)
         self._shins = set(links.shins)
         self._by_id = {rec.body_id: rec for rec in self.records}
@@ -197,6 +199,16 @@ class TruthTracker:
         else:
             self._resting_since = None
 
+    def torques(self, efforts: Sequence[float]) -> None:
+        """Note the joints' torques (N m) of one sample: the run's peaks are kept."""
+        peaks = self._torque_peaks
+        if peaks is None:
+            self._torque_peaks = [abs(e) for e in efforts]
+            return
+        for i, e in enumerate(efforts):
+            if abs(e) > peaks[i]:
+                peaks[i] = abs(e)
+
     def passages(self, index: int) -> list[Passage]:
         """Every pass of the body centre across joist ``index``'s centre line, in order."""
         return list(self.records[index].path.passages)
@@ -216,4 +228,6 @@ class TruthTracker:
                                      gone_around=path.around and beyond,
                                      time_s=path.time_s()))
         return GroundTruth(stamp=stamp, pose=true_footprint(np.asarray(pos), yaw), roll=roll,
-                           pitch=pitch, body_height=float(pos[2]), fell=self.fell, joists=joists)
+                           pitch=pitch, body_height=float(pos[2]), fell=self.fell, joists=joists,
+                           torque_peaks=(tuple(self._torque_peaks)
+                                         if self._torque_peaks is not None else None))

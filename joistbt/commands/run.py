@@ -140,6 +140,26 @@ def _distances(estimate: dict[str, Any], camera_x: float) -> str:
     return text if cam is None else f"{text}, {cam:.2f} m from the camera"
 
 
+def climb_lines(motions: list[dict[str, Any]]) -> list[str]:
+    """'climb from t 40.2 s: front 10.9 s, middle 13.5 s, back 27.3 s, 51.7 s in all', one
+    line per climb the runner played (a stage that did not end normally says how it ended)."""
+    climbs: list[list[dict[str, Any]]] = []
+    for m in motions:
+        if m["name"] == "climb_front" or (m["name"].startswith("climb_") and not climbs):
+            climbs.append([])
+        if m["name"].startswith("climb_"):
+            climbs[-1].append(m)
+    lines = []
+    for stages in climbs:
+        parts = [f"{m['name'].removeprefix('climb_')} {m['played_s']:.1f} s"
+                 + ("" if m["how"] == "done" else f" ({m['how']})")
+                 for m in stages if m["played_s"] is not None]
+        total = sum(m["played_s"] for m in stages if m["played_s"] is not None)
+        lines.append(f"climb from t {stages[0]['start_s']:.1f} s: {', '.join(parts)}, "
+                     f"{total:.1f} s in all")
+    return lines
+
+
 def summary(result: dict[str, Any], camera_x: float = CAMERA_X) -> list[str]:
     """A few lines a person reads: outcome, times, estimates, ground truth. Every distance
     names its reference: the body centre (base_footprint) or the camera (``camera_x`` m
@@ -165,6 +185,11 @@ def summary(result: dict[str, Any], camera_x: float = CAMERA_X) -> list[str]:
     else:
         lines.append("estimates: none")
     lines += [joist_line(j) for j in result.get("joists", [])]
+    lines += climb_lines(result.get("motions") or [])
+    peaks = result.get("torque_peaks_nm")
+    if peaks:
+        lines.append("torque peaks: " + ", ".join(f"{k} {v:.2f}" for k, v in peaks.items())
+                     + " N m (the AX-18A stalls at 1.8 N m)")
     if result.get("attic_m") is not None:
         speed = result.get("attic_m_per_min")
         lines.append(f"attic: {result['attic_m']:.2f} m along the path in {sim:.1f} s"

@@ -7,6 +7,8 @@ over the next control period, floored so a servo never gets 0 ("no limit" on an 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from joistbt.backend import JointTargets, RobotIO
@@ -16,8 +18,22 @@ from joistbt.locomotion.motion import Motion
 MIN_VELOCITY = 0.2  # rad/s: the slowest Moving Speed sent (a joint holding still)
 
 
+@dataclass
+class Played:
+    """One motion as the runner played it, on the backend's clock (s): ``end`` is None while
+    it plays; ``how`` is "done" (its end was sent), "halted" (it ended in its safe stop) or
+    "replaced" (another motion was submitted over it)."""
+
+    name: str
+    start: float
+    planned_s: float
+    end: float | None = None
+    how: str = ""
+
+
 class MotionRunner:
-    """Plays one Motion at a time: ``submit``, then ``step`` every control period."""
+    """Plays one Motion at a time: ``submit``, then ``step`` every control period.
+    ``played`` lists every motion submitted, in order, with when it started and ended."""
 
     def __init__(self, backend: RobotIO, robot: RobotModel, rate_hz: float = 50.0,
                  min_velocity: float = MIN_VELOCITY) -> None:
@@ -33,6 +49,12 @@ class MotionRunner:
         self.finished: Motion | None = None
         self._t0 = 0.0
         self._last_t = 0.0
+        self.played: list[Played] = []
+
+    def _ended(self, how: str) -> None:
+        if self.played and self.played[-1].end is None:
+            self.played[-1].end = float(self.backend.now())
+            self.played[-1].how = how
 
     @property
     def busy(self) -> bool:
@@ -52,10 +74,12 @@ class MotionRunner:
 
     def submit(self, motion: Motion) -> None:
         """Start ``motion`` now (backend.now()); a running motion is replaced where it stands."""
+        self._ended("replaced")
         self.current = motion
         self.finished = None
         self._t0 = self.backend.now()
         self._last_t = 0.0
+        self.played.append(Played(motion.name, float(self._t0), float(motion.duration)))
 
     def step(self) -> None:
         """Send the targets for the current time; finishes the motion once its end is sent."""
@@ -74,6 +98,8 @@ class MotionRunner:
         if t >= m.duration:
             self.finished = m
             self.current = None
+            halting = bool(self.played) and self.played[-1].how == "halting"
+            self._ended("halted" if halting else "done")
 
     def halt(self) -> None:
         """Replace the current motion by its safe ending from the last commanded time."""
@@ -81,6 +107,8 @@ class MotionRunner:
         if m is None:
             return
         ending = m.halt(self._last_t)
+        if self.played and self.played[-1].end is None:
+            self.played[-1].how = "halting"  # ends when its safe stop has been sent
         self.current = ending
         self.finished = None
         self._t0 = self.backend.now()

@@ -35,7 +35,13 @@ from joistbt.mission.shipped import DEFAULT_MISSION as SHIPPED_DEFAULT
 from joistbt.perception import DetectorConfig, JoistDetector
 from joistbt.perception.camera import CameraMount
 from joistbt.pose import Pose2D
-from joistbt.record import open_recorders, result_json, true_near_face, write_json
+from joistbt.record import (
+    motions_json,
+    open_recorders,
+    result_json,
+    true_near_face,
+    write_json,
+)
 from joistbt.runtime.context import MissionContext
 from joistbt.runtime.execution import MissionExecutor, RunReport
 from joistbt.runtime.moves import LocomotionMoves
@@ -205,6 +211,7 @@ def run_mission(settings: RunSettings,
                     "ticks": report.ticks,
                     "tick_overhead_ms": round(report.tick_overhead_s * 1e3, 4),
                     "planning_wall_s": round(report.planning_wall_s, 3),
+                    "motions": motions_json(ctx.runner.played),
                     "estimator": estimator_errors(trajectory),
                     "sensor_problems": [str(p) for p in estimator.problems()],
                     "perception": {"frames": stats.frames, "unpaired": stats.unpaired,

@@ -101,3 +101,29 @@ def test_halt_when_idle_or_standing_is_harmless(robot):
 def test_rate_must_be_positive(robot):
     with pytest.raises(ValueError, match="rate_hz"):
         MotionRunner(RecordingBackend(), robot, rate_hz=0.0)
+
+
+def test_played_lists_each_motion_with_its_times_and_how_it_ended(robot):
+    backend = RecordingBackend()
+    backend.t = 2.0
+    runner = MotionRunner(backend, robot, rate_hz=50.0)
+    first = walk(robot, 0.1)
+    runner.submit(first)
+    _play(runner, backend)  # played to its end
+    done_at = backend.t - 0.02  # the step that sent its end
+    second = walk(robot, 0.4)
+    runner.submit(second)
+    _play(runner, backend, until=done_at + 1.3)
+    halted_from = backend.t
+    runner.halt()  # its safe stop plays, then it counts as halted
+    _play(runner, backend)
+    runner.submit(walk(robot, 0.2))
+    runner.submit(walk(robot, 0.3))  # replaces the one before where it stands
+    p = runner.played
+    assert [m.how for m in p] == ["done", "halted", "replaced", ""]
+    assert [m.name for m in p] == ["walk +0.100 m", "walk +0.400 m", "walk +0.200 m",
+                                   "walk +0.300 m"]
+    assert (p[0].start, p[0].planned_s) == (2.0, first.duration)
+    assert p[0].end == pytest.approx(2.0 + first.duration, abs=0.02)
+    assert p[1].start == pytest.approx(done_at + 0.02) and p[1].end > halted_from
+    assert p[2].start == p[2].end == p[3].start and p[3].end is None

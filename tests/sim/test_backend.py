@@ -88,6 +88,18 @@ def test_commands_are_checked(quiet):
             b.command(JointTargets(b.stand, np.zeros(18)))
 
 
+def test_the_truth_keeps_each_joints_torque_peak(quiet):
+    """Standing, every femur carries a share of the body; the peaks only ever grow."""
+    with PyBulletBackend(quiet(), camera=False) as b:
+        first = b.ground_truth().torque_peaks
+        b.advance(1.0)
+        peaks = b.ground_truth().torque_peaks
+    assert first is not None and peaks is not None and len(peaks) == len(JOINT_NAMES)
+    assert all(p >= f for p, f in zip(peaks, first, strict=True))
+    femurs = [p for p, name in zip(peaks, JOINT_NAMES, strict=True) if name.endswith("_femur")]
+    assert min(femurs) > 0.02 and max(peaks) < b.robot.servo.stall_torque_nm
+
+
 def test_overload_stops_the_robot_and_names_the_servo(quiet):
     # a strict rule: a standing femur carries ~0.08-0.15 N m (six compliant legs share the
     # load), so 0.04 of stall (0.072 N m) for 0.2 s trips it

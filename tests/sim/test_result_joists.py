@@ -9,8 +9,15 @@ from py_trees.common import Status
 
 from joistbt.backend import GroundTruth, JoistTruth
 from joistbt.commands.run import summary
+from joistbt.locomotion.geometry import JOINT_NAMES
 from joistbt.pose import Pose2D
-from joistbt.record import attic_distance, attic_speed, joist_line, result_json
+from joistbt.record import (
+    attic_distance,
+    attic_speed,
+    joist_line,
+    result_json,
+    torque_peaks_json,
+)
 from joistbt.runtime.execution import RunReport
 
 REPORT = RunReport(status=Status.SUCCESS, outcome="reached_goal", reason="", sim_time_s=96.0,
@@ -81,3 +88,45 @@ def test_an_older_result_without_the_new_keys_still_reads():
     assert joist_line({"index": 0, "crossed": True, "touched_by_body": False,
                        "shin_contacts": 0}) == "joist 0: crossed, body never touched it, " \
         "0 shin contacts"
+
+
+def test_torque_peaks_are_the_largest_of_each_joint_kind():
+    peaks = [0.1 * (k + 1) if name.endswith("_femur") else 0.01 * k
+             for k, name in enumerate(JOINT_NAMES)]
+    # the femurs are joints 1, 4, ..., 16: the last one's 1.7 N m; coxae 0, 3, ..., 15: 0.15;
+    # tibiae 2, 5, ..., 17: 0.17
+    assert torque_peaks_json(peaks) == {"coxa": 0.15, "femur": 1.7, "tibia": 0.17}
+    assert torque_peaks_json(None) is None
+    assert torque_peaks_json([1.0] * 17) is None  # not one per joint: nothing is made up
+    # in the result after the contract's keys, only when the truth measured them
+    truth = GroundTruth(stamp=1.0, pose=Pose2D(), roll=0.0, pitch=0.0, body_height=0.15,
+                        fell=False, torque_peaks=tuple(peaks))
+    r = result_json(mission="cross_joist", world="paper-test-1", backend="pybullet",
+                    report=REPORT, detections=[], truth=truth, final_pose=None)
+    assert list(r)[-1] == "torque_peaks_nm" and r["torque_peaks_nm"]["femur"] == 1.7
+    assert "torque_peaks_nm" not in _result(Pose2D(3.5, 0.1, 0.0), 3.44)
+
+
+def test_the_summary_gives_each_climbs_stage_times_and_the_torque_peaks():
+    from joistbt.commands.run import climb_lines
+    from joistbt.locomotion.runner import Played
+    from joistbt.record import motions_json
+
+    played = [Played("walk +0.400 m", 1.0, 4.0, 5.0, "done"),
+              Played("climb_front", 40.2, 10.9, 51.1, "done"),
+              Played("climb_middle", 51.1, 13.5, 64.6, "done"),
+              Played("climb_back", 64.6, 27.3, 91.9, "done"),
+              Played("climb_front", 120.0, 11.0, 125.5, "halted"),
+              Played("climb_middle", 126.0, 12.0)]
+    motions = motions_json(played)
+    assert motions[0] == {"name": "walk +0.400 m", "start_s": 1.0, "end_s": 5.0,
+                          "planned_s": 4.0, "played_s": 4.0, "how": "done"}
+    assert motions[-1]["end_s"] is None and motions[-1]["how"] == "playing"
+    assert climb_lines(motions) == [
+        "climb from t 40.2 s: front 10.9 s, middle 13.5 s, back 27.3 s, 51.7 s in all",
+        "climb from t 120.0 s: front 5.5 s (halted), 5.5 s in all"]
+    r = {**_result(Pose2D(3.5, 0.1, 0.0), 3.44), "motions": motions,
+         "torque_peaks_nm": {"coxa": 0.87, "femur": 1.561, "tibia": 1.45}}
+    lines = summary(r)
+    assert lines[lines.index(climb_lines(motions)[0]) + 2] == (
+        "torque peaks: coxa 0.87, femur 1.56, tibia 1.45 N m (the AX-18A stalls at 1.8 N m)")

@@ -169,7 +169,8 @@ class Crawl:
                 if reason is not None:
                     first = first or f"posture {height:.3f} m, pitch {pitch:+.2f} rad: {reason}"
                     continue
-            reason = self._swing(leg, [self._cross_path(leg, goal, out)
+            reason = self._swing(leg, [self._cross_path(leg, goal, out, apex)
+                                       for apex in self.p.cross_apexes
                                        for out in self.p.cross_out], self.p.cross_time,
                                  stops=True)
             if reason is None:
@@ -209,14 +210,15 @@ class Crawl:
         a, b = foot + 0.25 * (goal - foot), foot + 0.75 * (goal - foot)
         return [np.array([a[0], a[1], top]), np.array([b[0], b[1], top]), goal]
 
-    def _cross_path(self, leg: int, goal: np.ndarray, out: float) -> list[np.ndarray]:
+    def _cross_path(self, leg: int, goal: np.ndarray, out: float, apex: float
+                    ) -> list[np.ndarray]:
         """Rise while moving up to the near face, across above the top to straight above the
         foothold, and down onto it; ``out`` m sideways (away from the body) while above the
         joist. Every point stays ``cross_clearance`` outside the joist box by construction.
         The descent is vertical so that a joist that lies a few cm farther than believed
         (dead reckoning since it was last seen) cannot take the foot on its top."""
         foot = self.plan.feet[leg]
-        top = self.joist.height + self.p.cross_clearance + self.p.apex
+        top = self.joist.height + self.p.cross_clearance + apex
         gap = self.p.cross_clearance + self.robot.collision.foot_radius + 0.005
         x_up = max(foot[0], self.near - gap)
         x_down = max(goal[0], x_up)

@@ -34,7 +34,9 @@ class ClimbParams:
     # landing 5 cm past it leaned on its far corner)
     front_land_margin: float = 0.07
     middle_land_margin: float = 0.07  # ... and the middle feet (slack for the back stage)
-    apex: float = 0.02  # a crossing swing rises this much above top + clearance
+    # a crossing swing rises this much above top + cross_clearance: the first that the leg
+    # reaches (lower, a folded back leg keeps its foot farther from its femur joint)
+    cross_apexes: tuple[float, ...] = (0.02, 0.0)
     floor_lift: float = 0.03  # foot lift of a step on the floor
     min_body_height: float = 0.12  # body height while climbing, at least
     advance: float = 0.05  # body travel per crawl cycle
@@ -49,7 +51,7 @@ class ClimbParams:
     cross_time: float = 1.6  # s of a swing over the joist (shorter, the compliant servos
     # lag a back foot's long swing by ~4 cm and it comes down on the joist top)
     step_time: float = 0.45  # s of a step on the floor
-    body_speed: float = 0.05  # m/s mean of body moves during the climb
+    body_speed: float = 0.08  # m/s mean of body moves during the climb
     lean_extra: float = 0.008  # lean this much further than the margin strictly needs
     max_cycles: int = 14  # crawl cycles per stage before giving up
     max_start_distance: float = 0.45  # climb_front refuses a joist farther than this
