@@ -4,6 +4,10 @@ Commanded walking speed, turning rate and sidestep speed per gait; for each clim
 over the given joists its duration, body height, least margins (foot, leg, body, CoM) and
 peak estimated static joint torque against the AX-18A's 1.8 N m stall and 0.36 N m
 continuous budget; and the CPU time to plan each stage (process time, one thread).
+With ``--envelope``, the planner's envelope instead: for joists 0.06-0.14 m high and
+0.03-0.13 m wide, square to the robot, the planned climb's time or the stage that refused
+it and why (the planner's reach, clearance, stability and torque checks; not yet
+confirmed in the simulator).
 """
 
 from __future__ import annotations
@@ -27,6 +31,49 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="near face ahead at the start of the climb, m (default 0.25)")
     parser.add_argument("--joists", default="0.06x0.03,0.10x0.04,0.13x0.03,0.13x0.08",
                         help="comma-separated HEIGHTxWIDTH in m")
+    parser.add_argument("--envelope", action="store_true",
+                        help="the planner's envelope over joist height x width instead")
+
+
+ENVELOPE_HEIGHTS = (0.06, 0.08, 0.10, 0.12, 0.14)
+ENVELOPE_WIDTHS = (0.03, 0.05, 0.07, 0.09, 0.11, 0.13)
+
+
+def envelope(distance: float) -> int:
+    """Print the planner's envelope: each joist's planned climb time, or the refusing stage
+    with a numbered reason below the table."""
+    from joistbt.locomotion import ClimbRefused, JoistGeometry, climb, load_robot
+
+    robot = load_robot()
+    print(f"planner envelope (start {distance:.2f} m, joist square to the robot): seconds of "
+          "the three stages, or the stage that refused (reasons below)")
+    print("height \\ width " + "".join(f"{w:>9.2f}" for w in ENVELOPE_WIDTHS))
+    reasons: list[str] = []
+    for h in ENVELOPE_HEIGHTS:
+        cells = []
+        for w in ENVELOPE_WIDTHS:
+            try:
+                total = sum(m.duration for m in climb(robot, JoistGeometry(distance, h, w)))
+                cells.append(f"{total:9.1f}")
+            except ClimbRefused as exc:
+                reasons.append(f"{h:.2f} x {w:.2f}: {exc.stage}: {_first_cause(exc.reason)}")
+                cells.append(f"{exc.stage[0].upper()}{len(reasons):>8d}")
+        print(f"{h:<15.2f}" + "".join(cells))
+    print("refused (F, M, B: the front, middle or back stage; the number is the reason):")
+    for k, why in enumerate(reasons, 1):
+        print(f"  {k}. {why}")
+    return 0
+
+
+def _first_cause(reason: str) -> str:
+    """A crawl refusal's first noted cause with its numbers ("could not bring ... (left_back
+    over the joist: left_back femur: needs 101 deg, ...; ...)" -> "left_back over the joist:
+    left_back femur: needs 101 deg, ..."), without where in the plan it was found."""
+    head, _, notes = reason.partition(" (")
+    if not notes:
+        return head
+    first = notes.split("; ")[0].rstrip(")")
+    return f"{head}: {first.split(' (in ')[0]}"
 
 
 def run(args: argparse.Namespace) -> int:
@@ -45,6 +92,8 @@ def run(args: argparse.Namespace) -> int:
     from joistbt.locomotion.statics import static_torques
     from joistbt.locomotion.summary import stage_summary
 
+    if args.envelope:
+        return envelope(args.distance)
     robot = load_robot()
     print("gait      walk m/s  turn deg/s  sidestep m/s  peak static torque walking (N m)")
     for gait in ("tripod", "ripple", "wave"):

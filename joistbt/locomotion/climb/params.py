@@ -51,7 +51,7 @@ class ClimbParams:
     cross_time: float = 1.6  # s of a swing over the joist (shorter, the compliant servos
     # lag a back foot's long swing by ~4 cm and it comes down on the joist top)
     step_time: float = 0.45  # s of a step on the floor
-    body_speed: float = 0.08  # m/s mean of body moves during the climb
+    body_speed: float = 0.05  # m/s mean of body moves during the climb
     lean_extra: float = 0.008  # lean this much further than the margin strictly needs
     max_cycles: int = 14  # crawl cycles per stage before giving up
     max_start_distance: float = 0.45  # climb_front refuses a joist farther than this
