@@ -57,9 +57,9 @@ def envelope(distance: float) -> int:
                 cells.append(f"{total:9.1f}")
             except ClimbRefused as exc:
                 reasons.append(f"{h:.2f} x {w:.2f}: {exc.stage}: {_first_cause(exc.reason)}")
-                cells.append(f"{exc.stage[0].upper()}{len(reasons):>8d}")
+                cells.append(f"{exc.stage[0].upper() + str(len(reasons)):>9s}")
         print(f"{h:<15.2f}" + "".join(cells))
-    print("refused (F, M, B: the front, middle or back stage; the number is the reason):")
+    print("refused (F, M or B: the front, middle or back stage; the number: the reason):")
     for k, why in enumerate(reasons, 1):
         print(f"  {k}. {why}")
     return 0
@@ -72,7 +72,7 @@ def _first_cause(reason: str) -> str:
     head, _, notes = reason.partition(" (")
     if not notes:
         return head
-    first = notes.split("; ")[0].rstrip(")")
+    first = notes.removesuffix(")").split("; ")[0]
     return f"{head}: {first.split(' (in ')[0]}"
 
 
