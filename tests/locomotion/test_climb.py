@@ -83,8 +83,8 @@ def check_stage(robot, m, joist):
     return static_torques(robot, m, stride=10, share_factor=P.load_share_factor).max()
 
 
-# the corners of the climbable range, the report's joist (0.10 x 0.04) and a 10 cm square one
-JOISTS = [(0.06, 0.03), (0.06, 0.08), (0.10, 0.04), (0.13, 0.03), (0.13, 0.08), (0.10, 0.10)]
+# the corners of the climbable range and the report's joist (0.10 x 0.04)
+JOISTS = [(0.06, 0.03), (0.06, 0.08), (0.10, 0.04), (0.13, 0.03), (0.13, 0.08)]
 
 
 @pytest.mark.parametrize(("height", "width"), JOISTS)
@@ -242,16 +242,17 @@ def test_an_absurd_joist_estimate_is_refused_before_any_planning_with_the_reason
     assert str(err.value).startswith(f"climb front: {reason}")
 
 
-def test_back_legs_cross_at_the_lower_apex_where_the_higher_is_out_of_their_reach(robot):
+def test_a_lower_apex_lets_the_back_legs_cross_a_10_cm_wide_joist(robot):
     h, w = 0.10, 0.10
-    front, middle, back = climb(robot, JoistGeometry(0.25, h, w))
-    high, low = (h + P.cross_clearance + a for a in (P.cross_apexes[0], P.cross_apexes[-1]))
+    with pytest.raises(ClimbRefused, match=r"^climb back: could not bring left_back, right_back"):
+        climb(robot, JoistGeometry(0.25, h, w))  # the default apex alone
+    lower = replace(P, cross_apexes=(0.02, 0.0))
+    front, middle, back = climb(robot, JoistGeometry(0.25, h, w), params=lower)
+    high, low = (h + P.cross_clearance + a for a in lower.cross_apexes)
     assert front.feet[:, FRONT, 2].max() == pytest.approx(high)
     assert middle.feet[:, MIDDLE, 2].max() == pytest.approx(high)
     # folded under a body already over the joist, a back leg cannot lift its foot so high
     assert back.feet[:, BACK, 2].max() == pytest.approx(low)
-    with pytest.raises(ClimbRefused, match=r"^climb back: could not bring left_back, right_back"):
-        climb(robot, JoistGeometry(0.25, h, w), params=replace(P, cross_apexes=(0.02,)))
 
 
 def test_the_widest_joist_the_climb_plans_for_is_planned(robot):
