@@ -34,10 +34,8 @@ class ClimbParams:
     # landing 5 cm past it leaned on its far corner)
     front_land_margin: float = 0.07
     middle_land_margin: float = 0.07  # ... and the middle feet (slack for the back stage)
-    # a crossing swing rises this much above top + cross_clearance: the first that the leg
-    # reaches. Adding 0.0 lets a back leg folded under the body cross 10 cm wide joists
-    # (its foot stays farther from its femur joint), but in attic-mixed the robot then hit
-    # the 18 cm beam it was going around
+    # a crossing swing rises this much above top + cross_clearance, the first apex the leg
+    # reaches; 0.0 added plans 10 cm wide joists (docs/locomotion.md, known limits)
     cross_apexes: tuple[float, ...] = (0.02,)
     floor_lift: float = 0.03  # foot lift of a step on the floor
     min_body_height: float = 0.12  # body height while climbing, at least
