@@ -50,11 +50,13 @@ class MotionRunner:
         self._t0 = 0.0
         self._last_t = 0.0
         self.played: list[Played] = []
+        self._halting = False  # the last motion submitted is playing its safe stop
 
     def _ended(self, how: str) -> None:
         if self.played and self.played[-1].end is None:
             self.played[-1].end = float(self.backend.now())
             self.played[-1].how = how
+        self._halting = False
 
     @property
     def busy(self) -> bool:
@@ -98,8 +100,7 @@ class MotionRunner:
         if t >= m.duration:
             self.finished = m
             self.current = None
-            halting = bool(self.played) and self.played[-1].how == "halting"
-            self._ended("halted" if halting else "done")
+            self._ended("halted" if self._halting else "done")
 
     def halt(self) -> None:
         """Replace the current motion by its safe ending from the last commanded time."""
@@ -107,8 +108,7 @@ class MotionRunner:
         if m is None:
             return
         ending = m.halt(self._last_t)
-        if self.played and self.played[-1].end is None:
-            self.played[-1].how = "halting"  # ends when its safe stop has been sent
+        self._halting = True  # the motion ends when its safe stop has been sent
         self.current = ending
         self.finished = None
         self._t0 = self.backend.now()
